@@ -1,0 +1,10 @@
+//! sppm: stochastic progressive photon mapping (Hachisuka & Jensen 2009) on Vulkan compute.
+//!
+//! Architecture (DESIGN.md §8):
+//! - [`scene`]: glTF import into a flattened world-space scene, and the BVH over it;
+//! - [`interface`]: the `#[repr(C)]` mirror of `shaders/lib/interface.glsl`;
+//! - [`output`]: EXR/PNG writing and reading, image metrics.
+
+pub mod interface;
+pub mod output;
+pub mod scene;
