@@ -16,3 +16,136 @@ pub struct BvhNode {
     pub aabb_max: [f32; 3],
     pub prim_count: u32,
 }
+
+// ---- descriptor set 0 bindings (shaders/lib/interface.glsl BINDING_*) ----
+pub const BINDING_FRAME: u32 = 0;
+pub const BINDING_TRIANGLES: u32 = 1;
+pub const BINDING_BVH_NODES: u32 = 2;
+pub const BINDING_MATERIALS: u32 = 3;
+pub const BINDING_LIGHTS: u32 = 4;
+pub const BINDING_VISIBLE_POINTS: u32 = 5;
+pub const BINDING_PIXEL_STATS: u32 = 6;
+pub const BINDING_PASS_ACCUM: u32 = 7;
+pub const BINDING_DIRECT_ACCUM: u32 = 8;
+pub const BINDING_GRID_COUNT: u32 = 9;
+pub const BINDING_GRID_END: u32 = 10;
+pub const BINDING_GRID_ENTRIES: u32 = 11;
+pub const BINDING_SCAN_BLOCKS: u32 = 12;
+pub const BINDING_COUNTERS: u32 = 13;
+pub const BINDING_OUTPUT: u32 = 14;
+pub const BINDING_COUNT: u32 = 15;
+
+// ---- specialization constant ids (SPEC_*) ----
+pub const SPEC_WORKGROUP_SIZE: u32 = 0;
+pub const SPEC_HAS_SPECULAR: u32 = 1;
+pub const SPEC_HAS_AREA_LIGHTS: u32 = 2;
+pub const SPEC_HAS_POINT_LIGHTS: u32 = 3;
+pub const SPEC_DIRECT_PHOTONS: u32 = 4;
+
+pub const MATERIAL_LAMBERT: u32 = 0;
+pub const MATERIAL_MIRROR: u32 = 1;
+pub const MATERIAL_DIELECTRIC: u32 = 2;
+pub const LIGHT_TRIANGLE: u32 = 0;
+pub const LIGHT_POINT: u32 = 1;
+
+/// Elements per workgroup of grid_scan; hash cell counts are multiples of it.
+pub const SCAN_BLOCK: u32 = 256;
+pub const GRID_MAX_CELLS_PER_POINT: u32 = 8;
+pub const BVH_STACK_SIZE: u32 = 64;
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuTriangle {
+    pub p0: [f32; 4],
+    pub e1: [f32; 4],
+    pub e2: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuMaterial {
+    pub base_color_kind: [f32; 4],
+    pub emission_ior: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuLight {
+    pub p0_kind: [f32; 4],
+    pub e1_area: [f32; 4],
+    pub e2: [f32; 4],
+    pub emission: [f32; 4],
+    pub selection: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct VisiblePoint {
+    pub position_valid: [f32; 4],
+    pub normal_material: [f32; 4],
+    pub beta: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct PixelStats {
+    pub tau_radius_sq: [f32; 4],
+    pub photon_count: [u32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct PassAccum {
+    pub photon_count: u32,
+    pub phi_r_lo: u32,
+    pub phi_g_lo: u32,
+    pub phi_b_lo: u32,
+    pub pad: u32,
+    pub phi_r_hi: u32,
+    pub phi_g_hi: u32,
+    pub phi_b_hi: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct DirectAccum {
+    pub sum: [f32; 4],
+    pub compensation: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Counters {
+    pub max_radius_bits: u32,
+    pub camera_rays: u32,
+    pub photon_rays: u32,
+    pub grid_entries: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct FrameConstants {
+    pub camera_origin: [f32; 4],
+    pub camera_right: [f32; 4],
+    pub camera_up: [f32; 4],
+    pub camera_forward: [f32; 4],
+    pub image: [u32; 4],
+    pub sizes: [u32; 4],
+    pub scene_min_extent: [f32; 4],
+    pub radius: [f32; 4],
+    pub flux: [f32; 4],
+    pub seed: [u32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct PushConstants {
+    pub iteration: u32,
+    pub phase: u32,
+    pub emitted_lo: u32,
+    pub emitted_hi: u32,
+    pub iterations_done: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+    pub pad2: u32,
+}

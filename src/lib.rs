@@ -5,6 +5,9 @@
 //! - [`interface`]: the `#[repr(C)]` mirror of `shaders/lib/interface.glsl`;
 //! - [`output`]: EXR/PNG writing and reading, image metrics.
 
+pub mod gpu;
 pub mod interface;
+pub mod shaders;
 pub mod output;
+pub mod render;
 pub mod scene;

@@ -1,0 +1,53 @@
+#version 460
+// grid_scan: exclusive prefix sum of grid_count into grid_end, in three phases
+// (push.phase; Blelloch 1990 two-level scan with Hillis-Steele inside a workgroup):
+//   0: each workgroup scans SCAN_BLOCK counts, writes the exclusive scan and its block total;
+//   1: one workgroup scans the block totals in place, SCAN_BLOCK at a time with a carry;
+//   2: every element adds its block's offset.
+// Reads/writes: grid_count (read), grid_end, scan_blocks.
+// Dispatch: phases 0 and 2: hash_cells / SCAN_BLOCK workgroups; phase 1: one workgroup.
+// The workgroup size must be SCAN_BLOCK (the host sets it so for this pass).
+#extension GL_GOOGLE_include_directive : require
+#include "lib/bindings.glsl"
+
+shared uint scratch[SCAN_BLOCK];
+
+// Inclusive scan of `value` across the workgroup; returns this invocation's inclusive sum.
+uint workgroup_inclusive_scan(uint value) {
+    uint lane = gl_LocalInvocationID.x;
+    scratch[lane] = value;
+    barrier();
+    for (uint offset = 1u; offset < SCAN_BLOCK; offset <<= 1u) {
+        uint add = lane >= offset ? scratch[lane - offset] : 0u;
+        barrier();
+        scratch[lane] += add;
+        barrier();
+    }
+    return scratch[lane];
+}
+
+void main() {
+    uint lane = gl_LocalInvocationID.x;
+    uint cells = frame.image.w;
+    if (push.phase == 0u) {
+        uint i = gl_GlobalInvocationID.x;
+        uint value = i < cells ? grid_count[i] : 0u;
+        uint inclusive = workgroup_inclusive_scan(value);
+        if (i < cells) grid_end[i] = inclusive - value;
+        if (lane == SCAN_BLOCK - 1u) scan_blocks[gl_WorkGroupID.x] = inclusive;
+    } else if (push.phase == 1u) {
+        uint blocks = (cells + SCAN_BLOCK - 1u) / SCAN_BLOCK;
+        uint carry = 0u;
+        for (uint base = 0u; base < blocks; base += SCAN_BLOCK) {
+            uint i = base + lane;
+            uint value = i < blocks ? scan_blocks[i] : 0u;
+            uint inclusive = workgroup_inclusive_scan(value);
+            if (i < blocks) scan_blocks[i] = carry + inclusive - value;
+            carry += scratch[SCAN_BLOCK - 1u];
+            barrier();
+        }
+    } else {
+        uint i = gl_GlobalInvocationID.x;
+        if (i < cells) grid_end[i] += scan_blocks[gl_WorkGroupID.x];
+    }
+}

@@ -1,0 +1,31 @@
+// Descriptor set 0 as every pass sees it (one layout for all passes; see src/render/resources.rs).
+#ifndef BINDINGS_GLSL
+#define BINDINGS_GLSL
+#include "interface.glsl"
+
+layout(set = 0, binding = BINDING_FRAME, std140) uniform FrameBlock { FrameConstants frame; };
+layout(set = 0, binding = BINDING_TRIANGLES, std430) readonly buffer TriangleBuffer { GpuTriangle triangles[]; };
+layout(set = 0, binding = BINDING_BVH_NODES, std430) readonly buffer BvhNodeBuffer { BvhNode bvh_nodes[]; };
+layout(set = 0, binding = BINDING_MATERIALS, std430) readonly buffer MaterialBuffer { GpuMaterial materials[]; };
+layout(set = 0, binding = BINDING_LIGHTS, std430) readonly buffer LightBuffer { GpuLight lights[]; };
+layout(set = 0, binding = BINDING_VISIBLE_POINTS, std430) buffer VisiblePointBuffer { VisiblePoint visible_points[]; };
+layout(set = 0, binding = BINDING_PIXEL_STATS, std430) buffer PixelStatsBuffer { PixelStats pixel_stats[]; };
+layout(set = 0, binding = BINDING_PASS_ACCUM, std430) buffer PassAccumBuffer { PassAccum pass_accum[]; };
+layout(set = 0, binding = BINDING_DIRECT_ACCUM, std430) buffer DirectAccumBuffer { DirectAccum direct_accum[]; };
+layout(set = 0, binding = BINDING_GRID_COUNT, std430) buffer GridCountBuffer { uint grid_count[]; };
+layout(set = 0, binding = BINDING_GRID_END, std430) buffer GridEndBuffer { uint grid_end[]; };
+layout(set = 0, binding = BINDING_GRID_ENTRIES, std430) buffer GridEntryBuffer { uint grid_entries[]; };
+layout(set = 0, binding = BINDING_SCAN_BLOCKS, std430) buffer ScanBlockBuffer { uint scan_blocks[]; };
+layout(set = 0, binding = BINDING_COUNTERS, std430) buffer CounterBuffer { Counters counters; };
+layout(set = 0, binding = BINDING_OUTPUT, std430) buffer OutputBuffer { vec4 output_pixels[]; };
+
+layout(push_constant, std430) uniform PushBlock { PushConstants push; };
+
+layout(constant_id = SPEC_HAS_SPECULAR) const bool HAS_SPECULAR = true;
+layout(constant_id = SPEC_HAS_AREA_LIGHTS) const bool HAS_AREA_LIGHTS = true;
+layout(constant_id = SPEC_HAS_POINT_LIGHTS) const bool HAS_POINT_LIGHTS = true;
+layout(constant_id = SPEC_DIRECT_PHOTONS) const bool DIRECT_PHOTONS = false;
+
+layout(local_size_x_id = SPEC_WORKGROUP_SIZE) in;
+
+#endif

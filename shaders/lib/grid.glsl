@@ -1,0 +1,39 @@
+// Spatial hash grid over visible points (pbrt-v3 SPPM style): a point of radius R is listed in
+// every cell its bounding box touches; the cell edge is 2 R_max so that is at most 8 cells.
+#ifndef GRID_GLSL
+#define GRID_GLSL
+
+float grid_cell_size() {
+    float r_max = uintBitsToFloat(counters.max_radius_bits);
+    return r_max > 0.0 ? 2.0 * r_max : 1.0;
+}
+
+ivec3 grid_cell(vec3 p, float cell_size) {
+    vec3 c = floor((p - frame.scene_min_extent.xyz) / cell_size);
+    return ivec3(clamp(c, vec3(-1e9), vec3(1e9)));
+}
+
+// Teschner et al. 2003 spatial hash; hash_cells is a power of two.
+uint grid_hash(ivec3 c) {
+    uint h = (uint(c.x) * 73856093u) ^ (uint(c.y) * 19349663u) ^ (uint(c.z) * 83492791u);
+    return h & (frame.image.w - 1u);
+}
+
+// The distinct hash buckets a sphere (center, radius) overlaps; returns their count (<= 8).
+uint grid_buckets(vec3 center, float radius, float cell_size, out uint buckets[GRID_MAX_CELLS_PER_POINT]) {
+    ivec3 lo = grid_cell(center - vec3(radius), cell_size);
+    ivec3 hi = min(grid_cell(center + vec3(radius), cell_size), lo + ivec3(1));
+    uint count = 0u;
+    for (int z = lo.z; z <= hi.z; ++z)
+    for (int y = lo.y; y <= hi.y; ++y)
+    for (int x = lo.x; x <= hi.x; ++x) {
+        uint h = grid_hash(ivec3(x, y, z));
+        // Two cells may share a bucket: list the point there once, or a photon would count it twice.
+        bool seen = false;
+        for (uint i = 0u; i < count; ++i) seen = seen || buckets[i] == h;
+        if (!seen) buckets[count++] = h;
+    }
+    return count;
+}
+
+#endif

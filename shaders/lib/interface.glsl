@@ -1,0 +1,131 @@
+// The host/shader contract: every struct, binding index, specialization id and push constant
+// the host sees. `src/interface.rs` mirrors it with #[repr(C)] types, and
+// tests/shader_interface.rs checks the two against the SPIR-V reflected by naga.
+// Buffers hold only 4-component vectors and scalars (no bare vec3), so std430 = C layout.
+#ifndef INTERFACE_GLSL
+#define INTERFACE_GLSL
+
+// ---- descriptor set 0 bindings ----
+#define BINDING_FRAME           0  // uniform FrameConstants
+#define BINDING_TRIANGLES       1  // GpuTriangle[], in BVH order
+#define BINDING_BVH_NODES       2  // BvhNode[]
+#define BINDING_MATERIALS       3  // GpuMaterial[]
+#define BINDING_LIGHTS          4  // GpuLight[], with the power CDF for light selection
+#define BINDING_VISIBLE_POINTS  5  // VisiblePoint[pixel], rewritten by every camera pass
+#define BINDING_PIXEL_STATS     6  // PixelStats[pixel]: N (as photon count C), R^2, tau
+#define BINDING_PASS_ACCUM      7  // PassAccum[pixel]: M and Phi of the current photon pass
+#define BINDING_DIRECT_ACCUM    8  // DirectAccum[pixel]: compensated sum of L_direct
+#define BINDING_GRID_COUNT      9  // uint[hash_size]: visible points per hash cell
+#define BINDING_GRID_END       10  // uint[hash_size]: exclusive scan, then cell end after scatter
+#define BINDING_GRID_ENTRIES   11  // uint[8 * pixel_count]: pixel indices sorted by cell
+#define BINDING_SCAN_BLOCKS    12  // uint[hash_size / SCAN_BLOCK]: per-block sums of the scan
+#define BINDING_COUNTERS       13  // Counters: max radius, ray counts
+#define BINDING_OUTPUT         14  // vec4[pixel]: resolved radiance (rgb), radius (a)
+#define BINDING_COUNT          15
+
+// ---- specialization constants (DESIGN.md §4: only what the scene needs) ----
+#define SPEC_WORKGROUP_SIZE     0  // local_size_x
+#define SPEC_HAS_SPECULAR       1  // mirror or dielectric materials present
+#define SPEC_HAS_AREA_LIGHTS    2  // emissive triangles present
+#define SPEC_HAS_POINT_LIGHTS   3  // KHR_lights_punctual point lights present
+#define SPEC_DIRECT_PHOTONS     4  // 1: photons carry direct light too (--direct photons)
+
+// ---- enums ----
+#define MATERIAL_LAMBERT    0u
+#define MATERIAL_MIRROR     1u
+#define MATERIAL_DIELECTRIC 2u
+
+#define LIGHT_TRIANGLE 0u
+#define LIGHT_POINT    1u
+
+#define SCAN_BLOCK 256u          // elements per workgroup in grid_scan (one per invocation)
+#define GRID_MAX_CELLS_PER_POINT 8u
+#define BVH_STACK_SIZE 64
+
+// ---- structs ----
+struct GpuTriangle {
+    vec4 p0;   // xyz: vertex 0; w: material index (uintBitsToFloat)
+    vec4 e1;   // xyz: p1 - p0; w: light index + 1 when emissive, else 0 (uintBitsToFloat)
+    vec4 e2;   // xyz: p2 - p0; w: unused
+};
+
+struct BvhNode {
+    vec4 aabb_min_first;  // xyz: bounds min; w: first child or first triangle (uintBitsToFloat)
+    vec4 aabb_max_count;  // xyz: bounds max; w: triangle count, 0 for inner nodes (uintBitsToFloat)
+};
+
+struct GpuMaterial {
+    vec4 base_color_kind;  // rgb: albedo / reflectance / tint; a: MATERIAL_* (uintBitsToFloat)
+    vec4 emission_ior;     // rgb: emitted radiance (cd/m^2); a: index of refraction
+};
+
+struct GpuLight {
+    vec4 p0_kind;      // xyz: triangle vertex 0 or point position; w: LIGHT_* (uintBitsToFloat)
+    vec4 e1_area;      // xyz: triangle p1 - p0; w: triangle area (m^2)
+    vec4 e2;           // xyz: triangle p2 - p0; w: unused
+    vec4 emission;     // rgb: radiance (cd/m^2) or intensity (cd); w: unused
+    vec4 selection;    // x: CDF below this light; y: selection probability; zw: unused
+};
+
+struct VisiblePoint {
+    vec4 position_valid;   // xyz: world position; w: 1 when the camera path found a diffuse vertex
+    vec4 normal_material;  // xyz: geometric normal on the side of w_o; w: material (uintBitsToFloat)
+    vec4 beta;             // rgb: camera path throughput up to this vertex
+};
+
+struct PixelStats {
+    vec4 tau_radius_sq;    // rgb: accumulated flux tau; a: R^2 (0 until the first hit)
+    uvec4 photon_count;    // xy: C, the raw photon count as 64 bits (lo, hi); N = alpha * C
+};
+
+// Phi as 64-bit fixed point (FrameConstants.flux_to_fixed) split in 32-bit halves: integer adds
+// commute, so the sums do not depend on thread order and no float atomics are needed.
+struct PassAccum {
+    uint photon_count;     // M
+    uint phi_r_lo;
+    uint phi_g_lo;
+    uint phi_b_lo;
+    uint pad;
+    uint phi_r_hi;
+    uint phi_g_hi;
+    uint phi_b_hi;
+};
+
+struct DirectAccum {
+    vec4 sum;           // rgb: sum over iterations of L_direct
+    vec4 compensation;  // rgb: Kahan compensation of `sum`
+};
+
+struct Counters {
+    uint max_radius_bits;    // floatBitsToUint of the largest visible-point radius this pass
+    uint camera_rays;
+    uint photon_rays;
+    uint grid_entries;
+};
+
+struct FrameConstants {
+    vec4 camera_origin;      // xyz: pinhole position
+    vec4 camera_right;       // xyz: right * tan(xfov / 2)
+    vec4 camera_up;          // xyz: up * tan(yfov / 2)
+    vec4 camera_forward;     // xyz: viewing direction
+    uvec4 image;             // x: width; y: height; z: pixel count; w: hash cells (power of two)
+    uvec4 sizes;             // x: triangles; y: lights; z: photons per pass; w: max path depth
+    vec4 scene_min_extent;   // xyz: scene bounds min (grid origin); w: bounds diagonal
+    vec4 radius;             // x: fixed initial radius (0: use the pixel footprint);
+                             // y: initial radius in pixel widths; z: alpha; w: pixel angle (rad)
+    vec4 flux;               // x: flux_to_fixed scale; y: fixed_to_flux; z: total light power
+    uvec4 seed;              // x: user seed; yzw: unused
+};
+
+struct PushConstants {
+    uint iteration;       // 0-based iteration index (RNG stream)
+    uint phase;           // grid_scan phase
+    uint emitted_lo;      // N_e, photon paths emitted so far (64 bits), for resolve
+    uint emitted_hi;
+    uint iterations_done; // for resolve: L_direct / iterations
+    uint pad0;
+    uint pad1;
+    uint pad2;
+};
+
+#endif

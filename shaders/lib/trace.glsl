@@ -1,0 +1,121 @@
+// Ray casting against the BVH (binary, obvhs layout repacked in src/scene/bvh.rs).
+// Requires bindings.glsl. Triangles are intersected with Moeller-Trumbore (1997).
+#ifndef TRACE_GLSL
+#define TRACE_GLSL
+
+struct Hit {
+    float t;
+    uint triangle;
+    vec2 barycentrics;
+};
+
+// Relative ray epsilon: offsets scale with the magnitude of the position and the scene
+// (no absolute epsilon; DESIGN.md §7 stability cases).
+float ray_epsilon(vec3 p) {
+    vec3 a = abs(p);
+    return 1e-5 * max(max(a.x, max(a.y, a.z)), frame.scene_min_extent.w);
+}
+
+// Origin pushed off the surface to the side `toward` points to.
+vec3 offset_ray_origin(vec3 p, vec3 geometric_normal, vec3 toward) {
+    float side = dot(geometric_normal, toward) >= 0.0 ? 1.0 : -1.0;
+    return p + geometric_normal * (side * ray_epsilon(p));
+}
+
+bool intersect_triangle(vec3 origin, vec3 dir, GpuTriangle tri, float t_max, out float t, out vec2 bary) {
+    vec3 e1 = tri.e1.xyz;
+    vec3 e2 = tri.e2.xyz;
+    vec3 pvec = cross(dir, e2);
+    float det = dot(e1, pvec);
+    if (det == 0.0) return false;
+    float inv_det = 1.0 / det;
+    vec3 tvec = origin - tri.p0.xyz;
+    float u = dot(tvec, pvec) * inv_det;
+    if (u < 0.0 || u > 1.0) return false;
+    vec3 qvec = cross(tvec, e1);
+    float v = dot(dir, qvec) * inv_det;
+    if (v < 0.0 || u + v > 1.0) return false;
+    t = dot(e2, qvec) * inv_det;
+    bary = vec2(u, v);
+    return t > 0.0 && t < t_max;
+}
+
+// Slab test; returns the entry distance or +inf on a miss.
+float intersect_aabb(vec3 origin, vec3 inv_dir, vec3 lo, vec3 hi, float t_max) {
+    vec3 t0 = (lo - origin) * inv_dir;
+    vec3 t1 = (hi - origin) * inv_dir;
+    vec3 tn = min(t0, t1);
+    vec3 tf = max(t0, t1);
+    float t_enter = max(max(tn.x, tn.y), max(tn.z, 0.0));
+    float t_exit = min(min(tf.x, tf.y), min(tf.z, t_max));
+    return t_enter <= t_exit ? t_enter : uintBitsToFloat(0x7f800000u);
+}
+
+// Closest hit (any_hit = false) or first hit found (any_hit = true, for shadow rays) in (0, t_max).
+bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
+    // Replace zero direction components so inv_dir stays finite and the slab test NaN-free.
+    vec3 safe_dir = mix(dir, vec3(1e-30), equal(dir, vec3(0.0)));
+    vec3 inv_dir = 1.0 / safe_dir;
+    uint stack[BVH_STACK_SIZE];
+    int stack_size = 0;
+    uint node_index = 0u;
+    bool found = false;
+    hit.t = t_max;
+    hit.triangle = 0u;
+    hit.barycentrics = vec2(0.0);
+    const float INF = uintBitsToFloat(0x7f800000u);
+    if (intersect_aabb(origin, inv_dir, bvh_nodes[0].aabb_min_first.xyz, bvh_nodes[0].aabb_max_count.xyz, t_max) == INF) {
+        return false;
+    }
+    while (true) {
+        BvhNode node = bvh_nodes[node_index];
+        uint count = floatBitsToUint(node.aabb_max_count.w);
+        uint first = floatBitsToUint(node.aabb_min_first.w);
+        if (count > 0u) {
+            for (uint i = first; i < first + count; ++i) {
+                float t;
+                vec2 bary;
+                if (intersect_triangle(origin, dir, triangles[i], hit.t, t, bary)) {
+                    hit.t = t;
+                    hit.triangle = i;
+                    hit.barycentrics = bary;
+                    found = true;
+                    if (any_hit) return true;
+                }
+            }
+        } else {
+            BvhNode left = bvh_nodes[first];
+            BvhNode right = bvh_nodes[first + 1u];
+            float t_left = intersect_aabb(origin, inv_dir, left.aabb_min_first.xyz, left.aabb_max_count.xyz, hit.t);
+            float t_right = intersect_aabb(origin, inv_dir, right.aabb_min_first.xyz, right.aabb_max_count.xyz, hit.t);
+            if (t_left != INF && t_right != INF) {
+                // Visit the nearer child first; the farther one waits on the stack.
+                bool left_first = t_left <= t_right;
+                node_index = left_first ? first : first + 1u;
+                if (stack_size < BVH_STACK_SIZE) stack[stack_size++] = left_first ? first + 1u : first;
+                continue;
+            } else if (t_left != INF) {
+                node_index = first;
+                continue;
+            } else if (t_right != INF) {
+                node_index = first + 1u;
+                continue;
+            }
+        }
+        if (stack_size == 0) break;
+        node_index = stack[--stack_size];
+    }
+    return found;
+}
+
+// Unnormalized geometric normal along the counter-clockwise winding.
+vec3 triangle_normal(uint triangle) {
+    return cross(triangles[triangle].e1.xyz, triangles[triangle].e2.xyz);
+}
+
+uint triangle_material(uint triangle) { return floatBitsToUint(triangles[triangle].p0.w); }
+
+// Light index + 1 of an emissive triangle, 0 otherwise.
+uint triangle_light(uint triangle) { return floatBitsToUint(triangles[triangle].e1.w); }
+
+#endif

@@ -1,0 +1,98 @@
+#version 460
+// photon_pass: emit one photon path per invocation from a light chosen by power, trace it with
+// Russian roulette, and at every diffuse hit deposit it into the pass statistics of the visible
+// points within their radius (SPPM, Hachisuka & Jensen 2009 §4; the per-pass M and Phi of
+// Hachisuka et al. 2008 eq. 5-6). Depth-0 hits are skipped when NEE handles direct light.
+// Reads: frame, triangles, bvh_nodes, materials, lights, visible_points, pixel_stats (R^2),
+//        grid_count, grid_end, grid_entries, counters.max_radius_bits.
+// Writes: pass_accum (atomic M and fixed-point Phi), counters.photon_rays.
+// Dispatch: one invocation per photon path, ceil(photons_per_pass / workgroup) x 1 x 1.
+#extension GL_GOOGLE_include_directive : require
+#include "lib/bindings.glsl"
+#include "lib/rng.glsl"
+#include "lib/sampling.glsl"
+#include "lib/trace.glsl"
+#include "lib/materials.glsl"
+#include "lib/lights.glsl"
+#include "lib/fixed_point.glsl"
+#include "lib/grid.glsl"
+
+// Phi += beta_vp * f_r(x, w_o, w_p) * Phi_p for every visible point within R of x.
+void deposit(vec3 x, vec3 w_photon, vec3 flux, float cell_size) {
+    uint bucket = grid_hash(grid_cell(x, cell_size));
+    uint end = grid_end[bucket];
+    uint begin = end - grid_count[bucket];
+    for (uint e = begin; e < end; ++e) {
+        uint pixel = grid_entries[e];
+        VisiblePoint vp = visible_points[pixel];
+        vec3 d = x - vp.position_valid.xyz;
+        if (dot(d, d) > pixel_stats[pixel].tau_radius_sq.a) continue;
+        uint material = floatBitsToUint(vp.normal_material.w);
+        vec3 f = lambert_f(material_base_color(material), vp.normal_material.xyz, w_photon);
+        vec3 phi = vp.beta.rgb * f * flux * frame.flux.x;
+        if (max_component(phi) <= 0.0) continue;
+        atomicAdd(pass_accum[pixel].photon_count, 1u);
+        ATOMIC_ADD_FIXED64(pass_accum[pixel].phi_r_lo, pass_accum[pixel].phi_r_hi, to_fixed64(phi.r));
+        ATOMIC_ADD_FIXED64(pass_accum[pixel].phi_g_lo, pass_accum[pixel].phi_g_hi, to_fixed64(phi.g));
+        ATOMIC_ADD_FIXED64(pass_accum[pixel].phi_b_lo, pass_accum[pixel].phi_b_hi, to_fixed64(phi.b));
+    }
+}
+
+void main() {
+    uint photon = gl_GlobalInvocationID.x;
+    if (photon >= frame.sizes.z) return;
+    uint rng = rng_seed(frame.seed.x, push.iteration, photon, STREAM_PHOTON);
+    float cell_size = grid_cell_size();
+    bool any_visible_point = counters.max_radius_bits != 0u;
+
+    // Emission: Phi_p = Le * pi * A / p_select for a cosine-distributed direction from an area
+    // light; Phi_p = I * 4 pi / p_select for a point light with a uniform direction.
+    uint light = select_light(rng_next(rng));
+    float p_select = light_selection_pdf(light);
+    vec2 u_pos = rng_next2(rng);
+    vec2 u_dir = rng_next2(rng);
+    vec3 origin;
+    vec3 dir;
+    vec3 flux;
+    if (HAS_POINT_LIGHTS && light_kind(light) == LIGHT_POINT) {
+        origin = lights[light].p0_kind.xyz;
+        dir = sample_uniform_sphere(u_dir);
+        flux = lights[light].emission.rgb * (4.0 * PI / p_select);
+    } else {
+        vec3 light_n;
+        vec3 y = sample_triangle_light(light, u_pos, light_n);
+        dir = sample_cosine_hemisphere(light_n, u_dir);
+        origin = offset_ray_origin(y, light_n, light_n);
+        flux = lights[light].emission.rgb * (PI * lights[light].e1_area.w / p_select);
+    }
+
+    uint rays = 0u;
+    for (uint depth = 0u; depth < frame.sizes.w; ++depth) {
+        Hit hit;
+        rays += 1u;
+        if (!trace_ray(origin, dir, uintBitsToFloat(0x7f800000u), false, hit)) break;
+        vec3 x = origin + hit.t * dir;
+        uint material = triangle_material(hit.triangle);
+        vec3 ng = normalize(triangle_normal(hit.triangle));
+        uint kind = material_kind(material);
+        if (!HAS_SPECULAR || kind == MATERIAL_LAMBERT) {
+            if (any_visible_point && (DIRECT_PHOTONS || depth > 0u)) deposit(x, -dir, flux, cell_size);
+            // Russian roulette with survival q = max albedo keeps every channel's flux <= its
+            // emitted value (the fixed-point headroom relies on this).
+            vec3 albedo = material_base_color(material);
+            float q = min(1.0, max_component(albedo));
+            if (rng_next(rng) >= q) break;
+            flux *= albedo / q;
+            vec3 n = dot(ng, dir) < 0.0 ? ng : -ng;
+            dir = sample_cosine_hemisphere(n, rng_next2(rng));
+            origin = offset_ray_origin(x, n, n);
+        } else {
+            vec3 throughput = vec3(1.0);
+            dir = scatter_specular(material, ng, dir, rng_next(rng), false, throughput);
+            flux *= throughput;
+            origin = offset_ray_origin(x, ng, dir);
+            if (max_component(flux) <= 0.0) break;
+        }
+    }
+    atomicAdd(counters.photon_rays, rays);
+}

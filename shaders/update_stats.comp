@@ -1,0 +1,36 @@
+#version 460
+// update_stats: the progressive per-pixel update after a photon pass (Hachisuka et al. 2008,
+// eq. 6-7, in the integer form of DESIGN.md §2 with N = alpha * C):
+//   R'^2 = R^2 * alpha (C + M) / (alpha C + M),  tau' = (tau + Phi) * R'^2 / R^2,  C' = C + M.
+// The ratio is computed as 1 - (1 - alpha) M / (alpha C + M), which keeps its distance from 1
+// accurate when C is huge (long runs). Pixels with M = 0 are left unchanged.
+// Reads: frame, pass_accum. Writes: pixel_stats; zeroes pass_accum for the next pass.
+// Dispatch: one invocation per pixel.
+#extension GL_GOOGLE_include_directive : require
+#include "lib/bindings.glsl"
+#include "lib/fixed_point.glsl"
+
+void main() {
+    uint pixel = gl_GlobalInvocationID.x;
+    if (pixel >= frame.image.z) return;
+    PassAccum acc = pass_accum[pixel];
+    uint m = acc.photon_count;
+    if (m == 0u) return;
+    float fixed_to_flux = frame.flux.y;
+    vec3 phi = vec3(from_fixed64(acc.phi_r_lo, acc.phi_r_hi, fixed_to_flux),
+                    from_fixed64(acc.phi_g_lo, acc.phi_g_hi, fixed_to_flux),
+                    from_fixed64(acc.phi_b_lo, acc.phi_b_hi, fixed_to_flux));
+
+    PixelStats stats = pixel_stats[pixel];
+    float alpha = frame.radius.z;
+    float c = float(stats.photon_count.y) * 4294967296.0 + float(stats.photon_count.x);
+    float ratio = 1.0 - (1.0 - alpha) * float(m) / (alpha * c + float(m));
+    stats.tau_radius_sq.rgb = (stats.tau_radius_sq.rgb + phi) * ratio;
+    stats.tau_radius_sq.a *= ratio;
+    uint lo = stats.photon_count.x + m;
+    stats.photon_count.y += lo < m ? 1u : 0u;
+    stats.photon_count.x = lo;
+    pixel_stats[pixel] = stats;
+
+    pass_accum[pixel] = PassAccum(0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
+}

@@ -1,0 +1,117 @@
+//! Command recording and one-shot submission.
+
+use ash::vk;
+
+use super::context::{vk_err, GpuContext, GpuError};
+use super::memory::GpuBuffer;
+use super::pipeline::{ComputePipeline, DescriptorBindings};
+use super::timing::PassTimer;
+
+/// Records into one command buffer; every helper names what it records.
+pub struct Recorder<'a> {
+    pub ctx: &'a GpuContext,
+    pub cmd: vk::CommandBuffer,
+}
+
+impl Recorder<'_> {
+    pub fn copy_buffer(&mut self, src: &GpuBuffer, src_offset: u64, dst: &GpuBuffer, dst_offset: u64, size: u64) {
+        let region = [vk::BufferCopy { src_offset, dst_offset, size }];
+        unsafe { self.ctx.device.cmd_copy_buffer(self.cmd, src.buffer, dst.buffer, &region) };
+    }
+
+    /// vkCmdFillBuffer with a 32-bit pattern over `size` bytes (multiple of 4) from `offset`.
+    pub fn fill(&mut self, buffer: &GpuBuffer, offset: u64, size: u64, value: u32) {
+        unsafe { self.ctx.device.cmd_fill_buffer(self.cmd, buffer.buffer, offset, size, value) };
+    }
+
+    /// Makes all earlier compute and transfer writes visible to later compute and transfer work.
+    pub fn barrier(&mut self) {
+        let barrier = [vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(
+                vk::AccessFlags::SHADER_READ
+                    | vk::AccessFlags::SHADER_WRITE
+                    | vk::AccessFlags::TRANSFER_READ
+                    | vk::AccessFlags::TRANSFER_WRITE,
+            )];
+        let stages = vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER;
+        unsafe {
+            self.ctx.device.cmd_pipeline_barrier(self.cmd, stages, stages, vk::DependencyFlags::empty(), &barrier, &[], &[])
+        };
+    }
+
+    /// Binds `pipeline` with the shared descriptor set and push constants, and dispatches
+    /// `groups` workgroups along x (timed under the pipeline's name when a timer is given).
+    pub fn dispatch(
+        &mut self,
+        pipeline: &ComputePipeline,
+        bindings: &DescriptorBindings,
+        push_constants: &[u8],
+        groups: u32,
+        timer: Option<&mut PassTimer>,
+    ) {
+        let device = &self.ctx.device;
+        let mut timer = timer;
+        if let Some(t) = timer.as_deref_mut() {
+            t.begin(self, pipeline.name);
+        }
+        unsafe {
+            device.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::COMPUTE, pipeline.pipeline);
+            device.cmd_bind_descriptor_sets(
+                self.cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                bindings.pipeline_layout,
+                0,
+                &[bindings.set],
+                &[],
+            );
+            if !push_constants.is_empty() {
+                device.cmd_push_constants(
+                    self.cmd,
+                    bindings.pipeline_layout,
+                    vk::ShaderStageFlags::COMPUTE,
+                    0,
+                    push_constants,
+                );
+            }
+            device.cmd_dispatch(self.cmd, groups.max(1), 1, 1);
+        }
+        if let Some(t) = timer {
+            t.end(self);
+        }
+    }
+}
+
+impl GpuContext {
+    /// Records with `record`, submits, and waits for the queue to finish.
+    pub fn submit_and_wait(&self, what: &str, record: impl FnOnce(&mut Recorder)) -> Result<(), GpuError> {
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(self.command_pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        let cmd = unsafe { self.device.allocate_command_buffers(&alloc) }
+            .map_err(vk_err(format!("allocating a command buffer for {what}")))?[0];
+        self.set_name(cmd, what);
+        let fence = unsafe { self.device.create_fence(&vk::FenceCreateInfo::default(), None) }
+            .map_err(vk_err(format!("creating a fence for {what}")));
+        let result = fence.and_then(|fence| {
+            let run = (|| {
+                let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+                unsafe { self.device.begin_command_buffer(cmd, &begin) }.map_err(vk_err(format!("recording {what}")))?;
+                let mut recorder = Recorder { ctx: self, cmd };
+                record(&mut recorder);
+                unsafe { self.device.end_command_buffer(cmd) }.map_err(vk_err(format!("recording {what}")))?;
+                let cmds = [cmd];
+                let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+                unsafe { self.device.queue_submit(self.queue, &submit, fence) }
+                    .map_err(vk_err(format!("submitting {what}")))?;
+                unsafe { self.device.wait_for_fences(&[fence], true, u64::MAX) }
+                    .map_err(vk_err(format!("waiting for {what}")))
+            })();
+            unsafe { self.device.destroy_fence(fence, None) };
+            run
+        });
+        unsafe { self.device.free_command_buffers(self.command_pool, &[cmd]) };
+        result
+    }
+}

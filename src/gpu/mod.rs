@@ -1,0 +1,14 @@
+//! Thin ash wrappers (DESIGN.md §8): context and device selection, buffers through gpu-allocator,
+//! compute pipelines with specialization constants, one-shot command submission, timestamps.
+
+mod commands;
+mod context;
+mod memory;
+mod pipeline;
+mod timing;
+
+pub use commands::Recorder;
+pub use context::{list_devices, DeviceInfo, GpuContext, GpuError, Validation};
+pub use memory::GpuBuffer;
+pub use pipeline::{ComputePipeline, DescriptorBindings};
+pub use timing::PassTimer;

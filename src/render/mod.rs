@@ -1,0 +1,419 @@
+//! The SPPM algorithm (Hachisuka & Jensen 2009) as a sequence of compute passes, one file per
+//! pass. One iteration, top to bottom (`record_iteration`):
+//!
+//! 1. `camera_pass`: a new jittered camera path per pixel to its visible point; emission + NEE;
+//! 2. `grid_build`: hash grid over visible points by counting sort (count, scan, scatter);
+//! 3. `photon_pass`: photon paths from the lights, deposited into per-pass M and Phi (atomics);
+//! 4. `update_stats`: the per-pixel N/R/tau update;
+//!
+//! and `resolve` turns the statistics into radiance whenever an image is wanted.
+
+mod camera_pass;
+mod grid_build;
+mod photon_pass;
+pub mod plan;
+mod resolve;
+mod resources;
+pub mod update_math;
+mod update_stats;
+
+use std::time::{Duration, Instant};
+
+use glam::Vec3;
+
+use crate::gpu::{ComputePipeline, DescriptorBindings, GpuContext, GpuError, PassTimer, Recorder};
+use crate::interface::*;
+use crate::output::Image;
+use crate::scene::Scene;
+use crate::shaders;
+
+pub use plan::RenderPlan;
+pub use resources::flux_to_fixed_scale;
+use resources::{RenderBuffers, SceneData};
+
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    #[error("invalid render settings: {0}")]
+    Settings(String),
+    #[error("{0}")]
+    Scene(String),
+}
+
+/// How direct light is estimated (DESIGN.md §2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DirectLighting {
+    /// Next-event estimation with MIS at the visible point; photons deposited at depth >= 1.
+    NextEvent,
+    /// Photons carry all light, as in the original papers.
+    Photons,
+}
+
+#[derive(Clone, Debug)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    pub photons_per_iteration: u32,
+    /// Radius reduction alpha in (0, 1]; 1 is classic photon mapping (radius never shrinks).
+    pub alpha: f32,
+    /// Fixed initial radius in scene units; None takes `radius_pixels` pixel footprints.
+    pub initial_radius: Option<f32>,
+    pub radius_pixels: f32,
+    pub seed: u32,
+    pub max_depth: u32,
+    pub direct: DirectLighting,
+    pub workgroup_size: u32,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            width: 256,
+            height: 256,
+            photons_per_iteration: 1 << 18,
+            alpha: 2.0 / 3.0,
+            initial_radius: None,
+            radius_pixels: 2.0,
+            seed: 0,
+            max_depth: 32,
+            direct: DirectLighting::NextEvent,
+            workgroup_size: 64,
+        }
+    }
+}
+
+impl RenderSettings {
+    fn validate(&self) -> Result<(), RenderError> {
+        let bad = |m: String| Err(RenderError::Settings(m));
+        if self.width == 0 || self.height == 0 || self.width > 16384 || self.height > 16384 {
+            return bad(format!("image size {}x{} must be within 1..=16384 on each side", self.width, self.height));
+        }
+        if self.photons_per_iteration == 0 {
+            return bad("--photons must be at least 1".into());
+        }
+        if !(self.alpha > 0.0 && self.alpha <= 1.0) {
+            return bad(format!("--alpha {} must be in (0, 1]", self.alpha));
+        }
+        if let Some(r) = self.initial_radius {
+            if !(r > 0.0 && r.is_finite()) {
+                return bad(format!("--radius {r} must be a positive finite length"));
+            }
+        }
+        if !(self.radius_pixels > 0.0 && self.radius_pixels.is_finite()) {
+            return bad(format!("initial radius of {} pixels must be positive", self.radius_pixels));
+        }
+        if self.max_depth == 0 || self.max_depth > 1024 {
+            return bad(format!("--max-depth {} must be within 1..=1024", self.max_depth));
+        }
+        if !self.workgroup_size.is_power_of_two() || !(8..=1024).contains(&self.workgroup_size) {
+            return bad(format!("workgroup size {} must be a power of two in 8..=1024", self.workgroup_size));
+        }
+        Ok(())
+    }
+}
+
+struct Pipelines {
+    camera_pass: ComputePipeline,
+    grid_count: ComputePipeline,
+    grid_scan: ComputePipeline,
+    grid_scatter: ComputePipeline,
+    photon_pass: ComputePipeline,
+    update_stats: ComputePipeline,
+    resolve: ComputePipeline,
+}
+
+impl Pipelines {
+    fn new(ctx: &GpuContext, bindings: &DescriptorBindings, plan: &RenderPlan) -> Result<Pipelines, GpuError> {
+        let spec = plan.specialization();
+        let mut scan_spec = spec.clone();
+        scan_spec[0] = (SPEC_WORKGROUP_SIZE, SCAN_BLOCK);
+        let wg = plan.workgroup_size;
+        let make = |name: &'static str, spirv: &[u8], size: u32, spec: &[(u32, u32)]| {
+            ComputePipeline::new(ctx, bindings, name, spirv, size, spec)
+        };
+        Ok(Pipelines {
+            camera_pass: make("camera_pass", shaders::CAMERA_PASS, wg, &spec)?,
+            grid_count: make("grid_count", shaders::GRID_COUNT, wg, &spec)?,
+            grid_scan: make("grid_scan", shaders::GRID_SCAN, SCAN_BLOCK, &scan_spec)?,
+            grid_scatter: make("grid_scatter", shaders::GRID_SCATTER, wg, &spec)?,
+            photon_pass: make("photon_pass", shaders::PHOTON_PASS, wg, &spec)?,
+            update_stats: make("update_stats", shaders::UPDATE_STATS, wg, &spec)?,
+            resolve: make("resolve", shaders::RESOLVE, wg, &spec)?,
+        })
+    }
+
+    fn destroy(&self, ctx: &GpuContext) {
+        for p in [
+            &self.resolve,
+            &self.update_stats,
+            &self.photon_pass,
+            &self.grid_scatter,
+            &self.grid_scan,
+            &self.grid_count,
+            &self.camera_pass,
+        ] {
+            p.destroy(ctx);
+        }
+    }
+}
+
+/// Totals since the render started.
+#[derive(Clone, Debug, Default)]
+pub struct RenderStats {
+    pub iterations: u32,
+    /// N_e: photon paths emitted (64 bits; DESIGN.md §2).
+    pub photons_emitted: u64,
+    pub camera_rays: u64,
+    pub photon_rays: u64,
+    pub grid_entries: u64,
+    /// Wall-clock time spent in submitted iterations.
+    pub elapsed: Duration,
+    /// Per pass, GPU milliseconds of every timed iteration.
+    pub pass_ms: Vec<(&'static str, Vec<f64>)>,
+}
+
+impl RenderStats {
+    fn record_pass(&mut self, label: &'static str, ms: f64) {
+        match self.pass_ms.iter_mut().find(|(l, _)| *l == label) {
+            Some((_, v)) => v.push(ms),
+            None => self.pass_ms.push((label, vec![ms])),
+        }
+    }
+}
+
+/// The resolved image and its per-pixel statistics.
+pub struct RenderOutput {
+    pub image: Image,
+    /// Current radius R per pixel (0 where no camera path found a diffuse surface).
+    pub radius: Vec<f32>,
+    /// Raw photon count C per pixel.
+    pub photon_count: Vec<u64>,
+}
+
+pub struct Renderer<'a> {
+    ctx: &'a GpuContext,
+    pub settings: RenderSettings,
+    pub plan: RenderPlan,
+    frame: FrameConstants,
+    bindings: DescriptorBindings,
+    buffers: Option<RenderBuffers>,
+    pipelines: Pipelines,
+    timer: Option<PassTimer>,
+    pub stats: RenderStats,
+    /// Iterations recorded into one submission (adapted to about 0.25 s of work).
+    batch: u32,
+}
+
+/// Dispatches per iteration: camera, grid count, 3 scan phases, scatter, photons, update.
+const DISPATCHES_PER_ITERATION: u32 = 8;
+const MAX_BATCH: u32 = 64;
+
+impl<'a> Renderer<'a> {
+    pub fn new(ctx: &'a GpuContext, scene: &Scene, settings: RenderSettings) -> Result<Renderer<'a>, RenderError> {
+        settings.validate()?;
+        let plan = RenderPlan::new(scene, settings.direct, settings.workgroup_size);
+        let data = SceneData::new(scene)?;
+        let frame = frame_constants(scene, &settings, &data);
+        let bindings = DescriptorBindings::new(ctx, &resources::descriptor_kinds(), std::mem::size_of::<PushConstants>() as u32)?;
+        let pipelines = match Pipelines::new(ctx, &bindings, &plan) {
+            Ok(p) => p,
+            Err(e) => {
+                bindings.destroy(ctx);
+                return Err(e.into());
+            }
+        };
+        let mut renderer = Renderer {
+            ctx,
+            settings,
+            plan,
+            frame,
+            bindings,
+            buffers: None,
+            pipelines,
+            timer: None,
+            stats: RenderStats::default(),
+            batch: 1,
+        };
+        // From here on Drop releases whatever was created.
+        renderer.buffers = Some(resources::create_buffers(ctx, &renderer.bindings, &data, &frame)?);
+        renderer.timer = PassTimer::new(ctx, DISPATCHES_PER_ITERATION * MAX_BATCH + 1)?;
+        Ok(renderer)
+    }
+
+    fn buffers(&self) -> &RenderBuffers {
+        self.buffers.as_ref().expect("buffers exist for the renderer's whole life")
+    }
+
+    fn push(&self, iteration: u32, phase: u32) -> PushConstants {
+        PushConstants {
+            iteration,
+            phase,
+            emitted_lo: self.stats.photons_emitted as u32,
+            emitted_hi: (self.stats.photons_emitted >> 32) as u32,
+            iterations_done: self.stats.iterations,
+            ..Default::default()
+        }
+    }
+
+    /// One SPPM iteration, top to bottom.
+    fn record_iteration(&self, rec: &mut Recorder, iteration: u32, timer: &mut Option<PassTimer>) {
+        let push = self.push(iteration, 0);
+        let counters = self.buffers().get(BINDING_COUNTERS);
+        rec.fill(counters, 0, 4, 0); // max_radius_bits
+        rec.fill(self.buffers().get(BINDING_GRID_COUNT), 0, ash::vk::WHOLE_SIZE, 0);
+        rec.barrier();
+        self.camera_pass(rec, &push, timer.as_mut());
+        rec.barrier();
+        self.grid_build(rec, iteration, timer);
+        self.photon_pass(rec, &push, timer.as_mut());
+        rec.barrier();
+        self.update_stats(rec, &push, timer.as_mut());
+        rec.barrier();
+    }
+
+    /// Runs `count` iterations in one submission and waits for them.
+    fn run_batch(&mut self, count: u32) -> Result<(), RenderError> {
+        let first = self.stats.iterations;
+        let mut timer = self.timer.take();
+        let start = Instant::now();
+        let result = self.ctx.submit_and_wait("sppm iterations", |rec| {
+            if let Some(t) = timer.as_mut() {
+                t.reset(rec);
+            }
+            rec.fill(self.buffers().get(BINDING_COUNTERS), 0, ash::vk::WHOLE_SIZE, 0);
+            rec.barrier();
+            for i in 0..count {
+                self.record_iteration(rec, first + i, &mut timer);
+            }
+        });
+        let elapsed = start.elapsed();
+        if let Some(t) = &timer {
+            if result.is_ok() {
+                for (label, ms) in t.read(self.ctx)? {
+                    self.stats.record_pass(label, ms);
+                }
+            }
+        }
+        self.timer = timer;
+        result?;
+        let counters: Counters = *bytemuck::from_bytes(
+            &self.ctx.download(self.buffers().get(BINDING_COUNTERS))?[..std::mem::size_of::<Counters>()],
+        );
+        self.stats.iterations += count;
+        self.stats.photons_emitted += count as u64 * self.settings.photons_per_iteration as u64;
+        self.stats.camera_rays += counters.camera_rays as u64;
+        self.stats.photon_rays += counters.photon_rays as u64;
+        self.stats.grid_entries += counters.grid_entries as u64;
+        self.stats.elapsed += elapsed;
+        // Aim for about a quarter second per submission: responsive progress, little overhead.
+        let per_iteration = elapsed.as_secs_f64() / count as f64;
+        self.batch = ((0.25 / per_iteration.max(1e-6)) as u32).clamp(1, MAX_BATCH);
+        Ok(())
+    }
+
+    /// Runs until `iterations` are done or `time` has elapsed (whichever is given first),
+    /// calling `progress` after every submission.
+    pub fn render(
+        &mut self,
+        iterations: Option<u32>,
+        time: Option<Duration>,
+        mut progress: impl FnMut(&RenderStats),
+    ) -> Result<(), RenderError> {
+        if iterations.is_none() && time.is_none() {
+            return Err(RenderError::Settings("give --iterations or --time".into()));
+        }
+        loop {
+            let remaining = iterations.map(|n| n.saturating_sub(self.stats.iterations));
+            if remaining == Some(0) || time.is_some_and(|t| self.stats.elapsed >= t) {
+                return Ok(());
+            }
+            let mut count = self.batch;
+            if let Some(r) = remaining {
+                count = count.min(r);
+            }
+            if let Some(t) = time {
+                let left = t.saturating_sub(self.stats.elapsed).as_secs_f64();
+                let per = self.stats.elapsed.as_secs_f64() / self.stats.iterations.max(1) as f64;
+                if self.stats.iterations > 0 && per > 0.0 {
+                    count = count.min(((left / per).ceil() as u32).max(1));
+                }
+            }
+            self.run_batch(count)?;
+            progress(&self.stats);
+        }
+    }
+
+    /// The current estimate (DESIGN.md §3 step 5).
+    pub fn resolve(&self) -> Result<RenderOutput, RenderError> {
+        self.ctx.submit_and_wait("resolve", |rec| {
+            self.resolve_pass(rec, &self.push(0, 0));
+        })?;
+        let (w, h) = (self.settings.width, self.settings.height);
+        let raw = self.ctx.download(self.buffers().get(BINDING_OUTPUT))?;
+        let pixels: &[[f32; 4]] = bytemuck::cast_slice(&raw[..(w * h) as usize * 16]);
+        let mut image = Image::new(w, h);
+        for (dst, src) in image.pixels.iter_mut().zip(pixels) {
+            *dst = [src[0], src[1], src[2]];
+        }
+        let radius = pixels.iter().map(|p| p[3]).collect();
+        let stats_raw = self.ctx.download(self.buffers().get(BINDING_PIXEL_STATS))?;
+        let stats: &[PixelStats] =
+            bytemuck::cast_slice(&stats_raw[..(w * h) as usize * std::mem::size_of::<PixelStats>()]);
+        let photon_count = stats.iter().map(|s| s.photon_count[0] as u64 | (s.photon_count[1] as u64) << 32).collect();
+        Ok(RenderOutput { image, radius, photon_count })
+    }
+
+    pub fn frame_constants(&self) -> &FrameConstants {
+        &self.frame
+    }
+}
+
+impl Drop for Renderer<'_> {
+    fn drop(&mut self) {
+        self.ctx.wait_idle();
+        if let Some(t) = self.timer.take() {
+            t.destroy(self.ctx);
+        }
+        if let Some(b) = self.buffers.take() {
+            b.destroy(self.ctx);
+        }
+        self.pipelines.destroy(self.ctx);
+        self.bindings.destroy(self.ctx);
+    }
+}
+
+/// Number of hash-grid buckets: the pixel count rounded up to a power of two (>= SCAN_BLOCK).
+pub fn hash_cells(pixel_count: u32) -> u32 {
+    pixel_count.next_power_of_two().max(SCAN_BLOCK)
+}
+
+fn frame_constants(scene: &Scene, settings: &RenderSettings, data: &SceneData) -> FrameConstants {
+    let m = scene.camera.world_from_camera;
+    let origin = m.w_axis.truncate();
+    let right = m.x_axis.truncate().normalize_or_zero();
+    let up = m.y_axis.truncate().normalize_or_zero();
+    let forward = -m.z_axis.truncate().normalize_or_zero();
+    let tan_y = (scene.camera.yfov * 0.5).tan();
+    let tan_x = tan_y * settings.width as f32 / settings.height as f32;
+    let pixels = settings.width * settings.height;
+    let v4 = |v: Vec3, w: f32| [v.x, v.y, v.z, w];
+    let scale = flux_to_fixed_scale(data.max_photon_flux);
+    FrameConstants {
+        camera_origin: v4(origin, 0.0),
+        camera_right: v4(right * tan_x, 0.0),
+        camera_up: v4(up * tan_y, 0.0),
+        camera_forward: v4(forward, 0.0),
+        image: [settings.width, settings.height, pixels, hash_cells(pixels)],
+        sizes: [data.triangles.len() as u32, data.lights.len() as u32, settings.photons_per_iteration, settings.max_depth],
+        scene_min_extent: v4(scene.bounds_min, scene.extent()),
+        radius: [
+            settings.initial_radius.unwrap_or(0.0),
+            settings.radius_pixels,
+            settings.alpha,
+            2.0 * tan_y / settings.height as f32,
+        ],
+        flux: [scale, 1.0 / scale, data.total_power, 0.0],
+        seed: [settings.seed, 0, 0, 0],
+    }
+}

@@ -1,0 +1,243 @@
+//! GPU buffers of one render: the scene (triangles in BVH order, nodes, materials, lights with
+//! their power CDF), per-pixel state that lasts across iterations, and per-pass buffers
+//! allocated once at their largest size (DESIGN.md §3).
+
+use ash::vk;
+use glam::Vec3;
+use gpu_allocator::MemoryLocation;
+
+use crate::gpu::{DescriptorBindings, GpuBuffer, GpuContext, GpuError};
+use crate::interface::*;
+use crate::scene::{bvh, MaterialKind, Scene};
+
+use super::RenderError;
+
+/// Scene data flattened for the shaders, before upload.
+pub struct SceneData {
+    pub triangles: Vec<GpuTriangle>,
+    pub nodes: Vec<BvhNode>,
+    pub materials: Vec<GpuMaterial>,
+    pub lights: Vec<GpuLight>,
+    /// Largest per-channel flux a photon can carry (`Le pi A / p_select` or `I 4 pi / p_select`);
+    /// Russian roulette on max albedo never raises it.
+    pub max_photon_flux: f32,
+    pub total_power: f32,
+    pub bvh_depth: u32,
+}
+
+fn uint_bits(v: u32) -> f32 {
+    f32::from_bits(v)
+}
+
+impl SceneData {
+    pub fn new(scene: &Scene) -> Result<SceneData, RenderError> {
+        let bvh = bvh::build(&scene.triangles);
+        if bvh.max_depth > BVH_STACK_SIZE {
+            return Err(RenderError::Scene(format!(
+                "{}: BVH depth {} exceeds the traversal stack of {BVH_STACK_SIZE}",
+                scene.source.display(),
+                bvh.max_depth
+            )));
+        }
+
+        let materials: Vec<GpuMaterial> = scene
+            .materials
+            .iter()
+            .map(|m| {
+                let (kind, ior) = match m.kind {
+                    MaterialKind::Lambert => (MATERIAL_LAMBERT, 1.0),
+                    MaterialKind::Mirror => (MATERIAL_MIRROR, 1.0),
+                    MaterialKind::Dielectric { ior } => (MATERIAL_DIELECTRIC, ior),
+                };
+                GpuMaterial {
+                    base_color_kind: [m.base_color.x, m.base_color.y, m.base_color.z, uint_bits(kind)],
+                    emission_ior: [m.emission.x, m.emission.y, m.emission.z, ior],
+                }
+            })
+            .collect();
+
+        // Lights: every emissive triangle (power pi A mean(Le)) and every point light
+        // (power 4 pi mean(I)); photons and NEE pick them in proportion to power.
+        let mut lights = Vec::new();
+        let mut powers = Vec::new();
+        let mut triangles = Vec::with_capacity(bvh.triangle_order.len());
+        for &index in &bvh.triangle_order {
+            let t = &scene.triangles[index as usize];
+            let [p0, p1, p2] = t.positions;
+            let (e1, e2) = (p1 - p0, p2 - p0);
+            let material = &scene.materials[t.material as usize];
+            let mut light_ref = 0u32;
+            if material.is_emissive() {
+                let area = t.area();
+                let le = material.emission;
+                light_ref = lights.len() as u32 + 1;
+                lights.push(GpuLight {
+                    p0_kind: [p0.x, p0.y, p0.z, uint_bits(LIGHT_TRIANGLE)],
+                    e1_area: [e1.x, e1.y, e1.z, area],
+                    e2: [e2.x, e2.y, e2.z, 0.0],
+                    emission: [le.x, le.y, le.z, 0.0],
+                    selection: [0.0; 4],
+                });
+                powers.push(std::f64::consts::PI * area as f64 * mean(le) as f64);
+            }
+            triangles.push(GpuTriangle {
+                p0: [p0.x, p0.y, p0.z, uint_bits(t.material)],
+                e1: [e1.x, e1.y, e1.z, uint_bits(light_ref)],
+                e2: [e2.x, e2.y, e2.z, 0.0],
+            });
+        }
+        for light in &scene.point_lights {
+            let (p, i) = (light.position, light.intensity);
+            lights.push(GpuLight {
+                p0_kind: [p.x, p.y, p.z, uint_bits(LIGHT_POINT)],
+                e1_area: [0.0; 4],
+                e2: [0.0; 4],
+                emission: [i.x, i.y, i.z, 0.0],
+                selection: [0.0; 4],
+            });
+            powers.push(4.0 * std::f64::consts::PI * mean(i) as f64);
+        }
+        let total_power: f64 = powers.iter().sum();
+        if lights.is_empty() || !(total_power > 0.0) || !total_power.is_finite() {
+            return Err(RenderError::Scene(format!(
+                "{}: the lights emit no power (total {total_power})",
+                scene.source.display()
+            )));
+        }
+        let mut cdf = 0.0f64;
+        let mut max_photon_flux = 0.0f32;
+        for (light, power) in lights.iter_mut().zip(&powers) {
+            let p_select = power / total_power;
+            light.selection = [cdf as f32, p_select as f32, 0.0, 0.0];
+            cdf += p_select;
+            let scale = if light.p0_kind[3].to_bits() == LIGHT_POINT {
+                4.0 * std::f64::consts::PI
+            } else {
+                std::f64::consts::PI * light.e1_area[3] as f64
+            };
+            let peak = light.emission[..3].iter().cloned().fold(0.0f32, f32::max) as f64;
+            if p_select > 0.0 {
+                max_photon_flux = max_photon_flux.max((peak * scale / p_select) as f32);
+            }
+        }
+        Ok(SceneData {
+            triangles,
+            nodes: bvh.nodes,
+            materials,
+            lights,
+            max_photon_flux,
+            total_power: total_power as f32,
+            bvh_depth: bvh.max_depth,
+        })
+    }
+}
+
+fn mean(v: Vec3) -> f32 {
+    (v.x + v.y + v.z) / 3.0
+}
+
+/// Fixed-point scale for Phi (lib/fixed_point.glsl). One contribution is
+/// `beta_vp * albedo/pi * flux <= beta_max / pi * max_photon_flux`; with the scale
+/// `2^32 / max_photon_flux` it stays below 2^32 * beta_max / pi, so a 64-bit sum holds more than
+/// 2^31 contributions even for beta_max = 2.25 (one refraction into glass): more photons than
+/// any pass can deliver to one pixel (M is itself a 32-bit counter). The resolution is
+/// `max_photon_flux / 2^32` per unit, 2.3e-10 of the brightest photon.
+pub fn flux_to_fixed_scale(max_photon_flux: f32) -> f32 {
+    (4294967296.0f64 / max_photon_flux.max(f32::MIN_POSITIVE) as f64).min(f32::MAX as f64 / 16.0) as f32
+}
+
+/// Every buffer of a render, in binding order.
+pub struct RenderBuffers {
+    pub buffers: Vec<GpuBuffer>,
+}
+
+impl RenderBuffers {
+    pub fn get(&self, binding: u32) -> &GpuBuffer {
+        &self.buffers[binding as usize]
+    }
+
+    pub fn destroy(self, ctx: &GpuContext) {
+        for buffer in self.buffers.into_iter().rev() {
+            ctx.destroy_buffer(buffer);
+        }
+    }
+}
+
+pub fn descriptor_kinds() -> Vec<vk::DescriptorType> {
+    (0..BINDING_COUNT)
+        .map(|b| if b == BINDING_FRAME { vk::DescriptorType::UNIFORM_BUFFER } else { vk::DescriptorType::STORAGE_BUFFER })
+        .collect()
+}
+
+/// Allocates and fills every buffer and points the descriptor set at them.
+pub fn create_buffers(
+    ctx: &GpuContext,
+    bindings: &DescriptorBindings,
+    scene: &SceneData,
+    frame: &FrameConstants,
+) -> Result<RenderBuffers, GpuError> {
+    let pixels = frame.image[2] as u64;
+    let cells = frame.image[3] as u64;
+    let size_of = |n: usize| n as u64;
+    let sizes: [(u32, &str, u64); BINDING_COUNT as usize] = [
+        (BINDING_FRAME, "frame constants", size_of(std::mem::size_of::<FrameConstants>())),
+        (BINDING_TRIANGLES, "triangles", (scene.triangles.len() * std::mem::size_of::<GpuTriangle>()) as u64),
+        (BINDING_BVH_NODES, "bvh nodes", (scene.nodes.len() * std::mem::size_of::<BvhNode>()) as u64),
+        (BINDING_MATERIALS, "materials", (scene.materials.len() * std::mem::size_of::<GpuMaterial>()) as u64),
+        (BINDING_LIGHTS, "lights", (scene.lights.len() * std::mem::size_of::<GpuLight>()) as u64),
+        (BINDING_VISIBLE_POINTS, "visible points", pixels * std::mem::size_of::<VisiblePoint>() as u64),
+        (BINDING_PIXEL_STATS, "pixel statistics", pixels * std::mem::size_of::<PixelStats>() as u64),
+        (BINDING_PASS_ACCUM, "pass accumulators", pixels * std::mem::size_of::<PassAccum>() as u64),
+        (BINDING_DIRECT_ACCUM, "direct light sums", pixels * std::mem::size_of::<DirectAccum>() as u64),
+        (BINDING_GRID_COUNT, "grid cell counts", cells * 4),
+        (BINDING_GRID_END, "grid cell ends", cells * 4),
+        (BINDING_GRID_ENTRIES, "grid entries", pixels * GRID_MAX_CELLS_PER_POINT as u64 * 4),
+        (BINDING_SCAN_BLOCKS, "scan block sums", (cells / SCAN_BLOCK as u64).max(1) * 4),
+        (BINDING_COUNTERS, "counters", std::mem::size_of::<Counters>() as u64),
+        (BINDING_OUTPUT, "resolved image", pixels * 16),
+    ];
+    let max_range = ctx.limits.max_storage_buffer_range as u64;
+    if let Some((_, name, size)) = sizes.iter().find(|(b, _, size)| *b != BINDING_FRAME && *size > max_range) {
+        return Err(GpuError::Other(format!(
+            "buffer {name:?} needs {size} bytes, more than the device's maxStorageBufferRange of {max_range}; render a smaller image"
+        )));
+    }
+    let mut buffers: Vec<GpuBuffer> = Vec::with_capacity(sizes.len());
+    let result = (|| {
+        for (binding, name, size) in sizes {
+            let buffer = if binding == BINDING_FRAME {
+                ctx.create_buffer(
+                    name,
+                    size,
+                    vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+                    MemoryLocation::GpuOnly,
+                )?
+            } else {
+                ctx.create_storage_buffer(name, size)?
+            };
+            buffers.push(buffer);
+        }
+        ctx.upload(&buffers[BINDING_FRAME as usize], 0, bytemuck::bytes_of(frame))?;
+        ctx.upload(&buffers[BINDING_TRIANGLES as usize], 0, bytemuck::cast_slice(&scene.triangles))?;
+        ctx.upload(&buffers[BINDING_BVH_NODES as usize], 0, bytemuck::cast_slice(&scene.nodes))?;
+        ctx.upload(&buffers[BINDING_MATERIALS as usize], 0, bytemuck::cast_slice(&scene.materials))?;
+        ctx.upload(&buffers[BINDING_LIGHTS as usize], 0, bytemuck::cast_slice(&scene.lights))?;
+        // Per-pixel state starts at zero: R^2 = 0 marks "not yet initialised".
+        ctx.submit_and_wait("clearing per-pixel state", |rec| {
+            for b in [BINDING_PIXEL_STATS, BINDING_PASS_ACCUM, BINDING_DIRECT_ACCUM, BINDING_VISIBLE_POINTS, BINDING_COUNTERS] {
+                let buffer = &buffers[b as usize];
+                rec.fill(buffer, 0, vk::WHOLE_SIZE, 0);
+            }
+        })?;
+        Ok(())
+    })();
+    let render_buffers = RenderBuffers { buffers };
+    if let Err(e) = result {
+        render_buffers.destroy(ctx);
+        return Err(e);
+    }
+    for (binding, kind) in descriptor_kinds().into_iter().enumerate() {
+        bindings.bind_buffer(ctx, binding as u32, kind, render_buffers.get(binding as u32));
+    }
+    Ok(render_buffers)
+}

@@ -1,0 +1,95 @@
+//! The progressive statistics update of shaders/update_stats.comp, on the CPU, for tests and
+//! for reasoning about long runs (Hachisuka et al. 2008 eq. 6-7, integer form of DESIGN.md §2).
+
+/// Per-pixel state: raw photon count C (N = alpha C), squared radius, accumulated flux tau.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PixelState {
+    pub count: u64,
+    pub radius_sq: f32,
+    pub tau: [f32; 3],
+}
+
+/// `R'^2 / R^2 = alpha (C + M) / (alpha C + M)`, written as `1 - (1 - alpha) M / (alpha C + M)`
+/// so its distance from 1 stays accurate for huge C (f32, as on the GPU).
+pub fn radius_ratio(alpha: f32, count: u64, new_photons: u32) -> f32 {
+    let c = count as f32;
+    let m = new_photons as f32;
+    1.0 - (1.0 - alpha) * m / (alpha * c + m)
+}
+
+/// One update with M photons of flux sum Phi found within R; M = 0 leaves the pixel unchanged.
+pub fn update(state: PixelState, alpha: f32, new_photons: u32, phi: [f32; 3]) -> PixelState {
+    if new_photons == 0 {
+        return state;
+    }
+    let ratio = radius_ratio(alpha, state.count, new_photons);
+    PixelState {
+        count: state.count + new_photons as u64,
+        radius_sq: state.radius_sq * ratio,
+        tau: [(state.tau[0] + phi[0]) * ratio, (state.tau[1] + phi[1]) * ratio, (state.tau[2] + phi[2]) * ratio],
+    }
+}
+
+/// `L = tau / (N_e pi R^2)` (Hachisuka & Jensen 2009 eq. 9).
+pub fn photon_radiance(state: &PixelState, emitted: u64) -> [f32; 3] {
+    if state.radius_sq <= 0.0 || emitted == 0 {
+        return [0.0; 3];
+    }
+    let denom = emitted as f32 * std::f32::consts::PI * state.radius_sq;
+    state.tau.map(|t| t / denom)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f32, b: f32) -> bool {
+        (a - b).abs() <= 1e-6 * b.abs().max(1e-30)
+    }
+
+    #[test]
+    fn first_pass_keeps_radius_when_alpha_is_one_and_shrinks_otherwise() {
+        let s = PixelState { count: 0, radius_sq: 4.0, tau: [0.0; 3] };
+        // C = 0: ratio = alpha M / M = alpha.
+        let a = update(s, 2.0 / 3.0, 10, [1.0, 2.0, 3.0]);
+        assert!(close(a.radius_sq, 4.0 * 2.0 / 3.0));
+        assert_eq!(a.count, 10);
+        assert!(close(a.tau[1], 2.0 * 2.0 / 3.0));
+        let pm = update(s, 1.0, 10, [1.0, 2.0, 3.0]);
+        assert_eq!(pm.radius_sq, 4.0);
+        assert_eq!(pm.tau, [1.0, 2.0, 3.0]);
+    }
+
+    #[test]
+    fn hand_computed_second_pass() {
+        // N = alpha C = 0.5 * 8 = 4, M = 4: R'^2 = R^2 (4 + 2) / (4 + 4) = 0.75 R^2.
+        let s = PixelState { count: 8, radius_sq: 1.0, tau: [2.0, 0.0, 1.0] };
+        let next = update(s, 0.5, 4, [1.0, 1.0, 1.0]);
+        assert!(close(next.radius_sq, 0.75));
+        assert!(close(next.tau[0], 3.0 * 0.75));
+        assert!(close(next.tau[1], 0.75));
+        assert_eq!(next.count, 12);
+    }
+
+    #[test]
+    fn no_photons_leaves_the_pixel_unchanged() {
+        let s = PixelState { count: 123, radius_sq: 0.25, tau: [1.0, 2.0, 3.0] };
+        assert_eq!(update(s, 0.7, 0, [5.0; 3]), s);
+    }
+
+    #[test]
+    fn ratio_stays_accurate_at_a_billion_photons() {
+        // At C = 1e9, M = 100, alpha = 2/3: 1 - ratio = (1/3) 100 / (2/3 1e9 + 100) ~ 5e-8,
+        // which a naive f32 (alpha (C+M)) / (alpha C + M) rounds to 0 or 1.2e-7.
+        let exact = 1.0 - (1.0 / 3.0) * 100.0 / ((2.0 / 3.0) * 1e9 + 100.0);
+        let ours = radius_ratio(2.0 / 3.0, 1_000_000_000, 100) as f64;
+        assert!(((1.0 - ours) - (1.0 - exact)).abs() < 1e-3 * (1.0 - exact), "{ours} vs {exact}");
+    }
+
+    #[test]
+    fn resolve_divides_by_emitted_paths_and_area() {
+        let s = PixelState { count: 1, radius_sq: 1.0 / std::f32::consts::PI, tau: [10.0, 20.0, 0.0] };
+        let l = photon_radiance(&s, 10);
+        assert!(close(l[0], 1.0) && close(l[1], 2.0) && l[2] == 0.0);
+    }
+}
