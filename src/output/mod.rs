@@ -1,12 +1,23 @@
 //! Images out (and references in): EXR, PNG preview, error metrics (DESIGN.md §6).
 //!
 //! - [`Image`]: linear RGB `f32`, row 0 at the top;
+//! - [`write_exr`] / [`read_exr`] / [`read_exr_layer`] / [`read_exr_metadata`]: float32 EXR with
+//!   optional layers and string metadata, written through a temporary file and a rename;
+//! - [`read_reference`]: a reference EXR fitted to the render size by box downsampling;
+//! - [`write_png`]: tone-mapped 8-bit sRGB preview, also written atomically;
 //! - [`box_downsample`], [`downsample_to`], [`compare`]: the comparison of scenes/README.md.
+//!
+//! Nothing here writes a NaN or infinity: the writers refuse images that contain one.
 
+mod atomic_file;
 mod error;
+mod exr_io;
 mod image;
 mod metrics;
+mod png_preview;
 
 pub use error::{Operation, OutputError};
+pub use exr_io::{read_exr, read_exr_layer, read_exr_metadata, read_reference, write_exr};
 pub use image::Image;
 pub use metrics::{box_downsample, compare, downsample_to, Metrics, REL_MSE_EPSILON};
+pub use png_preview::{encode_srgb8, write_png};
