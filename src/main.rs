@@ -1,1 +1,341 @@
-fn main(){}
+//! `sppm`: command-line front end (render, info, devices, bench).
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use sppm::gpu::{list_devices, GpuContext, Validation};
+use sppm::output::{write_exr, write_png, Image};
+use sppm::render::{memory_plan, DirectLighting, RenderOutput, RenderPlan, RenderSettings, Renderer};
+use sppm::scene::Scene;
+
+#[derive(Parser)]
+#[command(name = "sppm", version, about = "Stochastic progressive photon mapping on Vulkan compute")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a glTF scene to a linear EXR (and optionally a PNG preview).
+    Render(RenderArgs),
+    /// Print what the scene holds and the render plan chosen for it.
+    Info {
+        scene: PathBuf,
+        #[command(flatten)]
+        common: CommonArgs,
+    },
+    /// List the Vulkan devices (the index or a name substring goes to --device).
+    Devices,
+    /// Throughput benchmark: photon and camera paths per second, per-pass GPU times.
+    Bench(BenchArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum DirectArg {
+    /// Next-event estimation with MIS at the visible point; photons at depth >= 1.
+    Nee,
+    /// Photons carry all light.
+    Photons,
+}
+
+#[derive(Args, Clone)]
+struct CommonArgs {
+    /// Image width in pixels (default: the scene's extras, else 512 scaled to the aspect ratio).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height in pixels.
+    #[arg(long)]
+    height: Option<u32>,
+    /// Photon paths emitted per iteration.
+    #[arg(long, default_value_t = 1 << 18)]
+    photons: u32,
+    /// Radius reduction parameter alpha in (0, 1].
+    #[arg(long, default_value_t = 2.0 / 3.0)]
+    alpha: f32,
+    /// Initial radius in scene units (default: 2 pixel footprints at the visible point).
+    #[arg(long)]
+    radius: Option<f32>,
+    /// RNG seed: the same seed on the same device gives the same image.
+    #[arg(long, default_value_t = 0)]
+    seed: u32,
+    /// Longest camera or photon path, in vertices.
+    #[arg(long, default_value_t = 32)]
+    max_depth: u32,
+    /// How direct light is computed.
+    #[arg(long, value_enum, default_value_t = DirectArg::Nee)]
+    direct: DirectArg,
+    /// Camera name (default: the first camera of the default scene).
+    #[arg(long)]
+    camera: Option<String>,
+    /// Vulkan device: index or name substring from `sppm devices`.
+    #[arg(long)]
+    device: Option<String>,
+    /// Enable VK_LAYER_KHRONOS_validation (must be installed).
+    #[arg(long)]
+    validation: bool,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    scene: PathBuf,
+    /// Output EXR path.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Number of iterations (each: one camera pass and one photon pass).
+    #[arg(long, conflicts_with = "time")]
+    iterations: Option<u32>,
+    /// Render for this many seconds instead.
+    #[arg(long)]
+    time: Option<f64>,
+    /// Also write a tone-mapped sRGB PNG preview here.
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Exposure of the PNG preview in stops.
+    #[arg(long, default_value_t = 0.0)]
+    exposure: f32,
+    #[command(flatten)]
+    common: CommonArgs,
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// Scenes to measure.
+    #[arg(default_values_t = ["scenes/cornell/scene.gltf".to_string(), "scenes/cornell-spheres/scene.gltf".to_string()])]
+    scenes: Vec<String>,
+    /// Image side in pixels.
+    #[arg(long, default_value_t = 256)]
+    size: u32,
+    /// Timed iterations per scene (after one warm-up iteration).
+    #[arg(long, default_value_t = 16)]
+    iterations: u32,
+    /// Photon paths per iteration.
+    #[arg(long, default_value_t = 1 << 19)]
+    photons: u32,
+    /// Vulkan device: index or name substring.
+    #[arg(long)]
+    device: Option<String>,
+}
+
+fn settings_from(common: &CommonArgs, scene: &Scene) -> RenderSettings {
+    let (width, height) = scene.image_size(common.width, common.height);
+    RenderSettings {
+        width,
+        height,
+        photons_per_iteration: common.photons,
+        alpha: common.alpha,
+        initial_radius: common.radius,
+        seed: common.seed,
+        max_depth: common.max_depth,
+        direct: match common.direct {
+            DirectArg::Nee => DirectLighting::NextEvent,
+            DirectArg::Photons => DirectLighting::Photons,
+        },
+        ..RenderSettings::default()
+    }
+}
+
+type CliResult = Result<(), Box<dyn std::error::Error>>;
+
+fn open_device(selector: Option<&str>, validation: bool) -> Result<GpuContext, Box<dyn std::error::Error>> {
+    let validation = if validation { Validation::Required } else { Validation::Off };
+    Ok(GpuContext::new(selector, validation)?)
+}
+
+fn layer_image(width: u32, height: u32, values: impl Iterator<Item = f32>) -> Image {
+    let mut image = Image::new(width, height);
+    for (p, v) in image.pixels.iter_mut().zip(values) {
+        *p = [v; 3];
+    }
+    image
+}
+
+fn save(args: &RenderArgs, ctx: &GpuContext, renderer: &Renderer, out: &RenderOutput) -> CliResult {
+    let s = &renderer.settings;
+    let radius = layer_image(s.width, s.height, out.radius.iter().copied());
+    let count = layer_image(s.width, s.height, out.photon_count.iter().map(|c| *c as f32));
+    let st = &renderer.stats;
+    let metadata = [
+        ("scene", args.scene.display().to_string()),
+        ("iterations", st.iterations.to_string()),
+        ("photons", st.photons_emitted.to_string()),
+        ("photonsPerIteration", s.photons_per_iteration.to_string()),
+        ("seed", s.seed.to_string()),
+        ("alpha", s.alpha.to_string()),
+        ("device", ctx.info.name.clone()),
+        ("driver", ctx.info.driver.clone()),
+        ("renderSeconds", format!("{:.3}", st.elapsed.as_secs_f64())),
+    ];
+    write_exr(&args.output, &out.image, &[("radius", &radius), ("photon_count", &count)], &metadata)?;
+    if let Some(png) = &args.png {
+        write_png(png, &out.image, args.exposure)?;
+    }
+    Ok(())
+}
+
+fn render(args: &RenderArgs) -> CliResult {
+    let scene = Scene::load(&args.scene, args.common.camera.as_deref())?;
+    let settings = settings_from(&args.common, &scene);
+    let ctx = open_device(args.common.device.as_deref(), args.common.validation)?;
+    let mut renderer = Renderer::new(&ctx, &scene, settings)?;
+    let time = args.time.map(Duration::from_secs_f64);
+    let iterations = if args.iterations.is_none() && time.is_none() { Some(64) } else { args.iterations };
+    let bar = match (iterations, time) {
+        (Some(n), _) => ProgressBar::new(n as u64),
+        (None, Some(t)) => ProgressBar::new(t.as_millis() as u64),
+        _ => ProgressBar::hidden(),
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let by_time = iterations.is_none();
+    renderer.render(iterations, time, |st| {
+        bar.set_position(if by_time { st.elapsed.as_millis() as u64 } else { st.iterations as u64 });
+        bar.set_message(format!(
+            "{} iterations, {:.3e} photons, {:.1} s",
+            st.iterations,
+            st.photons_emitted as f64,
+            st.elapsed.as_secs_f64()
+        ));
+    })?;
+    bar.finish();
+    let out = renderer.resolve()?;
+    save(args, &ctx, &renderer, &out)?;
+    eprintln!(
+        "wrote {} ({}x{}, {} iterations, {:.3e} photon paths, {:.2} s on {})",
+        args.output.display(),
+        renderer.settings.width,
+        renderer.settings.height,
+        renderer.stats.iterations,
+        renderer.stats.photons_emitted as f64,
+        renderer.stats.elapsed.as_secs_f64(),
+        ctx.info.name
+    );
+    Ok(())
+}
+
+fn info(path: &Path, common: &CommonArgs) -> CliResult {
+    let scene = Scene::load(path, common.camera.as_deref())?;
+    let settings = settings_from(common, &scene);
+    println!("scene: {}", path.display());
+    println!(
+        "triangles: {} ({} emissive; {} degenerate skipped at load)",
+        scene.triangles.len(),
+        scene.emissive_triangle_count(),
+        scene.stats.degenerate_triangles_skipped
+    );
+    println!("materials: {} ({} approximated as Lambert)", scene.materials.len(), scene.stats.approximated_materials);
+    for m in &scene.materials {
+        println!("  {:?}: {:?} base colour {:?} emission {:?}", m.name, m.kind, m.base_color.to_array(), m.emission.to_array());
+    }
+    println!("point lights: {}", scene.point_lights.len());
+    for l in &scene.point_lights {
+        println!("  {:?} at {:?}, intensity {:?} cd", l.name, l.position.to_array(), l.intensity.to_array());
+    }
+    println!("bounds: {:?} .. {:?}", scene.bounds_min.to_array(), scene.bounds_max.to_array());
+    println!(
+        "camera: {:?} at {:?}, yfov {:.2} deg",
+        scene.camera.name,
+        scene.camera.world_from_camera.w_axis.truncate().to_array(),
+        scene.camera.yfov.to_degrees()
+    );
+    println!("image: {}x{}", settings.width, settings.height);
+    println!("plan:");
+    for line in RenderPlan::new(&scene, settings.direct, settings.workgroup_size).describe() {
+        println!("  {line}");
+    }
+    println!("  passes per iteration: camera_pass, grid_count, grid_scan x3, grid_scatter, photon_pass, update_stats");
+    let (buffers, bvh_depth) = memory_plan(&scene, &settings)?;
+    println!("  bvh depth: {bvh_depth}");
+    let total: u64 = buffers.iter().map(|(_, b)| b).sum();
+    println!("device memory: {:.2} MiB in {} buffers", total as f64 / 1048576.0, buffers.len());
+    for (name, bytes) in buffers {
+        println!("  {name}: {bytes} bytes");
+    }
+    Ok(())
+}
+
+fn devices() -> CliResult {
+    let devices = list_devices()?;
+    if devices.is_empty() {
+        println!("no Vulkan devices (install mesa-vulkan-drivers for lavapipe, or a GPU driver)");
+    }
+    for d in devices {
+        println!("{}: {} ({}, Vulkan {}, {})", d.index, d.name, d.type_name(), d.api_version_string(), d.driver);
+    }
+    Ok(())
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    values.sort_by(|a, b| a.total_cmp(b));
+    let n = values.len();
+    if n % 2 == 1 { values[n / 2] } else { 0.5 * (values[n / 2 - 1] + values[n / 2]) }
+}
+
+fn bench(args: &BenchArgs) -> CliResult {
+    let ctx = open_device(args.device.as_deref(), false)?;
+    println!("device: {} ({})", ctx.info.name, ctx.info.driver);
+    for path in &args.scenes {
+        let scene = Scene::load(Path::new(path), None)?;
+        let settings = RenderSettings {
+            width: args.size,
+            height: args.size,
+            photons_per_iteration: args.photons,
+            ..RenderSettings::default()
+        };
+        let mut renderer = Renderer::new(&ctx, &scene, settings)?;
+        renderer.render(Some(1), None, |_| {})?; // warm-up: pipeline compilation, first touch
+        let warm = renderer.stats.clone();
+        let start = Instant::now();
+        renderer.render(Some(1 + args.iterations), None, |_| {})?;
+        let wall = start.elapsed().as_secs_f64();
+        let st = &renderer.stats;
+        let photons = (st.photons_emitted - warm.photons_emitted) as f64;
+        let camera = (args.iterations as u64 * (args.size * args.size) as u64) as f64;
+        let rays = ((st.camera_rays + st.photon_rays) - (warm.camera_rays + warm.photon_rays)) as f64;
+        println!("\n{path}: {}x{}, {} iterations x {} photon paths", args.size, args.size, args.iterations, args.photons);
+        println!("  photon paths/s: {:.3} M (end to end, wall clock)", photons / wall / 1e6);
+        println!("  camera paths/s: {:.3} M", camera / wall / 1e6);
+        println!("  rays/s:         {:.3} M (camera, shadow and photon rays)", rays / wall / 1e6);
+        println!("  iteration:      {:.1} ms (wall clock mean)", wall * 1e3 / args.iterations as f64);
+        let mut total = 0.0;
+        let mut medians = Vec::new();
+        for (label, values) in &st.pass_ms {
+            // Drop the warm-up iteration's sample(s).
+            let mut v: Vec<f64> = values.iter().skip(values.len().saturating_sub(args.iterations as usize * if *label == "grid_scan" { 3 } else { 1 })).copied().collect();
+            let m = median(&mut v);
+            let per_iteration = if *label == "grid_scan" { 3.0 * m } else { m };
+            total += per_iteration;
+            medians.push((label, per_iteration));
+        }
+        for (label, ms) in medians {
+            println!("  {label:<13} {ms:9.3} ms median ({:4.1}%)", 100.0 * ms / total.max(1e-9));
+        }
+        println!("  peak device memory: {:.2} MiB", ctx.memory_in_use() as f64 / 1048576.0);
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Render(args) => render(args),
+        Command::Info { scene, common } => info(scene, common),
+        Command::Devices => devices(),
+        Command::Bench(args) => bench(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("sppm: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

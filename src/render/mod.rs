@@ -29,7 +29,8 @@ use crate::shaders;
 
 pub use plan::RenderPlan;
 pub use resources::flux_to_fixed_scale;
-use resources::{RenderBuffers, SceneData};
+pub use resources::SceneData;
+use resources::RenderBuffers;
 
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
@@ -381,6 +382,16 @@ impl Drop for Renderer<'_> {
         self.pipelines.destroy(self.ctx);
         self.bindings.destroy(self.ctx);
     }
+}
+
+/// What `Renderer::new` would allocate for this scene and these settings, without a device:
+/// (buffer name, bytes), plus the BVH depth.
+pub fn memory_plan(scene: &Scene, settings: &RenderSettings) -> Result<(Vec<(&'static str, u64)>, u32), RenderError> {
+    settings.validate()?;
+    let data = SceneData::new(scene)?;
+    let frame = frame_constants(scene, settings, &data);
+    let plan = resources::buffer_plan(&data, &frame).into_iter().map(|(_, name, bytes)| (name, bytes)).collect();
+    Ok((plan, data.bvh_depth))
 }
 
 /// Number of hash-grid buckets: the pixel count rounded up to a power of two (>= SCAN_BLOCK).

@@ -169,6 +169,31 @@ pub fn descriptor_kinds() -> Vec<vk::DescriptorType> {
         .collect()
 }
 
+/// (binding, debug name, bytes) of every buffer a render allocates: the per-pass buffers at
+/// their largest size. `sppm info` prints this as the device memory plan.
+pub fn buffer_plan(scene: &SceneData, frame: &FrameConstants) -> Vec<(u32, &'static str, u64)> {
+    let pixels = frame.image[2] as u64;
+    let cells = frame.image[3] as u64;
+    let bytes = |count: u64, size: usize| count * size as u64;
+    vec![
+        (BINDING_FRAME, "frame constants", bytes(1, std::mem::size_of::<FrameConstants>())),
+        (BINDING_TRIANGLES, "triangles", bytes(scene.triangles.len() as u64, std::mem::size_of::<GpuTriangle>())),
+        (BINDING_BVH_NODES, "bvh nodes", bytes(scene.nodes.len() as u64, std::mem::size_of::<BvhNode>())),
+        (BINDING_MATERIALS, "materials", bytes(scene.materials.len() as u64, std::mem::size_of::<GpuMaterial>())),
+        (BINDING_LIGHTS, "lights", bytes(scene.lights.len() as u64, std::mem::size_of::<GpuLight>())),
+        (BINDING_VISIBLE_POINTS, "visible points", bytes(pixels, std::mem::size_of::<VisiblePoint>())),
+        (BINDING_PIXEL_STATS, "pixel statistics", bytes(pixels, std::mem::size_of::<PixelStats>())),
+        (BINDING_PASS_ACCUM, "pass accumulators", bytes(pixels, std::mem::size_of::<PassAccum>())),
+        (BINDING_DIRECT_ACCUM, "direct light sums", bytes(pixels, std::mem::size_of::<DirectAccum>())),
+        (BINDING_GRID_COUNT, "grid cell counts", bytes(cells, 4)),
+        (BINDING_GRID_END, "grid cell ends", bytes(cells, 4)),
+        (BINDING_GRID_ENTRIES, "grid entries", bytes(pixels * GRID_MAX_CELLS_PER_POINT as u64, 4)),
+        (BINDING_SCAN_BLOCKS, "scan block sums", bytes((cells / SCAN_BLOCK as u64).max(1), 4)),
+        (BINDING_COUNTERS, "counters", bytes(1, std::mem::size_of::<Counters>())),
+        (BINDING_OUTPUT, "resolved image", bytes(pixels, 16)),
+    ]
+}
+
 /// Allocates and fills every buffer and points the descriptor set at them.
 pub fn create_buffers(
     ctx: &GpuContext,
@@ -176,26 +201,7 @@ pub fn create_buffers(
     scene: &SceneData,
     frame: &FrameConstants,
 ) -> Result<RenderBuffers, GpuError> {
-    let pixels = frame.image[2] as u64;
-    let cells = frame.image[3] as u64;
-    let size_of = |n: usize| n as u64;
-    let sizes: [(u32, &str, u64); BINDING_COUNT as usize] = [
-        (BINDING_FRAME, "frame constants", size_of(std::mem::size_of::<FrameConstants>())),
-        (BINDING_TRIANGLES, "triangles", (scene.triangles.len() * std::mem::size_of::<GpuTriangle>()) as u64),
-        (BINDING_BVH_NODES, "bvh nodes", (scene.nodes.len() * std::mem::size_of::<BvhNode>()) as u64),
-        (BINDING_MATERIALS, "materials", (scene.materials.len() * std::mem::size_of::<GpuMaterial>()) as u64),
-        (BINDING_LIGHTS, "lights", (scene.lights.len() * std::mem::size_of::<GpuLight>()) as u64),
-        (BINDING_VISIBLE_POINTS, "visible points", pixels * std::mem::size_of::<VisiblePoint>() as u64),
-        (BINDING_PIXEL_STATS, "pixel statistics", pixels * std::mem::size_of::<PixelStats>() as u64),
-        (BINDING_PASS_ACCUM, "pass accumulators", pixels * std::mem::size_of::<PassAccum>() as u64),
-        (BINDING_DIRECT_ACCUM, "direct light sums", pixels * std::mem::size_of::<DirectAccum>() as u64),
-        (BINDING_GRID_COUNT, "grid cell counts", cells * 4),
-        (BINDING_GRID_END, "grid cell ends", cells * 4),
-        (BINDING_GRID_ENTRIES, "grid entries", pixels * GRID_MAX_CELLS_PER_POINT as u64 * 4),
-        (BINDING_SCAN_BLOCKS, "scan block sums", (cells / SCAN_BLOCK as u64).max(1) * 4),
-        (BINDING_COUNTERS, "counters", std::mem::size_of::<Counters>() as u64),
-        (BINDING_OUTPUT, "resolved image", pixels * 16),
-    ];
+    let sizes = buffer_plan(scene, frame);
     let max_range = ctx.limits.max_storage_buffer_range as u64;
     if let Some((_, name, size)) = sizes.iter().find(|(b, _, size)| *b != BINDING_FRAME && *size > max_range) {
         return Err(GpuError::Other(format!(
