@@ -1,0 +1,999 @@
+//! glTF 2.0 import into a flattened world-space [`Scene`] (DESIGN.md §5).
+//!
+//! Everything is checked before it is used, so bad input gives a [`SceneError`] naming the file
+//! and the element, never a panic: buffers are loaded here (GLB chunk, files inside the scene's
+//! folder, base64 `data:` URIs), and every accessor's byte range is checked against its buffer
+//! view and buffer before the gltf reader touches it.
+//!
+//! Choices made here:
+//! - only `Triangles` primitives; any other mode is an error naming the primitive;
+//! - sparse accessors are rejected; skins and morph targets are ignored (rest pose);
+//! - triangles with zero or non-finite world-space area are skipped and counted;
+//! - the first perspective camera in traversal order is used; orthographic cameras are rejected;
+//! - image size comes from the scene's `extras`, else the file's top-level or `asset` extras.
+
+use std::collections::HashSet;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use base64::Engine;
+use glam::{Mat3, Mat4, Quat, Vec3};
+use gltf::accessor::{DataType, Dimensions};
+use gltf::buffer::Source;
+use gltf::json;
+use gltf::khr_lights_punctual::Kind as LightKind;
+use gltf::mesh::{Mode, Semantic};
+use gltf::{Accessor, Document, Gltf};
+
+use super::{Camera, ImportStats, Material, MaterialKind, PointLight, Scene, SceneError, Triangle};
+
+/// Extensions whose meaning the renderer implements (DESIGN.md §5); a file may require only these.
+const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_ior",
+    "KHR_materials_transmission",
+];
+
+/// Largest accepted image side from the scene's extras.
+const MAX_IMAGE_SIDE: u64 = 16384;
+
+pub(super) fn load(path: &Path, camera_name: Option<&str>) -> Result<Scene, SceneError> {
+    let bytes = fs::read(path)
+        .map_err(|e| SceneError::new(path, "file", format!("cannot read the scene file: {e}")))?;
+    let (document, blob) = parse(path, &bytes)?;
+    let buffers = load_buffers(path, &document, blob)?;
+    Importer {
+        file: path,
+        document: &document,
+        buffers: &buffers,
+    }
+    .import(camera_name)
+}
+
+/// glTF `name[index] "name"`, the way every element is named in errors.
+fn named(kind: &str, index: usize, name: Option<&str>) -> String {
+    match name {
+        Some(name) => format!("{kind}[{index}] {name:?}"),
+        None => format!("{kind}[{index}]"),
+    }
+}
+
+/// Parses JSON or GLB, rejects unsupported required extensions, then runs the gltf crate's
+/// validation (indices in range, required properties present).
+fn parse(file: &Path, bytes: &[u8]) -> Result<(Document, Option<Vec<u8>>), SceneError> {
+    let err = |element: &str, message: String| SceneError::new(file, element, message);
+    // The gltf crate subtracts the header size from the GLB length unchecked.
+    let glb_length = bytes
+        .strip_prefix(b"glTF")
+        .and_then(|rest| rest.get(4..8))
+        .and_then(|b| <[u8; 4]>::try_from(b).ok())
+        .map(u32::from_le_bytes);
+    if let Some(length) = glb_length {
+        if length < 12 {
+            return Err(err(
+                "GLB",
+                format!("header length {length} is below 12 bytes"),
+            ));
+        }
+    }
+    let gltf = Gltf::from_slice_without_validation(bytes).map_err(|e| match e {
+        gltf::Error::Deserialize(e) => err("JSON", format!("not valid glTF JSON: {e}")),
+        gltf::Error::Binary(e) => err("GLB", format!("not a valid binary glTF file: {e}")),
+        e => err("file", format!("cannot parse: {e}")),
+    })?;
+    let Gltf { document, blob } = gltf;
+    let root = document.into_json();
+    if !root.asset.version.starts_with("2.") {
+        return Err(err(
+            "asset.version",
+            format!("glTF {} is not supported (only 2.x)", root.asset.version),
+        ));
+    }
+
+    for (i, extension) in root.extensions_required.iter().enumerate() {
+        if !SUPPORTED_EXTENSIONS.contains(&extension.as_str()) {
+            return Err(err(
+                &format!("extensionsRequired[{i}]"),
+                format!(
+                    "required extension {extension} is not supported (supported: {})",
+                    SUPPORTED_EXTENSIONS.join(", ")
+                ),
+            ));
+        }
+    }
+    check_attribute_indices(file, &root)?;
+
+    let document = Document::from_json(root).map_err(|e| match e {
+        gltf::Error::Validation(problems) => {
+            let mut problems = problems
+                .iter()
+                .map(|(path, e)| (path.as_str(), e.to_string()));
+            let (element, first) = problems.next().unwrap_or(("file", "invalid glTF".into()));
+            let rest: Vec<String> = problems.map(|(p, e)| format!("{p}: {e}")).collect();
+            let message = if rest.is_empty() {
+                first
+            } else {
+                format!("{first} (and {} more: {})", rest.len(), rest.join("; "))
+            };
+            err(element, message)
+        }
+        e => err("file", format!("invalid glTF: {e}")),
+    })?;
+    Ok((document, blob))
+}
+
+/// The gltf crate's validation indexes `accessors` with the POSITION index unchecked; check every
+/// attribute and index reference first so a bad index is an error, not a panic.
+fn check_attribute_indices(file: &Path, root: &json::Root) -> Result<(), SceneError> {
+    let accessor_count = root.accessors.len();
+    for (mesh_index, mesh) in root.meshes.iter().enumerate() {
+        for (prim_index, primitive) in mesh.primitives.iter().enumerate() {
+            let attributes = primitive.attributes.iter().map(|(semantic, index)| {
+                let semantic = match semantic {
+                    json::validation::Checked::Valid(s) => s.to_string(),
+                    json::validation::Checked::Invalid => "attribute".to_string(),
+                };
+                (semantic, index.value())
+            });
+            let indices = primitive
+                .indices
+                .map(|i| ("indices".to_string(), i.value()));
+            for (what, index) in attributes.chain(indices) {
+                if index >= accessor_count {
+                    let element = format!(
+                        "{} primitives[{prim_index}] {what}",
+                        named("meshes", mesh_index, mesh.name.as_deref())
+                    );
+                    return Err(SceneError::new(
+                        file,
+                        element,
+                        format!("accessor {index} does not exist (the file has {accessor_count})"),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Loads every buffer, cut to its declared `byteLength`.
+fn load_buffers(
+    file: &Path,
+    document: &Document,
+    blob: Option<Vec<u8>>,
+) -> Result<Vec<Vec<u8>>, SceneError> {
+    let folder = file.parent().unwrap_or(Path::new(""));
+    let mut blob = blob;
+    let mut buffers = Vec::new();
+    for buffer in document.buffers() {
+        let index = buffer.index();
+        let (element, data) = match buffer.source() {
+            Source::Bin => {
+                let element = format!("buffers[{index}]");
+                let data = blob.take().ok_or_else(|| {
+                    SceneError::new(
+                        file,
+                        &element,
+                        "refers to the GLB binary chunk, but the file has none \
+                         (or another buffer already uses it)",
+                    )
+                })?;
+                (element, data)
+            }
+            Source::Uri(uri) => {
+                if let Some(data_uri) = uri.strip_prefix("data:") {
+                    let element = format!("buffers[{index}] data: URI");
+                    let data = decode_data_uri(data_uri)
+                        .map_err(|message| SceneError::new(file, &element, message))?;
+                    (element, data)
+                } else {
+                    let shown: String = uri.chars().take(200).collect();
+                    let element = format!("buffers[{index}] uri {shown:?}");
+                    let relative = relative_path(uri)
+                        .map_err(|message| SceneError::new(file, &element, message))?;
+                    let path = folder.join(relative);
+                    let data = fs::read(&path).map_err(|e| {
+                        let message = format!("cannot read {}: {e}", path.display());
+                        SceneError::new(file, &element, message)
+                    })?;
+                    (element, data)
+                }
+            }
+        };
+        let declared = buffer.length();
+        if data.len() < declared {
+            return Err(SceneError::new(
+                file,
+                element,
+                format!(
+                    "has {} bytes, shorter than its byteLength {declared}",
+                    data.len()
+                ),
+            ));
+        }
+        let mut data = data;
+        data.truncate(declared);
+        buffers.push(data);
+    }
+    Ok(buffers)
+}
+
+/// `data:[<media type>];base64,<payload>` (the part after `data:`).
+fn decode_data_uri(uri: &str) -> Result<Vec<u8>, String> {
+    let (header, payload) = uri
+        .split_once(',')
+        .ok_or("data: URI has no ',' before its payload")?;
+    if !header.ends_with(";base64") {
+        return Err("only base64 data: URIs are supported".into());
+    }
+    let engine = base64::engine::GeneralPurpose::new(
+        &base64::alphabet::STANDARD,
+        base64::engine::GeneralPurposeConfig::new()
+            .with_decode_padding_mode(base64::engine::DecodePaddingMode::Indifferent),
+    );
+    engine
+        .decode(payload.trim())
+        .map_err(|e| format!("invalid base64 payload: {e}"))
+}
+
+/// A buffer URI as a path relative to the scene's folder; anything that could leave the folder
+/// (other schemes, absolute paths, `..` above the folder) is refused.
+fn relative_path(uri: &str) -> Result<PathBuf, String> {
+    const ONLY: &str = "buffers must be files inside the scene's folder or base64 data: URIs";
+    if uri.is_empty() {
+        return Err("empty URI".into());
+    }
+    // RFC 3986 scheme: a letter, then letters, digits, '+', '-', '.', then ':' (also catches `C:`).
+    if let Some((scheme, _)) = uri.split_once(':') {
+        let mut chars = scheme.chars();
+        let is_scheme = chars.next().is_some_and(|c| c.is_ascii_alphabetic())
+            && chars.all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c));
+        if is_scheme {
+            return Err(format!("URI scheme \"{scheme}:\" is not supported; {ONLY}"));
+        }
+    }
+    let decoded = percent_decode(uri)?;
+    if decoded.starts_with(['/', '\\']) {
+        return Err(format!("absolute paths are not allowed; {ONLY}"));
+    }
+    let mut path = PathBuf::new();
+    let mut depth = 0usize;
+    for part in decoded.split(['/', '\\']) {
+        match part {
+            "" | "." => {}
+            ".." => {
+                depth = depth
+                    .checked_sub(1)
+                    .ok_or_else(|| format!("the path leaves the scene's folder; {ONLY}"))?;
+                path.pop();
+            }
+            part if part.contains('\0') => return Err("the path contains a NUL byte".into()),
+            part => {
+                depth += 1;
+                path.push(part);
+            }
+        }
+    }
+    if depth == 0 {
+        return Err("the path names the scene's folder, not a file".into());
+    }
+    Ok(path)
+}
+
+/// Decodes `%XX` escapes of a URI into UTF-8 text.
+fn percent_decode(uri: &str) -> Result<String, String> {
+    let bytes = uri.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while let Some(&byte) = bytes.get(i) {
+        if byte == b'%' {
+            let hex = bytes
+                .get(i + 1..i + 3)
+                .and_then(|h| std::str::from_utf8(h).ok())
+                .and_then(|h| u8::from_str_radix(h, 16).ok())
+                .ok_or("invalid %-escape in URI")?;
+            out.push(hex);
+            i += 3;
+        } else {
+            out.push(byte);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).map_err(|_| "URI is not UTF-8 after %-decoding".into())
+}
+
+/// A node reached from the scene's roots, with its world transform.
+struct PlacedNode<'a> {
+    node: gltf::Node<'a>,
+    world_from_object: Mat4,
+}
+
+struct Importer<'a> {
+    file: &'a Path,
+    document: &'a Document,
+    buffers: &'a [Vec<u8>],
+}
+
+impl Importer<'_> {
+    fn err(&self, element: impl Into<String>, message: impl Into<String>) -> SceneError {
+        SceneError::new(self.file, element, message)
+    }
+
+    fn import(&self, camera_name: Option<&str>) -> Result<Scene, SceneError> {
+        let gltf_scene = self
+            .document
+            .default_scene()
+            .or_else(|| self.document.scenes().next())
+            .ok_or_else(|| self.err("scene", "the file has no scenes"))?;
+        let scene_element = named("scenes", gltf_scene.index(), gltf_scene.name());
+        let image_size = self.image_size(&gltf_scene)?;
+        let placed = self.traverse(&gltf_scene)?;
+
+        let mut stats = ImportStats::default();
+        let mut materials = Vec::new();
+        for material in self.document.materials() {
+            let (material, approximated) = self.material(&material)?;
+            stats.approximated_materials += approximated as usize;
+            materials.push(material);
+        }
+        // Primitives without a material use the glTF default one, added on first use.
+        let mut default_material = None;
+
+        let mut triangles = Vec::new();
+        let mut point_lights = Vec::new();
+        for PlacedNode {
+            node,
+            world_from_object,
+        } in &placed
+        {
+            if let Some(mesh) = node.mesh() {
+                for primitive in mesh.primitives() {
+                    let material = match (primitive.material().index(), default_material) {
+                        (Some(index), _) => index as u32,
+                        (None, Some(index)) => index,
+                        (None, None) => {
+                            let (mut material, approximated) =
+                                self.material(&primitive.material())?;
+                            material.name = "default".into();
+                            stats.approximated_materials += approximated as usize;
+                            materials.push(material);
+                            let index = materials.len() as u32 - 1;
+                            default_material = Some(index);
+                            index
+                        }
+                    };
+                    self.primitive(
+                        &mesh,
+                        &primitive,
+                        *world_from_object,
+                        material,
+                        &mut triangles,
+                        &mut stats,
+                    )?;
+                }
+            }
+            if let Some(light) = node.light() {
+                point_lights.push(self.point_light(node, &light, *world_from_object)?);
+            }
+        }
+
+        let camera = self.camera(&placed, camera_name, &scene_element)?;
+
+        if triangles.is_empty() {
+            let skipped = stats.degenerate_triangles_skipped;
+            let message = if skipped > 0 {
+                format!("the scene has no triangles ({skipped} degenerate triangle(s) skipped)")
+            } else {
+                "the scene has no triangles".into()
+            };
+            return Err(self.err(scene_element, message));
+        }
+        let has_emitter = triangles.iter().any(|t| {
+            materials
+                .get(t.material as usize)
+                .is_some_and(Material::is_emissive)
+        });
+        if !has_emitter && point_lights.is_empty() {
+            return Err(self.err(
+                scene_element,
+                "the scene has no light: no triangle uses an emissive material and there is no \
+                 point light",
+            ));
+        }
+
+        let points = triangles
+            .iter()
+            .flat_map(|t| t.positions)
+            .chain(point_lights.iter().map(|l| l.position));
+        let (bounds_min, bounds_max) = points.fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), p| (lo.min(p), hi.max(p)),
+        );
+
+        Ok(Scene {
+            source: self.file.to_path_buf(),
+            triangles,
+            materials,
+            point_lights,
+            camera,
+            image_size,
+            bounds_min,
+            bounds_max,
+            stats,
+        })
+    }
+
+    /// `{"width": W, "height": H}` from the scene's extras, else the top-level or `asset` extras.
+    fn image_size(&self, scene: &gltf::Scene) -> Result<Option<(u32, u32)>, SceneError> {
+        let root = self.document.as_json();
+        let scene_extras = format!("{}.extras", named("scenes", scene.index(), None));
+        let candidates = [
+            (scene_extras.as_str(), scene.extras()),
+            ("extras", &root.extras),
+            ("asset.extras", &root.asset.extras),
+        ];
+        for (element, extras) in candidates {
+            let Some(raw) = extras else { continue };
+            let value: serde_json::Value = serde_json::from_str(raw.get())
+                .map_err(|e| self.err(element, format!("cannot parse: {e}")))?;
+            let side = |key: &str, v: &serde_json::Value| {
+                v.as_u64()
+                    .filter(|s| (1..=MAX_IMAGE_SIDE).contains(s))
+                    .map(|s| s as u32)
+                    .ok_or_else(|| {
+                        self.err(
+                            element,
+                            format!("{key} must be an integer in 1..={MAX_IMAGE_SIDE}, not {v}"),
+                        )
+                    })
+            };
+            match (value.get("width"), value.get("height")) {
+                (None, None) => continue,
+                (Some(w), Some(h)) => return Ok(Some((side("width", w)?, side("height", h)?))),
+                _ => return Err(self.err(element, "needs both width and height")),
+            }
+        }
+        Ok(None)
+    }
+
+    /// Depth-first, pre-order walk of the scene's node trees, composing world transforms.
+    fn traverse<'d>(&self, scene: &gltf::Scene<'d>) -> Result<Vec<PlacedNode<'d>>, SceneError> {
+        let mut placed = Vec::new();
+        let mut seen = HashSet::new();
+        let mut stack: Vec<(gltf::Node<'d>, Mat4)> =
+            scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
+        stack.reverse();
+        while let Some((node, parent)) = stack.pop() {
+            let element = named("nodes", node.index(), node.name());
+            if !seen.insert(node.index()) {
+                return Err(self.err(
+                    element,
+                    "is reached twice from the scene (the node hierarchy must be a tree)",
+                ));
+            }
+            let world_from_object = parent * self.local_transform(&node, &element)?;
+            if !world_from_object.is_finite() {
+                return Err(self.err(element, "world transform is not finite"));
+            }
+            let first_child = stack.len();
+            stack.extend(node.children().map(|c| (c, world_from_object)));
+            if let Some(children) = stack.get_mut(first_child..) {
+                children.reverse();
+            }
+            placed.push(PlacedNode {
+                node,
+                world_from_object,
+            });
+        }
+        Ok(placed)
+    }
+
+    fn local_transform(&self, node: &gltf::Node, element: &str) -> Result<Mat4, SceneError> {
+        let local = match node.transform() {
+            gltf::scene::Transform::Matrix { matrix } => Mat4::from_cols_array_2d(&matrix),
+            gltf::scene::Transform::Decomposed {
+                translation,
+                rotation,
+                scale,
+            } => {
+                let rotation = Quat::from_array(rotation);
+                let length = rotation.length();
+                if !length.is_finite() || length == 0.0 {
+                    return Err(self.err(element, "rotation is not a valid quaternion"));
+                }
+                Mat4::from_scale_rotation_translation(
+                    Vec3::from(scale),
+                    rotation / length,
+                    Vec3::from(translation),
+                )
+            }
+        };
+        if !local.is_finite() {
+            return Err(self.err(element, "transform is not finite"));
+        }
+        Ok(local)
+    }
+
+    /// Returns the material and whether its values had to be approximated.
+    fn material(&self, material: &gltf::Material) -> Result<(Material, bool), SceneError> {
+        let element = match material.index() {
+            Some(index) => named("materials", index, material.name()),
+            None => "default material".into(),
+        };
+        let pbr = material.pbr_metallic_roughness();
+        let [r, g, b, _alpha] = pbr.base_color_factor();
+        let base_color = Vec3::new(r, g, b);
+        let emission =
+            Vec3::from(material.emissive_factor()) * material.emissive_strength().unwrap_or(1.0);
+        let metallic = pbr.metallic_factor();
+        let roughness = pbr.roughness_factor();
+        let transmission = material
+            .transmission()
+            .map_or(0.0, |t| t.transmission_factor());
+        let ior = material.ior().unwrap_or(1.5);
+
+        let check = |what: &str, ok: bool| {
+            if ok {
+                Ok(())
+            } else {
+                Err(self.err(&element, format!("{what} is out of range or not finite")))
+            }
+        };
+        check(
+            "baseColorFactor",
+            base_color.is_finite() && base_color.min_element() >= 0.0,
+        )?;
+        check(
+            "emission",
+            emission.is_finite() && emission.min_element() >= 0.0,
+        )?;
+        check("metallicFactor", (0.0..=1.0).contains(&metallic))?;
+        check("roughnessFactor", (0.0..=1.0).contains(&roughness))?;
+        check("transmissionFactor", (0.0..=1.0).contains(&transmission))?;
+        check("ior (must be >= 1)", ior.is_finite() && ior >= 1.0)?;
+
+        let (kind, exact) = if transmission == 1.0 {
+            // Smooth dielectric; rough or metallic transmission is approximated by it.
+            (
+                MaterialKind::Dielectric { ior },
+                metallic == 0.0 && roughness == 0.0,
+            )
+        } else if transmission == 0.0 && metallic == 0.0 && roughness == 1.0 {
+            (MaterialKind::Lambert, true)
+        } else if transmission == 0.0 && metallic == 1.0 && roughness == 0.0 {
+            (MaterialKind::Mirror, true)
+        } else {
+            (MaterialKind::Lambert, false)
+        };
+        // Textures are not sampled yet: their factor alone stands in for them.
+        let textured = pbr.base_color_texture().is_some()
+            || pbr.metallic_roughness_texture().is_some()
+            || material.emissive_texture().is_some()
+            || material
+                .transmission()
+                .is_some_and(|t| t.transmission_texture().is_some());
+        let name = material
+            .name()
+            .map(str::to_string)
+            .unwrap_or_else(|| element.clone());
+        let material = Material {
+            name,
+            kind,
+            base_color,
+            emission,
+        };
+        Ok((material, !exact || textured))
+    }
+
+    /// Checks that `accessor` has the expected type and that all its bytes lie inside its buffer
+    /// view and buffer, so the gltf reader cannot read out of bounds or panic.
+    fn check_accessor(
+        &self,
+        accessor: &Accessor,
+        element: &str,
+        data_types: &[DataType],
+        dimensions: Dimensions,
+    ) -> Result<(), SceneError> {
+        let err = |message: String| Err(self.err(element, message));
+        if accessor.sparse().is_some() {
+            return err("sparse accessors are not supported".into());
+        }
+        if !data_types.contains(&accessor.data_type()) || accessor.dimensions() != dimensions {
+            return err(format!(
+                "has componentType {:?} type {:?}, expected {dimensions:?} of {data_types:?}",
+                accessor.data_type(),
+                accessor.dimensions()
+            ));
+        }
+        let count = accessor.count();
+        if count == 0 {
+            return err("has count 0".into());
+        }
+        let Some(view) = accessor.view() else {
+            return err("has no bufferView".into());
+        };
+        let element_size = accessor.size();
+        let stride = view.stride().unwrap_or(element_size);
+        if stride < element_size {
+            return err(format!(
+                "bufferView {} has byteStride {stride}, smaller than the element size {element_size}",
+                view.index()
+            ));
+        }
+        let end = stride
+            .checked_mul(count - 1)
+            .and_then(|n| n.checked_add(element_size))
+            .and_then(|n| n.checked_add(accessor.offset()));
+        let view_length = view.length();
+        match end {
+            Some(end) if end <= view_length => {}
+            _ => {
+                return err(format!(
+                    "needs bytes {}..{} (offset {} + stride {stride} x (count {count} - 1) + \
+                     element size {element_size}) of bufferView {}, which has {view_length} bytes",
+                    accessor.offset(),
+                    end.map_or("overflow".into(), |e| e.to_string()),
+                    accessor.offset(),
+                    view.index()
+                ))
+            }
+        }
+        let buffer_index = view.buffer().index();
+        let buffer_length = self.buffers.get(buffer_index).map_or(0, Vec::len);
+        let view_end = view.offset().checked_add(view_length);
+        if view_end.is_none_or(|e| e > buffer_length) {
+            return err(format!(
+                "bufferView {} (bytes {}..{}) exceeds buffers[{buffer_index}], which has \
+                 {buffer_length} bytes",
+                view.index(),
+                view.offset(),
+                view_end.map_or("overflow".into(), |e| e.to_string()),
+            ));
+        }
+        Ok(())
+    }
+
+    fn primitive(
+        &self,
+        mesh: &gltf::Mesh,
+        primitive: &gltf::Primitive,
+        world_from_object: Mat4,
+        material: u32,
+        triangles: &mut Vec<Triangle>,
+        stats: &mut ImportStats,
+    ) -> Result<(), SceneError> {
+        let element = format!(
+            "{} primitives[{}]",
+            named("meshes", mesh.index(), mesh.name()),
+            primitive.index()
+        );
+        let accessor_element = |accessor: &Accessor, what: &str| {
+            format!("{element} accessor {} ({what})", accessor.index())
+        };
+        if primitive.mode() != Mode::Triangles {
+            return Err(self.err(
+                &element,
+                format!(
+                    "mode {:?} is not supported (only Triangles)",
+                    primitive.mode()
+                ),
+            ));
+        }
+        let reader = primitive.reader(|buffer| self.buffers.get(buffer.index()).map(Vec::as_slice));
+
+        let position_accessor = primitive
+            .get(&Semantic::Positions)
+            .ok_or_else(|| self.err(&element, "has no POSITION attribute"))?;
+        let position_element = accessor_element(&position_accessor, "POSITION");
+        self.check_accessor(
+            &position_accessor,
+            &position_element,
+            &[DataType::F32],
+            Dimensions::Vec3,
+        )?;
+        let positions: Vec<Vec3> = reader
+            .read_positions()
+            .ok_or_else(|| self.err(&position_element, "cannot be read"))?
+            .map(Vec3::from)
+            .collect();
+        if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
+            return Err(self.err(
+                position_element,
+                format!("vertex {i} is not finite: ({}, {}, {})", p.x, p.y, p.z),
+            ));
+        }
+        let world_positions: Vec<Vec3> = positions
+            .iter()
+            .map(|&p| world_from_object.transform_point3(p))
+            .collect();
+        if let Some(i) = world_positions.iter().position(|p| !p.is_finite()) {
+            return Err(self.err(
+                position_element,
+                format!("vertex {i} is not finite in world space"),
+            ));
+        }
+
+        let normals = match primitive.get(&Semantic::Normals) {
+            Some(accessor) => {
+                let normal_element = accessor_element(&accessor, "NORMAL");
+                self.check_accessor(
+                    &accessor,
+                    &normal_element,
+                    &[DataType::F32],
+                    Dimensions::Vec3,
+                )?;
+                if accessor.count() != positions.len() {
+                    return Err(self.err(
+                        normal_element,
+                        format!(
+                            "has {} normals for {} positions",
+                            accessor.count(),
+                            positions.len()
+                        ),
+                    ));
+                }
+                let normals: Vec<Vec3> = reader
+                    .read_normals()
+                    .ok_or_else(|| self.err(&normal_element, "cannot be read"))?
+                    .map(Vec3::from)
+                    .collect();
+                if let Some(i) = normals.iter().position(|n| !n.is_finite()) {
+                    return Err(self.err(normal_element, format!("normal {i} is not finite")));
+                }
+                Some((normals, normal_element))
+            }
+            None => None,
+        };
+
+        let indices: Vec<u32> = match primitive.indices() {
+            Some(accessor) => {
+                let index_element = accessor_element(&accessor, "indices");
+                self.check_accessor(
+                    &accessor,
+                    &index_element,
+                    &[DataType::U8, DataType::U16, DataType::U32],
+                    Dimensions::Scalar,
+                )?;
+                let indices: Vec<u32> = reader
+                    .read_indices()
+                    .ok_or_else(|| self.err(&index_element, "cannot be read"))?
+                    .into_u32()
+                    .collect();
+                if let Some((i, index)) = indices
+                    .iter()
+                    .enumerate()
+                    .find(|(_, &v)| v as usize >= positions.len())
+                {
+                    return Err(self.err(
+                        index_element,
+                        format!(
+                            "index {i} is {index}, out of range for {} vertices",
+                            positions.len()
+                        ),
+                    ));
+                }
+                if indices.len() % 3 != 0 {
+                    return Err(self.err(
+                        index_element,
+                        format!("has {} indices, not a multiple of 3", indices.len()),
+                    ));
+                }
+                indices
+            }
+            None => {
+                if positions.len() % 3 != 0 {
+                    return Err(self.err(
+                        position_element,
+                        format!(
+                            "has {} vertices and no indices; not a multiple of 3",
+                            positions.len()
+                        ),
+                    ));
+                }
+                (0..positions.len() as u32).collect()
+            }
+        };
+
+        // Normals go through the inverse transpose; its columns, scaled by det, are the cofactors,
+        // which stay finite for nearly singular transforms. A mirroring transform (det < 0) turns
+        // counter-clockwise into clockwise, so the vertex order is flipped back.
+        let linear = Mat3::from_mat4(world_from_object);
+        let det = linear.determinant();
+        let flip = det < 0.0;
+        let sign = if flip { -1.0 } else { 1.0 };
+        let normal_matrix = sign
+            * Mat3::from_cols(
+                linear.y_axis.cross(linear.z_axis),
+                linear.z_axis.cross(linear.x_axis),
+                linear.x_axis.cross(linear.y_axis),
+            );
+
+        for (triangle_index, corner) in indices.chunks_exact(3).enumerate() {
+            let &[i0, i1, i2] = corner else { continue };
+            let mut order = [i0 as usize, i1 as usize, i2 as usize];
+            if flip {
+                order.swap(1, 2);
+            }
+            let vertex = |k: usize| world_positions.get(k).copied().unwrap_or(Vec3::NAN);
+            let positions = order.map(vertex);
+            if is_degenerate(positions) {
+                stats.degenerate_triangles_skipped += 1;
+                continue;
+            }
+            let shading_normals = match &normals {
+                Some((normals, normal_element)) => {
+                    let world_normal = |k: usize| {
+                        let n = normals.get(k).copied().unwrap_or(Vec3::ZERO);
+                        (normal_matrix * n).normalize_or_zero()
+                    };
+                    let world = order.map(world_normal);
+                    if let Some(k) = world.iter().position(|n| *n == Vec3::ZERO) {
+                        return Err(self.err(
+                            normal_element,
+                            format!(
+                                "normal of triangle {triangle_index} vertex {} is zero or not \
+                                 finite in world space",
+                                order.get(k).copied().unwrap_or(0)
+                            ),
+                        ));
+                    }
+                    Some(world)
+                }
+                None => None,
+            };
+            triangles.push(Triangle {
+                positions,
+                normals: shading_normals,
+                material,
+            });
+        }
+        Ok(())
+    }
+
+    fn point_light(
+        &self,
+        node: &gltf::Node,
+        light: &gltf::khr_lights_punctual::Light,
+        world_from_object: Mat4,
+    ) -> Result<PointLight, SceneError> {
+        let element = format!(
+            "{} (on {})",
+            named("KHR_lights_punctual.lights", light.index(), light.name()),
+            named("nodes", node.index(), node.name())
+        );
+        match light.kind() {
+            LightKind::Point => {}
+            LightKind::Spot { .. } => {
+                return Err(self.err(element, "spot lights are not supported yet"))
+            }
+            LightKind::Directional => {
+                return Err(self.err(element, "directional lights are not supported yet"))
+            }
+        }
+        let intensity = Vec3::from(light.color()) * light.intensity();
+        if !intensity.is_finite() || intensity.min_element() < 0.0 {
+            return Err(self.err(element, "color * intensity is negative or not finite"));
+        }
+        let name = light
+            .name()
+            .or(node.name())
+            .map(str::to_string)
+            .unwrap_or_else(|| format!("lights[{}]", light.index()));
+        Ok(PointLight {
+            name,
+            position: world_from_object.transform_point3(Vec3::ZERO),
+            intensity,
+        })
+    }
+
+    /// The camera named `camera_name` (camera or node name), else the first perspective camera.
+    fn camera(
+        &self,
+        placed: &[PlacedNode],
+        camera_name: Option<&str>,
+        scene_element: &str,
+    ) -> Result<Camera, SceneError> {
+        let root = self.document.as_json();
+        // (node, its world transform, camera index, camera JSON)
+        let cameras: Vec<_> = placed
+            .iter()
+            .filter_map(|p| {
+                let index = p.node.camera()?.index();
+                Some((p, index, root.cameras.get(index)?))
+            })
+            .collect();
+        let describe = |(p, index, camera): &(&PlacedNode, usize, &json::camera::Camera)| {
+            format!(
+                "{} on {}",
+                named("cameras", *index, camera.name.as_deref()),
+                named("nodes", p.node.index(), p.node.name())
+            )
+        };
+        let is_perspective = |camera: &json::camera::Camera| {
+            camera.type_ == json::validation::Checked::Valid(json::camera::Type::Perspective)
+        };
+
+        let chosen = match camera_name {
+            Some(name) => cameras.iter().find(|(p, _, camera)| {
+                camera.name.as_deref() == Some(name) || p.node.name() == Some(name)
+            }),
+            None => cameras.iter().find(|(_, _, camera)| is_perspective(camera)),
+        };
+        let Some(chosen) = chosen else {
+            let available: Vec<String> = cameras.iter().map(describe).collect();
+            let message = match (camera_name, cameras.is_empty()) {
+                (_, true) if root.cameras.is_empty() => "the file has no camera".to_string(),
+                (_, true) => format!(
+                    "no node of the scene has a camera (the file defines {} camera(s))",
+                    root.cameras.len()
+                ),
+                (Some(name), false) => format!(
+                    "no camera or camera node is named {name:?}; available: {}",
+                    available.join(", ")
+                ),
+                (None, false) => format!(
+                    "orthographic cameras are not supported, and the scene has no perspective \
+                     one ({})",
+                    available.join(", ")
+                ),
+            };
+            return Err(self.err(format!("{scene_element} camera"), message));
+        };
+
+        let (placed, index, camera_json) = chosen;
+        let element = describe(chosen);
+        if !is_perspective(camera_json) {
+            return Err(self.err(element, "orthographic cameras are not supported"));
+        }
+        let perspective = camera_json.perspective.as_ref().ok_or_else(|| {
+            self.err(
+                &element,
+                "type is perspective but has no perspective object",
+            )
+        })?;
+        let yfov = perspective.yfov;
+        if !(yfov > 0.0 && yfov < std::f32::consts::PI) {
+            return Err(self.err(element, format!("yfov {yfov} is not in (0, pi)")));
+        }
+        let aspect_ratio = perspective.aspect_ratio;
+        if let Some(aspect) = aspect_ratio.filter(|a| !(a.is_finite() && *a > 0.0)) {
+            return Err(self.err(element, format!("aspectRatio {aspect} is not positive")));
+        }
+        let world_from_camera = rigid(placed.world_from_object)
+            .ok_or_else(|| self.err(&element, "the node's transform is singular"))?;
+        let name = camera_json
+            .name
+            .clone()
+            .or_else(|| placed.node.name().map(str::to_string))
+            .unwrap_or_else(|| format!("cameras[{index}]"));
+        Ok(Camera {
+            name,
+            world_from_camera,
+            yfov,
+            aspect_ratio,
+        })
+    }
+}
+
+/// The transform with scale removed: the view direction (-Z) and up (+Y) are kept, +X is
+/// rebuilt so the frame is right-handed (Gram-Schmidt from Z).
+fn rigid(m: Mat4) -> Option<Mat4> {
+    let z = m.z_axis.truncate().try_normalize()?;
+    let y_raw = m.y_axis.truncate();
+    let y = (y_raw - z * z.dot(y_raw)).try_normalize()?;
+    let x = y.cross(z);
+    Some(Mat4::from_cols(
+        x.extend(0.0),
+        y.extend(0.0),
+        z.extend(0.0),
+        m.w_axis.truncate().extend(1.0),
+    ))
+}
+
+/// Zero or non-finite area, including collinear vertices up to float rounding.
+fn is_degenerate([p0, p1, p2]: [Vec3; 3]) -> bool {
+    let (e1, e2) = (p1 - p0, p2 - p0);
+    let twice_area = e1.cross(e2).length();
+    !twice_area.is_finite() || twice_area <= 4.0 * f32::EPSILON * e1.length() * e2.length()
+}
