@@ -6,7 +6,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use glslang::include::{IncludeHandler, IncludeResult, IncludeType};
-use glslang::{Compiler, CompilerOptions, ShaderInput, ShaderSource, ShaderStage, SpirvVersion, Target, VulkanVersion};
+use glslang::{
+    Compiler, CompilerOptions, ShaderInput, ShaderSource, ShaderStage, SpirvVersion, Target,
+    VulkanVersion,
+};
 
 struct ShaderIncludes {
     root: PathBuf,
@@ -14,11 +17,22 @@ struct ShaderIncludes {
 
 impl IncludeHandler for ShaderIncludes {
     /// Resolves `#include "x"` next to the including file first, then under shaders/.
-    fn include(&mut self, _ty: IncludeType, header: &str, includer: &str, _depth: usize) -> Option<IncludeResult> {
+    fn include(
+        &mut self,
+        _ty: IncludeType,
+        header: &str,
+        includer: &str,
+        _depth: usize,
+    ) -> Option<IncludeResult> {
         let beside = Path::new(includer).parent().map(|dir| dir.join(header));
-        let path = beside.filter(|p| p.is_file()).unwrap_or_else(|| self.root.join(header));
+        let path = beside
+            .filter(|p| p.is_file())
+            .unwrap_or_else(|| self.root.join(header));
         let data = std::fs::read_to_string(&path).ok()?;
-        Some(IncludeResult { name: path.display().to_string(), data })
+        Some(IncludeResult {
+            name: path.display().to_string(),
+            data,
+        })
     }
 }
 
@@ -26,18 +40,35 @@ fn compile(compiler: &Compiler, root: &Path, path: &Path) -> Result<Vec<u32>, St
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let source = ShaderSource::from(text);
     let options = CompilerOptions {
-        target: Target::Vulkan { version: VulkanVersion::Vulkan1_2, spirv_version: SpirvVersion::SPIRV1_5 },
+        target: Target::Vulkan {
+            version: VulkanVersion::Vulkan1_2,
+            spirv_version: SpirvVersion::SPIRV1_5,
+        },
         ..CompilerOptions::default()
     };
-    let mut includes = ShaderIncludes { root: root.to_path_buf() };
-    let input = ShaderInput::new(&source, ShaderStage::Compute, &options, None::<&[(&str, Option<&str>)]>, Some(&mut includes))
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    let shader = compiler.create_shader(input).map_err(|e| format!("{}:\n{e}", path.display()))?;
-    shader.compile().map_err(|e| format!("{}:\n{e}", path.display()))
+    let mut includes = ShaderIncludes {
+        root: root.to_path_buf(),
+    };
+    let input = ShaderInput::new(
+        &source,
+        ShaderStage::Compute,
+        &options,
+        None::<&[(&str, Option<&str>)]>,
+        Some(&mut includes),
+    )
+    .map_err(|e| format!("{}: {e}", path.display()))?;
+    let shader = compiler
+        .create_shader(input)
+        .map_err(|e| format!("{}:\n{e}", path.display()))?;
+    shader
+        .compile()
+        .map_err(|e| format!("{}:\n{e}", path.display()))
 }
 
 fn main() {
-    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR")).join("shaders");
+    let root =
+        PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"))
+            .join("shaders");
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
     println!("cargo:rerun-if-changed=shaders");
     let compiler = Compiler::acquire().expect("glslang failed to initialise");
@@ -48,7 +79,10 @@ fn main() {
         .filter(|p| p.extension().is_some_and(|e| e == "comp"))
         .collect();
     entries.sort();
-    for lib in std::fs::read_dir(root.join("lib")).expect("shaders/lib is readable").flatten() {
+    for lib in std::fs::read_dir(root.join("lib"))
+        .expect("shaders/lib is readable")
+        .flatten()
+    {
         println!("cargo:rerun-if-changed={}", lib.path().display());
     }
 
@@ -56,20 +90,33 @@ fn main() {
     let mut failures = Vec::new();
     for path in &entries {
         println!("cargo:rerun-if-changed={}", path.display());
-        let stem = path.file_stem().and_then(|s| s.to_str()).expect("shader names are UTF-8").to_string();
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .expect("shader names are UTF-8")
+            .to_string();
         match compile(compiler, &root, path) {
             Ok(words) => {
                 let spv = out_dir.join(format!("{stem}.spv"));
                 let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
                 std::fs::write(&spv, bytes).expect("OUT_DIR is writable");
-                writeln!(index, "pub const {}: &[u8] = include_bytes!({:?});", stem.to_uppercase(), spv.display().to_string()).ok();
+                writeln!(
+                    index,
+                    "pub const {}: &[u8] = include_bytes!({:?});",
+                    stem.to_uppercase(),
+                    spv.display().to_string()
+                )
+                .ok();
             }
             Err(log) => failures.push(log),
         }
     }
     writeln!(index, "pub const ALL: &[(&str, &[u8])] = &[").ok();
     for path in &entries {
-        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or_default();
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or_default();
         writeln!(index, "    ({stem:?}, {}),", stem.to_uppercase()).ok();
     }
     writeln!(index, "];").ok();

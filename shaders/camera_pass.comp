@@ -83,8 +83,15 @@ void main() {
     uint width = frame.image.x;
     uint rng = rng_seed(frame.seed.x, push.iteration, pixel, STREAM_CAMERA);
 
-    // Pinhole ray through a uniformly jittered point of the pixel (box filter).
-    vec2 jitter = rng_next2(rng);
+    // Pinhole ray through a jittered point of the pixel (box filter). Across iterations the
+    // points follow the R2 sequence (Roberts 2018) with a per-pixel random rotation
+    // (Cranley-Patterson), so each pixel's area is stratified: edges converge far faster
+    // than with independent jitter, and the estimate stays unbiased.
+    uint pixel_rng = rng_seed(frame.seed.x, 0u, pixel, STREAM_CAMERA);
+    vec2 rotation = rng_next2(pixel_rng);
+    // Step (1/phi_2, 1/phi_2^2) in 0.32 fixed point: exact modulo 1 for any iteration count.
+    uvec2 r2 = push.iteration * uvec2(3242174890u, 2447445414u);
+    vec2 jitter = fract(rotation + vec2(r2 >> 8u) * (1.0 / 16777216.0));
     vec2 film = (vec2(pixel % width, pixel / width) + jitter) / vec2(frame.image.xy);
     vec2 ndc = vec2(2.0 * film.x - 1.0, 1.0 - 2.0 * film.y);
     vec3 origin = frame.camera_origin.xyz;

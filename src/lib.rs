@@ -7,7 +7,7 @@
 
 pub mod gpu;
 pub mod interface;
-pub mod shaders;
 pub mod output;
 pub mod render;
 pub mod scene;
+pub mod shaders;

@@ -8,12 +8,18 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use sppm::gpu::{list_devices, GpuContext, Validation};
-use sppm::output::{write_exr, write_png, Image};
-use sppm::render::{memory_plan, DirectLighting, RenderOutput, RenderPlan, RenderSettings, Renderer};
+use sppm::output::{compare, read_exr, read_reference, write_exr, write_png, Image};
+use sppm::render::{
+    memory_plan, DirectLighting, RenderOutput, RenderPlan, RenderSettings, Renderer,
+};
 use sppm::scene::Scene;
 
 #[derive(Parser)]
-#[command(name = "sppm", version, about = "Stochastic progressive photon mapping on Vulkan compute")]
+#[command(
+    name = "sppm",
+    version,
+    about = "Stochastic progressive photon mapping on Vulkan compute"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -33,6 +39,8 @@ enum Command {
     Devices,
     /// Throughput benchmark: photon and camera paths per second, per-pass GPU times.
     Bench(BenchArgs),
+    /// Error metrics of an image against a reference (box-downsampled to the image's size).
+    Compare { image: PathBuf, reference: PathBuf },
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -141,8 +149,15 @@ fn settings_from(common: &CommonArgs, scene: &Scene) -> RenderSettings {
 
 type CliResult = Result<(), Box<dyn std::error::Error>>;
 
-fn open_device(selector: Option<&str>, validation: bool) -> Result<GpuContext, Box<dyn std::error::Error>> {
-    let validation = if validation { Validation::Required } else { Validation::Off };
+fn open_device(
+    selector: Option<&str>,
+    validation: bool,
+) -> Result<GpuContext, Box<dyn std::error::Error>> {
+    let validation = if validation {
+        Validation::Required
+    } else {
+        Validation::Off
+    };
     Ok(GpuContext::new(selector, validation)?)
 }
 
@@ -157,7 +172,11 @@ fn layer_image(width: u32, height: u32, values: impl Iterator<Item = f32>) -> Im
 fn save(args: &RenderArgs, ctx: &GpuContext, renderer: &Renderer, out: &RenderOutput) -> CliResult {
     let s = &renderer.settings;
     let radius = layer_image(s.width, s.height, out.radius.iter().copied());
-    let count = layer_image(s.width, s.height, out.photon_count.iter().map(|c| *c as f32));
+    let count = layer_image(
+        s.width,
+        s.height,
+        out.photon_count.iter().map(|c| *c as f32),
+    );
     let st = &renderer.stats;
     let metadata = [
         ("scene", args.scene.display().to_string()),
@@ -170,7 +189,12 @@ fn save(args: &RenderArgs, ctx: &GpuContext, renderer: &Renderer, out: &RenderOu
         ("driver", ctx.info.driver.clone()),
         ("renderSeconds", format!("{:.3}", st.elapsed.as_secs_f64())),
     ];
-    write_exr(&args.output, &out.image, &[("radius", &radius), ("photon_count", &count)], &metadata)?;
+    write_exr(
+        &args.output,
+        &out.image,
+        &[("radius", &radius), ("photon_count", &count)],
+        &metadata,
+    )?;
     if let Some(png) = &args.png {
         write_png(png, &out.image, args.exposure)?;
     }
@@ -183,18 +207,27 @@ fn render(args: &RenderArgs) -> CliResult {
     let ctx = open_device(args.common.device.as_deref(), args.common.validation)?;
     let mut renderer = Renderer::new(&ctx, &scene, settings)?;
     let time = args.time.map(Duration::from_secs_f64);
-    let iterations = if args.iterations.is_none() && time.is_none() { Some(64) } else { args.iterations };
+    let iterations = if args.iterations.is_none() && time.is_none() {
+        Some(64)
+    } else {
+        args.iterations
+    };
     let bar = match (iterations, time) {
         (Some(n), _) => ProgressBar::new(n as u64),
         (None, Some(t)) => ProgressBar::new(t.as_millis() as u64),
         _ => ProgressBar::hidden(),
     };
     bar.set_style(
-        ProgressStyle::with_template("{bar:30} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template("{bar:30} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let by_time = iterations.is_none();
     renderer.render(iterations, time, |st| {
-        bar.set_position(if by_time { st.elapsed.as_millis() as u64 } else { st.iterations as u64 });
+        bar.set_position(if by_time {
+            st.elapsed.as_millis() as u64
+        } else {
+            st.iterations as u64
+        });
         bar.set_message(format!(
             "{} iterations, {:.3e} photons, {:.1} s",
             st.iterations,
@@ -228,15 +261,34 @@ fn info(path: &Path, common: &CommonArgs) -> CliResult {
         scene.emissive_triangle_count(),
         scene.stats.degenerate_triangles_skipped
     );
-    println!("materials: {} ({} approximated as Lambert)", scene.materials.len(), scene.stats.approximated_materials);
+    println!(
+        "materials: {} ({} approximated as Lambert)",
+        scene.materials.len(),
+        scene.stats.approximated_materials
+    );
     for m in &scene.materials {
-        println!("  {:?}: {:?} base colour {:?} emission {:?}", m.name, m.kind, m.base_color.to_array(), m.emission.to_array());
+        println!(
+            "  {:?}: {:?} base colour {:?} emission {:?}",
+            m.name,
+            m.kind,
+            m.base_color.to_array(),
+            m.emission.to_array()
+        );
     }
     println!("point lights: {}", scene.point_lights.len());
     for l in &scene.point_lights {
-        println!("  {:?} at {:?}, intensity {:?} cd", l.name, l.position.to_array(), l.intensity.to_array());
+        println!(
+            "  {:?} at {:?}, intensity {:?} cd",
+            l.name,
+            l.position.to_array(),
+            l.intensity.to_array()
+        );
     }
-    println!("bounds: {:?} .. {:?}", scene.bounds_min.to_array(), scene.bounds_max.to_array());
+    println!(
+        "bounds: {:?} .. {:?}",
+        scene.bounds_min.to_array(),
+        scene.bounds_max.to_array()
+    );
     println!(
         "camera: {:?} at {:?}, yfov {:.2} deg",
         scene.camera.name,
@@ -252,7 +304,11 @@ fn info(path: &Path, common: &CommonArgs) -> CliResult {
     let (buffers, bvh_depth) = memory_plan(&scene, &settings)?;
     println!("  bvh depth: {bvh_depth}");
     let total: u64 = buffers.iter().map(|(_, b)| b).sum();
-    println!("device memory: {:.2} MiB in {} buffers", total as f64 / 1048576.0, buffers.len());
+    println!(
+        "device memory: {:.2} MiB in {} buffers",
+        total as f64 / 1048576.0,
+        buffers.len()
+    );
     for (name, bytes) in buffers {
         println!("  {name}: {bytes} bytes");
     }
@@ -265,7 +321,14 @@ fn devices() -> CliResult {
         println!("no Vulkan devices (install mesa-vulkan-drivers for lavapipe, or a GPU driver)");
     }
     for d in devices {
-        println!("{}: {} ({}, Vulkan {}, {})", d.index, d.name, d.type_name(), d.api_version_string(), d.driver);
+        println!(
+            "{}: {} ({}, Vulkan {}, {})",
+            d.index,
+            d.name,
+            d.type_name(),
+            d.api_version_string(),
+            d.driver
+        );
     }
     Ok(())
 }
@@ -276,7 +339,11 @@ fn median(values: &mut [f64]) -> f64 {
     }
     values.sort_by(|a, b| a.total_cmp(b));
     let n = values.len();
-    if n % 2 == 1 { values[n / 2] } else { 0.5 * (values[n / 2 - 1] + values[n / 2]) }
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
 }
 
 fn bench(args: &BenchArgs) -> CliResult {
@@ -299,27 +366,64 @@ fn bench(args: &BenchArgs) -> CliResult {
         let st = &renderer.stats;
         let photons = (st.photons_emitted - warm.photons_emitted) as f64;
         let camera = (args.iterations as u64 * (args.size * args.size) as u64) as f64;
-        let rays = ((st.camera_rays + st.photon_rays) - (warm.camera_rays + warm.photon_rays)) as f64;
-        println!("\n{path}: {}x{}, {} iterations x {} photon paths", args.size, args.size, args.iterations, args.photons);
-        println!("  photon paths/s: {:.3} M (end to end, wall clock)", photons / wall / 1e6);
+        let rays =
+            ((st.camera_rays + st.photon_rays) - (warm.camera_rays + warm.photon_rays)) as f64;
+        println!(
+            "\n{path}: {}x{}, {} iterations x {} photon paths",
+            args.size, args.size, args.iterations, args.photons
+        );
+        println!(
+            "  photon paths/s: {:.3} M (end to end, wall clock)",
+            photons / wall / 1e6
+        );
         println!("  camera paths/s: {:.3} M", camera / wall / 1e6);
-        println!("  rays/s:         {:.3} M (camera, shadow and photon rays)", rays / wall / 1e6);
-        println!("  iteration:      {:.1} ms (wall clock mean)", wall * 1e3 / args.iterations as f64);
+        println!(
+            "  rays/s:         {:.3} M (camera, shadow and photon rays)",
+            rays / wall / 1e6
+        );
+        println!(
+            "  iteration:      {:.1} ms (wall clock mean)",
+            wall * 1e3 / args.iterations as f64
+        );
         let mut total = 0.0;
         let mut medians = Vec::new();
         for (label, values) in &st.pass_ms {
             // Drop the warm-up iteration's sample(s).
-            let mut v: Vec<f64> = values.iter().skip(values.len().saturating_sub(args.iterations as usize * if *label == "grid_scan" { 3 } else { 1 })).copied().collect();
+            let mut v: Vec<f64> = values
+                .iter()
+                .skip(values.len().saturating_sub(
+                    args.iterations as usize * if *label == "grid_scan" { 3 } else { 1 },
+                ))
+                .copied()
+                .collect();
             let m = median(&mut v);
             let per_iteration = if *label == "grid_scan" { 3.0 * m } else { m };
             total += per_iteration;
             medians.push((label, per_iteration));
         }
         for (label, ms) in medians {
-            println!("  {label:<13} {ms:9.3} ms median ({:4.1}%)", 100.0 * ms / total.max(1e-9));
+            println!(
+                "  {label:<13} {ms:9.3} ms median ({:4.1}%)",
+                100.0 * ms / total.max(1e-9)
+            );
         }
-        println!("  peak device memory: {:.2} MiB", ctx.memory_in_use() as f64 / 1048576.0);
+        println!(
+            "  peak device memory: {:.2} MiB",
+            ctx.memory_in_use() as f64 / 1048576.0
+        );
     }
+    Ok(())
+}
+
+fn compare_images(image: &Path, reference: &Path) -> CliResult {
+    let image = read_exr(image)?;
+    let reference = read_reference(reference, image.width, image.height)?;
+    let m = compare(&image, &reference)?;
+    println!("rmse {:.6e}", m.rmse);
+    println!("relative rmse {:.6}", m.rel_rmse);
+    println!("relative mse {:.6e}", m.rel_mse);
+    println!("mean image {:.6} reference {:.6} (ratio {:.5})", m.mean_image, m.mean_reference, m.mean_image / m.mean_reference);
+    println!("max abs error {:.6e}", m.max_abs_error);
     Ok(())
 }
 
@@ -330,6 +434,7 @@ fn main() -> ExitCode {
         Command::Info { scene, common } => info(scene, common),
         Command::Devices => devices(),
         Command::Bench(args) => bench(args),
+        Command::Compare { image, reference } => compare_images(image, reference),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

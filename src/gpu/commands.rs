@@ -14,14 +14,33 @@ pub struct Recorder<'a> {
 }
 
 impl Recorder<'_> {
-    pub fn copy_buffer(&mut self, src: &GpuBuffer, src_offset: u64, dst: &GpuBuffer, dst_offset: u64, size: u64) {
-        let region = [vk::BufferCopy { src_offset, dst_offset, size }];
-        unsafe { self.ctx.device.cmd_copy_buffer(self.cmd, src.buffer, dst.buffer, &region) };
+    pub fn copy_buffer(
+        &mut self,
+        src: &GpuBuffer,
+        src_offset: u64,
+        dst: &GpuBuffer,
+        dst_offset: u64,
+        size: u64,
+    ) {
+        let region = [vk::BufferCopy {
+            src_offset,
+            dst_offset,
+            size,
+        }];
+        unsafe {
+            self.ctx
+                .device
+                .cmd_copy_buffer(self.cmd, src.buffer, dst.buffer, &region)
+        };
     }
 
     /// vkCmdFillBuffer with a 32-bit pattern over `size` bytes (multiple of 4) from `offset`.
     pub fn fill(&mut self, buffer: &GpuBuffer, offset: u64, size: u64, value: u32) {
-        unsafe { self.ctx.device.cmd_fill_buffer(self.cmd, buffer.buffer, offset, size, value) };
+        unsafe {
+            self.ctx
+                .device
+                .cmd_fill_buffer(self.cmd, buffer.buffer, offset, size, value)
+        };
     }
 
     /// Makes all earlier compute and transfer writes visible to later compute and transfer work.
@@ -36,7 +55,15 @@ impl Recorder<'_> {
             )];
         let stages = vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER;
         unsafe {
-            self.ctx.device.cmd_pipeline_barrier(self.cmd, stages, stages, vk::DependencyFlags::empty(), &barrier, &[], &[])
+            self.ctx.device.cmd_pipeline_barrier(
+                self.cmd,
+                stages,
+                stages,
+                vk::DependencyFlags::empty(),
+                &barrier,
+                &[],
+                &[],
+            )
         };
     }
 
@@ -84,7 +111,11 @@ impl Recorder<'_> {
 
 impl GpuContext {
     /// Records with `record`, submits, and waits for the queue to finish.
-    pub fn submit_and_wait(&self, what: &str, record: impl FnOnce(&mut Recorder)) -> Result<(), GpuError> {
+    pub fn submit_and_wait(
+        &self,
+        what: &str,
+        record: impl FnOnce(&mut Recorder),
+    ) -> Result<(), GpuError> {
         let alloc = vk::CommandBufferAllocateInfo::default()
             .command_pool(self.command_pool)
             .level(vk::CommandBufferLevel::PRIMARY)
@@ -92,15 +123,21 @@ impl GpuContext {
         let cmd = unsafe { self.device.allocate_command_buffers(&alloc) }
             .map_err(vk_err(format!("allocating a command buffer for {what}")))?[0];
         self.set_name(cmd, what);
-        let fence = unsafe { self.device.create_fence(&vk::FenceCreateInfo::default(), None) }
-            .map_err(vk_err(format!("creating a fence for {what}")));
+        let fence = unsafe {
+            self.device
+                .create_fence(&vk::FenceCreateInfo::default(), None)
+        }
+        .map_err(vk_err(format!("creating a fence for {what}")));
         let result = fence.and_then(|fence| {
             let run = (|| {
-                let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-                unsafe { self.device.begin_command_buffer(cmd, &begin) }.map_err(vk_err(format!("recording {what}")))?;
+                let begin = vk::CommandBufferBeginInfo::default()
+                    .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+                unsafe { self.device.begin_command_buffer(cmd, &begin) }
+                    .map_err(vk_err(format!("recording {what}")))?;
                 let mut recorder = Recorder { ctx: self, cmd };
                 record(&mut recorder);
-                unsafe { self.device.end_command_buffer(cmd) }.map_err(vk_err(format!("recording {what}")))?;
+                unsafe { self.device.end_command_buffer(cmd) }
+                    .map_err(vk_err(format!("recording {what}")))?;
                 let cmds = [cmd];
                 let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
                 unsafe { self.device.queue_submit(self.queue, &submit, fence) }

@@ -13,7 +13,10 @@ pub enum GpuError {
     #[error("loading the Vulkan library failed ({0}); install a Vulkan loader and driver (Debian: libvulkan1 mesa-vulkan-drivers, or run tools/setup.sh)")]
     Loader(String),
     #[error("{operation}: {result}")]
-    Vulkan { operation: String, result: vk::Result },
+    Vulkan {
+        operation: String,
+        result: vk::Result,
+    },
     #[error("no Vulkan device found; install a driver (Debian: mesa-vulkan-drivers gives lavapipe, a CPU device)")]
     NoDevice,
     #[error("no Vulkan device matches --device {0:?}; `sppm devices` lists them")]
@@ -136,7 +139,11 @@ fn load_entry() -> Result<ash::Entry, GpuError> {
     unsafe { ash::Entry::load() }.map_err(|e| GpuError::Loader(e.to_string()))
 }
 
-fn create_instance(entry: &ash::Entry, layers: &[*const i8], extensions: &[*const i8]) -> Result<ash::Instance, GpuError> {
+fn create_instance(
+    entry: &ash::Entry,
+    layers: &[*const i8],
+    extensions: &[*const i8],
+) -> Result<ash::Instance, GpuError> {
     let app = vk::ApplicationInfo::default()
         .application_name(c"sppm")
         .engine_name(c"sppm")
@@ -157,10 +164,16 @@ fn describe(instance: &ash::Instance, index: usize, device: vk::PhysicalDevice) 
     let props = props2.properties;
     DeviceInfo {
         index,
-        name: props.device_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        name: props
+            .device_name_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
         device_type: props.device_type,
         api_version: props.api_version,
-        driver: driver.driver_info_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        driver: driver
+            .driver_info_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
     }
 }
 
@@ -171,7 +184,13 @@ pub fn list_devices() -> Result<Vec<DeviceInfo>, GpuError> {
     // SAFETY: the instance is alive for the enumeration and destroyed right after.
     let result = unsafe { instance.enumerate_physical_devices() }
         .map_err(vk_err("enumerating Vulkan devices"))
-        .map(|devices| devices.iter().enumerate().map(|(i, d)| describe(&instance, i, *d)).collect());
+        .map(|devices| {
+            devices
+                .iter()
+                .enumerate()
+                .map(|(i, d)| describe(&instance, i, *d))
+                .collect()
+        });
     unsafe { instance.destroy_instance(None) };
     result
 }
@@ -184,7 +203,10 @@ fn choose(infos: &[DeviceInfo], selector: Option<&str>) -> Result<usize, GpuErro
     match selector {
         Some(sel) => {
             if let Ok(index) = sel.parse::<usize>() {
-                return infos.iter().position(|d| d.index == index).ok_or_else(|| GpuError::NoMatchingDevice(sel.into()));
+                return infos
+                    .iter()
+                    .position(|d| d.index == index)
+                    .ok_or_else(|| GpuError::NoMatchingDevice(sel.into()));
             }
             let needle = sel.to_lowercase();
             infos
@@ -202,15 +224,24 @@ fn choose(infos: &[DeviceInfo], selector: Option<&str>) -> Result<usize, GpuErro
 }
 
 /// What sppm needs from a device, each missing item named (Vulkan 1.2 core plus compute limits).
-fn missing_requirements(info: &DeviceInfo, limits: &vk::PhysicalDeviceLimits, has_compute_queue: bool) -> Vec<String> {
+fn missing_requirements(
+    info: &DeviceInfo,
+    limits: &vk::PhysicalDeviceLimits,
+    has_compute_queue: bool,
+) -> Vec<String> {
     let mut missing = Vec::new();
     if info.api_version < vk::API_VERSION_1_2 {
-        missing.push(format!("Vulkan 1.2 (device has {})", info.api_version_string()));
+        missing.push(format!(
+            "Vulkan 1.2 (device has {})",
+            info.api_version_string()
+        ));
     }
     if !has_compute_queue {
         missing.push("a queue family with VK_QUEUE_COMPUTE_BIT".into());
     }
-    if limits.max_compute_work_group_invocations < 256 || limits.max_compute_work_group_size[0] < 256 {
+    if limits.max_compute_work_group_invocations < 256
+        || limits.max_compute_work_group_size[0] < 256
+    {
         missing.push(format!(
             "maxComputeWorkGroupInvocations >= 256 (device has {})",
             limits.max_compute_work_group_invocations
@@ -226,19 +257,32 @@ impl GpuContext {
     pub fn new(selector: Option<&str>, validation: Validation) -> Result<GpuContext, GpuError> {
         let entry = load_entry()?;
         // SAFETY: plain enumeration calls on a loaded entry.
-        let layer_props = unsafe { entry.enumerate_instance_layer_properties() }.unwrap_or_default();
-        let has_layer = layer_props.iter().any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
-        let ext_props = unsafe { entry.enumerate_instance_extension_properties(None) }.unwrap_or_default();
-        let has_debug_utils =
-            ext_props.iter().any(|e| e.extension_name_as_c_str().ok() == Some(ash::ext::debug_utils::NAME));
+        let layer_props =
+            unsafe { entry.enumerate_instance_layer_properties() }.unwrap_or_default();
+        let has_layer = layer_props
+            .iter()
+            .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
+        let ext_props =
+            unsafe { entry.enumerate_instance_extension_properties(None) }.unwrap_or_default();
+        let has_debug_utils = ext_props
+            .iter()
+            .any(|e| e.extension_name_as_c_str().ok() == Some(ash::ext::debug_utils::NAME));
         let validation_enabled = match validation {
             Validation::Off => false,
             Validation::IfInstalled => has_layer,
             Validation::Required if has_layer => true,
             Validation::Required => return Err(GpuError::NoValidationLayer),
         };
-        let layers: Vec<*const i8> = if validation_enabled { vec![VALIDATION_LAYER.as_ptr()] } else { vec![] };
-        let extensions: Vec<*const i8> = if has_debug_utils { vec![ash::ext::debug_utils::NAME.as_ptr()] } else { vec![] };
+        let layers: Vec<*const i8> = if validation_enabled {
+            vec![VALIDATION_LAYER.as_ptr()]
+        } else {
+            vec![]
+        };
+        let extensions: Vec<*const i8> = if has_debug_utils {
+            vec![ash::ext::debug_utils::NAME.as_ptr()]
+        } else {
+            vec![]
+        };
         let instance = create_instance(&entry, &layers, &extensions)?;
 
         let validation_log = Arc::new(ValidationLog::default());
@@ -247,7 +291,8 @@ impl GpuContext {
             let messenger = if validation_enabled {
                 let create = vk::DebugUtilsMessengerCreateInfoEXT::default()
                     .message_severity(
-                        vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+                        vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                            | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
                     )
                     .message_type(
                         vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
@@ -267,20 +312,31 @@ impl GpuContext {
             (None, vk::DebugUtilsMessengerEXT::null())
         };
 
-        let physical_devices =
-            unsafe { instance.enumerate_physical_devices() }.map_err(vk_err("enumerating Vulkan devices"))?;
-        let infos: Vec<DeviceInfo> =
-            physical_devices.iter().enumerate().map(|(i, d)| describe(&instance, i, *d)).collect();
+        let physical_devices = unsafe { instance.enumerate_physical_devices() }
+            .map_err(vk_err("enumerating Vulkan devices"))?;
+        let infos: Vec<DeviceInfo> = physical_devices
+            .iter()
+            .enumerate()
+            .map(|(i, d)| describe(&instance, i, *d))
+            .collect();
         let chosen = choose(&infos, selector)?;
         let physical_device = physical_devices[chosen];
         let info = infos[chosen].clone();
         let props = unsafe { instance.get_physical_device_properties(physical_device) };
-        let families = unsafe { instance.get_physical_device_queue_family_properties(physical_device) };
+        let families =
+            unsafe { instance.get_physical_device_queue_family_properties(physical_device) };
         // Prefer a compute queue family; any family with COMPUTE will do.
         let queue_family = families
             .iter()
-            .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE) && !f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
-            .or_else(|| families.iter().position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE)));
+            .position(|f| {
+                f.queue_flags.contains(vk::QueueFlags::COMPUTE)
+                    && !f.queue_flags.contains(vk::QueueFlags::GRAPHICS)
+            })
+            .or_else(|| {
+                families
+                    .iter()
+                    .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE))
+            });
         let missing = missing_requirements(&info, &props.limits, queue_family.is_some());
         let Some(queue_family) = queue_family.filter(|_| missing.is_empty()) else {
             unsafe {
@@ -289,7 +345,10 @@ impl GpuContext {
                 }
                 instance.destroy_instance(None);
             }
-            return Err(GpuError::MissingFeatures { device: info.name, missing: missing.join(", ") });
+            return Err(GpuError::MissingFeatures {
+                device: info.name,
+                missing: missing.join(", "),
+            });
         };
         let timestamp_period_ns = (families[queue_family].timestamp_valid_bits > 0
             && props.limits.timestamp_period > 0.0)
@@ -300,10 +359,14 @@ impl GpuContext {
             .queue_family_index(queue_family as u32)
             .queue_priorities(&priorities)];
         let device_create = vk::DeviceCreateInfo::default().queue_create_infos(&queue_info);
-        let device = unsafe { instance.create_device(physical_device, &device_create, None) }
-            .map_err(vk_err(format!("creating the logical device on {}", info.name)))?;
+        let device =
+            unsafe { instance.create_device(physical_device, &device_create, None) }.map_err(
+                vk_err(format!("creating the logical device on {}", info.name)),
+            )?;
         let queue = unsafe { device.get_device_queue(queue_family as u32, 0) };
-        let debug_device = debug_instance.as_ref().map(|_| ash::ext::debug_utils::Device::new(&instance, &device));
+        let debug_device = debug_instance
+            .as_ref()
+            .map(|_| ash::ext::debug_utils::Device::new(&instance, &device));
 
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: instance.clone(),
@@ -313,13 +376,16 @@ impl GpuContext {
             buffer_device_address: false,
             allocation_sizes: Default::default(),
         })
-        .map_err(|e| GpuError::Allocation { operation: "creating the memory allocator".into(), message: e.to_string() })?;
+        .map_err(|e| GpuError::Allocation {
+            operation: "creating the memory allocator".into(),
+            message: e.to_string(),
+        })?;
 
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(queue_family as u32)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-        let command_pool =
-            unsafe { device.create_command_pool(&pool_info, None) }.map_err(vk_err("creating the command pool"))?;
+        let command_pool = unsafe { device.create_command_pool(&pool_info, None) }
+            .map_err(vk_err("creating the command pool"))?;
 
         let context = GpuContext {
             _entry: entry,
@@ -346,20 +412,31 @@ impl GpuContext {
 
     /// Gives a Vulkan object a debug name (shown by validation messages and GPU tools).
     pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
-        let (Some(debug), Ok(name)) = (&self.debug_device, CString::new(name)) else { return };
-        let info = vk::DebugUtilsObjectNameInfoEXT::default().object_handle(handle).object_name(&name);
+        let (Some(debug), Ok(name)) = (&self.debug_device, CString::new(name)) else {
+            return;
+        };
+        let info = vk::DebugUtilsObjectNameInfoEXT::default()
+            .object_handle(handle)
+            .object_name(&name);
         // SAFETY: the handle belongs to this device; naming failures are harmless.
         let _ = unsafe { debug.set_debug_utils_object_name(&info) };
     }
 
     /// Validation warnings and errors reported so far (empty when validation is off).
     pub fn validation_messages(&self) -> Vec<String> {
-        self.validation_log.messages.lock().map(|m| m.clone()).unwrap_or_default()
+        self.validation_log
+            .messages
+            .lock()
+            .map(|m| m.clone())
+            .unwrap_or_default()
     }
 
     /// Bytes of device memory held in allocator blocks right now.
     pub fn memory_in_use(&self) -> u64 {
-        self.allocator.lock().map(|a| a.generate_report().total_capacity_bytes).unwrap_or(0)
+        self.allocator
+            .lock()
+            .map(|a| a.generate_report().total_capacity_bytes)
+            .unwrap_or(0)
     }
 
     pub fn wait_idle(&self) {

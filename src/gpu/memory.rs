@@ -52,10 +52,18 @@ impl GpuContext {
                 });
             }
         };
-        unsafe { self.device.bind_buffer_memory(buffer, allocation.memory(), allocation.offset()) }
-            .map_err(vk_err(format!("binding memory of buffer {name:?}")))?;
+        unsafe {
+            self.device
+                .bind_buffer_memory(buffer, allocation.memory(), allocation.offset())
+        }
+        .map_err(vk_err(format!("binding memory of buffer {name:?}")))?;
         self.set_name(buffer, name);
-        Ok(GpuBuffer { buffer, allocation: Some(allocation), size, name: name.to_string() })
+        Ok(GpuBuffer {
+            buffer,
+            allocation: Some(allocation),
+            size,
+            name: name.to_string(),
+        })
     }
 
     /// A device-local storage buffer that can also be filled, copied to and read back.
@@ -63,7 +71,9 @@ impl GpuContext {
         self.create_buffer(
             name,
             size,
-            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST | vk::BufferUsageFlags::TRANSFER_SRC,
+            vk::BufferUsageFlags::STORAGE_BUFFER
+                | vk::BufferUsageFlags::TRANSFER_DST
+                | vk::BufferUsageFlags::TRANSFER_SRC,
             MemoryLocation::GpuOnly,
         )
     }
@@ -102,7 +112,12 @@ impl GpuContext {
                 .allocation
                 .as_mut()
                 .and_then(|a| a.mapped_slice_mut())
-                .ok_or_else(|| GpuError::Other(format!("staging buffer for {:?} is not host-visible", target.name)))?;
+                .ok_or_else(|| {
+                    GpuError::Other(format!(
+                        "staging buffer for {:?} is not host-visible",
+                        target.name
+                    ))
+                })?;
             mapped[..bytes.len()].copy_from_slice(bytes);
             self.submit_and_wait(&format!("upload to {}", target.name), |rec| {
                 rec.copy_buffer(&staging, 0, target, offset, bytes.len() as u64);
@@ -130,7 +145,12 @@ impl GpuContext {
                     .as_ref()
                     .and_then(|a| a.mapped_slice())
                     .map(|s| s[..source.size as usize].to_vec())
-                    .ok_or_else(|| GpuError::Other(format!("readback buffer for {:?} is not host-visible", source.name)))
+                    .ok_or_else(|| {
+                        GpuError::Other(format!(
+                            "readback buffer for {:?} is not host-visible",
+                            source.name
+                        ))
+                    })
             });
         self.destroy_buffer(staging);
         result

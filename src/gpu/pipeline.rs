@@ -16,7 +16,11 @@ pub struct DescriptorBindings {
 
 impl DescriptorBindings {
     /// `kinds[i]` is the descriptor type of binding i; `push_constant_size` in bytes.
-    pub fn new(ctx: &GpuContext, kinds: &[vk::DescriptorType], push_constant_size: u32) -> Result<Self, GpuError> {
+    pub fn new(
+        ctx: &GpuContext,
+        kinds: &[vk::DescriptorType],
+        push_constant_size: u32,
+    ) -> Result<Self, GpuError> {
         let layout_bindings: Vec<vk::DescriptorSetLayoutBinding> = kinds
             .iter()
             .enumerate()
@@ -30,7 +34,10 @@ impl DescriptorBindings {
             .collect();
         let device = &ctx.device;
         let set_layout = unsafe {
-            device.create_descriptor_set_layout(&vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings), None)
+            device.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings),
+                None,
+            )
         }
         .map_err(vk_err("creating the descriptor set layout"))?;
         ctx.set_name(set_layout, "sppm bindings layout");
@@ -41,39 +48,75 @@ impl DescriptorBindings {
         let set_layouts = [set_layout];
         let pipeline_layout = unsafe {
             device.create_pipeline_layout(
-                &vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts).push_constant_ranges(&ranges),
+                &vk::PipelineLayoutCreateInfo::default()
+                    .set_layouts(&set_layouts)
+                    .push_constant_ranges(&ranges),
                 None,
             )
         }
         .map_err(vk_err("creating the pipeline layout"))?;
         ctx.set_name(pipeline_layout, "sppm pipeline layout");
-        let storage = kinds.iter().filter(|k| **k == vk::DescriptorType::STORAGE_BUFFER).count() as u32;
-        let uniform = kinds.iter().filter(|k| **k == vk::DescriptorType::UNIFORM_BUFFER).count() as u32;
+        let storage = kinds
+            .iter()
+            .filter(|k| **k == vk::DescriptorType::STORAGE_BUFFER)
+            .count() as u32;
+        let uniform = kinds
+            .iter()
+            .filter(|k| **k == vk::DescriptorType::UNIFORM_BUFFER)
+            .count() as u32;
         let mut sizes = Vec::new();
         if storage > 0 {
-            sizes.push(vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: storage });
+            sizes.push(vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                descriptor_count: storage,
+            });
         }
         if uniform > 0 {
-            sizes.push(vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: uniform });
+            sizes.push(vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::UNIFORM_BUFFER,
+                descriptor_count: uniform,
+            });
         }
         let pool = unsafe {
-            device.create_descriptor_pool(&vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes), None)
+            device.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default()
+                    .max_sets(1)
+                    .pool_sizes(&sizes),
+                None,
+            )
         }
         .map_err(vk_err("creating the descriptor pool"))?;
         ctx.set_name(pool, "sppm descriptor pool");
         let set = unsafe {
             device.allocate_descriptor_sets(
-                &vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool).set_layouts(&set_layouts),
+                &vk::DescriptorSetAllocateInfo::default()
+                    .descriptor_pool(pool)
+                    .set_layouts(&set_layouts),
             )
         }
         .map_err(vk_err("allocating the descriptor set"))?[0];
         ctx.set_name(set, "sppm descriptor set");
-        Ok(DescriptorBindings { set_layout, pipeline_layout, pool, set })
+        Ok(DescriptorBindings {
+            set_layout,
+            pipeline_layout,
+            pool,
+            set,
+        })
     }
 
     /// Points binding `binding` (of descriptor type `kind`) at the whole of `buffer`.
-    pub fn bind_buffer(&self, ctx: &GpuContext, binding: u32, kind: vk::DescriptorType, buffer: &GpuBuffer) {
-        let info = [vk::DescriptorBufferInfo { buffer: buffer.buffer, offset: 0, range: vk::WHOLE_SIZE }];
+    pub fn bind_buffer(
+        &self,
+        ctx: &GpuContext,
+        binding: u32,
+        kind: vk::DescriptorType,
+        buffer: &GpuBuffer,
+    ) {
+        let info = [vk::DescriptorBufferInfo {
+            buffer: buffer.buffer,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }];
         let write = [vk::WriteDescriptorSet::default()
             .dst_set(self.set)
             .dst_binding(binding)
@@ -85,8 +128,10 @@ impl DescriptorBindings {
     pub fn destroy(&self, ctx: &GpuContext) {
         unsafe {
             ctx.device.destroy_descriptor_pool(self.pool, None);
-            ctx.device.destroy_pipeline_layout(self.pipeline_layout, None);
-            ctx.device.destroy_descriptor_set_layout(self.set_layout, None);
+            ctx.device
+                .destroy_pipeline_layout(self.pipeline_layout, None);
+            ctx.device
+                .destroy_descriptor_set_layout(self.set_layout, None);
         }
     }
 }
@@ -111,27 +156,51 @@ impl ComputePipeline {
     ) -> Result<Self, GpuError> {
         let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
             .map_err(|e| GpuError::Other(format!("reading the SPIR-V of {name}: {e}")))?;
-        let module = unsafe { ctx.device.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None) }
-            .map_err(vk_err(format!("creating the shader module of {name}")))?;
+        let module = unsafe {
+            ctx.device
+                .create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)
+        }
+        .map_err(vk_err(format!("creating the shader module of {name}")))?;
         ctx.set_name(module, name);
         let entries: Vec<vk::SpecializationMapEntry> = specialization
             .iter()
             .enumerate()
-            .map(|(i, (id, _))| vk::SpecializationMapEntry { constant_id: *id, offset: (i * 4) as u32, size: 4 })
+            .map(|(i, (id, _))| vk::SpecializationMapEntry {
+                constant_id: *id,
+                offset: (i * 4) as u32,
+                size: 4,
+            })
             .collect();
-        let data: Vec<u8> = specialization.iter().flat_map(|(_, v)| v.to_le_bytes()).collect();
-        let spec_info = vk::SpecializationInfo::default().map_entries(&entries).data(&data);
+        let data: Vec<u8> = specialization
+            .iter()
+            .flat_map(|(_, v)| v.to_le_bytes())
+            .collect();
+        let spec_info = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(&data);
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
             .name(c"main")
             .specialization_info(&spec_info);
-        let create = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(bindings.pipeline_layout)];
-        let result = unsafe { ctx.device.create_compute_pipelines(vk::PipelineCache::null(), &create, None) };
+        let create = [vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(bindings.pipeline_layout)];
+        let result = unsafe {
+            ctx.device
+                .create_compute_pipelines(vk::PipelineCache::null(), &create, None)
+        };
         unsafe { ctx.device.destroy_shader_module(module, None) };
-        let pipeline = result.map_err(|(_, e)| GpuError::Vulkan { operation: format!("creating the pipeline {name}"), result: e })?[0];
+        let pipeline = result.map_err(|(_, e)| GpuError::Vulkan {
+            operation: format!("creating the pipeline {name}"),
+            result: e,
+        })?[0];
         ctx.set_name(pipeline, name);
-        Ok(ComputePipeline { pipeline, name, workgroup_size })
+        Ok(ComputePipeline {
+            pipeline,
+            name,
+            workgroup_size,
+        })
     }
 
     /// Workgroups needed to cover `invocations` with this pipeline's workgroup size.

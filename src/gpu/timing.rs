@@ -16,17 +16,31 @@ pub struct PassTimer {
 impl PassTimer {
     /// None when the device's queue has no timestamps.
     pub fn new(ctx: &GpuContext, pairs: u32) -> Result<Option<Self>, GpuError> {
-        let Some(period_ns) = ctx.timestamp_period_ns else { return Ok(None) };
-        let info = vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(pairs * 2);
-        let pool = unsafe { ctx.device.create_query_pool(&info, None) }.map_err(vk_err("creating the timestamp query pool"))?;
+        let Some(period_ns) = ctx.timestamp_period_ns else {
+            return Ok(None);
+        };
+        let info = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::TIMESTAMP)
+            .query_count(pairs * 2);
+        let pool = unsafe { ctx.device.create_query_pool(&info, None) }
+            .map_err(vk_err("creating the timestamp query pool"))?;
         ctx.set_name(pool, "sppm pass timestamps");
-        Ok(Some(PassTimer { pool, capacity: pairs, labels: Vec::new(), period_ns }))
+        Ok(Some(PassTimer {
+            pool,
+            capacity: pairs,
+            labels: Vec::new(),
+            period_ns,
+        }))
     }
 
     /// Resets the pool at the start of a command buffer.
     pub fn reset(&mut self, rec: &mut Recorder) {
         self.labels.clear();
-        unsafe { rec.ctx.device.cmd_reset_query_pool(rec.cmd, self.pool, 0, self.capacity * 2) };
+        unsafe {
+            rec.ctx
+                .device
+                .cmd_reset_query_pool(rec.cmd, self.pool, 0, self.capacity * 2)
+        };
     }
 
     pub(crate) fn begin(&mut self, rec: &mut Recorder, label: &'static str) {
@@ -36,7 +50,12 @@ impl PassTimer {
         }
         self.labels.push(label);
         unsafe {
-            rec.ctx.device.cmd_write_timestamp(rec.cmd, vk::PipelineStageFlags::TOP_OF_PIPE, self.pool, index * 2)
+            rec.ctx.device.cmd_write_timestamp(
+                rec.cmd,
+                vk::PipelineStageFlags::TOP_OF_PIPE,
+                self.pool,
+                index * 2,
+            )
         };
     }
 
@@ -62,14 +81,24 @@ impl PassTimer {
         }
         let mut ticks = vec![0u64; self.labels.len() * 2];
         unsafe {
-            ctx.device.get_query_pool_results(self.pool, 0, &mut ticks, vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT)
+            ctx.device.get_query_pool_results(
+                self.pool,
+                0,
+                &mut ticks,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )
         }
         .map_err(vk_err("reading pass timestamps"))?;
         Ok(self
             .labels
             .iter()
             .enumerate()
-            .map(|(i, label)| (*label, ticks[2 * i + 1].saturating_sub(ticks[2 * i]) as f64 * self.period_ns * 1e-6))
+            .map(|(i, label)| {
+                (
+                    *label,
+                    ticks[2 * i + 1].saturating_sub(ticks[2 * i]) as f64 * self.period_ns * 1e-6,
+                )
+            })
             .collect())
     }
 

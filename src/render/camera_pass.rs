@@ -7,8 +7,19 @@ use super::Renderer;
 
 impl Renderer<'_> {
     /// One camera path per pixel to its visible point; emission seen and NEE into L_direct.
-    pub(super) fn camera_pass(&self, rec: &mut Recorder, push: &PushConstants, timer: Option<&mut PassTimer>) {
+    pub(super) fn camera_pass(
+        &self,
+        rec: &mut Recorder,
+        push: &PushConstants,
+        timer: Option<&mut PassTimer>,
+    ) {
         let p = &self.pipelines.camera_pass;
-        rec.dispatch(p, &self.bindings, bytemuck::bytes_of(push), p.groups_for(self.frame.image[2]), timer);
+        rec.dispatch(
+            p,
+            &self.bindings,
+            bytemuck::bytes_of(push),
+            p.groups_for(self.frame.image[2]),
+            timer,
+        );
     }
 }

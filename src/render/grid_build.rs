@@ -7,20 +7,43 @@ use crate::interface::SCAN_BLOCK;
 use super::Renderer;
 
 impl Renderer<'_> {
-    pub(super) fn grid_build(&self, rec: &mut Recorder, iteration: u32, timer: &mut Option<PassTimer>) {
+    pub(super) fn grid_build(
+        &self,
+        rec: &mut Recorder,
+        iteration: u32,
+        timer: &mut Option<PassTimer>,
+    ) {
         let pixels = self.frame.image[2];
         let cells = self.frame.image[3];
         let bindings = &self.bindings;
         let count = &self.pipelines.grid_count;
-        rec.dispatch(count, bindings, bytemuck::bytes_of(&self.push(iteration, 0)), count.groups_for(pixels), timer.as_mut());
+        rec.dispatch(
+            count,
+            bindings,
+            bytemuck::bytes_of(&self.push(iteration, 0)),
+            count.groups_for(pixels),
+            timer.as_mut(),
+        );
         rec.barrier();
         let scan = &self.pipelines.grid_scan;
         for (phase, groups) in [(0, cells / SCAN_BLOCK), (1, 1), (2, cells / SCAN_BLOCK)] {
-            rec.dispatch(scan, bindings, bytemuck::bytes_of(&self.push(iteration, phase)), groups, timer.as_mut());
+            rec.dispatch(
+                scan,
+                bindings,
+                bytemuck::bytes_of(&self.push(iteration, phase)),
+                groups,
+                timer.as_mut(),
+            );
             rec.barrier();
         }
         let scatter = &self.pipelines.grid_scatter;
-        rec.dispatch(scatter, bindings, bytemuck::bytes_of(&self.push(iteration, 0)), scatter.groups_for(pixels), timer.as_mut());
+        rec.dispatch(
+            scatter,
+            bindings,
+            bytemuck::bytes_of(&self.push(iteration, 0)),
+            scatter.groups_for(pixels),
+            timer.as_mut(),
+        );
         rec.barrier();
     }
 }

@@ -29,8 +29,8 @@ use crate::shaders;
 
 pub use plan::RenderPlan;
 pub use resources::flux_to_fixed_scale;
-pub use resources::SceneData;
 use resources::RenderBuffers;
+pub use resources::SceneData;
 
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
@@ -88,7 +88,10 @@ impl RenderSettings {
     fn validate(&self) -> Result<(), RenderError> {
         let bad = |m: String| Err(RenderError::Settings(m));
         if self.width == 0 || self.height == 0 || self.width > 16384 || self.height > 16384 {
-            return bad(format!("image size {}x{} must be within 1..=16384 on each side", self.width, self.height));
+            return bad(format!(
+                "image size {}x{} must be within 1..=16384 on each side",
+                self.width, self.height
+            ));
         }
         if self.photons_per_iteration == 0 {
             return bad("--photons must be at least 1".into());
@@ -102,13 +105,22 @@ impl RenderSettings {
             }
         }
         if !(self.radius_pixels > 0.0 && self.radius_pixels.is_finite()) {
-            return bad(format!("initial radius of {} pixels must be positive", self.radius_pixels));
+            return bad(format!(
+                "initial radius of {} pixels must be positive",
+                self.radius_pixels
+            ));
         }
         if self.max_depth == 0 || self.max_depth > 1024 {
-            return bad(format!("--max-depth {} must be within 1..=1024", self.max_depth));
+            return bad(format!(
+                "--max-depth {} must be within 1..=1024",
+                self.max_depth
+            ));
         }
         if !self.workgroup_size.is_power_of_two() || !(8..=1024).contains(&self.workgroup_size) {
-            return bad(format!("workgroup size {} must be a power of two in 8..=1024", self.workgroup_size));
+            return bad(format!(
+                "workgroup size {} must be a power of two in 8..=1024",
+                self.workgroup_size
+            ));
         }
         Ok(())
     }
@@ -125,7 +137,11 @@ struct Pipelines {
 }
 
 impl Pipelines {
-    fn new(ctx: &GpuContext, bindings: &DescriptorBindings, plan: &RenderPlan) -> Result<Pipelines, GpuError> {
+    fn new(
+        ctx: &GpuContext,
+        bindings: &DescriptorBindings,
+        plan: &RenderPlan,
+    ) -> Result<Pipelines, GpuError> {
         let spec = plan.specialization();
         let mut scan_spec = spec.clone();
         scan_spec[0] = (SPEC_WORKGROUP_SIZE, SCAN_BLOCK);
@@ -211,12 +227,20 @@ const DISPATCHES_PER_ITERATION: u32 = 8;
 const MAX_BATCH: u32 = 64;
 
 impl<'a> Renderer<'a> {
-    pub fn new(ctx: &'a GpuContext, scene: &Scene, settings: RenderSettings) -> Result<Renderer<'a>, RenderError> {
+    pub fn new(
+        ctx: &'a GpuContext,
+        scene: &Scene,
+        settings: RenderSettings,
+    ) -> Result<Renderer<'a>, RenderError> {
         settings.validate()?;
         let plan = RenderPlan::new(scene, settings.direct, settings.workgroup_size);
         let data = SceneData::new(scene)?;
         let frame = frame_constants(scene, &settings, &data);
-        let bindings = DescriptorBindings::new(ctx, &resources::descriptor_kinds(), std::mem::size_of::<PushConstants>() as u32)?;
+        let bindings = DescriptorBindings::new(
+            ctx,
+            &resources::descriptor_kinds(),
+            std::mem::size_of::<PushConstants>() as u32,
+        )?;
         let pipelines = match Pipelines::new(ctx, &bindings, &plan) {
             Ok(p) => p,
             Err(e) => {
@@ -237,13 +261,20 @@ impl<'a> Renderer<'a> {
             batch: 1,
         };
         // From here on Drop releases whatever was created.
-        renderer.buffers = Some(resources::create_buffers(ctx, &renderer.bindings, &data, &frame)?);
+        renderer.buffers = Some(resources::create_buffers(
+            ctx,
+            &renderer.bindings,
+            &data,
+            &frame,
+        )?);
         renderer.timer = PassTimer::new(ctx, DISPATCHES_PER_ITERATION * MAX_BATCH + 1)?;
         Ok(renderer)
     }
 
     fn buffers(&self) -> &RenderBuffers {
-        self.buffers.as_ref().expect("buffers exist for the renderer's whole life")
+        self.buffers
+            .as_ref()
+            .expect("buffers exist for the renderer's whole life")
     }
 
     fn push(&self, iteration: u32, phase: u32) -> PushConstants {
@@ -262,7 +293,12 @@ impl<'a> Renderer<'a> {
         let push = self.push(iteration, 0);
         let counters = self.buffers().get(BINDING_COUNTERS);
         rec.fill(counters, 0, 4, 0); // max_radius_bits
-        rec.fill(self.buffers().get(BINDING_GRID_COUNT), 0, ash::vk::WHOLE_SIZE, 0);
+        rec.fill(
+            self.buffers().get(BINDING_GRID_COUNT),
+            0,
+            ash::vk::WHOLE_SIZE,
+            0,
+        );
         rec.barrier();
         self.camera_pass(rec, &push, timer.as_mut());
         rec.barrier();
@@ -282,7 +318,12 @@ impl<'a> Renderer<'a> {
             if let Some(t) = timer.as_mut() {
                 t.reset(rec);
             }
-            rec.fill(self.buffers().get(BINDING_COUNTERS), 0, ash::vk::WHOLE_SIZE, 0);
+            rec.fill(
+                self.buffers().get(BINDING_COUNTERS),
+                0,
+                ash::vk::WHOLE_SIZE,
+                0,
+            );
             rec.barrier();
             for i in 0..count {
                 self.record_iteration(rec, first + i, &mut timer);
@@ -299,7 +340,8 @@ impl<'a> Renderer<'a> {
         self.timer = timer;
         result?;
         let counters: Counters = *bytemuck::from_bytes(
-            &self.ctx.download(self.buffers().get(BINDING_COUNTERS))?[..std::mem::size_of::<Counters>()],
+            &self.ctx.download(self.buffers().get(BINDING_COUNTERS))?
+                [..std::mem::size_of::<Counters>()],
         );
         self.stats.iterations += count;
         self.stats.photons_emitted += count as u64 * self.settings.photons_per_iteration as u64;
@@ -359,10 +401,18 @@ impl<'a> Renderer<'a> {
         }
         let radius = pixels.iter().map(|p| p[3]).collect();
         let stats_raw = self.ctx.download(self.buffers().get(BINDING_PIXEL_STATS))?;
-        let stats: &[PixelStats] =
-            bytemuck::cast_slice(&stats_raw[..(w * h) as usize * std::mem::size_of::<PixelStats>()]);
-        let photon_count = stats.iter().map(|s| s.photon_count[0] as u64 | (s.photon_count[1] as u64) << 32).collect();
-        Ok(RenderOutput { image, radius, photon_count })
+        let stats: &[PixelStats] = bytemuck::cast_slice(
+            &stats_raw[..(w * h) as usize * std::mem::size_of::<PixelStats>()],
+        );
+        let photon_count = stats
+            .iter()
+            .map(|s| s.photon_count[0] as u64 | (s.photon_count[1] as u64) << 32)
+            .collect();
+        Ok(RenderOutput {
+            image,
+            radius,
+            photon_count,
+        })
     }
 
     pub fn frame_constants(&self) -> &FrameConstants {
@@ -386,11 +436,17 @@ impl Drop for Renderer<'_> {
 
 /// What `Renderer::new` would allocate for this scene and these settings, without a device:
 /// (buffer name, bytes), plus the BVH depth.
-pub fn memory_plan(scene: &Scene, settings: &RenderSettings) -> Result<(Vec<(&'static str, u64)>, u32), RenderError> {
+pub fn memory_plan(
+    scene: &Scene,
+    settings: &RenderSettings,
+) -> Result<(Vec<(&'static str, u64)>, u32), RenderError> {
     settings.validate()?;
     let data = SceneData::new(scene)?;
     let frame = frame_constants(scene, settings, &data);
-    let plan = resources::buffer_plan(&data, &frame).into_iter().map(|(_, name, bytes)| (name, bytes)).collect();
+    let plan = resources::buffer_plan(&data, &frame)
+        .into_iter()
+        .map(|(_, name, bytes)| (name, bytes))
+        .collect();
     Ok((plan, data.bvh_depth))
 }
 
@@ -416,7 +472,12 @@ fn frame_constants(scene: &Scene, settings: &RenderSettings, data: &SceneData) -
         camera_up: v4(up * tan_y, 0.0),
         camera_forward: v4(forward, 0.0),
         image: [settings.width, settings.height, pixels, hash_cells(pixels)],
-        sizes: [data.triangles.len() as u32, data.lights.len() as u32, settings.photons_per_iteration, settings.max_depth],
+        sizes: [
+            data.triangles.len() as u32,
+            data.lights.len() as u32,
+            settings.photons_per_iteration,
+            settings.max_depth,
+        ],
         scene_min_extent: v4(scene.bounds_min, scene.extent()),
         radius: [
             settings.initial_radius.unwrap_or(0.0),

@@ -26,7 +26,14 @@ impl RenderPlan {
             }
             used
         };
-        let used_materials = || scene.materials.iter().zip(&used).filter(|(_, u)| **u).map(|(m, _)| m);
+        let used_materials = || {
+            scene
+                .materials
+                .iter()
+                .zip(&used)
+                .filter(|(_, u)| **u)
+                .map(|(m, _)| m)
+        };
         RenderPlan {
             has_specular: used_materials().any(|m| m.kind != MaterialKind::Lambert),
             has_area_lights: used_materials().any(|m| m.is_emissive()),
@@ -43,7 +50,10 @@ impl RenderPlan {
             (SPEC_HAS_SPECULAR, self.has_specular as u32),
             (SPEC_HAS_AREA_LIGHTS, self.has_area_lights as u32),
             (SPEC_HAS_POINT_LIGHTS, self.has_point_lights as u32),
-            (SPEC_DIRECT_PHOTONS, (self.direct == DirectLighting::Photons) as u32),
+            (
+                SPEC_DIRECT_PHOTONS,
+                (self.direct == DirectLighting::Photons) as u32,
+            ),
         ]
     }
 
@@ -57,7 +67,8 @@ impl RenderPlan {
             format!(
                 "direct light: {}",
                 match self.direct {
-                    DirectLighting::NextEvent => "next-event estimation with MIS at the visible point, photons at depth >= 1",
+                    DirectLighting::NextEvent =>
+                        "next-event estimation with MIS at the visible point, photons at depth >= 1",
                     DirectLighting::Photons => "photons only (all depths)",
                 }
             ),

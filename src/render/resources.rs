@@ -50,7 +50,12 @@ impl SceneData {
                     MaterialKind::Dielectric { ior } => (MATERIAL_DIELECTRIC, ior),
                 };
                 GpuMaterial {
-                    base_color_kind: [m.base_color.x, m.base_color.y, m.base_color.z, uint_bits(kind)],
+                    base_color_kind: [
+                        m.base_color.x,
+                        m.base_color.y,
+                        m.base_color.z,
+                        uint_bits(kind),
+                    ],
                     emission_ior: [m.emission.x, m.emission.y, m.emission.z, ior],
                 }
             })
@@ -143,7 +148,8 @@ fn mean(v: Vec3) -> f32 {
 /// any pass can deliver to one pixel (M is itself a 32-bit counter). The resolution is
 /// `max_photon_flux / 2^32` per unit, 2.3e-10 of the brightest photon.
 pub fn flux_to_fixed_scale(max_photon_flux: f32) -> f32 {
-    (4294967296.0f64 / max_photon_flux.max(f32::MIN_POSITIVE) as f64).min(f32::MAX as f64 / 16.0) as f32
+    (4294967296.0f64 / max_photon_flux.max(f32::MIN_POSITIVE) as f64).min(f32::MAX as f64 / 16.0)
+        as f32
 }
 
 /// Every buffer of a render, in binding order.
@@ -165,7 +171,13 @@ impl RenderBuffers {
 
 pub fn descriptor_kinds() -> Vec<vk::DescriptorType> {
     (0..BINDING_COUNT)
-        .map(|b| if b == BINDING_FRAME { vk::DescriptorType::UNIFORM_BUFFER } else { vk::DescriptorType::STORAGE_BUFFER })
+        .map(|b| {
+            if b == BINDING_FRAME {
+                vk::DescriptorType::UNIFORM_BUFFER
+            } else {
+                vk::DescriptorType::STORAGE_BUFFER
+            }
+        })
         .collect()
 }
 
@@ -176,20 +188,74 @@ pub fn buffer_plan(scene: &SceneData, frame: &FrameConstants) -> Vec<(u32, &'sta
     let cells = frame.image[3] as u64;
     let bytes = |count: u64, size: usize| count * size as u64;
     vec![
-        (BINDING_FRAME, "frame constants", bytes(1, std::mem::size_of::<FrameConstants>())),
-        (BINDING_TRIANGLES, "triangles", bytes(scene.triangles.len() as u64, std::mem::size_of::<GpuTriangle>())),
-        (BINDING_BVH_NODES, "bvh nodes", bytes(scene.nodes.len() as u64, std::mem::size_of::<BvhNode>())),
-        (BINDING_MATERIALS, "materials", bytes(scene.materials.len() as u64, std::mem::size_of::<GpuMaterial>())),
-        (BINDING_LIGHTS, "lights", bytes(scene.lights.len() as u64, std::mem::size_of::<GpuLight>())),
-        (BINDING_VISIBLE_POINTS, "visible points", bytes(pixels, std::mem::size_of::<VisiblePoint>())),
-        (BINDING_PIXEL_STATS, "pixel statistics", bytes(pixels, std::mem::size_of::<PixelStats>())),
-        (BINDING_PASS_ACCUM, "pass accumulators", bytes(pixels, std::mem::size_of::<PassAccum>())),
-        (BINDING_DIRECT_ACCUM, "direct light sums", bytes(pixels, std::mem::size_of::<DirectAccum>())),
+        (
+            BINDING_FRAME,
+            "frame constants",
+            bytes(1, std::mem::size_of::<FrameConstants>()),
+        ),
+        (
+            BINDING_TRIANGLES,
+            "triangles",
+            bytes(
+                scene.triangles.len() as u64,
+                std::mem::size_of::<GpuTriangle>(),
+            ),
+        ),
+        (
+            BINDING_BVH_NODES,
+            "bvh nodes",
+            bytes(scene.nodes.len() as u64, std::mem::size_of::<BvhNode>()),
+        ),
+        (
+            BINDING_MATERIALS,
+            "materials",
+            bytes(
+                scene.materials.len() as u64,
+                std::mem::size_of::<GpuMaterial>(),
+            ),
+        ),
+        (
+            BINDING_LIGHTS,
+            "lights",
+            bytes(scene.lights.len() as u64, std::mem::size_of::<GpuLight>()),
+        ),
+        (
+            BINDING_VISIBLE_POINTS,
+            "visible points",
+            bytes(pixels, std::mem::size_of::<VisiblePoint>()),
+        ),
+        (
+            BINDING_PIXEL_STATS,
+            "pixel statistics",
+            bytes(pixels, std::mem::size_of::<PixelStats>()),
+        ),
+        (
+            BINDING_PASS_ACCUM,
+            "pass accumulators",
+            bytes(pixels, std::mem::size_of::<PassAccum>()),
+        ),
+        (
+            BINDING_DIRECT_ACCUM,
+            "direct light sums",
+            bytes(pixels, std::mem::size_of::<DirectAccum>()),
+        ),
         (BINDING_GRID_COUNT, "grid cell counts", bytes(cells, 4)),
         (BINDING_GRID_END, "grid cell ends", bytes(cells, 4)),
-        (BINDING_GRID_ENTRIES, "grid entries", bytes(pixels * GRID_MAX_CELLS_PER_POINT as u64, 4)),
-        (BINDING_SCAN_BLOCKS, "scan block sums", bytes((cells / SCAN_BLOCK as u64).max(1), 4)),
-        (BINDING_COUNTERS, "counters", bytes(1, std::mem::size_of::<Counters>())),
+        (
+            BINDING_GRID_ENTRIES,
+            "grid entries",
+            bytes(pixels * GRID_MAX_CELLS_PER_POINT as u64, 4),
+        ),
+        (
+            BINDING_SCAN_BLOCKS,
+            "scan block sums",
+            bytes((cells / SCAN_BLOCK as u64).max(1), 4),
+        ),
+        (
+            BINDING_COUNTERS,
+            "counters",
+            bytes(1, std::mem::size_of::<Counters>()),
+        ),
         (BINDING_OUTPUT, "resolved image", bytes(pixels, 16)),
     ]
 }
@@ -203,7 +269,10 @@ pub fn create_buffers(
 ) -> Result<RenderBuffers, GpuError> {
     let sizes = buffer_plan(scene, frame);
     let max_range = ctx.limits.max_storage_buffer_range as u64;
-    if let Some((_, name, size)) = sizes.iter().find(|(b, _, size)| *b != BINDING_FRAME && *size > max_range) {
+    if let Some((_, name, size)) = sizes
+        .iter()
+        .find(|(b, _, size)| *b != BINDING_FRAME && *size > max_range)
+    {
         return Err(GpuError::Other(format!(
             "buffer {name:?} needs {size} bytes, more than the device's maxStorageBufferRange of {max_range}; render a smaller image"
         )));
@@ -223,14 +292,40 @@ pub fn create_buffers(
             };
             buffers.push(buffer);
         }
-        ctx.upload(&buffers[BINDING_FRAME as usize], 0, bytemuck::bytes_of(frame))?;
-        ctx.upload(&buffers[BINDING_TRIANGLES as usize], 0, bytemuck::cast_slice(&scene.triangles))?;
-        ctx.upload(&buffers[BINDING_BVH_NODES as usize], 0, bytemuck::cast_slice(&scene.nodes))?;
-        ctx.upload(&buffers[BINDING_MATERIALS as usize], 0, bytemuck::cast_slice(&scene.materials))?;
-        ctx.upload(&buffers[BINDING_LIGHTS as usize], 0, bytemuck::cast_slice(&scene.lights))?;
+        ctx.upload(
+            &buffers[BINDING_FRAME as usize],
+            0,
+            bytemuck::bytes_of(frame),
+        )?;
+        ctx.upload(
+            &buffers[BINDING_TRIANGLES as usize],
+            0,
+            bytemuck::cast_slice(&scene.triangles),
+        )?;
+        ctx.upload(
+            &buffers[BINDING_BVH_NODES as usize],
+            0,
+            bytemuck::cast_slice(&scene.nodes),
+        )?;
+        ctx.upload(
+            &buffers[BINDING_MATERIALS as usize],
+            0,
+            bytemuck::cast_slice(&scene.materials),
+        )?;
+        ctx.upload(
+            &buffers[BINDING_LIGHTS as usize],
+            0,
+            bytemuck::cast_slice(&scene.lights),
+        )?;
         // Per-pixel state starts at zero: R^2 = 0 marks "not yet initialised".
         ctx.submit_and_wait("clearing per-pixel state", |rec| {
-            for b in [BINDING_PIXEL_STATS, BINDING_PASS_ACCUM, BINDING_DIRECT_ACCUM, BINDING_VISIBLE_POINTS, BINDING_COUNTERS] {
+            for b in [
+                BINDING_PIXEL_STATS,
+                BINDING_PASS_ACCUM,
+                BINDING_DIRECT_ACCUM,
+                BINDING_VISIBLE_POINTS,
+                BINDING_COUNTERS,
+            ] {
                 let buffer = &buffers[b as usize];
                 rec.fill(buffer, 0, vk::WHOLE_SIZE, 0);
             }
@@ -243,7 +338,12 @@ pub fn create_buffers(
         return Err(e);
     }
     for (binding, kind) in descriptor_kinds().into_iter().enumerate() {
-        bindings.bind_buffer(ctx, binding as u32, kind, render_buffers.get(binding as u32));
+        bindings.bind_buffer(
+            ctx,
+            binding as u32,
+            kind,
+            render_buffers.get(binding as u32),
+        );
     }
     Ok(render_buffers)
 }

@@ -26,7 +26,11 @@ pub fn update(state: PixelState, alpha: f32, new_photons: u32, phi: [f32; 3]) ->
     PixelState {
         count: state.count + new_photons as u64,
         radius_sq: state.radius_sq * ratio,
-        tau: [(state.tau[0] + phi[0]) * ratio, (state.tau[1] + phi[1]) * ratio, (state.tau[2] + phi[2]) * ratio],
+        tau: [
+            (state.tau[0] + phi[0]) * ratio,
+            (state.tau[1] + phi[1]) * ratio,
+            (state.tau[2] + phi[2]) * ratio,
+        ],
     }
 }
 
@@ -49,7 +53,11 @@ mod tests {
 
     #[test]
     fn first_pass_keeps_radius_when_alpha_is_one_and_shrinks_otherwise() {
-        let s = PixelState { count: 0, radius_sq: 4.0, tau: [0.0; 3] };
+        let s = PixelState {
+            count: 0,
+            radius_sq: 4.0,
+            tau: [0.0; 3],
+        };
         // C = 0: ratio = alpha M / M = alpha.
         let a = update(s, 2.0 / 3.0, 10, [1.0, 2.0, 3.0]);
         assert!(close(a.radius_sq, 4.0 * 2.0 / 3.0));
@@ -63,7 +71,11 @@ mod tests {
     #[test]
     fn hand_computed_second_pass() {
         // N = alpha C = 0.5 * 8 = 4, M = 4: R'^2 = R^2 (4 + 2) / (4 + 4) = 0.75 R^2.
-        let s = PixelState { count: 8, radius_sq: 1.0, tau: [2.0, 0.0, 1.0] };
+        let s = PixelState {
+            count: 8,
+            radius_sq: 1.0,
+            tau: [2.0, 0.0, 1.0],
+        };
         let next = update(s, 0.5, 4, [1.0, 1.0, 1.0]);
         assert!(close(next.radius_sq, 0.75));
         assert!(close(next.tau[0], 3.0 * 0.75));
@@ -73,7 +85,11 @@ mod tests {
 
     #[test]
     fn no_photons_leaves_the_pixel_unchanged() {
-        let s = PixelState { count: 123, radius_sq: 0.25, tau: [1.0, 2.0, 3.0] };
+        let s = PixelState {
+            count: 123,
+            radius_sq: 0.25,
+            tau: [1.0, 2.0, 3.0],
+        };
         assert_eq!(update(s, 0.7, 0, [5.0; 3]), s);
     }
 
@@ -83,12 +99,19 @@ mod tests {
         // which a naive f32 (alpha (C+M)) / (alpha C + M) rounds to 0 or 1.2e-7.
         let exact = 1.0 - (1.0 / 3.0) * 100.0 / ((2.0 / 3.0) * 1e9 + 100.0);
         let ours = radius_ratio(2.0 / 3.0, 1_000_000_000, 100) as f64;
-        assert!(((1.0 - ours) - (1.0 - exact)).abs() < 1e-3 * (1.0 - exact), "{ours} vs {exact}");
+        assert!(
+            ((1.0 - ours) - (1.0 - exact)).abs() < 1e-3 * (1.0 - exact),
+            "{ours} vs {exact}"
+        );
     }
 
     #[test]
     fn resolve_divides_by_emitted_paths_and_area() {
-        let s = PixelState { count: 1, radius_sq: 1.0 / std::f32::consts::PI, tau: [10.0, 20.0, 0.0] };
+        let s = PixelState {
+            count: 1,
+            radius_sq: 1.0 / std::f32::consts::PI,
+            tau: [10.0, 20.0, 0.0],
+        };
         let l = photon_radiance(&s, 10);
         assert!(close(l[0], 1.0) && close(l[1], 2.0) && l[2] == 0.0);
     }

@@ -114,11 +114,20 @@ impl Scene {
     /// Image size: the command line, else the scene's extras, else 512 x 512 scaled to the camera
     /// aspect ratio (the longer side is 512).
     pub fn image_size(&self, width: Option<u32>, height: Option<u32>) -> (u32, u32) {
-        let aspect = self.camera.aspect_ratio.filter(|a| a.is_finite() && *a > 0.0);
+        let aspect = self
+            .camera
+            .aspect_ratio
+            .filter(|a| a.is_finite() && *a > 0.0);
         match (width, height, self.image_size) {
             (Some(w), Some(h), _) => (w, h),
-            (Some(w), None, _) => (w, ((w as f32 / aspect.unwrap_or(1.0)).round() as u32).max(1)),
-            (None, Some(h), _) => (((h as f32 * aspect.unwrap_or(1.0)).round() as u32).max(1), h),
+            (Some(w), None, _) => (
+                w,
+                ((w as f32 / aspect.unwrap_or(1.0)).round() as u32).max(1),
+            ),
+            (None, Some(h), _) => (
+                ((h as f32 * aspect.unwrap_or(1.0)).round() as u32).max(1),
+                h,
+            ),
             (None, None, Some(size)) => size,
             (None, None, None) => match aspect {
                 Some(a) if a >= 1.0 => (512, ((512.0 / a).round() as u32).max(1)),
