@@ -422,7 +422,12 @@ fn compare_images(image: &Path, reference: &Path) -> CliResult {
     println!("rmse {:.6e}", m.rmse);
     println!("relative rmse {:.6}", m.rel_rmse);
     println!("relative mse {:.6e}", m.rel_mse);
-    println!("mean image {:.6} reference {:.6} (ratio {:.5})", m.mean_image, m.mean_reference, m.mean_image / m.mean_reference);
+    println!(
+        "mean image {:.6} reference {:.6} (ratio {:.5})",
+        m.mean_image,
+        m.mean_reference,
+        m.mean_image / m.mean_reference
+    );
     println!("max abs error {:.6e}", m.max_abs_error);
     Ok(())
 }

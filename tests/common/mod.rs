@@ -1,0 +1,84 @@
+//! Shared helpers of the device tier (DESIGN.md §7).
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use sppm::gpu::{GpuContext, Validation};
+use sppm::output::{compare, read_reference, Image, Metrics};
+use sppm::render::{RenderOutput, RenderSettings, Renderer};
+use sppm::scene::Scene;
+
+/// The default device with validation on when installed. Without a device the test is skipped,
+/// except under CI=true, where it fails: a device test never passes silently.
+pub fn device() -> Option<GpuContext> {
+    match GpuContext::new(None, Validation::IfInstalled) {
+        Ok(ctx) => Some(ctx),
+        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
+            panic!("CI=true and no Vulkan device: {e}")
+        }
+        Err(e) => {
+            eprintln!("skipping device test: {e}");
+            None
+        }
+    }
+}
+
+pub fn scene_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+}
+
+pub fn load(name: &str) -> Scene {
+    Scene::load(&scene_path(name).join("scene.gltf"), None).expect("bundled scene loads")
+}
+
+pub fn reference(name: &str, file: &str, width: u32, height: u32) -> Image {
+    read_reference(&scene_path(name).join(file), width, height).expect("reference loads")
+}
+
+pub fn settings(width: u32, height: u32, photons: u32) -> RenderSettings {
+    RenderSettings {
+        width,
+        height,
+        photons_per_iteration: photons,
+        ..RenderSettings::default()
+    }
+}
+
+pub fn render(
+    ctx: &GpuContext,
+    scene: &Scene,
+    settings: RenderSettings,
+    iterations: u32,
+) -> RenderOutput {
+    let mut renderer = Renderer::new(ctx, scene, settings).expect("renderer");
+    renderer
+        .render(Some(iterations), None, |_| {})
+        .expect("render");
+    renderer.resolve().expect("resolve")
+}
+
+pub fn metrics(image: &Image, reference: &Image) -> Metrics {
+    compare(image, reference).expect("same size")
+}
+
+/// Every validation-layer warning or error is a test failure.
+pub fn assert_no_validation_messages(ctx: &GpuContext) {
+    let messages = ctx.validation_messages();
+    assert!(
+        messages.is_empty(),
+        "{} validation messages, first: {}",
+        messages.len(),
+        messages[0]
+    );
+}
+
+pub fn assert_finite(image: &Image) {
+    assert_eq!(
+        image.non_finite_count(),
+        0,
+        "non-finite pixel at {:?}",
+        image.first_non_finite()
+    );
+}

@@ -1,0 +1,137 @@
+//! Device tier: renders on the default Vulkan device (lavapipe in CI) against analytic answers
+//! and the Mitsuba references in scenes/ (DESIGN.md §7). Budgets are chosen to keep the whole
+//! file within about a minute of lavapipe time on 2 cores.
+
+mod common;
+
+use common::*;
+use sppm::render::{DirectLighting, Renderer};
+
+/// Closed diffuse sphere, albedo 0.5, emission 1: every pixel converges to Le / (1 - a) = 2.
+#[test]
+fn furnace_converges_to_le_over_one_minus_albedo() {
+    let Some(ctx) = device() else { return };
+    let scene = load("furnace");
+    let out = render(&ctx, &scene, settings(32, 32, 50_000), 32);
+    assert_finite(&out.image);
+    let mean = out.image.mean_all();
+    assert!(
+        (mean - 2.0).abs() <= 0.01 * 2.0,
+        "image mean {mean}, expected 2.0 within 1%"
+    );
+    let worst = out
+        .image
+        .pixels
+        .iter()
+        .flatten()
+        .map(|v| (*v as f64 - 2.0).abs() / 2.0)
+        .fold(0.0, f64::max);
+    assert!(worst <= 0.10, "a pixel is {:.1}% off 2.0", 100.0 * worst);
+    assert_no_validation_messages(&ctx);
+}
+
+/// Point light over a diffuse plane with NEE: (albedo / pi) I cos / d^2 (analytic.exr).
+#[test]
+fn plane_point_with_next_event_estimation_matches_the_analytic_image() {
+    let Some(ctx) = device() else { return };
+    let scene = load("plane-point");
+    let out = render(&ctx, &scene, settings(80, 60, 50_000), 64);
+    let m = metrics(
+        &out.image,
+        &reference("plane-point", "analytic.exr", 80, 60),
+    );
+    assert!(m.rel_rmse <= 0.01, "relative RMSE {:.4} > 1%", m.rel_rmse);
+    assert_no_validation_messages(&ctx);
+}
+
+/// The same with photons carrying all light: this tests the density estimate itself.
+#[test]
+fn plane_point_with_photons_only_matches_the_analytic_image() {
+    let Some(ctx) = device() else { return };
+    let scene = load("plane-point");
+    let settings = sppm::render::RenderSettings {
+        direct: DirectLighting::Photons,
+        ..settings(80, 60, 100_000)
+    };
+    let out = render(&ctx, &scene, settings, 192);
+    let m = metrics(
+        &out.image,
+        &reference("plane-point", "analytic.exr", 80, 60),
+    );
+    assert!(m.rel_rmse <= 0.03, "relative RMSE {:.4} > 3%", m.rel_rmse);
+    assert_no_validation_messages(&ctx);
+}
+
+/// Cornell box against Mitsuba at 64x64, and a run 4x longer has a clearly lower error.
+#[test]
+fn cornell_matches_the_reference_and_error_falls_with_iterations() {
+    let Some(ctx) = device() else { return };
+    let scene = load("cornell");
+    let reference = reference("cornell", "reference.exr", 64, 64);
+    let mut renderer = Renderer::new(&ctx, &scene, settings(64, 64, 25_000)).expect("renderer");
+    renderer.render(Some(64), None, |_| {}).expect("render");
+    let short = metrics(&renderer.resolve().expect("resolve").image, &reference);
+    renderer.render(Some(256), None, |_| {}).expect("render");
+    let out = renderer.resolve().expect("resolve");
+    let long = metrics(&out.image, &reference);
+    assert_finite(&out.image);
+    eprintln!(
+        "cornell relative RMSE: {:.4} at 64 iterations, {:.4} at 256",
+        short.rel_rmse, long.rel_rmse
+    );
+    assert!(
+        long.rel_rmse <= 0.05,
+        "relative RMSE {:.4} > 5%",
+        long.rel_rmse
+    );
+    // Noise alone would give a ratio of 2 (error ~ 1/sqrt(time)); ask for clearly lower.
+    let ratio = short.rel_rmse / long.rel_rmse;
+    assert!(
+        ratio >= 1.5,
+        "error fell only {ratio:.2}x for 4x the iterations"
+    );
+    assert_no_validation_messages(&ctx);
+}
+
+/// Same seed, same device: identical bits (integer atomics make sums order-independent).
+/// A different seed gives a different image.
+#[test]
+fn same_seed_gives_identical_bits_and_another_seed_differs() {
+    let Some(ctx) = device() else { return };
+    let scene = load("cornell");
+    let run = |seed| {
+        let s = sppm::render::RenderSettings {
+            seed,
+            ..settings(32, 32, 20_000)
+        };
+        let out = render(&ctx, &scene, s, 4);
+        let bits: Vec<u32> = out
+            .image
+            .pixels
+            .iter()
+            .flatten()
+            .map(|v| v.to_bits())
+            .collect();
+        (bits, out.photon_count)
+    };
+    let (a, count_a) = run(7);
+    let (b, count_b) = run(7);
+    let (c, _) = run(8);
+    assert!(a == b && count_a == count_b, "two runs with seed 7 differ");
+    assert_ne!(a, c, "seeds 7 and 8 gave the same image");
+    assert_no_validation_messages(&ctx);
+}
+
+/// tools/setup.sh installs the Khronos validation layer, so under CI every device test above
+/// really runs validated (their zero-message assertions are not vacuous).
+#[test]
+fn validation_layer_is_active_in_ci() {
+    let Some(ctx) = device() else { return };
+    if std::env::var("CI").is_ok_and(|v| v == "true") {
+        assert!(
+            ctx.validation_enabled,
+            "CI=true but VK_LAYER_KHRONOS_validation is not active"
+        );
+    }
+    eprintln!("validation layer active: {}", ctx.validation_enabled);
+}
