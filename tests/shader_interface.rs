@@ -1,0 +1,1171 @@
+//! The host/shader contract, checked on the SPIR-V that build.rs embeds (CPU only, no GPU).
+//!
+//! `shaders/lib/interface.glsl` + `shaders/lib/bindings.glsl` are the source of truth and
+//! `src/interface.rs` mirrors them. Here naga reflects every module in `sppm::shaders::ALL` and
+//! the reflection is compared with the Rust types (`size_of`, `offset_of!`) and constants:
+//! binding numbers, address spaces, block element types, every member's name and offset, array
+//! strides, specialization ids and the entry point. The `#define`s of interface.glsl are also read
+//! as text and compared with the Rust constants of the same name.
+//!
+//! naga 31's SPIR-V front end does not read all of glslang's output (see `NAGA_SPV_IN_GAPS`), so
+//! the interface is reflected from an interface-only copy of each module: the same words with the
+//! function bodies and `OpSpecConstantOp`s removed (`interface_only`). Types, decorations, globals
+//! and specialization constants are untouched by that, and the full modules naga can read are
+//! checked to reflect the same interface.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::mem::{offset_of, size_of};
+
+use naga::valid::{Capabilities, ValidationFlags, Validator};
+use naga::{
+    AddressSpace, ArraySize, Expression, Handle, Literal, Module, ScalarKind, ShaderStage, Type,
+    TypeInner, VectorSize,
+};
+use sppm::interface::*;
+
+// ---------------------------------------------------------------------------------------------
+// Expected layouts, from the Rust side.
+
+/// A GLSL struct as the Rust type that mirrors it: name, `size_of`, and per GLSL member
+/// (GLSL name, Rust field, `offset_of!`).
+struct Layout {
+    rust_name: &'static str,
+    size: usize,
+    members: Vec<(&'static str, &'static str, usize)>,
+}
+
+/// `layout!(GpuTriangle { p0, e1, e2 })`: the GLSL struct `GpuTriangle` has exactly the members
+/// `p0, e1, e2`, in that order, at the offsets of the same-named fields of
+/// `sppm::interface::GpuTriangle`. `glsl_name = rust_field` pairs a GLSL member with a Rust field
+/// of another name (same offset required).
+macro_rules! layout {
+    ($ty:ident { $($glsl:ident $(= $rust:ident)?),* $(,)? }) => {
+        Layout {
+            rust_name: stringify!($ty),
+            size: size_of::<$ty>(),
+            members: vec![$(layout!(@member $ty, $glsl $(, $rust)?)),*],
+        }
+    };
+    (@member $ty:ident, $glsl:ident) => {
+        (stringify!($glsl), stringify!($glsl), offset_of!($ty, $glsl))
+    };
+    (@member $ty:ident, $glsl:ident, $rust:ident) => {
+        (stringify!($glsl), stringify!($rust), offset_of!($ty, $rust))
+    };
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Space {
+    Uniform,
+    Storage,
+    /// `layout(push_constant)`; naga 31 calls the address space `Immediate`.
+    PushConstant,
+}
+
+/// Element of a buffer that is not a struct: (GLSL type, host element size).
+#[derive(Clone, Copy)]
+enum Plain {
+    Uint,
+    Vec4,
+}
+
+enum Content {
+    /// `Block { Struct name[]; }`
+    StructArray(Layout),
+    /// `Block { uint name[]; }` / `Block { vec4 name[]; }`
+    PlainArray(Plain),
+    /// `Block { Struct name; }`
+    Single(Layout),
+}
+
+struct Resource {
+    /// Rust constant name, for messages.
+    constant: &'static str,
+    /// `None`: the push constant block.
+    binding: Option<u32>,
+    space: Space,
+    /// GLSL block name (`TriangleBuffer`).
+    block: &'static str,
+    content: Content,
+}
+
+fn resource(
+    constant: &'static str,
+    binding: Option<u32>,
+    space: Space,
+    block: &'static str,
+    content: Content,
+) -> Resource {
+    Resource {
+        constant,
+        binding,
+        space,
+        block,
+        content,
+    }
+}
+
+/// Every descriptor of set 0 and the push constant block, as the host sees them.
+fn expected_resources() -> Vec<Resource> {
+    use Content::*;
+    use Space::*;
+    vec![
+        resource(
+            "BINDING_FRAME",
+            Some(BINDING_FRAME),
+            Uniform,
+            "FrameBlock",
+            Single(layout!(FrameConstants {
+                camera_origin,
+                camera_right,
+                camera_up,
+                camera_forward,
+                image,
+                sizes,
+                scene_min_extent,
+                radius,
+                flux,
+                seed,
+            })),
+        ),
+        resource(
+            "BINDING_TRIANGLES",
+            Some(BINDING_TRIANGLES),
+            Storage,
+            "TriangleBuffer",
+            StructArray(layout!(GpuTriangle { p0, e1, e2 })),
+        ),
+        // GLSL packs the child/triangle index and the triangle count into the w lanes of the
+        // bounds (`bvh_node_index_and_count_are_the_w_lanes` checks those two Rust fields).
+        resource(
+            "BINDING_BVH_NODES",
+            Some(BINDING_BVH_NODES),
+            Storage,
+            "BvhNodeBuffer",
+            StructArray(layout!(BvhNode { aabb_min_first = aabb_min, aabb_max_count = aabb_max })),
+        ),
+        resource(
+            "BINDING_MATERIALS",
+            Some(BINDING_MATERIALS),
+            Storage,
+            "MaterialBuffer",
+            StructArray(layout!(GpuMaterial {
+                base_color_kind,
+                emission_ior
+            })),
+        ),
+        resource(
+            "BINDING_LIGHTS",
+            Some(BINDING_LIGHTS),
+            Storage,
+            "LightBuffer",
+            StructArray(layout!(GpuLight {
+                p0_kind,
+                e1_area,
+                e2,
+                emission,
+                selection
+            })),
+        ),
+        resource(
+            "BINDING_VISIBLE_POINTS",
+            Some(BINDING_VISIBLE_POINTS),
+            Storage,
+            "VisiblePointBuffer",
+            StructArray(layout!(VisiblePoint {
+                position_valid,
+                normal_material,
+                beta
+            })),
+        ),
+        resource(
+            "BINDING_PIXEL_STATS",
+            Some(BINDING_PIXEL_STATS),
+            Storage,
+            "PixelStatsBuffer",
+            StructArray(layout!(PixelStats {
+                tau_radius_sq,
+                photon_count
+            })),
+        ),
+        resource(
+            "BINDING_PASS_ACCUM",
+            Some(BINDING_PASS_ACCUM),
+            Storage,
+            "PassAccumBuffer",
+            StructArray(layout!(PassAccum {
+                photon_count,
+                phi_r_lo,
+                phi_g_lo,
+                phi_b_lo,
+                pad,
+                phi_r_hi,
+                phi_g_hi,
+                phi_b_hi
+            })),
+        ),
+        resource(
+            "BINDING_DIRECT_ACCUM",
+            Some(BINDING_DIRECT_ACCUM),
+            Storage,
+            "DirectAccumBuffer",
+            StructArray(layout!(DirectAccum { sum, compensation })),
+        ),
+        resource(
+            "BINDING_GRID_COUNT",
+            Some(BINDING_GRID_COUNT),
+            Storage,
+            "GridCountBuffer",
+            PlainArray(Plain::Uint),
+        ),
+        resource(
+            "BINDING_GRID_END",
+            Some(BINDING_GRID_END),
+            Storage,
+            "GridEndBuffer",
+            PlainArray(Plain::Uint),
+        ),
+        resource(
+            "BINDING_GRID_ENTRIES",
+            Some(BINDING_GRID_ENTRIES),
+            Storage,
+            "GridEntryBuffer",
+            PlainArray(Plain::Uint),
+        ),
+        resource(
+            "BINDING_SCAN_BLOCKS",
+            Some(BINDING_SCAN_BLOCKS),
+            Storage,
+            "ScanBlockBuffer",
+            PlainArray(Plain::Uint),
+        ),
+        resource(
+            "BINDING_COUNTERS",
+            Some(BINDING_COUNTERS),
+            Storage,
+            "CounterBuffer",
+            Single(layout!(Counters {
+                max_radius_bits,
+                camera_rays,
+                photon_rays,
+                grid_entries
+            })),
+        ),
+        resource(
+            "BINDING_OUTPUT",
+            Some(BINDING_OUTPUT),
+            Storage,
+            "OutputBuffer",
+            PlainArray(Plain::Vec4),
+        ),
+        resource(
+            "push constants",
+            None,
+            PushConstant,
+            "PushBlock",
+            Single(layout!(PushConstants {
+                iteration,
+                phase,
+                emitted_lo,
+                emitted_hi,
+                iterations_done,
+                pad0,
+                pad1,
+                pad2
+            })),
+        ),
+    ]
+}
+
+/// GLSL specialization constant name -> Rust `SPEC_*` id. `local_size_x_id` has no name.
+const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
+    ("HAS_SPECULAR", SPEC_HAS_SPECULAR),
+    ("HAS_AREA_LIGHTS", SPEC_HAS_AREA_LIGHTS),
+    ("HAS_POINT_LIGHTS", SPEC_HAS_POINT_LIGHTS),
+    ("DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
+];
+
+/// Every `#define NAME <number>` of interface.glsl and its Rust constant.
+const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
+    ("BINDING_FRAME", BINDING_FRAME),
+    ("BINDING_TRIANGLES", BINDING_TRIANGLES),
+    ("BINDING_BVH_NODES", BINDING_BVH_NODES),
+    ("BINDING_MATERIALS", BINDING_MATERIALS),
+    ("BINDING_LIGHTS", BINDING_LIGHTS),
+    ("BINDING_VISIBLE_POINTS", BINDING_VISIBLE_POINTS),
+    ("BINDING_PIXEL_STATS", BINDING_PIXEL_STATS),
+    ("BINDING_PASS_ACCUM", BINDING_PASS_ACCUM),
+    ("BINDING_DIRECT_ACCUM", BINDING_DIRECT_ACCUM),
+    ("BINDING_GRID_COUNT", BINDING_GRID_COUNT),
+    ("BINDING_GRID_END", BINDING_GRID_END),
+    ("BINDING_GRID_ENTRIES", BINDING_GRID_ENTRIES),
+    ("BINDING_SCAN_BLOCKS", BINDING_SCAN_BLOCKS),
+    ("BINDING_COUNTERS", BINDING_COUNTERS),
+    ("BINDING_OUTPUT", BINDING_OUTPUT),
+    ("BINDING_COUNT", BINDING_COUNT),
+    ("SPEC_WORKGROUP_SIZE", SPEC_WORKGROUP_SIZE),
+    ("SPEC_HAS_SPECULAR", SPEC_HAS_SPECULAR),
+    ("SPEC_HAS_AREA_LIGHTS", SPEC_HAS_AREA_LIGHTS),
+    ("SPEC_HAS_POINT_LIGHTS", SPEC_HAS_POINT_LIGHTS),
+    ("SPEC_DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
+    ("MATERIAL_LAMBERT", MATERIAL_LAMBERT),
+    ("MATERIAL_MIRROR", MATERIAL_MIRROR),
+    ("MATERIAL_DIELECTRIC", MATERIAL_DIELECTRIC),
+    ("LIGHT_TRIANGLE", LIGHT_TRIANGLE),
+    ("LIGHT_POINT", LIGHT_POINT),
+    ("SCAN_BLOCK", SCAN_BLOCK),
+    ("GRID_MAX_CELLS_PER_POINT", GRID_MAX_CELLS_PER_POINT),
+    ("BVH_STACK_SIZE", BVH_STACK_SIZE),
+];
+
+/// Modules naga 31's SPIR-V front end cannot read, with its error. spirv-val (vulkan1.2) accepts
+/// them; these are upstream gaps (gfx-rs/wgpu#4324: `OpSpecConstantOp`; `OpCopyLogical` is not
+/// implemented either). A module listed here must fail with exactly this error, so the list has
+/// to shrink when naga learns the instruction or a shader stops producing it.
+const NAGA_SPV_IN_GAPS: &[(&str, &str)] = &[
+    // `!HAS_SPECULAR` / `!DIRECT_PHOTONS` become `OpSpecConstantOp LogicalNot`.
+    (
+        "camera_pass",
+        "unsupported instruction SpecConstantOp at Type",
+    ),
+    (
+        "photon_pass",
+        "unsupported instruction SpecConstantOp at Type",
+    ),
+    // A whole buffer struct loaded into a local (`PixelStats stats = pixel_stats[pixel]`,
+    // `PassAccum acc = pass_accum[pixel]`; photon_pass does it for `BvhNode` too) becomes
+    // `OpCopyLogical` from the std430 type to the undecorated one (SPIR-V >= 1.4).
+    ("resolve", "unsupported instruction CopyLogical at Function"),
+    (
+        "update_stats",
+        "unsupported instruction CopyLogical at Function",
+    ),
+];
+
+// ---------------------------------------------------------------------------------------------
+// SPIR-V words.
+
+const SPIRV_MAGIC: u32 = 0x0723_0203;
+const OP_ENTRY_POINT: u32 = 15;
+const OP_CONSTANT: u32 = 43;
+const OP_SPEC_CONSTANT_COMPOSITE: u32 = 51;
+const OP_SPEC_CONSTANT_OP: u32 = 52;
+const OP_FUNCTION: u32 = 54;
+const OP_FUNCTION_END: u32 = 56;
+const OP_DECORATE: u32 = 71;
+const OP_LABEL: u32 = 248;
+const OP_RETURN: u32 = 253;
+const DECORATION_SPEC_ID: u32 = 1;
+const DECORATION_BUILT_IN: u32 = 11;
+const BUILT_IN_WORKGROUP_SIZE: u32 = 25;
+
+fn words(name: &str, spv: &[u8]) -> Vec<u32> {
+    assert!(
+        spv.len() % 4 == 0 && spv.len() >= 20,
+        "{name}: SPIR-V is {} bytes",
+        spv.len()
+    );
+    let words: Vec<u32> = spv
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    assert_eq!(words[0], SPIRV_MAGIC, "{name}: not little-endian SPIR-V");
+    words
+}
+
+/// The instructions after the 5-word header, each with its first word.
+fn instructions(words: &[u32]) -> Vec<&[u32]> {
+    let mut out = Vec::new();
+    let mut rest = &words[5..];
+    while let Some(&first) = rest.first() {
+        let count = (first >> 16) as usize;
+        assert!(
+            count >= 1 && count <= rest.len(),
+            "malformed SPIR-V instruction {first:#x}"
+        );
+        out.push(&rest[..count]);
+        rest = &rest[count..];
+    }
+    out
+}
+
+fn opcode(inst: &[u32]) -> u32 {
+    inst[0] & 0xffff
+}
+
+/// The module with every function removed except the entry points, whose bodies become
+/// `OpLabel; OpReturn`, and without `OpSpecConstantOp` (only function bodies use them here).
+/// Types, decorations, names, globals and specialization constants are kept word for word.
+fn interface_only(words: &[u32]) -> Vec<u32> {
+    let insts = instructions(words);
+    let entry_functions: BTreeSet<u32> = insts
+        .iter()
+        .filter(|i| opcode(i) == OP_ENTRY_POINT)
+        .map(|i| i[2])
+        .collect();
+    let mut out = words[..5].to_vec();
+    let mut bound = words[3];
+    let mut in_function: Option<bool> = None; // Some(kept)
+    for inst in insts {
+        match (in_function, opcode(inst)) {
+            (None, OP_FUNCTION) => {
+                let keep = entry_functions.contains(&inst[2]);
+                if keep {
+                    out.extend_from_slice(inst);
+                    out.extend_from_slice(&[(2 << 16) | OP_LABEL, bound, (1 << 16) | OP_RETURN]);
+                    bound += 1;
+                }
+                in_function = Some(keep);
+            }
+            (Some(keep), OP_FUNCTION_END) => {
+                if keep {
+                    out.extend_from_slice(inst);
+                }
+                in_function = None;
+            }
+            (Some(_), _) | (None, OP_SPEC_CONSTANT_OP) => {}
+            (None, _) => out.extend_from_slice(inst),
+        }
+    }
+    out[3] = bound;
+    out
+}
+
+fn to_bytes(words: &[u32]) -> Vec<u8> {
+    words.iter().flat_map(|w| w.to_le_bytes()).collect()
+}
+
+fn parse(bytes: &[u8]) -> Result<Module, naga::front::spv::Error> {
+    naga::front::spv::parse_u8_slice(bytes, &naga::front::spv::Options::default())
+}
+
+/// The naga module reflecting `name`'s interface (see `interface_only`).
+fn interface_module(name: &str, spv: &[u8]) -> Module {
+    parse(&to_bytes(&interface_only(&words(name, spv))))
+        .unwrap_or_else(|e| panic!("{name}: naga cannot parse the interface-only module: {e}"))
+}
+
+/// An error and its `source()` chain on one line.
+fn error_chain(error: &dyn std::error::Error) -> String {
+    let mut text = error.to_string();
+    let mut source = error.source();
+    while let Some(cause) = source {
+        text.push_str(": ");
+        text.push_str(&cause.to_string());
+        source = cause.source();
+    }
+    text
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reflection helpers.
+
+fn type_name(module: &Module, ty: Handle<Type>) -> String {
+    module.types[ty]
+        .name
+        .clone()
+        .unwrap_or_else(|| format!("{:?}", module.types[ty].inner))
+}
+
+/// A type with the types it refers to spelled out (handles differ between modules).
+fn deep_type(module: &Module, ty: Handle<Type>) -> String {
+    let t = &module.types[ty];
+    match &t.inner {
+        TypeInner::Struct { members, span } => {
+            let members: Vec<String> = members
+                .iter()
+                .map(|m| format!("{:?}@{}: {}", m.name, m.offset, deep_type(module, m.ty)))
+                .collect();
+            format!("{:?} struct({span}) {{ {} }}", t.name, members.join(", "))
+        }
+        TypeInner::Array { base, size, stride } => {
+            format!("[{}; {size:?}] stride {stride}", deep_type(module, *base))
+        }
+        // naga turns the types of atomically accessed values into `Atomic` when it parses the
+        // function bodies; the interface-only module has none.
+        TypeInner::Atomic(scalar) => format!("{:?}", TypeInner::Scalar(*scalar)),
+        other => format!("{other:?}"),
+    }
+}
+
+fn space_of(space: AddressSpace) -> Option<Space> {
+    match space {
+        AddressSpace::Uniform => Some(Space::Uniform),
+        AddressSpace::Storage { .. } => Some(Space::Storage),
+        AddressSpace::Immediate => Some(Space::PushConstant),
+        _ => None,
+    }
+}
+
+/// The one override with `SpecId == SPEC_WORKGROUP_SIZE`, if there is exactly one.
+fn workgroup_size_override(module: &Module) -> Option<Handle<naga::Override>> {
+    let mut found = module
+        .overrides
+        .iter()
+        .filter(|(_, o)| o.id.map(u32::from) == Some(SPEC_WORKGROUP_SIZE))
+        .map(|(h, _)| h);
+    let first = found.next();
+    if found.next().is_some() {
+        None
+    } else {
+        first
+    }
+}
+
+/// naga's image of glslang's `gl_WorkGroupSize = OpSpecConstantComposite (x, 1, 1)`: an unnamed
+/// constant `vec3<u32>(override, 1, 1)`. Returns (constant, its init) when `x` is `over`.
+fn workgroup_size_constant(
+    module: &Module,
+    over: Handle<naga::Override>,
+) -> Option<(Handle<naga::Constant>, Handle<Expression>)> {
+    module.constants.iter().find_map(|(h, c)| match &module.global_expressions[c.init] {
+        Expression::Compose { components, .. } if matches!(module.global_expressions[components[0]], Expression::Override(o) if o == over) => Some((h, c.init)),
+        _ => None,
+    })
+}
+
+/// naga 31 turns `OpSpecConstantComposite` into a `Constant` whose initializer reads an
+/// `Override`, which its own validator rejects ("Initializer must be a const-expression"). For
+/// validation only, replace that component with the override's default value (what naga already
+/// does for the entry point's `workgroup_size`).
+fn patch_workgroup_size_for_validation(module: &mut Module) {
+    let Some(over) = workgroup_size_override(module) else {
+        return;
+    };
+    let Some(default) = module.overrides[over].init else {
+        return;
+    };
+    let Some((_, init)) = workgroup_size_constant(module, over) else {
+        return;
+    };
+    if let Expression::Compose { components, .. } = &mut module.global_expressions[init] {
+        components[0] = default;
+    }
+}
+
+/// The value of a `u32` global expression: a literal or a constant holding one.
+fn global_u32(module: &Module, expr: Handle<Expression>) -> Option<u32> {
+    match module.global_expressions[expr] {
+        Expression::Literal(Literal::U32(v)) => Some(v),
+        Expression::Constant(c) => global_u32(module, module.constants[c].init),
+        _ => None,
+    }
+}
+
+fn check_struct(
+    module: &Module,
+    ty: Handle<Type>,
+    expected: &Layout,
+    context: &str,
+    errors: &mut Vec<String>,
+) {
+    let name = module.types[ty].name.as_deref();
+    if name != Some(expected.rust_name) {
+        errors.push(format!(
+            "{context}: element struct is {name:?} in GLSL, Rust type is {}",
+            expected.rust_name
+        ));
+    }
+    let TypeInner::Struct { members, span } = &module.types[ty].inner else {
+        errors.push(format!(
+            "{context}: {} is not a struct in SPIR-V: {:?}",
+            expected.rust_name, module.types[ty].inner
+        ));
+        return;
+    };
+    let what = expected.rust_name;
+    if *span as usize != expected.size {
+        errors.push(format!(
+            "{context}: {what} is {span} bytes in SPIR-V, size_of::<{what}>() = {}",
+            expected.size
+        ));
+    }
+    let reflected: Vec<(String, u32)> = members
+        .iter()
+        .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+        .collect();
+    if reflected.iter().any(|(n, _)| n.is_empty()) {
+        errors.push(format!(
+            "{context}: {what} has unnamed members in SPIR-V (no OpMemberName?): {reflected:?}"
+        ));
+    }
+    if reflected.len() != expected.members.len() {
+        errors.push(format!(
+            "{context}: {what} has {} members in SPIR-V {reflected:?}, the test table has {}",
+            reflected.len(),
+            expected.members.len()
+        ));
+    }
+    for ((glsl_name, offset), (expected_glsl, rust_field, rust_offset)) in
+        reflected.iter().zip(&expected.members)
+    {
+        if glsl_name != expected_glsl {
+            errors.push(format!("{context}: {what} member at offset {offset} is `{glsl_name}` in SPIR-V, expected `{expected_glsl}`"));
+        } else if *offset as usize != *rust_offset {
+            errors.push(format!("{context}: {what}.{glsl_name} is at offset {offset} in SPIR-V, offset_of!({what}, {rust_field}) = {rust_offset}"));
+        }
+    }
+}
+
+fn check_plain(
+    module: &Module,
+    base: Handle<Type>,
+    plain: Plain,
+    context: &str,
+    errors: &mut Vec<String>,
+) {
+    let inner = &module.types[base].inner;
+    let ok = match plain {
+        Plain::Uint => {
+            matches!(inner, TypeInner::Scalar(s) | TypeInner::Atomic(s) if s.kind == ScalarKind::Uint && s.width == 4)
+        }
+        Plain::Vec4 => {
+            matches!(inner, TypeInner::Vector { size: VectorSize::Quad, scalar } if scalar.kind == ScalarKind::Float && scalar.width == 4)
+        }
+    };
+    if !ok {
+        errors.push(format!(
+            "{context}: element is {inner:?} in SPIR-V, expected {}",
+            plain.glsl()
+        ));
+    }
+}
+
+impl Plain {
+    fn glsl(self) -> &'static str {
+        match self {
+            Plain::Uint => "uint",
+            Plain::Vec4 => "vec4",
+        }
+    }
+
+    /// Size of the host element type (u32, [f32; 4]).
+    fn host_size(self) -> usize {
+        match self {
+            Plain::Uint => size_of::<u32>(),
+            Plain::Vec4 => size_of::<[f32; 4]>(),
+        }
+    }
+}
+
+/// Checks one buffer block (the global's type) against the expected resource.
+fn check_block(
+    module: &Module,
+    block_ty: Handle<Type>,
+    expected: &Resource,
+    context: &str,
+    errors: &mut Vec<String>,
+) {
+    let block_name = module.types[block_ty].name.as_deref();
+    if block_name != Some(expected.block) {
+        errors.push(format!(
+            "{context}: block is {block_name:?}, expected {}",
+            expected.block
+        ));
+    }
+    let TypeInner::Struct { members, span } = &module.types[block_ty].inner else {
+        errors.push(format!(
+            "{context}: block is not a struct: {:?}",
+            module.types[block_ty].inner
+        ));
+        return;
+    };
+    let [member] = members.as_slice() else {
+        errors.push(format!(
+            "{context}: block {} has {} members, expected one",
+            expected.block,
+            members.len()
+        ));
+        return;
+    };
+    if member.offset != 0 {
+        errors.push(format!(
+            "{context}: block member at offset {}, expected 0",
+            member.offset
+        ));
+    }
+    let member_inner = &module.types[member.ty].inner;
+    match (&expected.content, member_inner) {
+        (
+            Content::StructArray(layout),
+            TypeInner::Array {
+                base,
+                size: ArraySize::Dynamic,
+                stride,
+            },
+        ) => {
+            if *stride as usize != layout.size {
+                errors.push(format!(
+                    "{context}: {}[] stride is {stride} in SPIR-V, size_of::<{}>() = {}",
+                    layout.rust_name, layout.rust_name, layout.size
+                ));
+            }
+            check_struct(module, *base, layout, context, errors);
+        }
+        (
+            Content::PlainArray(plain),
+            TypeInner::Array {
+                base,
+                size: ArraySize::Dynamic,
+                stride,
+            },
+        ) => {
+            if *stride as usize != plain.host_size() {
+                errors.push(format!(
+                    "{context}: {}[] stride is {stride} in SPIR-V, host element size is {}",
+                    plain.glsl(),
+                    plain.host_size()
+                ));
+            }
+            check_plain(module, *base, *plain, context, errors);
+        }
+        (Content::Single(layout), TypeInner::Struct { .. }) => {
+            if *span as usize != layout.size {
+                errors.push(format!(
+                    "{context}: block {} is {span} bytes, size_of::<{}>() = {}",
+                    expected.block, layout.rust_name, layout.size
+                ));
+            }
+            check_struct(module, member.ty, layout, context, errors);
+        }
+        (_, other) => errors.push(format!(
+            "{context}: block {} holds {other:?}, which is not the expected shape",
+            expected.block
+        )),
+    }
+}
+
+fn fail_on(errors: Vec<String>) {
+    assert!(
+        errors.is_empty(),
+        "{} mismatch(es):\n  {}",
+        errors.len(),
+        errors.join("\n  ")
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Tests.
+
+#[test]
+fn every_module_parses_and_validates_with_naga() {
+    assert!(!sppm::shaders::ALL.is_empty(), "no shaders embedded");
+    for (gap, _) in NAGA_SPV_IN_GAPS {
+        assert!(
+            sppm::shaders::ALL.iter().any(|(n, _)| n == gap),
+            "NAGA_SPV_IN_GAPS names `{gap}`, which is not a shader"
+        );
+    }
+    let mut errors = Vec::new();
+    for (name, spv) in sppm::shaders::ALL {
+        let known_gap = NAGA_SPV_IN_GAPS
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, e)| *e);
+        let mut module = match (parse(spv), known_gap) {
+            (Ok(module), None) => module,
+            (Err(e), Some(gap)) if e.to_string() == gap => continue,
+            (Err(e), Some(gap)) => {
+                errors.push(format!(
+                    "{name}: naga parse error changed: `{}` (NAGA_SPV_IN_GAPS expects `{gap}`)",
+                    error_chain(&e)
+                ));
+                continue;
+            }
+            (Err(e), None) => {
+                errors.push(format!(
+                    "{name}: naga cannot parse the SPIR-V: {}",
+                    error_chain(&e)
+                ));
+                continue;
+            }
+            (Ok(_), Some(gap)) => {
+                errors.push(format!(
+                    "{name}: naga now parses it; remove it from NAGA_SPV_IN_GAPS (`{gap}`)"
+                ));
+                continue;
+            }
+        };
+
+        // The interface-only copy used by the other tests reflects the same globals and overrides.
+        let summary = |m: &Module| {
+            let globals: Vec<String> = m
+                .global_variables
+                .iter()
+                .map(|(_, g)| {
+                    format!(
+                        "{:?} {:?} {:?} {:?}",
+                        g.name,
+                        g.space,
+                        g.binding,
+                        deep_type(m, g.ty)
+                    )
+                })
+                .collect();
+            let overrides: Vec<String> = m
+                .overrides
+                .iter()
+                .map(|(_, o)| format!("{:?} {:?} {}", o.name, o.id, type_name(m, o.ty)))
+                .collect();
+            (globals, overrides)
+        };
+        let stripped = interface_module(name, spv);
+        if summary(&module) != summary(&stripped) {
+            errors.push(format!("{name}: the interface-only module reflects other globals/overrides than the full one"));
+        }
+
+        // Nothing to patch without local_size_x_id; the entry point test reports that.
+        patch_workgroup_size_for_validation(&mut module);
+        if let Err(e) =
+            Validator::new(ValidationFlags::all(), Capabilities::all()).validate(&module)
+        {
+            errors.push(format!(
+                "{name}: naga validation failed: {}",
+                error_chain(&e)
+            ));
+        }
+    }
+    fail_on(errors);
+}
+
+#[test]
+fn resource_bindings_match_rust_layouts() {
+    let expected = expected_resources();
+    // The table itself: one entry per binding 0..BINDING_COUNT, plus the push constant block.
+    let bindings: Vec<u32> = expected.iter().filter_map(|r| r.binding).collect();
+    assert_eq!(
+        bindings.iter().copied().collect::<BTreeSet<_>>(),
+        (0..BINDING_COUNT).collect::<BTreeSet<_>>(),
+        "the BINDING_* constants are not exactly 0..BINDING_COUNT, each once"
+    );
+    assert_eq!(
+        bindings.len(),
+        BINDING_COUNT as usize,
+        "two BINDING_* constants share a number"
+    );
+    assert_eq!(expected.iter().filter(|r| r.binding.is_none()).count(), 1);
+
+    let mut errors = Vec::new();
+    let mut seen = BTreeSet::new();
+    for (name, spv) in sppm::shaders::ALL {
+        let module = interface_module(name, spv);
+        let mut declared = BTreeSet::new();
+        for (_, global) in module.global_variables.iter() {
+            let binding = match (&global.binding, global.space) {
+                (Some(rb), _) => {
+                    if rb.group != 0 {
+                        errors.push(format!(
+                            "{name}: resource in set {} binding {}, only set 0 is used",
+                            rb.group, rb.binding
+                        ));
+                        continue;
+                    }
+                    if rb.binding >= BINDING_COUNT {
+                        errors.push(format!(
+                            "{name}: binding {} is outside 0..BINDING_COUNT ({BINDING_COUNT})",
+                            rb.binding
+                        ));
+                        continue;
+                    }
+                    Some(rb.binding)
+                }
+                (None, AddressSpace::Immediate) => None,
+                (
+                    None,
+                    AddressSpace::Uniform | AddressSpace::Storage { .. } | AddressSpace::Handle,
+                ) => {
+                    errors.push(format!(
+                        "{name}: resource {} has no binding",
+                        type_name(&module, global.ty)
+                    ));
+                    continue;
+                }
+                (None, _) => continue, // private / workgroup / function variables
+            };
+            if !declared.insert(binding) {
+                errors.push(format!("{name}: {binding:?} is declared twice"));
+            }
+            let Some(resource) = expected.iter().find(|r| r.binding == binding) else {
+                errors.push(format!(
+                    "{name}: binding {binding:?} has no BINDING_* constant"
+                ));
+                continue;
+            };
+            seen.insert(resource.constant);
+            let context = format!("{name}: {} ({})", resource.constant, resource.block);
+            let space = space_of(global.space);
+            if space != Some(resource.space) {
+                errors.push(format!(
+                    "{context}: address space {:?}, expected {:?}",
+                    global.space, resource.space
+                ));
+            }
+            check_block(&module, global.ty, resource, &context, &mut errors);
+        }
+    }
+    for resource in &expected {
+        if !seen.contains(resource.constant) {
+            errors.push(format!(
+                "{} ({}) is declared by no shader",
+                resource.constant, resource.block
+            ));
+        }
+    }
+    fail_on(errors);
+}
+
+/// GLSL `BvhNode` is two vec4s whose w lanes carry `first_index` and `prim_count`
+/// (uintBitsToFloat); the Rust struct names those lanes as fields.
+#[test]
+fn bvh_node_index_and_count_are_the_w_lanes() {
+    let (name, spv) = sppm::shaders::ALL[0];
+    let module = interface_module(name, spv);
+    let (_, ty) = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some("BvhNode"))
+        .expect("BvhNode is reflected");
+    let TypeInner::Struct { members, .. } = &ty.inner else {
+        panic!("BvhNode is not a struct")
+    };
+    let member = |n: &str| {
+        members
+            .iter()
+            .find(|m| m.name.as_deref() == Some(n))
+            .unwrap_or_else(|| panic!("BvhNode.{n} is reflected"))
+    };
+    for (glsl, xyz, w, rust_xyz, rust_w) in [
+        (
+            "aabb_min_first",
+            "aabb_min",
+            "first_index",
+            offset_of!(BvhNode, aabb_min),
+            offset_of!(BvhNode, first_index),
+        ),
+        (
+            "aabb_max_count",
+            "aabb_max",
+            "prim_count",
+            offset_of!(BvhNode, aabb_max),
+            offset_of!(BvhNode, prim_count),
+        ),
+    ] {
+        let m = member(glsl);
+        assert!(
+            matches!(module.types[m.ty].inner, TypeInner::Vector { size: VectorSize::Quad, scalar } if scalar.width == 4),
+            "BvhNode.{glsl} is not a 4-lane 32-bit vector"
+        );
+        assert_eq!(
+            rust_xyz, m.offset as usize,
+            "BvhNode.{xyz} is not at BvhNode.{glsl}.xyz"
+        );
+        assert_eq!(
+            rust_w,
+            m.offset as usize + 12,
+            "BvhNode.{w} is not at BvhNode.{glsl}.w"
+        );
+    }
+    assert_eq!(size_of::<u32>(), size_of::<f32>());
+}
+
+#[test]
+fn entry_point_is_compute_main_with_specialized_workgroup_size() {
+    let mut errors = Vec::new();
+    for (name, spv) in sppm::shaders::ALL {
+        let module = interface_module(name, spv);
+        match module.entry_points.as_slice() {
+            [ep] => {
+                if ep.name != "main" || ep.stage != ShaderStage::Compute {
+                    errors.push(format!(
+                        "{name}: entry point is {:?} `{}`, expected compute `main`",
+                        ep.stage, ep.name
+                    ));
+                }
+                // glslang writes local_size_x_id's default into LocalSize; y and z are fixed at 1.
+                if ep.workgroup_size[1..] != [1, 1] {
+                    errors.push(format!(
+                        "{name}: workgroup size {:?}, the passes dispatch 1-D groups (x, 1, 1)",
+                        ep.workgroup_size
+                    ));
+                }
+            }
+            eps => errors.push(format!("{name}: {} entry points, expected one", eps.len())),
+        }
+
+        // naga keeps no link from the entry point to local_size_x_id (workgroup_size_overrides is
+        // None): find gl_WorkGroupSize as the constant vec3(override SPEC_WORKGROUP_SIZE, 1, 1)...
+        match workgroup_size_override(&module) {
+            None => errors.push(format!(
+                "{name}: not exactly one specialization constant with id SPEC_WORKGROUP_SIZE"
+            )),
+            Some(over) => {
+                let o = &module.overrides[over];
+                if !matches!(module.types[o.ty].inner, TypeInner::Scalar(s) if s.kind == ScalarKind::Uint && s.width == 4)
+                {
+                    errors.push(format!(
+                        "{name}: SPEC_WORKGROUP_SIZE is {}, expected uint",
+                        type_name(&module, o.ty)
+                    ));
+                }
+                match workgroup_size_constant(&module, over) {
+                    None => errors.push(format!(
+                        "{name}: no gl_WorkGroupSize built from SPEC_WORKGROUP_SIZE"
+                    )),
+                    Some((_, init)) => {
+                        let Expression::Compose { components, .. } =
+                            &module.global_expressions[init]
+                        else {
+                            unreachable!()
+                        };
+                        let yz: Vec<_> = components[1..]
+                            .iter()
+                            .map(|&c| global_u32(&module, c))
+                            .collect();
+                        if yz != [Some(1), Some(1)] {
+                            errors.push(format!(
+                                "{name}: gl_WorkGroupSize.yz are {yz:?}, expected 1, 1"
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+
+        // ...and confirm on the SPIR-V words that it is the WorkgroupSize built-in.
+        let words = words(name, spv);
+        let insts = instructions(&words);
+        let decorated = |id: u32, decoration: u32| {
+            insts
+                .iter()
+                .find(|i| {
+                    opcode(i) == OP_DECORATE && i.len() >= 4 && i[1] == id && i[2] == decoration
+                })
+                .map(|i| i[3])
+        };
+        let builtin = insts
+            .iter()
+            .find(|i| {
+                opcode(i) == OP_DECORATE
+                    && i.len() == 4
+                    && i[2] == DECORATION_BUILT_IN
+                    && i[3] == BUILT_IN_WORKGROUP_SIZE
+            })
+            .map(|i| i[1]);
+        let composite = builtin.and_then(|id| {
+            insts
+                .iter()
+                .find(|i| opcode(i) == OP_SPEC_CONSTANT_COMPOSITE && i.len() == 6 && i[2] == id)
+        });
+        match composite {
+            None => errors.push(format!("{name}: the WorkgroupSize built-in is not an OpSpecConstantComposite (local_size_x_id missing?)")),
+            Some(c) => {
+                if decorated(c[3], DECORATION_SPEC_ID) != Some(SPEC_WORKGROUP_SIZE) {
+                    errors.push(format!("{name}: local_size_x is not specialization constant SPEC_WORKGROUP_SIZE ({SPEC_WORKGROUP_SIZE})"));
+                }
+                for &lane in &c[4..6] {
+                    if !insts.iter().any(|i| opcode(i) == OP_CONSTANT && i.len() == 4 && i[2] == lane && i[3] == 1) {
+                        errors.push(format!("{name}: local_size_y/z are not the constant 1"));
+                    }
+                }
+            }
+        }
+    }
+    fail_on(errors);
+}
+
+#[test]
+fn specialization_ids_match_rust_constants() {
+    let mut errors = Vec::new();
+    let mut seen = BTreeSet::new();
+    for (name, spv) in sppm::shaders::ALL {
+        let module = interface_module(name, spv);
+        let mut ids = BTreeMap::new();
+        for (handle, o) in module.overrides.iter() {
+            let Some(id) = o.id else {
+                errors.push(format!("{name}: override {:?} has no SpecId", o.name));
+                continue;
+            };
+            if let Some(previous) = ids.insert(id, o.name.clone()) {
+                errors.push(format!(
+                    "{name}: SpecId {id} is used by {previous:?} and {:?}",
+                    o.name
+                ));
+            }
+            match o.name.as_deref() {
+                Some(glsl) => match NAMED_SPEC_CONSTANTS.iter().find(|(n, _)| *n == glsl) {
+                    Some((_, rust)) => {
+                        seen.insert(glsl.to_string());
+                        if u32::from(id) != *rust {
+                            errors.push(format!("{name}: {glsl} has constant_id {id}, SPEC_{glsl} = {rust}"));
+                        }
+                        if !matches!(module.types[o.ty].inner, TypeInner::Scalar(s) if s.kind == ScalarKind::Bool) {
+                            errors.push(format!("{name}: {glsl} is {}, expected bool", type_name(&module, o.ty)));
+                        }
+                    }
+                    None => errors.push(format!("{name}: specialization constant {glsl} (id {id}) has no SPEC_* constant in the test table")),
+                },
+                // glslang leaves local_size_x_id's constant unnamed.
+                None if Some(handle) == workgroup_size_override(&module) => {}
+                None => errors.push(format!("{name}: unnamed specialization constant with id {id}")),
+            }
+        }
+        if workgroup_size_override(&module).is_none() {
+            errors.push(format!("{name}: no specialization constant with id SPEC_WORKGROUP_SIZE ({SPEC_WORKGROUP_SIZE})"));
+        }
+    }
+    for (glsl, _) in NAMED_SPEC_CONSTANTS {
+        if !seen.contains(*glsl) {
+            errors.push(format!("{glsl} is declared by no shader"));
+        }
+    }
+    fail_on(errors);
+}
+
+#[test]
+fn interface_glsl_defines_match_rust_constants() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/lib/interface.glsl");
+    let text = std::fs::read_to_string(path).expect("shaders/lib/interface.glsl is readable");
+    let mut defines = BTreeMap::new();
+    for line in text.lines() {
+        let Some(rest) = line.trim_start().strip_prefix("#define") else {
+            continue;
+        };
+        let code = rest.split("//").next().unwrap_or_default();
+        let mut parts = code.split_whitespace();
+        let (Some(name), value) = (parts.next(), parts.next()) else {
+            continue;
+        };
+        let Some(value) = value else { continue }; // include guard
+        let number: u32 = value
+            .strip_suffix('u')
+            .unwrap_or(value)
+            .parse()
+            .unwrap_or_else(|_| panic!("#define {name} {value}: not a number"));
+        assert!(
+            parts.next().is_none(),
+            "#define {name} has more than one token"
+        );
+        assert!(
+            defines.insert(name.to_string(), number).is_none(),
+            "#define {name} appears twice"
+        );
+    }
+    let mut errors = Vec::new();
+    for (name, rust) in INTERFACE_CONSTANTS {
+        match defines.get(*name) {
+            None => errors.push(format!("{name} is not #defined in interface.glsl")),
+            Some(glsl) if glsl != rust => errors.push(format!(
+                "{name}: interface.glsl says {glsl}, sppm::interface::{name} = {rust}"
+            )),
+            Some(_) => {}
+        }
+    }
+    for name in defines.keys() {
+        if !INTERFACE_CONSTANTS.iter().any(|(n, _)| n == name) {
+            errors.push(format!(
+                "interface.glsl #defines {name}, which has no Rust constant in the test table"
+            ));
+        }
+    }
+    fail_on(errors);
+}
