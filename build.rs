@@ -42,7 +42,7 @@ fn compile(compiler: &Compiler, root: &Path, path: &Path) -> Result<Vec<u32>, St
     let options = CompilerOptions {
         target: Target::Vulkan {
             version: VulkanVersion::Vulkan1_2,
-            spirv_version: SpirvVersion::SPIRV1_5,
+            spirv_version: SpirvVersion::SPIRV1_3,
         },
         ..CompilerOptions::default()
     };

@@ -60,7 +60,7 @@ vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uint rng, inout uint ray
         // BSDF strategy: a cosine-sampled direction that happens to hit an emitter's front.
         vec3 w_i = sample_cosine_hemisphere(n, u_bsdf);
         rays += 1u;
-        if (trace_ray(origin, w_i, uintBitsToFloat(0x7f800000u), false, hit)) {
+        if (trace_ray(origin, w_i, RAY_T_MAX, false, hit)) {
             uint hit_light = triangle_light(hit.triangle);
             vec3 ng = triangle_normal(hit.triangle);
             float cos_y = -dot(normalize(ng), w_i);
@@ -109,7 +109,7 @@ void main() {
     for (uint depth = 0u; depth < frame.sizes.w; ++depth) {
         Hit hit;
         rays += 1u;
-        if (!trace_ray(origin, dir, uintBitsToFloat(0x7f800000u), false, hit)) break;
+        if (!trace_ray(origin, dir, RAY_T_MAX, false, hit)) break;
         vec3 x = origin + hit.t * dir;
         path_length += hit.t;
         uint material = triangle_material(hit.triangle);
@@ -120,12 +120,16 @@ void main() {
         if (HAS_AREA_LIGHTS && dot(ng, w_o) > 0.0) radiance += beta * material_emission(material);
 
         uint kind = material_kind(material);
-        if (!HAS_SPECULAR || kind == MATERIAL_LAMBERT) {
+        if (!(HAS_SPECULAR && kind != MATERIAL_LAMBERT)) {
             vec3 n = dot(ng, w_o) >= 0.0 ? ng : -ng;
             vp.position_valid = vec4(x, 1.0);
             vp.normal_material = vec4(n, uintBitsToFloat(material));
             vp.beta = vec4(beta, 0.0);
-            if (!DIRECT_PHOTONS) radiance += beta * estimate_direct(x, n, material_base_color(material), rng, rays);
+            if (DIRECT_PHOTONS) {
+                // photons carry direct light too
+            } else {
+                radiance += beta * estimate_direct(x, n, material_base_color(material), rng, rays);
+            }
             break;
         }
         dir = scatter_specular(material, ng, dir, rng_next(rng), true, beta);

@@ -6,7 +6,8 @@
 // Reads: frame, triangles, bvh_nodes, materials, lights, visible_points, pixel_stats (R^2),
 //        grid_count, grid_end, grid_entries, counters.max_radius_bits.
 // Writes: pass_accum (atomic M and fixed-point Phi), counters.photon_rays.
-// Dispatch: one invocation per photon path, ceil(photons_per_pass / workgroup) x 1 x 1.
+// Dispatch: photon_invocations (src/render/photon_pass.rs) invocations, each tracing every
+//           stride-th photon path.
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"
 #include "lib/rng.glsl"
@@ -38,22 +39,14 @@ void deposit(vec3 x, vec3 w_photon, vec3 flux, float cell_size) {
     }
 }
 
-void main() {
-    uint photon = gl_GlobalInvocationID.x;
-    if (photon >= frame.sizes.z) return;
-    uint rng = rng_seed(frame.seed.x, push.iteration, photon, STREAM_PHOTON);
-    float cell_size = grid_cell_size();
-    bool any_visible_point = counters.max_radius_bits != 0u;
-
-    // Emission: Phi_p = Le * pi * A / p_select for a cosine-distributed direction from an area
-    // light; Phi_p = I * 4 pi / p_select for a point light with a uniform direction.
+// Starts photon path `photon`: Phi_p = Le * pi * A / p_select for a cosine-distributed
+// direction from an area light; Phi_p = I * 4 pi / p_select for a point light, uniform direction.
+void emit_photon(uint photon, out uint rng, out vec3 origin, out vec3 dir, out vec3 flux) {
+    rng = rng_seed(frame.seed.x, push.iteration, photon, STREAM_PHOTON);
     uint light = select_light(rng_next(rng));
     float p_select = light_selection_pdf(light);
     vec2 u_pos = rng_next2(rng);
     vec2 u_dir = rng_next2(rng);
-    vec3 origin;
-    vec3 dir;
-    vec3 flux;
     if (HAS_POINT_LIGHTS && light_kind(light) == LIGHT_POINT) {
         origin = lights[light].p0_kind.xyz;
         dir = sample_uniform_sphere(u_dir);
@@ -65,23 +58,52 @@ void main() {
         origin = offset_ray_origin(y, light_n, light_n);
         flux = lights[light].emission.rgb * (PI * lights[light].e1_area.w / p_select);
     }
+}
 
+void main() {
+    // Path regeneration: an invocation that finishes a path starts the next photon of its
+    // fixed sequence (id, id + stride, ...) at once, so SIMD lanes stay busy despite Russian
+    // roulette's uneven path lengths. The assignment is static, hence still deterministic.
+    uint stride = gl_NumWorkGroups.x * gl_WorkGroupSize.x;
+    uint next_photon = gl_GlobalInvocationID.x;
+    float cell_size = grid_cell_size();
+    bool any_visible_point = counters.max_radius_bits != 0u;
+
+    uint rng;
+    vec3 origin;
+    vec3 dir;
+    vec3 flux;
+    uint depth = 0u;
+    bool alive = false;
     uint rays = 0u;
-    for (uint depth = 0u; depth < frame.sizes.w; ++depth) {
+    while (true) {
+        if (!alive) {
+            if (next_photon >= frame.sizes.z) break;
+            emit_photon(next_photon, rng, origin, dir, flux);
+            next_photon += stride;
+            depth = 0u;
+            alive = true;
+        }
         Hit hit;
         rays += 1u;
-        if (!trace_ray(origin, dir, uintBitsToFloat(0x7f800000u), false, hit)) break;
+        if (!trace_ray(origin, dir, RAY_T_MAX, false, hit)) {
+            alive = false;
+            continue;
+        }
         vec3 x = origin + hit.t * dir;
         uint material = triangle_material(hit.triangle);
         vec3 ng = normalize(triangle_normal(hit.triangle));
         uint kind = material_kind(material);
-        if (!HAS_SPECULAR || kind == MATERIAL_LAMBERT) {
+        if (!(HAS_SPECULAR && kind != MATERIAL_LAMBERT)) {
             if (any_visible_point && (DIRECT_PHOTONS || depth > 0u)) deposit(x, -dir, flux, cell_size);
             // Russian roulette with survival q = max albedo keeps every channel's flux <= its
             // emitted value (the fixed-point headroom relies on this).
             vec3 albedo = material_base_color(material);
             float q = min(1.0, max_component(albedo));
-            if (rng_next(rng) >= q) break;
+            if (rng_next(rng) >= q) {
+                alive = false;
+                continue;
+            }
             flux *= albedo / q;
             vec3 n = dot(ng, dir) < 0.0 ? ng : -ng;
             dir = sample_cosine_hemisphere(n, rng_next2(rng));
@@ -91,8 +113,9 @@ void main() {
             dir = scatter_specular(material, ng, dir, rng_next(rng), false, throughput);
             flux *= throughput;
             origin = offset_ray_origin(x, ng, dir);
-            if (max_component(flux) <= 0.0) break;
         }
+        depth += 1u;
+        alive = depth < frame.sizes.w && max_component(flux) > 0.0;
     }
     atomicAdd(counters.photon_rays, rays);
 }

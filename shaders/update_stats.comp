@@ -2,8 +2,9 @@
 // update_stats: the progressive per-pixel update after a photon pass (Hachisuka et al. 2008,
 // eq. 6-7, in the integer form of DESIGN.md §2 with N = alpha * C):
 //   R'^2 = R^2 * alpha (C + M) / (alpha C + M),  tau' = (tau + Phi) * R'^2 / R^2,  C' = C + M.
-// The ratio is computed as 1 - (1 - alpha) M / (alpha C + M), which keeps its distance from 1
-// accurate when C is huge (long runs). Pixels with M = 0 are left unchanged.
+// The shrink (1 - alpha) M / (alpha C + M) = 1 - R'^2/R^2 is applied as v - v * shrink: it stays
+// accurate for huge C where 1 - shrink would round to a multiple of 2^-24 (long runs; CPU
+// mirror in src/render/update_math.rs). Pixels with M = 0 are left unchanged.
 // Reads: frame, pass_accum. Writes: pixel_stats; zeroes pass_accum for the next pass.
 // Dispatch: one invocation per pixel.
 #extension GL_GOOGLE_include_directive : require
@@ -24,9 +25,10 @@ void main() {
     PixelStats stats = pixel_stats[pixel];
     float alpha = frame.radius.z;
     float c = float(stats.photon_count.y) * 4294967296.0 + float(stats.photon_count.x);
-    float ratio = 1.0 - (1.0 - alpha) * float(m) / (alpha * c + float(m));
-    stats.tau_radius_sq.rgb = (stats.tau_radius_sq.rgb + phi) * ratio;
-    stats.tau_radius_sq.a *= ratio;
+    float shrink = (1.0 - alpha) * float(m) / (alpha * c + float(m));
+    vec3 tau = stats.tau_radius_sq.rgb + phi;
+    stats.tau_radius_sq.rgb = tau - tau * shrink;
+    stats.tau_radius_sq.a -= stats.tau_radius_sq.a * shrink;
     uint lo = stats.photon_count.x + m;
     stats.photon_count.y += lo < m ? 1u : 0u;
     stats.photon_count.x = lo;

@@ -86,6 +86,9 @@ struct CommonArgs {
     /// Enable VK_LAYER_KHRONOS_validation (must be installed).
     #[arg(long)]
     validation: bool,
+    /// Invocations per workgroup of the per-pixel and per-photon passes (power of two).
+    #[arg(long, default_value_t = 64)]
+    workgroup_size: u32,
 }
 
 #[derive(Args)]
@@ -143,6 +146,7 @@ fn settings_from(common: &CommonArgs, scene: &Scene) -> RenderSettings {
             DirectArg::Nee => DirectLighting::NextEvent,
             DirectArg::Photons => DirectLighting::Photons,
         },
+        workgroup_size: common.workgroup_size,
         ..RenderSettings::default()
     }
 }

@@ -322,25 +322,10 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
 /// them; these are upstream gaps (gfx-rs/wgpu#4324: `OpSpecConstantOp`; `OpCopyLogical` is not
 /// implemented either). A module listed here must fail with exactly this error, so the list has
 /// to shrink when naga learns the instruction or a shader stops producing it.
-const NAGA_SPV_IN_GAPS: &[(&str, &str)] = &[
-    // `!HAS_SPECULAR` / `!DIRECT_PHOTONS` become `OpSpecConstantOp LogicalNot`.
-    (
-        "camera_pass",
-        "unsupported instruction SpecConstantOp at Type",
-    ),
-    (
-        "photon_pass",
-        "unsupported instruction SpecConstantOp at Type",
-    ),
-    // A whole buffer struct loaded into a local (`PixelStats stats = pixel_stats[pixel]`,
-    // `PassAccum acc = pass_accum[pixel]`; photon_pass does it for `BvhNode` too) becomes
-    // `OpCopyLogical` from the std430 type to the undecorated one (SPIR-V >= 1.4).
-    ("resolve", "unsupported instruction CopyLogical at Function"),
-    (
-        "update_stats",
-        "unsupported instruction CopyLogical at Function",
-    ),
-];
+// Empty: the shaders avoid negating specialization constants (glslang emits
+// `OpSpecConstantOp LogicalNot`, which naga 31 cannot read) and build.rs targets SPIR-V 1.3 (no
+// `OpCopyLogical`). A shader that stops parsing must be listed here with its exact error.
+const NAGA_SPV_IN_GAPS: &[(&str, &str)] = &[];
 
 // ---------------------------------------------------------------------------------------------
 // SPIR-V words.

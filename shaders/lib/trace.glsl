@@ -3,6 +3,10 @@
 #ifndef TRACE_GLSL
 #define TRACE_GLSL
 
+// Largest finite float: "no limit" for ray lengths and the miss value of intersect_aabb
+// (a finite sentinel keeps every constant expression finite).
+const float RAY_T_MAX = 3.40282347e38;
+
 struct Hit {
     float t;
     uint triangle;
@@ -40,7 +44,7 @@ bool intersect_triangle(vec3 origin, vec3 dir, GpuTriangle tri, float t_max, out
     return t > 0.0 && t < t_max;
 }
 
-// Slab test; returns the entry distance or +inf on a miss.
+// Slab test; returns the entry distance or RAY_T_MAX on a miss.
 float intersect_aabb(vec3 origin, vec3 inv_dir, vec3 lo, vec3 hi, float t_max) {
     vec3 t0 = (lo - origin) * inv_dir;
     vec3 t1 = (hi - origin) * inv_dir;
@@ -48,7 +52,7 @@ float intersect_aabb(vec3 origin, vec3 inv_dir, vec3 lo, vec3 hi, float t_max) {
     vec3 tf = max(t0, t1);
     float t_enter = max(max(tn.x, tn.y), max(tn.z, 0.0));
     float t_exit = min(min(tf.x, tf.y), min(tf.z, t_max));
-    return t_enter <= t_exit ? t_enter : uintBitsToFloat(0x7f800000u);
+    return t_enter <= t_exit ? t_enter : RAY_T_MAX;
 }
 
 // Closest hit (any_hit = false) or first hit found (any_hit = true, for shadow rays) in (0, t_max).
@@ -63,8 +67,7 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     hit.t = t_max;
     hit.triangle = 0u;
     hit.barycentrics = vec2(0.0);
-    const float INF = uintBitsToFloat(0x7f800000u);
-    if (intersect_aabb(origin, inv_dir, bvh_nodes[0].aabb_min_first.xyz, bvh_nodes[0].aabb_max_count.xyz, t_max) == INF) {
+    if (intersect_aabb(origin, inv_dir, bvh_nodes[0].aabb_min_first.xyz, bvh_nodes[0].aabb_max_count.xyz, t_max) == RAY_T_MAX) {
         return false;
     }
     while (true) {
@@ -88,16 +91,16 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
             BvhNode right = bvh_nodes[first + 1u];
             float t_left = intersect_aabb(origin, inv_dir, left.aabb_min_first.xyz, left.aabb_max_count.xyz, hit.t);
             float t_right = intersect_aabb(origin, inv_dir, right.aabb_min_first.xyz, right.aabb_max_count.xyz, hit.t);
-            if (t_left != INF && t_right != INF) {
+            if (t_left != RAY_T_MAX && t_right != RAY_T_MAX) {
                 // Visit the nearer child first; the farther one waits on the stack.
                 bool left_first = t_left <= t_right;
                 node_index = left_first ? first : first + 1u;
                 if (stack_size < BVH_STACK_SIZE) stack[stack_size++] = left_first ? first + 1u : first;
                 continue;
-            } else if (t_left != INF) {
+            } else if (t_left != RAY_T_MAX) {
                 node_index = first;
                 continue;
-            } else if (t_right != INF) {
+            } else if (t_right != RAY_T_MAX) {
                 node_index = first + 1u;
                 continue;
             }

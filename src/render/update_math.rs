@@ -9,12 +9,13 @@ pub struct PixelState {
     pub tau: [f32; 3],
 }
 
-/// `R'^2 / R^2 = alpha (C + M) / (alpha C + M)`, written as `1 - (1 - alpha) M / (alpha C + M)`
-/// so its distance from 1 stays accurate for huge C (f32, as on the GPU).
-pub fn radius_ratio(alpha: f32, count: u64, new_photons: u32) -> f32 {
+/// `1 - R'^2 / R^2` where `R'^2 / R^2 = alpha (C + M) / (alpha C + M)`: the shrink
+/// `(1 - alpha) M / (alpha C + M)`, kept apart from 1 so it stays accurate for huge C
+/// (f32, as on the GPU; 1 - shrink itself would round to a multiple of 2^-24).
+pub fn radius_shrink(alpha: f32, count: u64, new_photons: u32) -> f32 {
     let c = count as f32;
     let m = new_photons as f32;
-    1.0 - (1.0 - alpha) * m / (alpha * c + m)
+    (1.0 - alpha) * m / (alpha * c + m)
 }
 
 /// One update with M photons of flux sum Phi found within R; M = 0 leaves the pixel unchanged.
@@ -22,14 +23,15 @@ pub fn update(state: PixelState, alpha: f32, new_photons: u32, phi: [f32; 3]) ->
     if new_photons == 0 {
         return state;
     }
-    let ratio = radius_ratio(alpha, state.count, new_photons);
+    let shrink = radius_shrink(alpha, state.count, new_photons);
+    let scaled = |v: f32| v - v * shrink;
     PixelState {
         count: state.count + new_photons as u64,
-        radius_sq: state.radius_sq * ratio,
+        radius_sq: scaled(state.radius_sq),
         tau: [
-            (state.tau[0] + phi[0]) * ratio,
-            (state.tau[1] + phi[1]) * ratio,
-            (state.tau[2] + phi[2]) * ratio,
+            scaled(state.tau[0] + phi[0]),
+            scaled(state.tau[1] + phi[1]),
+            scaled(state.tau[2] + phi[2]),
         ],
     }
 }
@@ -94,14 +96,16 @@ mod tests {
     }
 
     #[test]
-    fn ratio_stays_accurate_at_a_billion_photons() {
-        // At C = 1e9, M = 100, alpha = 2/3: 1 - ratio = (1/3) 100 / (2/3 1e9 + 100) ~ 5e-8,
-        // which a naive f32 (alpha (C+M)) / (alpha C + M) rounds to 0 or 1.2e-7.
-        let exact = 1.0 - (1.0 / 3.0) * 100.0 / ((2.0 / 3.0) * 1e9 + 100.0);
-        let ours = radius_ratio(2.0 / 3.0, 1_000_000_000, 100) as f64;
+    fn shrink_stays_accurate_at_a_billion_photons() {
+        // At C = 1e9, M = 100, alpha = 2/3 the shrink is (1/3) 100 / (2/3 1e9 + 100) ~ 5e-8,
+        // which 1 - (alpha (C+M)) / (alpha C + M) in f32 gets wrong by more than 10%.
+        let exact = (1.0 / 3.0) * 100.0 / ((2.0 / 3.0) * 1e9 + 100.0);
+        let ours = radius_shrink(2.0 / 3.0, 1_000_000_000, 100) as f64;
+        assert!((ours - exact).abs() < 1e-6 * exact, "{ours} vs {exact}");
+        let naive = 1.0 - ((2.0f32 / 3.0) * (1e9 + 100.0)) / ((2.0f32 / 3.0) * 1e9 + 100.0);
         assert!(
-            ((1.0 - ours) - (1.0 - exact)).abs() < 1e-3 * (1.0 - exact),
-            "{ours} vs {exact}"
+            (naive as f64 - exact).abs() > 0.1 * exact,
+            "the naive form {naive} was accurate"
         );
     }
 
