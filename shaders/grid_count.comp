@@ -1,6 +1,6 @@
 #version 460
 // grid_count: first step of the hash-grid counting sort. Each visible point adds 1 to every
-// distinct bucket its radius sphere overlaps (cell edge 2 R_max, lib/grid.glsl).
+// distinct bucket its radius sphere overlaps (cell edge R_max, lib/grid.glsl).
 // Reads: frame, visible_points, pixel_stats (R^2), counters.max_radius_bits.
 // Writes: grid_count (zeroed by the host before), counters.grid_entries.
 // Dispatch: one invocation per pixel.

@@ -50,7 +50,7 @@ pub const LIGHT_POINT: u32 = 1;
 
 /// Elements per workgroup of grid_scan; hash cell counts are multiples of it.
 pub const SCAN_BLOCK: u32 = 256;
-pub const GRID_MAX_CELLS_PER_POINT: u32 = 8;
+pub const GRID_MAX_CELLS_PER_POINT: u32 = 27;
 pub const BVH_STACK_SIZE: u32 = 64;
 
 #[repr(C)]

@@ -1,11 +1,12 @@
 // Spatial hash grid over visible points (pbrt-v3 SPPM style): a point of radius R is listed in
-// every cell its bounding box touches; the cell edge is 2 R_max so that is at most 8 cells.
+// every cell its bounding box touches. The cell edge is R_max, so that is at most 27 cells; a
+// photon then scans 1/8 of the points a 2 R_max cell (pbrt-v3's choice) would hold.
 #ifndef GRID_GLSL
 #define GRID_GLSL
 
 float grid_cell_size() {
     float r_max = uintBitsToFloat(counters.max_radius_bits);
-    return r_max > 0.0 ? 2.0 * r_max : 1.0;
+    return r_max > 0.0 ? r_max : 1.0;
 }
 
 ivec3 grid_cell(vec3 p, float cell_size) {
@@ -19,10 +20,10 @@ uint grid_hash(ivec3 c) {
     return h & (frame.image.w - 1u);
 }
 
-// The distinct hash buckets a sphere (center, radius) overlaps; returns their count (<= 8).
+// The distinct hash buckets a sphere (center, radius <= R_max) overlaps; returns their count.
 uint grid_buckets(vec3 center, float radius, float cell_size, out uint buckets[GRID_MAX_CELLS_PER_POINT]) {
     ivec3 lo = grid_cell(center - vec3(radius), cell_size);
-    ivec3 hi = min(grid_cell(center + vec3(radius), cell_size), lo + ivec3(1));
+    ivec3 hi = min(grid_cell(center + vec3(radius), cell_size), lo + ivec3(2));
     uint count = 0u;
     for (int z = lo.z; z <= hi.z; ++z)
     for (int y = lo.y; y <= hi.y; ++y)

@@ -39,7 +39,7 @@
 #define LIGHT_POINT    1u
 
 #define SCAN_BLOCK 256u          // elements per workgroup in grid_scan (one per invocation)
-#define GRID_MAX_CELLS_PER_POINT 8u
+#define GRID_MAX_CELLS_PER_POINT 27u
 #define BVH_STACK_SIZE 64
 
 // ---- structs ----
