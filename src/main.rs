@@ -206,6 +206,16 @@ fn save(args: &RenderArgs, ctx: &GpuContext, renderer: &Renderer, out: &RenderOu
 }
 
 fn render(args: &RenderArgs) -> CliResult {
+    for target in std::iter::once(&args.output).chain(&args.png) {
+        let dir = target
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if !dir.is_dir() {
+            let (dir, target) = (dir.display(), target.display());
+            return Err(format!("output folder {dir} of {target} does not exist").into());
+        }
+    }
     let scene = Scene::load(&args.scene, args.common.camera.as_deref())?;
     let settings = settings_from(&args.common, &scene);
     let ctx = open_device(args.common.device.as_deref(), args.common.validation)?;
@@ -411,9 +421,12 @@ fn bench(args: &BenchArgs) -> CliResult {
                 100.0 * ms / total.max(1e-9)
             );
         }
+        // Every buffer is allocated up front at its largest size, so this is the peak.
+        let (allocated, blocks) = ctx.memory_in_use();
         println!(
-            "  peak device memory: {:.2} MiB",
-            ctx.memory_in_use() as f64 / 1048576.0
+            "  peak device memory: {:.2} MiB in buffers ({:.0} MiB of allocator blocks)",
+            allocated as f64 / 1048576.0,
+            blocks as f64 / 1048576.0
         );
     }
     Ok(())

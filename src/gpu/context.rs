@@ -431,12 +431,15 @@ impl GpuContext {
             .unwrap_or_default()
     }
 
-    /// Bytes of device memory held in allocator blocks right now.
-    pub fn memory_in_use(&self) -> u64 {
+    /// Device memory right now: (bytes in live allocations, bytes of the blocks holding them).
+    pub fn memory_in_use(&self) -> (u64, u64) {
         self.allocator
             .lock()
-            .map(|a| a.generate_report().total_capacity_bytes)
-            .unwrap_or(0)
+            .map(|a| {
+                let report = a.generate_report();
+                (report.total_allocated_bytes, report.total_capacity_bytes)
+            })
+            .unwrap_or((0, 0))
     }
 
     pub fn wait_idle(&self) {

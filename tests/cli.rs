@@ -1,0 +1,158 @@
+//! The `sppm` binary end to end: what a user sees for good and bad input.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn sppm(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sppm"))
+        .args(args)
+        .output()
+        .expect("sppm runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("sppm-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn scene(name: &str) -> String {
+    common::scene_path(name)
+        .join("scene.gltf")
+        .display()
+        .to_string()
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .expect("readable")
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn info_describes_the_scene_and_plan_without_a_device() {
+    let out = sppm(&["info", &scene("cornell-spheres")]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    for expected in [
+        "triangles: 5772",
+        "specular (mirror/glass) code: compiled in",
+        "point-light sampling: left out",
+        "image: 256x256",
+        "device memory:",
+    ] {
+        assert!(
+            text.contains(expected),
+            "`sppm info` lacks {expected:?}:\n{text}"
+        );
+    }
+    let diffuse = String::from_utf8_lossy(&sppm(&["info", &scene("cornell")]).stdout).into_owned();
+    assert!(
+        diffuse.contains("specular (mirror/glass) code: left out"),
+        "{diffuse}"
+    );
+}
+
+#[test]
+fn a_missing_scene_fails_naming_the_file_and_writes_nothing() {
+    let dir = scratch("missing");
+    let output = dir.join("out.exr");
+    let out = sppm(&[
+        "render",
+        "no/such/scene.gltf",
+        "-o",
+        output.to_str().expect("utf-8"),
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("no/such/scene.gltf"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(
+        files_in(&dir).is_empty(),
+        "left behind: {:?}",
+        files_in(&dir)
+    );
+}
+
+#[test]
+fn bad_settings_are_refused_before_any_work() {
+    let dir = scratch("settings");
+    let output = dir.join("out.exr");
+    let out = sppm(&[
+        "render",
+        &scene("cornell"),
+        "-o",
+        output.to_str().expect("utf-8"),
+        "--alpha",
+        "0",
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("--alpha 0 must be in (0, 1]"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(files_in(&dir).is_empty());
+}
+
+#[test]
+fn render_writes_exr_with_metadata_and_png_and_nothing_else() {
+    if common::device().is_none() {
+        return;
+    }
+    let dir = scratch("render");
+    let exr = dir.join("plane.exr");
+    let png = dir.join("plane.png");
+    let out = sppm(&[
+        "render",
+        &scene("plane-point"),
+        "-o",
+        exr.to_str().expect("utf-8"),
+        "--png",
+        png.to_str().expect("utf-8"),
+        "--width",
+        "40",
+        "--height",
+        "30",
+        "--iterations",
+        "3",
+        "--photons",
+        "10000",
+        "--seed",
+        "5",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(files_in(&dir), ["plane.exr", "plane.png"]);
+    let image = sppm::output::read_exr(&exr).expect("EXR reads");
+    assert_eq!((image.width, image.height), (40, 30));
+    assert_eq!(image.non_finite_count(), 0);
+    let metadata = sppm::output::read_exr_metadata(&exr).expect("metadata");
+    let get = |k: &str| {
+        metadata
+            .iter()
+            .find(|(n, _)| n == k)
+            .map(|(_, v)| v.clone())
+    };
+    assert_eq!(get("iterations").as_deref(), Some("3"));
+    assert_eq!(get("photons").as_deref(), Some("30000"));
+    assert_eq!(get("seed").as_deref(), Some("5"));
+    assert!(get("device").is_some_and(|d| !d.is_empty()));
+    let radius = sppm::output::read_exr_layer(&exr, "radius").expect("radius layer");
+    assert!(
+        radius.pixels.iter().all(|p| p[0] > 0.0),
+        "every pixel of the plane has a radius"
+    );
+}
