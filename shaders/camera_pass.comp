@@ -15,9 +15,9 @@
 
 // Direct light at a diffuse vertex: one light sample and one BSDF sample combined with the power
 // heuristic (Veach 1997 §9.2; pbrt-v4 SampleLd). Point lights have no BSDF strategy.
-vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uint rng, inout uint rays) {
+vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint rays) {
     vec3 radiance = vec3(0.0);
-    uint light = select_light(rng_next(rng));
+    uint light = select_light(rng_next_bits(rng));
     float p_select = light_selection_pdf(light);
     vec2 u_light = rng_next2(rng);
     vec2 u_bsdf = rng_next2(rng);
@@ -81,13 +81,13 @@ void main() {
     uint pixel = gl_GlobalInvocationID.x;
     if (pixel >= frame.image.z) return;
     uint width = frame.image.x;
-    uint rng = rng_seed(frame.seed.x, push.iteration, pixel, STREAM_CAMERA);
+    uvec4 rng = rng_seed(frame.seed.x, push.iteration, pixel, STREAM_CAMERA);
 
     // Pinhole ray through a jittered point of the pixel (box filter). Across iterations the
     // points follow the R2 sequence (Roberts 2018) with a per-pixel random rotation
     // (Cranley-Patterson), so each pixel's area is stratified: edges converge far faster
     // than with independent jitter, and the estimate stays unbiased.
-    uint pixel_rng = rng_seed(frame.seed.x, 0u, pixel, STREAM_CAMERA);
+    uvec4 pixel_rng = rng_seed(frame.seed.x, 0u, pixel, STREAM_JITTER);
     vec2 rotation = rng_next2(pixel_rng);
     // Step (1/phi_2, 1/phi_2^2) in 0.32 fixed point: exact modulo 1 for any iteration count.
     uvec2 r2 = push.iteration * uvec2(3242174890u, 2447445414u);
@@ -149,7 +149,9 @@ void main() {
         atomicMax(counters.max_radius_bits, floatBitsToUint(sqrt(radius_sq)));
     }
 
-    // L_direct summed with Kahan compensation (long runs add 1e5+ iterations).
+    // L_direct summed with Kahan compensation (long runs add 1e5+ iterations). A non-finite
+    // sample would poison the sum forever; it is dropped (and cannot arise from valid input).
+    if (!all_finite(radiance)) radiance = vec3(0.0);
     DirectAccum acc = direct_accum[pixel];
     precise vec3 y = radiance - acc.compensation.rgb;
     precise vec3 t = acc.sum.rgb + y;

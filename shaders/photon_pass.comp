@@ -41,10 +41,10 @@ void deposit(vec3 x, vec3 w_photon, vec3 flux, float cell_size) {
 
 // Starts photon path `photon`: Phi_p = Le * pi * A / p_select for a cosine-distributed
 // direction from an area light; Phi_p = I * 4 pi / p_select for a point light, uniform direction.
-void emit_photon(uint photon, out uint rng, out vec3 origin, out vec3 dir, out vec3 flux) {
+void emit_photon(uint photon, out uvec4 rng, out vec3 origin, out vec3 dir, out vec3 flux) {
     rng = rng_seed(frame.seed.x, push.iteration, photon, STREAM_PHOTON);
-    uint light = select_light(rng_next(rng));
-    float p_select = light_selection_pdf(light);
+    uint light = select_light(rng_next_bits(rng));
+    float p_select = max(light_selection_pdf(light), 1e-30);
     vec2 u_pos = rng_next2(rng);
     vec2 u_dir = rng_next2(rng);
     if (HAS_POINT_LIGHTS && light_kind(light) == LIGHT_POINT) {
@@ -69,7 +69,7 @@ void main() {
     float cell_size = grid_cell_size();
     bool any_visible_point = counters.max_radius_bits != 0u;
 
-    uint rng;
+    uvec4 rng;
     vec3 origin;
     vec3 dir;
     vec3 flux;

@@ -17,7 +17,7 @@
 #define BINDING_DIRECT_ACCUM    8  // DirectAccum[pixel]: compensated sum of L_direct
 #define BINDING_GRID_COUNT      9  // uint[hash_size]: visible points per hash cell
 #define BINDING_GRID_END       10  // uint[hash_size]: exclusive scan, then cell end after scatter
-#define BINDING_GRID_ENTRIES   11  // uint[8 * pixel_count]: pixel indices sorted by cell
+#define BINDING_GRID_ENTRIES   11  // uint[GRID_MAX_CELLS_PER_POINT * pixel_count]: pixels by bucket
 #define BINDING_SCAN_BLOCKS    12  // uint[hash_size / SCAN_BLOCK]: per-block sums of the scan
 #define BINDING_COUNTERS       13  // Counters: max radius, ray counts
 #define BINDING_OUTPUT         14  // vec4[pixel]: resolved radiance (rgb), radius (a)
@@ -64,7 +64,8 @@ struct GpuLight {
     vec4 e1_area;      // xyz: triangle p1 - p0; w: triangle area (m^2)
     vec4 e2;           // xyz: triangle p2 - p0; w: unused
     vec4 emission;     // rgb: radiance (cd/m^2) or intensity (cd); w: unused
-    vec4 selection;    // x: CDF below this light; y: selection probability; zw: unused
+    vec4 selection;    // x: CDF below this light, 0.32 fixed point (uintBitsToFloat);
+                       // y: selection probability (that interval's width); zw: unused
 };
 
 struct VisiblePoint {

@@ -2,13 +2,15 @@
 #ifndef LIGHTS_GLSL
 #define LIGHTS_GLSL
 
-// Binary search of the power CDF stored in GpuLight.selection.x (lights sorted as uploaded).
-uint select_light(float u) {
+// Light selection by power: the CDF is stored as 0.32 fixed point (GpuLight.selection.x), and
+// selection.y is exactly the width of each light's interval, so the pdf used for weights and
+// flux is the probability with which `u` (32 random bits) picks the light.
+uint select_light(uint u) {
     uint lo = 0u;
     uint hi = frame.sizes.y - 1u;
     while (lo < hi) {
         uint mid = (lo + hi + 1u) >> 1u;
-        if (lights[mid].selection.x <= u) lo = mid; else hi = mid - 1u;
+        if (floatBitsToUint(lights[mid].selection.x) <= u) lo = mid; else hi = mid - 1u;
     }
     return lo;
 }

@@ -44,6 +44,9 @@ vec3 scatter_specular(uint material, vec3 ng, vec3 dir_in, float u, bool carries
         return reflect(dir_in, n);
     }
     vec3 dir_out = refract(dir_in, n, 1.0 / eta);
+    // At the critical angle refract() may round to total internal reflection (returns 0)
+    // where fresnel_dielectric() did not.
+    if (dot(dir_out, dir_out) == 0.0) return reflect(dir_in, n);
     beta *= base_color;
     if (carries_radiance) beta *= 1.0 / (eta * eta);
     return normalize(dir_out);

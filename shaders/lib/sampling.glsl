@@ -39,12 +39,15 @@ vec2 sample_triangle_barycentrics(vec2 u) {
     return vec2(1.0 - s, u.y * s);
 }
 
-// Veach's power heuristic (beta = 2) for two strategies with one sample each.
+// Veach's power heuristic (beta = 2) for two strategies with one sample each, as
+// 1 / (1 + (pdf_b / pdf_a)^2) so that huge pdfs (grazing or tiny lights) cannot overflow.
 float power_heuristic(float pdf_a, float pdf_b) {
-    float a2 = pdf_a * pdf_a;
-    float b2 = pdf_b * pdf_b;
-    return a2 + b2 > 0.0 ? a2 / (a2 + b2) : 0.0;
+    if (!(pdf_a > 0.0)) return 0.0;
+    float r = pdf_b / pdf_a;
+    return isinf(pdf_a) ? 1.0 : 1.0 / (1.0 + r * r);
 }
+
+bool all_finite(vec3 v) { return !any(isnan(v)) && !any(isinf(v)); }
 
 float max_component(vec3 v) { return max(v.x, max(v.y, v.z)); }
 float mean_component(vec3 v) { return (v.x + v.y + v.z) * (1.0 / 3.0); }

@@ -13,11 +13,11 @@ struct Hit {
     vec2 barycentrics;
 };
 
-// Relative ray epsilon: offsets scale with the magnitude of the position and the scene
-// (no absolute epsilon; DESIGN.md §7 stability cases).
+// Relative ray epsilon: 64 float ulps of the position's magnitude plus 1e-6 of the scene's
+// extent; no absolute epsilon, so it follows the scene's scale (DESIGN.md §7 stability cases).
 float ray_epsilon(vec3 p) {
     vec3 a = abs(p);
-    return 1e-5 * max(max(a.x, max(a.y, a.z)), frame.scene_min_extent.w);
+    return 7.62939453e-6 * max(a.x, max(a.y, a.z)) + 1e-6 * frame.scene_min_extent.w;
 }
 
 // Origin pushed off the surface to the side `toward` points to.

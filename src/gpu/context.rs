@@ -107,6 +107,7 @@ pub struct GpuContext {
     pub limits: vk::PhysicalDeviceLimits,
     /// Nanoseconds per timestamp tick; None when the queue has no timestamps.
     pub timestamp_period_ns: Option<f64>,
+    pub timestamp_valid_mask: u64,
     pub allocator: ManuallyDrop<Mutex<Allocator>>,
     pub(crate) command_pool: vk::CommandPool,
     pub validation_enabled: bool,
@@ -354,6 +355,12 @@ impl GpuContext {
             && props.limits.timestamp_period > 0.0)
             .then_some(props.limits.timestamp_period as f64);
 
+        let valid_bits = families[queue_family].timestamp_valid_bits;
+        let timestamp_valid_mask = if valid_bits >= 64 {
+            u64::MAX
+        } else {
+            (1u64 << valid_bits) - 1
+        };
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family as u32)
@@ -401,6 +408,7 @@ impl GpuContext {
             info,
             limits: props.limits,
             timestamp_period_ns,
+            timestamp_valid_mask,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             command_pool,
             validation_enabled,

@@ -137,7 +137,11 @@ impl GpuContext {
         )?;
         let result = self
             .submit_and_wait(&format!("download of {}", source.name), |rec| {
+                // Earlier submissions' shader writes are not visible to a copy by queue order
+                // alone; the copy's writes must be made visible to the host.
+                rec.barrier();
                 rec.copy_buffer(source, 0, &staging, 0, source.size);
+                rec.barrier_to_host();
             })
             .and_then(|_| {
                 staging

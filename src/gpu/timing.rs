@@ -11,6 +11,8 @@ pub struct PassTimer {
     capacity: u32,
     labels: Vec<&'static str>,
     period_ns: f64,
+    /// timestampValidBits of the queue, as a mask (counters wrap at that width).
+    valid_mask: u64,
 }
 
 impl PassTimer {
@@ -30,6 +32,7 @@ impl PassTimer {
             capacity: pairs,
             labels: Vec::new(),
             period_ns,
+            valid_mask: ctx.timestamp_valid_mask,
         }))
     }
 
@@ -49,10 +52,12 @@ impl PassTimer {
             return;
         }
         self.labels.push(label);
+        // BOTTOM_OF_PIPE: the start is taken once earlier work has finished, so a pass's time
+        // does not include the tail of the one before it.
         unsafe {
             rec.ctx.device.cmd_write_timestamp(
                 rec.cmd,
-                vk::PipelineStageFlags::TOP_OF_PIPE,
+                vk::PipelineStageFlags::BOTTOM_OF_PIPE,
                 self.pool,
                 index * 2,
             )
@@ -96,7 +101,9 @@ impl PassTimer {
             .map(|(i, label)| {
                 (
                     *label,
-                    ticks[2 * i + 1].saturating_sub(ticks[2 * i]) as f64 * self.period_ns * 1e-6,
+                    (ticks[2 * i + 1].wrapping_sub(ticks[2 * i]) & self.valid_mask) as f64
+                        * self.period_ns
+                        * 1e-6,
                 )
             })
             .collect())

@@ -146,17 +146,37 @@ impl Pipelines {
         let mut scan_spec = spec.clone();
         scan_spec[0] = (SPEC_WORKGROUP_SIZE, SCAN_BLOCK);
         let wg = plan.workgroup_size;
-        let make = |name: &'static str, spirv: &[u8], size: u32, spec: &[(u32, u32)]| {
-            ComputePipeline::new(ctx, bindings, name, spirv, size, spec)
-        };
+        let passes: [(&'static str, &[u8], u32, &[(u32, u32)]); 7] = [
+            ("camera_pass", shaders::CAMERA_PASS, wg, &spec),
+            ("grid_count", shaders::GRID_COUNT, wg, &spec),
+            ("grid_scan", shaders::GRID_SCAN, SCAN_BLOCK, &scan_spec),
+            ("grid_scatter", shaders::GRID_SCATTER, wg, &spec),
+            ("photon_pass", shaders::PHOTON_PASS, wg, &spec),
+            ("update_stats", shaders::UPDATE_STATS, wg, &spec),
+            ("resolve", shaders::RESOLVE, wg, &spec),
+        ];
+        let mut built = Vec::with_capacity(passes.len());
+        for (name, spirv, size, spec) in passes {
+            match ComputePipeline::new(ctx, bindings, name, spirv, size, spec) {
+                Ok(p) => built.push(p),
+                Err(e) => {
+                    for p in built.iter().rev() {
+                        p.destroy(ctx);
+                    }
+                    return Err(e);
+                }
+            }
+        }
+        let [camera_pass, grid_count, grid_scan, grid_scatter, photon_pass, update_stats, resolve]: [ComputePipeline; 7] =
+            built.try_into().map_err(|_| GpuError::Other("pipeline list out of step with Pipelines".into()))?;
         Ok(Pipelines {
-            camera_pass: make("camera_pass", shaders::CAMERA_PASS, wg, &spec)?,
-            grid_count: make("grid_count", shaders::GRID_COUNT, wg, &spec)?,
-            grid_scan: make("grid_scan", shaders::GRID_SCAN, SCAN_BLOCK, &scan_spec)?,
-            grid_scatter: make("grid_scatter", shaders::GRID_SCATTER, wg, &spec)?,
-            photon_pass: make("photon_pass", shaders::PHOTON_PASS, wg, &spec)?,
-            update_stats: make("update_stats", shaders::UPDATE_STATS, wg, &spec)?,
-            resolve: make("resolve", shaders::RESOLVE, wg, &spec)?,
+            camera_pass,
+            grid_count,
+            grid_scan,
+            grid_scatter,
+            photon_pass,
+            update_stats,
+            resolve,
         })
     }
 
@@ -233,6 +253,7 @@ impl<'a> Renderer<'a> {
         settings: RenderSettings,
     ) -> Result<Renderer<'a>, RenderError> {
         settings.validate()?;
+        check_dispatch_limits(ctx, &settings)?;
         let plan = RenderPlan::new(scene, settings.direct, settings.workgroup_size);
         let data = SceneData::new(scene)?;
         let frame = frame_constants(scene, &settings, &data);
@@ -351,7 +372,9 @@ impl<'a> Renderer<'a> {
         self.stats.elapsed += elapsed;
         // Aim for about a quarter second per submission: responsive progress, little overhead.
         let per_iteration = elapsed.as_secs_f64() / count as f64;
-        self.batch = ((0.25 / per_iteration.max(1e-6)) as u32).clamp(1, MAX_BATCH);
+        // The u32 ray counters hold one submission: at most 2^26 photon paths of <= 32 rays.
+        let cap = ((1u32 << 26) / self.settings.photons_per_iteration.max(1)).clamp(1, MAX_BATCH);
+        self.batch = ((0.25 / per_iteration.max(1e-6)) as u32).clamp(1, cap);
         Ok(())
     }
 
@@ -434,12 +457,15 @@ impl Drop for Renderer<'_> {
     }
 }
 
-/// What `Renderer::new` would allocate for this scene and these settings, without a device:
-/// (buffer name, bytes), plus the BVH depth.
+/// (buffer name, bytes) of every buffer a render allocates.
+pub type BufferSizes = Vec<(&'static str, u64)>;
+
+/// What `Renderer::new` would allocate for this scene and these settings, without a device,
+/// plus the BVH depth.
 pub fn memory_plan(
     scene: &Scene,
     settings: &RenderSettings,
-) -> Result<(Vec<(&'static str, u64)>, u32), RenderError> {
+) -> Result<(BufferSizes, u32), RenderError> {
     settings.validate()?;
     let data = SceneData::new(scene)?;
     let frame = frame_constants(scene, settings, &data);
@@ -448,6 +474,34 @@ pub fn memory_plan(
         .map(|(_, name, bytes)| (name, bytes))
         .collect();
     Ok((plan, data.bvh_depth))
+}
+
+/// Every dispatch must fit maxComputeWorkGroupCount[0] (65535 on many devices).
+fn check_dispatch_limits(ctx: &GpuContext, settings: &RenderSettings) -> Result<(), RenderError> {
+    let limit = ctx.limits.max_compute_work_group_count[0] as u64;
+    let pixels = settings.width as u64 * settings.height as u64;
+    let groups = [
+        (
+            "per-pixel passes",
+            pixels.div_ceil(settings.workgroup_size as u64),
+        ),
+        (
+            "grid_scan",
+            hash_cells(pixels as u32) as u64 / SCAN_BLOCK as u64,
+        ),
+        (
+            "photon_pass",
+            (photon_pass::photon_invocations(settings.photons_per_iteration) as u64)
+                .div_ceil(settings.workgroup_size as u64),
+        ),
+    ];
+    match groups.iter().find(|(_, g)| *g > limit) {
+        Some((pass, g)) => Err(RenderError::Settings(format!(
+            "{}x{} pixels need {g} workgroups in {pass}, more than the device's maxComputeWorkGroupCount of {limit}; render a smaller image or raise --workgroup-size",
+            settings.width, settings.height
+        ))),
+        None => Ok(()),
+    }
 }
 
 /// Number of hash-grid buckets: the pixel count rounded up to a power of two (>= SCAN_BLOCK).

@@ -18,8 +18,15 @@ impl Renderer<'_> {
             p,
             &self.bindings,
             bytemuck::bytes_of(push),
-            p.groups_for(self.frame.sizes[2]),
+            p.groups_for(photon_invocations(self.frame.sizes[2])),
             timer,
         );
     }
+}
+
+/// Invocations of the photon pass: each regenerates paths until its share is done, so fewer
+/// invocations than photons keep lanes busy; 16 paths each, at least 1024 and at most 2^18
+/// invocations (enough to fill a large GPU).
+pub(super) fn photon_invocations(photons: u32) -> u32 {
+    (photons / 16).clamp(1024, 1 << 18).min(photons)
 }

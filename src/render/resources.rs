@@ -103,18 +103,29 @@ impl SceneData {
             powers.push(4.0 * std::f64::consts::PI * mean(i) as f64);
         }
         let total_power: f64 = powers.iter().sum();
-        if lights.is_empty() || !(total_power > 0.0) || !total_power.is_finite() {
+        if lights.is_empty()
+            || total_power.is_nan()
+            || total_power <= 0.0
+            || total_power.is_infinite()
+        {
             return Err(RenderError::Scene(format!(
                 "{}: the lights emit no power (total {total_power})",
                 scene.source.display()
             )));
         }
-        let mut cdf = 0.0f64;
+        // The CDF in 0.32 fixed point; each light's probability is its interval's exact width.
+        let mut below = 0.0f64;
         let mut max_photon_flux = 0.0f32;
         for (light, power) in lights.iter_mut().zip(&powers) {
-            let p_select = power / total_power;
-            light.selection = [cdf as f32, p_select as f32, 0.0, 0.0];
-            cdf += p_select;
+            let start = ((below / total_power) * 4294967296.0)
+                .round()
+                .min(4294967295.0) as u64;
+            below += power;
+            let end = ((below / total_power) * 4294967296.0)
+                .round()
+                .min(4294967296.0) as u64;
+            let p_select = end.saturating_sub(start) as f64 / 4294967296.0;
+            light.selection = [uint_bits(start as u32), p_select as f32, 0.0, 0.0];
             let scale = if light.p0_kind[3].to_bits() == LIGHT_POINT {
                 4.0 * std::f64::consts::PI
             } else {

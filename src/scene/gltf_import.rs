@@ -540,9 +540,13 @@ impl Importer<'_> {
                 Err(self.err(&element, format!("{what} is out of range or not finite")))
             }
         };
+        // glTF limits baseColorFactor to [0, 1]; above 1 a surface would create energy (and
+        // break the fixed-point headroom, which relies on flux never growing along a path).
         check(
-            "baseColorFactor",
-            base_color.is_finite() && base_color.min_element() >= 0.0,
+            "baseColorFactor (must be within [0, 1])",
+            base_color.is_finite()
+                && base_color.min_element() >= 0.0
+                && base_color.max_element() <= 1.0,
         )?;
         check(
             "emission",
