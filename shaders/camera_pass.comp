@@ -158,6 +158,7 @@ void main() {
     precise vec3 c = (t - acc.sum.rgb) - y;
     acc.compensation.rgb = c;
     acc.sum.rgb = t;
+    acc.last = vec4(radiance, 0.0);
     direct_accum[pixel] = acc;
     atomicAdd(counters.camera_rays, rays);
 }

@@ -18,7 +18,10 @@
 #include "lib/fixed_point.glsl"
 #include "lib/grid.glsl"
 
-// Phi += beta_vp * f_r(x, w_o, w_p) * Phi_p for every visible point within R of x.
+// Phi += pi K(d / R) * beta_vp * f_r(x, w_o, w_p) * Phi_p for every visible point within R of x
+// (K the density kernel, pi K = 1 for the box). With error estimation, the same contribution
+// weighted by pi R^4 times the biweight's Laplacian, 24 (2 t^2 - 1), goes to the Laplacian sums
+// (Hachisuka, Jarosz & Jensen 2010, §4: the bias is estimated from the Laplacian of L).
 void deposit(vec3 x, vec3 w_photon, vec3 flux, float cell_size) {
     uint bucket = grid_hash(grid_cell(x, cell_size));
     uint end = grid_end[bucket];
@@ -27,15 +30,28 @@ void deposit(vec3 x, vec3 w_photon, vec3 flux, float cell_size) {
         uint pixel = grid_entries[e];
         VisiblePoint vp = visible_points[pixel];
         vec3 d = x - vp.position_valid.xyz;
-        if (dot(d, d) > pixel_stats[pixel].tau_radius_sq.a) continue;
+        float radius_sq = pixel_stats[pixel].tau_radius_sq.a;
+        float dist_sq = dot(d, d);
+        if (dist_sq > radius_sq) continue;
         uint material = floatBitsToUint(vp.normal_material.w);
         vec3 f = lambert_f(material_base_color(material), vp.normal_material.xyz, w_photon);
         vec3 phi = vp.beta.rgb * f * flux * frame.flux.x;
         if (max_component(phi) <= 0.0) continue;
+        float t_sq = dist_sq / radius_sq;
+        if (KERNEL == KERNEL_BIWEIGHT) {
+            float k = 1.0 - t_sq;
+            phi *= 3.0 * k * k;
+        }
         atomicAdd(pass_accum[pixel].photon_count, 1u);
         ATOMIC_ADD_FIXED64(pass_accum[pixel].phi_r_lo, pass_accum[pixel].phi_r_hi, to_fixed64(phi.r));
         ATOMIC_ADD_FIXED64(pass_accum[pixel].phi_g_lo, pass_accum[pixel].phi_g_hi, to_fixed64(phi.g));
         ATOMIC_ADD_FIXED64(pass_accum[pixel].phi_b_lo, pass_accum[pixel].phi_b_hi, to_fixed64(phi.b));
+        if (ERROR_ESTIMATE) {
+            vec3 lap = vp.beta.rgb * f * flux * (frame.flux.x * 24.0 * (2.0 * t_sq - 1.0));
+            ATOMIC_ADD_FIXED64(pass_accum[pixel].lap_r_lo, pass_accum[pixel].lap_r_hi, to_fixed64_signed(lap.r));
+            ATOMIC_ADD_FIXED64(pass_accum[pixel].lap_g_lo, pass_accum[pixel].lap_g_hi, to_fixed64_signed(lap.g));
+            ATOMIC_ADD_FIXED64(pass_accum[pixel].lap_b_lo, pass_accum[pixel].lap_b_hi, to_fixed64_signed(lap.b));
+        }
     }
 }
 

@@ -33,7 +33,9 @@ pub const BINDING_GRID_ENTRIES: u32 = 11;
 pub const BINDING_SCAN_BLOCKS: u32 = 12;
 pub const BINDING_COUNTERS: u32 = 13;
 pub const BINDING_OUTPUT: u32 = 14;
-pub const BINDING_COUNT: u32 = 15;
+pub const BINDING_ERROR_STATS: u32 = 15;
+pub const BINDING_ERROR_OUTPUT: u32 = 16;
+pub const BINDING_COUNT: u32 = 17;
 
 // ---- specialization constant ids (SPEC_*) ----
 pub const SPEC_WORKGROUP_SIZE: u32 = 0;
@@ -41,6 +43,11 @@ pub const SPEC_HAS_SPECULAR: u32 = 1;
 pub const SPEC_HAS_AREA_LIGHTS: u32 = 2;
 pub const SPEC_HAS_POINT_LIGHTS: u32 = 3;
 pub const SPEC_DIRECT_PHOTONS: u32 = 4;
+pub const SPEC_KERNEL: u32 = 5;
+pub const SPEC_ERROR_ESTIMATE: u32 = 6;
+
+pub const KERNEL_BOX: u32 = 0;
+pub const KERNEL_BIWEIGHT: u32 = 1;
 
 pub const MATERIAL_LAMBERT: u32 = 0;
 pub const MATERIAL_MIRROR: u32 = 1;
@@ -104,6 +111,14 @@ pub struct PassAccum {
     pub phi_r_hi: u32,
     pub phi_g_hi: u32,
     pub phi_b_hi: u32,
+    pub lap_r_lo: u32,
+    pub lap_g_lo: u32,
+    pub lap_b_lo: u32,
+    pub pad1: u32,
+    pub lap_r_hi: u32,
+    pub lap_g_hi: u32,
+    pub lap_b_hi: u32,
+    pub pad2: u32,
 }
 
 #[repr(C)]
@@ -111,6 +126,14 @@ pub struct PassAccum {
 pub struct DirectAccum {
     pub sum: [f32; 4],
     pub compensation: [f32; 4],
+    pub last: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct ErrorStats {
+    pub laplacian: [f32; 4],
+    pub welford: [f32; 4],
 }
 
 #[repr(C)]
@@ -145,7 +168,7 @@ pub struct PushConstants {
     pub emitted_lo: u32,
     pub emitted_hi: u32,
     pub iterations_done: u32,
-    pub pad0: u32,
+    pub t_factor_bits: u32,
     pub pad1: u32,
     pub pad2: u32,
 }

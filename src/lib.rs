@@ -5,9 +5,11 @@
 //! - [`interface`]: the `#[repr(C)]` mirror of `shaders/lib/interface.glsl`;
 //! - [`output`]: EXR/PNG writing and reading, image metrics.
 
+pub mod convergence;
 pub mod gpu;
 pub mod interface;
 pub mod output;
 pub mod render;
 pub mod scene;
 pub mod shaders;
+pub mod stats;

@@ -8,9 +8,14 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use sppm::gpu::{list_devices, GpuContext, Validation};
-use sppm::output::{compare, read_exr, read_reference, write_exr, write_png, Image};
+use sppm::convergence;
+use sppm::output::{
+    compare, plot_reports, read_exr, read_reference, write_exr, write_png, Image, LogSchedule, PlotMetric, Report,
+    ReportSample,
+};
+use sppm::stats::Kernel;
 use sppm::render::{
-    memory_plan, DirectLighting, RenderOutput, RenderPlan, RenderSettings, Renderer,
+    memory_plan, DirectLighting, RenderError, RenderOutput, RenderPlan, RenderSettings, Renderer,
 };
 use sppm::scene::Scene;
 
@@ -41,6 +46,22 @@ enum Command {
     Bench(BenchArgs),
     /// Error metrics of an image against a reference (box-downsampled to the image's size).
     Compare { image: PathBuf, reference: PathBuf },
+    /// Error against run time (log-log) of one or more --report files; estimated error dashed.
+    Plot {
+        reports: Vec<PathBuf>,
+        /// Output .svg or .png.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Relative RMSE (default) or RMSE on the y axis.
+        #[arg(long, value_enum, default_value_t = MetricArg::RelRmse)]
+        metric: MetricArg,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MetricArg {
+    RelRmse,
+    Rmse,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -49,6 +70,14 @@ enum DirectArg {
     Nee,
     /// Photons carry all light.
     Photons,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum KernelArg {
+    /// 1 / (pi R^2) inside the radius (the original papers).
+    Box,
+    /// 3 / (pi R^2) (1 - d^2/R^2)^2: smooth, as the error estimation framework assumes.
+    Biweight,
 }
 
 #[derive(Args, Clone)]
@@ -86,6 +115,12 @@ struct CommonArgs {
     /// Enable VK_LAYER_KHRONOS_validation (must be installed).
     #[arg(long)]
     validation: bool,
+    /// Density estimation kernel.
+    #[arg(long, value_enum, default_value_t = KernelArg::Box)]
+    kernel: KernelArg,
+    /// Confidence 1 - beta of the estimated noise bound.
+    #[arg(long, default_value_t = 0.9)]
+    confidence: f64,
     /// Invocations per workgroup of the per-pixel and per-photon passes (power of two).
     #[arg(long, default_value_t = 64)]
     workgroup_size: u32,
@@ -97,10 +132,11 @@ struct RenderArgs {
     /// Output EXR path.
     #[arg(short, long)]
     output: PathBuf,
-    /// Number of iterations (each: one camera pass and one photon pass).
-    #[arg(long, conflicts_with = "time")]
+    /// Number of iterations (each: one camera pass and one photon pass); a cap with --time
+    /// or --target-error.
+    #[arg(long)]
     iterations: Option<u32>,
-    /// Render for this many seconds instead.
+    /// Render for at most this many seconds.
     #[arg(long)]
     time: Option<f64>,
     /// Also write a tone-mapped sRGB PNG preview here.
@@ -109,6 +145,32 @@ struct RenderArgs {
     /// Exposure of the PNG preview in stops.
     #[arg(long, default_value_t = 0.0)]
     exposure: f32,
+    /// Estimate the error (Hachisuka, Jarosz & Jensen 2010) and write its EXR layers
+    /// (implied by --target-error and --report).
+    #[arg(long)]
+    error: bool,
+    /// Stop once the estimated error bound (radiance, channel mean) is at most this for
+    /// --fraction of the pixels; --iterations and --time stay caps.
+    #[arg(long)]
+    target_error: Option<f32>,
+    /// Fraction of pixels that must be under --target-error.
+    #[arg(long, default_value_t = 1.0)]
+    fraction: f64,
+    /// Bound threshold of the bounded-pixels picture and the summaries (default: --target-error).
+    #[arg(long)]
+    threshold: Option<f32>,
+    /// Write the bounded-pixels picture (pixels over the threshold in red) here.
+    #[arg(long)]
+    bounded_png: Option<PathBuf>,
+    /// Log error against run time to this .json or .csv file.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Reference image: the report then holds the actual error too.
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Legend label of the report (default: the output file name).
+    #[arg(long)]
+    label: Option<String>,
     #[command(flatten)]
     common: CommonArgs,
 }
@@ -147,6 +209,11 @@ fn settings_from(common: &CommonArgs, scene: &Scene) -> RenderSettings {
             DirectArg::Photons => DirectLighting::Photons,
         },
         workgroup_size: common.workgroup_size,
+        kernel: match common.kernel {
+            KernelArg::Box => Kernel::Box,
+            KernelArg::Biweight => Kernel::Biweight,
+        },
+        confidence: common.confidence,
         ..RenderSettings::default()
     }
 }
@@ -175,12 +242,19 @@ fn layer_image(width: u32, height: u32, values: impl Iterator<Item = f32>) -> Im
 
 fn save(args: &RenderArgs, ctx: &GpuContext, renderer: &Renderer, out: &RenderOutput) -> CliResult {
     let s = &renderer.settings;
-    let radius = layer_image(s.width, s.height, out.radius.iter().copied());
-    let count = layer_image(
-        s.width,
-        s.height,
-        out.photon_count.iter().map(|c| *c as f32),
-    );
+    let layer = |values: &mut dyn Iterator<Item = f32>| layer_image(s.width, s.height, values);
+    let mut layers = vec![
+        ("radius", layer(&mut out.radius.iter().copied())),
+        ("photon_count", layer(&mut out.photon_count.iter().map(|c| *c as f32))),
+    ];
+    if let Some(e) = &out.error {
+        layers.push(("error_bound", layer(&mut e.bound.iter().copied())));
+        layers.push(("bias", layer(&mut e.bias.iter().copied())));
+        layers.push(("noise", layer(&mut e.noise.iter().copied())));
+        // noise / |bias|, capped so that a zero bias stays finite.
+        let ratio = e.noise.iter().zip(&e.bias).map(|(n, b)| (n / b.abs().max(1e-30)).min(1e30));
+        layers.push(("noise_bias_ratio", layer(&mut ratio.into_iter())));
+    }
     let st = &renderer.stats;
     let metadata = [
         ("scene", args.scene.display().to_string()),
@@ -189,69 +263,149 @@ fn save(args: &RenderArgs, ctx: &GpuContext, renderer: &Renderer, out: &RenderOu
         ("photonsPerIteration", s.photons_per_iteration.to_string()),
         ("seed", s.seed.to_string()),
         ("alpha", s.alpha.to_string()),
+        ("kernel", format!("{:?}", s.kernel)),
+        ("confidence", s.confidence.to_string()),
         ("device", ctx.info.name.clone()),
         ("driver", ctx.info.driver.clone()),
         ("renderSeconds", format!("{:.3}", st.elapsed.as_secs_f64())),
     ];
-    write_exr(
-        &args.output,
-        &out.image,
-        &[("radius", &radius), ("photon_count", &count)],
-        &metadata,
-    )?;
+    let layer_refs: Vec<(&str, &Image)> = layers.iter().map(|(n, i)| (*n, i)).collect();
+    write_exr(&args.output, &out.image, &layer_refs, &metadata)?;
     if let Some(png) = &args.png {
         write_png(png, &out.image, args.exposure)?;
     }
     Ok(())
 }
 
-fn render(args: &RenderArgs) -> CliResult {
-    for target in std::iter::once(&args.output).chain(&args.png) {
-        let dir = target
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
+fn check_output_folders<'a>(targets: impl Iterator<Item = &'a PathBuf>) -> CliResult {
+    for target in targets {
+        let dir = target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
         if !dir.is_dir() {
             let (dir, target) = (dir.display(), target.display());
             return Err(format!("output folder {dir} of {target} does not exist").into());
         }
     }
+    Ok(())
+}
+
+/// One report sample from the current estimate.
+fn sample(
+    renderer: &Renderer,
+    out: &RenderOutput,
+    reference: Option<&Image>,
+    threshold: Option<f32>,
+) -> Result<ReportSample, Box<dyn std::error::Error>> {
+    let st = &renderer.stats;
+    Ok(ReportSample {
+        seconds: st.elapsed.as_secs_f64(),
+        iteration: st.iterations,
+        photons: st.photons_emitted,
+        image_mean: Some(out.image.mean_all()),
+        estimated_error: out.error.as_ref().map(|e| convergence::summarize(e, threshold)),
+        actual: match reference {
+            Some(r) => Some(convergence::actual_error(&out.image, r)?),
+            None => None,
+        },
+    })
+}
+
+fn render(args: &RenderArgs) -> CliResult {
+    check_output_folders(
+        std::iter::once(&args.output).chain(&args.png).chain(&args.bounded_png).chain(&args.report),
+    )?;
+    if !(args.fraction > 0.0 && args.fraction <= 1.0) {
+        return Err(format!("--fraction {} must be in (0, 1]", args.fraction).into());
+    }
+    if let Some(e) = args.target_error {
+        if !(e > 0.0 && e.is_finite()) {
+            return Err(format!("--target-error {e} must be a positive radiance").into());
+        }
+    }
+    let threshold = args.threshold.or(args.target_error);
+    if args.bounded_png.is_some() && threshold.is_none() {
+        return Err("--bounded-png needs --threshold or --target-error".into());
+    }
     let scene = Scene::load(&args.scene, args.common.camera.as_deref())?;
-    let settings = settings_from(&args.common, &scene);
+    let mut settings = settings_from(&args.common, &scene);
+    settings.error_estimate =
+        args.error || args.target_error.is_some() || args.report.is_some() || args.bounded_png.is_some();
+    let reference = match &args.reference {
+        Some(path) => Some(read_reference(path, settings.width, settings.height)?),
+        None => None,
+    };
     let ctx = open_device(args.common.device.as_deref(), args.common.validation)?;
     let mut renderer = Renderer::new(&ctx, &scene, settings)?;
     let time = args.time.map(Duration::from_secs_f64);
-    let iterations = if args.iterations.is_none() && time.is_none() {
-        Some(64)
-    } else {
-        args.iterations
+    let iterations = match (args.iterations, time, args.target_error) {
+        (None, None, None) => Some(64),
+        (n, _, _) => n,
     };
     let bar = match (iterations, time) {
         (Some(n), _) => ProgressBar::new(n as u64),
         (None, Some(t)) => ProgressBar::new(t.as_millis() as u64),
-        _ => ProgressBar::hidden(),
+        _ => ProgressBar::new_spinner(),
     };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    bar.set_style(ProgressStyle::with_template("{bar:30} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()));
     let by_time = iterations.is_none();
-    renderer.render(iterations, time, |st| {
-        bar.set_position(if by_time {
-            st.elapsed.as_millis() as u64
-        } else {
-            st.iterations as u64
-        });
-        bar.set_message(format!(
+    let mut schedule = LogSchedule::new(0.25, 1.25)?;
+    let mut samples = Vec::new();
+    let mut reached = false;
+    renderer.render(iterations, time, |r| {
+        let st = &r.stats;
+        bar.set_position(if by_time { st.elapsed.as_millis() as u64 } else { st.iterations as u64 });
+        let mut message = format!(
             "{} iterations, {:.3e} photons, {:.1} s",
             st.iterations,
             st.photons_emitted as f64,
             st.elapsed.as_secs_f64()
-        ));
+        );
+        let log_now = args.report.is_some() && schedule.due(st.elapsed.as_secs_f64());
+        if r.settings.error_estimate && (log_now || args.target_error.is_some()) {
+            let out = r.resolve()?;
+            if let Some(e) = &out.error {
+                let summary = convergence::summarize(e, threshold);
+                message += &format!(", error mean {:.3e}", summary.mean);
+                if threshold.is_some() {
+                    message += &format!(", {:.1}% bounded", 100.0 * summary.bounded_fraction);
+                }
+                if args.target_error.is_some() && summary.bounded_fraction >= args.fraction && st.iterations >= 2 {
+                    reached = true;
+                }
+            }
+            if log_now {
+                samples.push(sample(r, &out, reference.as_ref(), threshold).map_err(|e| RenderError::Settings(e.to_string()))?);
+            }
+        }
+        bar.set_message(message);
+        Ok(reached)
     })?;
     bar.finish();
     let out = renderer.resolve()?;
     save(args, &ctx, &renderer, &out)?;
+    if let (Some(path), Some(t), Some(e)) = (&args.bounded_png, threshold, &out.error) {
+        write_png(path, &convergence::bounded_pixels_image(&out.image, &e.bound, t), args.exposure)?;
+    }
+    if let Some(path) = &args.report {
+        samples.push(sample(&renderer, &out, reference.as_ref(), threshold)?);
+        let report = Report {
+            label: args.label.clone().unwrap_or_else(|| args.output.display().to_string()),
+            scene: args.scene.display().to_string(),
+            device: ctx.info.name.clone(),
+            settings: vec![
+                ("alpha".into(), renderer.settings.alpha.to_string()),
+                ("photonsPerIteration".into(), renderer.settings.photons_per_iteration.to_string()),
+                ("confidence".into(), renderer.settings.confidence.to_string()),
+                ("kernel".into(), format!("{:?}", renderer.settings.kernel)),
+                ("seed".into(), renderer.settings.seed.to_string()),
+            ],
+            samples,
+        };
+        report.write(path)?;
+    }
+    if let Some(target) = args.target_error {
+        let status = if reached { "reached" } else { "not reached before the cap" };
+        eprintln!("target error {target} for {:.0}% of pixels: {status}", 100.0 * args.fraction);
+    }
     eprintln!(
         "wrote {} ({}x{}, {} iterations, {:.3e} photon paths, {:.2} s on {})",
         args.output.display(),
@@ -311,7 +465,7 @@ fn info(path: &Path, common: &CommonArgs) -> CliResult {
     );
     println!("image: {}x{}", settings.width, settings.height);
     println!("plan:");
-    for line in RenderPlan::new(&scene, settings.direct, settings.workgroup_size).describe() {
+    for line in RenderPlan::new(&scene, &settings).describe() {
         println!("  {line}");
     }
     println!("  passes per iteration: camera_pass, grid_count, grid_scan x3, grid_scatter, photon_pass, update_stats");
@@ -372,10 +526,10 @@ fn bench(args: &BenchArgs) -> CliResult {
             ..RenderSettings::default()
         };
         let mut renderer = Renderer::new(&ctx, &scene, settings)?;
-        renderer.render(Some(1), None, |_| {})?; // warm-up: pipeline compilation, first touch
+        renderer.render(Some(1), None, |_| Ok(false))?; // warm-up: pipeline compilation, first touch
         let warm = renderer.stats.clone();
         let start = Instant::now();
-        renderer.render(Some(1 + args.iterations), None, |_| {})?;
+        renderer.render(Some(1 + args.iterations), None, |_| Ok(false))?;
         let wall = start.elapsed().as_secs_f64();
         let st = &renderer.stats;
         let photons = (st.photons_emitted - warm.photons_emitted) as f64;
@@ -432,6 +586,20 @@ fn bench(args: &BenchArgs) -> CliResult {
     Ok(())
 }
 
+fn plot(paths: &[PathBuf], output: &Path, metric: MetricArg) -> CliResult {
+    if paths.is_empty() {
+        return Err("give at least one report".into());
+    }
+    let reports = paths.iter().map(|p| Report::read_json(p)).collect::<Result<Vec<_>, _>>()?;
+    let metric = match metric {
+        MetricArg::RelRmse => PlotMetric::RelRmse,
+        MetricArg::Rmse => PlotMetric::Rmse,
+    };
+    plot_reports(&reports, output, metric)?;
+    eprintln!("wrote {}", output.display());
+    Ok(())
+}
+
 fn compare_images(image: &Path, reference: &Path) -> CliResult {
     let image = read_exr(image)?;
     let reference = read_reference(reference, image.width, image.height)?;
@@ -457,6 +625,7 @@ fn main() -> ExitCode {
         Command::Devices => devices(),
         Command::Bench(args) => bench(args),
         Command::Compare { image, reference } => compare_images(image, reference),
+        Command::Plot { reports, output, metric } => plot(reports, output, *metric),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

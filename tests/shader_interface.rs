@@ -201,7 +201,15 @@ fn expected_resources() -> Vec<Resource> {
                 pad,
                 phi_r_hi,
                 phi_g_hi,
-                phi_b_hi
+                phi_b_hi,
+                lap_r_lo,
+                lap_g_lo,
+                lap_b_lo,
+                pad1,
+                lap_r_hi,
+                lap_g_hi,
+                lap_b_hi,
+                pad2
             })),
         ),
         resource(
@@ -209,7 +217,11 @@ fn expected_resources() -> Vec<Resource> {
             Some(BINDING_DIRECT_ACCUM),
             Storage,
             "DirectAccumBuffer",
-            StructArray(layout!(DirectAccum { sum, compensation })),
+            StructArray(layout!(DirectAccum {
+                sum,
+                compensation,
+                last
+            })),
         ),
         resource(
             "BINDING_GRID_COUNT",
@@ -259,6 +271,20 @@ fn expected_resources() -> Vec<Resource> {
             PlainArray(Plain::Vec4),
         ),
         resource(
+            "BINDING_ERROR_STATS",
+            Some(BINDING_ERROR_STATS),
+            Storage,
+            "ErrorStatsBuffer",
+            StructArray(layout!(ErrorStats { laplacian, welford })),
+        ),
+        resource(
+            "BINDING_ERROR_OUTPUT",
+            Some(BINDING_ERROR_OUTPUT),
+            Storage,
+            "ErrorOutputBuffer",
+            PlainArray(Plain::Vec4),
+        ),
+        resource(
             "push constants",
             None,
             PushConstant,
@@ -269,7 +295,7 @@ fn expected_resources() -> Vec<Resource> {
                 emitted_lo,
                 emitted_hi,
                 iterations_done,
-                pad0,
+                t_factor_bits,
                 pad1,
                 pad2
             })),
@@ -283,6 +309,8 @@ const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
     ("HAS_AREA_LIGHTS", SPEC_HAS_AREA_LIGHTS),
     ("HAS_POINT_LIGHTS", SPEC_HAS_POINT_LIGHTS),
     ("DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
+    ("KERNEL", SPEC_KERNEL),
+    ("ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
 ];
 
 /// Every `#define NAME <number>` of interface.glsl and its Rust constant.
@@ -302,12 +330,18 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("BINDING_SCAN_BLOCKS", BINDING_SCAN_BLOCKS),
     ("BINDING_COUNTERS", BINDING_COUNTERS),
     ("BINDING_OUTPUT", BINDING_OUTPUT),
+    ("BINDING_ERROR_STATS", BINDING_ERROR_STATS),
+    ("BINDING_ERROR_OUTPUT", BINDING_ERROR_OUTPUT),
     ("BINDING_COUNT", BINDING_COUNT),
     ("SPEC_WORKGROUP_SIZE", SPEC_WORKGROUP_SIZE),
     ("SPEC_HAS_SPECULAR", SPEC_HAS_SPECULAR),
     ("SPEC_HAS_AREA_LIGHTS", SPEC_HAS_AREA_LIGHTS),
     ("SPEC_HAS_POINT_LIGHTS", SPEC_HAS_POINT_LIGHTS),
     ("SPEC_DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
+    ("SPEC_KERNEL", SPEC_KERNEL),
+    ("SPEC_ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
+    ("KERNEL_BOX", KERNEL_BOX),
+    ("KERNEL_BIWEIGHT", KERNEL_BIWEIGHT),
     ("MATERIAL_LAMBERT", MATERIAL_LAMBERT),
     ("MATERIAL_MIRROR", MATERIAL_MIRROR),
     ("MATERIAL_DIELECTRIC", MATERIAL_DIELECTRIC),
@@ -1083,8 +1117,10 @@ fn specialization_ids_match_rust_constants() {
                         if u32::from(id) != *rust {
                             errors.push(format!("{name}: {glsl} has constant_id {id}, SPEC_{glsl} = {rust}"));
                         }
-                        if !matches!(module.types[o.ty].inner, TypeInner::Scalar(s) if s.kind == ScalarKind::Bool) {
-                            errors.push(format!("{name}: {glsl} is {}, expected bool", type_name(&module, o.ty)));
+                        // KERNEL picks one of KERNEL_*; every other named constant is a switch.
+                        let expected = if glsl == "KERNEL" { ScalarKind::Uint } else { ScalarKind::Bool };
+                        if !matches!(module.types[o.ty].inner, TypeInner::Scalar(s) if s.kind == expected) {
+                            errors.push(format!("{name}: {glsl} is {}, expected {expected:?}", type_name(&module, o.ty)));
                         }
                     }
                     None => errors.push(format!("{name}: specialization constant {glsl} (id {id}) has no SPEC_* constant in the test table")),

@@ -18,6 +18,8 @@ layout(set = 0, binding = BINDING_GRID_ENTRIES, std430) buffer GridEntryBuffer {
 layout(set = 0, binding = BINDING_SCAN_BLOCKS, std430) buffer ScanBlockBuffer { uint scan_blocks[]; };
 layout(set = 0, binding = BINDING_COUNTERS, std430) buffer CounterBuffer { Counters counters; };
 layout(set = 0, binding = BINDING_OUTPUT, std430) buffer OutputBuffer { vec4 output_pixels[]; };
+layout(set = 0, binding = BINDING_ERROR_STATS, std430) buffer ErrorStatsBuffer { ErrorStats error_stats[]; };
+layout(set = 0, binding = BINDING_ERROR_OUTPUT, std430) buffer ErrorOutputBuffer { vec4 error_pixels[]; };
 
 layout(push_constant, std430) uniform PushBlock { PushConstants push; };
 
@@ -25,6 +27,8 @@ layout(constant_id = SPEC_HAS_SPECULAR) const bool HAS_SPECULAR = true;
 layout(constant_id = SPEC_HAS_AREA_LIGHTS) const bool HAS_AREA_LIGHTS = true;
 layout(constant_id = SPEC_HAS_POINT_LIGHTS) const bool HAS_POINT_LIGHTS = true;
 layout(constant_id = SPEC_DIRECT_PHOTONS) const bool DIRECT_PHOTONS = false;
+layout(constant_id = SPEC_KERNEL) const uint KERNEL = KERNEL_BOX;
+layout(constant_id = SPEC_ERROR_ESTIMATE) const bool ERROR_ESTIMATE = false;
 
 layout(local_size_x_id = SPEC_WORKGROUP_SIZE) in;
 

@@ -13,6 +13,21 @@ uvec2 to_fixed64(float scaled) {
     return uvec2(uint(lo), uint(hi));
 }
 
+// Signed variant: two's complement of the magnitude, so wrapping adds sum signed values.
+uvec2 to_fixed64_signed(float scaled) {
+    uvec2 v = to_fixed64(abs(scaled));
+    if (scaled >= 0.0 || (v.x == 0u && v.y == 0u)) return v;
+    uint lo = ~v.x + 1u;
+    return uvec2(lo, ~v.y + (lo == 0u ? 1u : 0u));
+}
+
+float from_fixed64_signed(uint lo, uint hi, float fixed_to_flux) {
+    if ((hi & 0x80000000u) == 0u) return (float(hi) * 4294967296.0 + float(lo)) * fixed_to_flux;
+    uint neg_lo = ~lo + 1u;
+    uint neg_hi = ~hi + (neg_lo == 0u ? 1u : 0u);
+    return -(float(neg_hi) * 4294967296.0 + float(neg_lo)) * fixed_to_flux;
+}
+
 float from_fixed64(uint lo, uint hi, float fixed_to_flux) {
     return (float(hi) * 4294967296.0 + float(lo)) * fixed_to_flux;
 }

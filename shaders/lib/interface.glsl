@@ -21,7 +21,9 @@
 #define BINDING_SCAN_BLOCKS    12  // uint[hash_size / SCAN_BLOCK]: per-block sums of the scan
 #define BINDING_COUNTERS       13  // Counters: max radius, ray counts
 #define BINDING_OUTPUT         14  // vec4[pixel]: resolved radiance (rgb), radius (a)
-#define BINDING_COUNT          15
+#define BINDING_ERROR_STATS    15  // ErrorStats[pixel] (only with error estimation)
+#define BINDING_ERROR_OUTPUT   16  // vec4[pixel]: bias, noise bound, error bound, unused
+#define BINDING_COUNT          17
 
 // ---- specialization constants (DESIGN.md §4: only what the scene needs) ----
 #define SPEC_WORKGROUP_SIZE     0  // local_size_x
@@ -29,11 +31,16 @@
 #define SPEC_HAS_AREA_LIGHTS    2  // emissive triangles present
 #define SPEC_HAS_POINT_LIGHTS   3  // KHR_lights_punctual point lights present
 #define SPEC_DIRECT_PHOTONS     4  // 1: photons carry direct light too (--direct photons)
+#define SPEC_KERNEL             5  // density kernel: KERNEL_BOX or KERNEL_BIWEIGHT
+#define SPEC_ERROR_ESTIMATE     6  // 1: accumulate the error-estimation statistics
 
 // ---- enums ----
 #define MATERIAL_LAMBERT    0u
 #define MATERIAL_MIRROR     1u
 #define MATERIAL_DIELECTRIC 2u
+
+#define KERNEL_BOX      0u
+#define KERNEL_BIWEIGHT 1u
 
 #define LIGHT_TRIANGLE 0u
 #define LIGHT_POINT    1u
@@ -80,7 +87,8 @@ struct PixelStats {
 };
 
 // Phi as 64-bit fixed point (FrameConstants.flux_to_fixed) split in 32-bit halves: integer adds
-// commute, so the sums do not depend on thread order and no float atomics are needed.
+// commute, so the sums do not depend on thread order and no float atomics are needed. The
+// Laplacian sums (error estimation) are signed, in two's complement.
 struct PassAccum {
     uint photon_count;     // M
     uint phi_r_lo;
@@ -90,11 +98,27 @@ struct PassAccum {
     uint phi_r_hi;
     uint phi_g_hi;
     uint phi_b_hi;
+    uint lap_r_lo;
+    uint lap_g_lo;
+    uint lap_b_lo;
+    uint pad1;
+    uint lap_r_hi;
+    uint lap_g_hi;
+    uint lap_b_hi;
+    uint pad2;
 };
 
 struct DirectAccum {
     vec4 sum;           // rgb: sum over iterations of L_direct
     vec4 compensation;  // rgb: Kahan compensation of `sum`
+    vec4 last;          // rgb: this iteration's L_direct sample (for the per-pass estimate)
+};
+
+// Progressive error estimation (Hachisuka, Jarosz & Jensen 2010), per pixel.
+struct ErrorStats {
+    vec4 laplacian;     // rgb: accumulated Laplacian flux, scaled like tau
+    vec4 welford;       // x: mean of the per-pass estimates (channel mean); y: their M2;
+                        // z: number of passes; w: unused
 };
 
 struct Counters {
@@ -124,7 +148,7 @@ struct PushConstants {
     uint emitted_lo;      // N_e, photon paths emitted so far (64 bits), for resolve
     uint emitted_hi;
     uint iterations_done; // for resolve: L_direct / iterations
-    uint pad0;
+    uint t_factor_bits;   // for resolve: Student's t_{1-beta/2, i-1} (floatBitsToUint)
     uint pad1;
     uint pad2;
 };

@@ -26,6 +26,7 @@ use crate::interface::*;
 use crate::output::Image;
 use crate::scene::Scene;
 use crate::shaders;
+use crate::stats::{two_sided_t, Kernel};
 
 pub use plan::RenderPlan;
 pub use resources::flux_to_fixed_scale;
@@ -65,6 +66,12 @@ pub struct RenderSettings {
     pub max_depth: u32,
     pub direct: DirectLighting,
     pub workgroup_size: u32,
+    /// Density estimation kernel (the progressive update is the same for all).
+    pub kernel: Kernel,
+    /// Keep the statistics of the progressive error estimate (Hachisuka, Jarosz & Jensen 2010).
+    pub error_estimate: bool,
+    /// Confidence 1 - beta of the noise bound.
+    pub confidence: f64,
 }
 
 impl Default for RenderSettings {
@@ -80,6 +87,9 @@ impl Default for RenderSettings {
             max_depth: 32,
             direct: DirectLighting::NextEvent,
             workgroup_size: 64,
+            kernel: Kernel::Box,
+            error_estimate: false,
+            confidence: 0.9,
         }
     }
 }
@@ -115,6 +125,9 @@ impl RenderSettings {
                 "--max-depth {} must be within 1..=1024",
                 self.max_depth
             ));
+        }
+        if !(self.confidence > 0.0 && self.confidence < 1.0) {
+            return bad(format!("--confidence {} must be in (0, 1)", self.confidence));
         }
         if !self.workgroup_size.is_power_of_two() || !(8..=1024).contains(&self.workgroup_size) {
             return bad(format!(
@@ -219,6 +232,16 @@ impl RenderStats {
     }
 }
 
+/// Per-pixel error estimate on the channel mean (Hachisuka, Jarosz & Jensen 2010).
+pub struct ErrorEstimate {
+    /// Signed bias estimate (R^2 / 2) k2 Laplacian(L).
+    pub bias: Vec<f32>,
+    /// Noise bound t_{1-beta/2, i-1} sqrt(V / i) at the render's confidence.
+    pub noise: Vec<f32>,
+    /// |bias| + noise.
+    pub bound: Vec<f32>,
+}
+
 /// The resolved image and its per-pixel statistics.
 pub struct RenderOutput {
     pub image: Image,
@@ -226,6 +249,8 @@ pub struct RenderOutput {
     pub radius: Vec<f32>,
     /// Raw photon count C per pixel.
     pub photon_count: Vec<u64>,
+    /// Present when the render keeps error-estimation statistics.
+    pub error: Option<ErrorEstimate>,
 }
 
 pub struct Renderer<'a> {
@@ -254,7 +279,7 @@ impl<'a> Renderer<'a> {
     ) -> Result<Renderer<'a>, RenderError> {
         settings.validate()?;
         check_dispatch_limits(ctx, &settings)?;
-        let plan = RenderPlan::new(scene, settings.direct, settings.workgroup_size);
+        let plan = RenderPlan::new(scene, &settings);
         let data = SceneData::new(scene)?;
         let frame = frame_constants(scene, &settings, &data);
         let bindings = DescriptorBindings::new(
@@ -287,6 +312,7 @@ impl<'a> Renderer<'a> {
             &renderer.bindings,
             &data,
             &frame,
+            &renderer.plan,
         )?);
         renderer.timer = PassTimer::new(ctx, DISPATCHES_PER_ITERATION * MAX_BATCH + 1)?;
         Ok(renderer)
@@ -299,12 +325,14 @@ impl<'a> Renderer<'a> {
     }
 
     fn push(&self, iteration: u32, phase: u32) -> PushConstants {
+        let t_factor = two_sided_t(self.settings.confidence, self.stats.iterations).unwrap_or(0.0);
         PushConstants {
             iteration,
             phase,
             emitted_lo: self.stats.photons_emitted as u32,
             emitted_hi: (self.stats.photons_emitted >> 32) as u32,
             iterations_done: self.stats.iterations,
+            t_factor_bits: (t_factor as f32).to_bits(),
             ..Default::default()
         }
     }
@@ -378,13 +406,14 @@ impl<'a> Renderer<'a> {
         Ok(())
     }
 
-    /// Runs until `iterations` are done or `time` has elapsed (whichever is given first),
-    /// calling `progress` after every submission.
+    /// Runs until `iterations` are done or `time` has elapsed (whichever comes first), or
+    /// until `after_batch`, called after every submission, returns true (e.g. once the
+    /// estimated error is small enough; it may resolve the current image).
     pub fn render(
         &mut self,
         iterations: Option<u32>,
         time: Option<Duration>,
-        mut progress: impl FnMut(&RenderStats),
+        mut after_batch: impl FnMut(&Renderer) -> Result<bool, RenderError>,
     ) -> Result<(), RenderError> {
         if iterations.is_none() && time.is_none() {
             return Err(RenderError::Settings("give --iterations or --time".into()));
@@ -406,7 +435,9 @@ impl<'a> Renderer<'a> {
                 }
             }
             self.run_batch(count)?;
-            progress(&self.stats);
+            if after_batch(self)? {
+                return Ok(());
+            }
         }
     }
 
@@ -431,10 +462,22 @@ impl<'a> Renderer<'a> {
             .iter()
             .map(|s| s.photon_count[0] as u64 | (s.photon_count[1] as u64) << 32)
             .collect();
+        let error = if self.settings.error_estimate {
+            let raw = self.ctx.download(self.buffers().get(BINDING_ERROR_OUTPUT))?;
+            let e: &[[f32; 4]] = bytemuck::cast_slice(&raw[..(w * h) as usize * 16]);
+            Some(ErrorEstimate {
+                bias: e.iter().map(|p| p[0]).collect(),
+                noise: e.iter().map(|p| p[1]).collect(),
+                bound: e.iter().map(|p| p[2]).collect(),
+            })
+        } else {
+            None
+        };
         Ok(RenderOutput {
             image,
             radius,
             photon_count,
+            error,
         })
     }
 
@@ -469,7 +512,7 @@ pub fn memory_plan(
     settings.validate()?;
     let data = SceneData::new(scene)?;
     let frame = frame_constants(scene, settings, &data);
-    let plan = resources::buffer_plan(&data, &frame)
+    let plan = resources::buffer_plan(&data, &frame, &RenderPlan::new(scene, settings))
         .into_iter()
         .map(|(_, name, bytes)| (name, bytes))
         .collect();

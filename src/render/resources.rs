@@ -10,7 +10,7 @@ use crate::gpu::{DescriptorBindings, GpuBuffer, GpuContext, GpuError};
 use crate::interface::*;
 use crate::scene::{bvh, MaterialKind, Scene};
 
-use super::RenderError;
+use super::{RenderError, RenderPlan};
 
 /// Scene data flattened for the shaders, before upload.
 pub struct SceneData {
@@ -194,7 +194,7 @@ pub fn descriptor_kinds() -> Vec<vk::DescriptorType> {
 
 /// (binding, debug name, bytes) of every buffer a render allocates: the per-pass buffers at
 /// their largest size. `sppm info` prints this as the device memory plan.
-pub fn buffer_plan(scene: &SceneData, frame: &FrameConstants) -> Vec<(u32, &'static str, u64)> {
+pub fn buffer_plan(scene: &SceneData, frame: &FrameConstants, plan: &RenderPlan) -> Vec<(u32, &'static str, u64)> {
     let pixels = frame.image[2] as u64;
     let cells = frame.image[3] as u64;
     let bytes = |count: u64, size: usize| count * size as u64;
@@ -268,6 +268,10 @@ pub fn buffer_plan(scene: &SceneData, frame: &FrameConstants) -> Vec<(u32, &'sta
             bytes(1, std::mem::size_of::<Counters>()),
         ),
         (BINDING_OUTPUT, "resolved image", bytes(pixels, 16)),
+        // Only a render that estimates its error needs these (16 bytes otherwise: a binding
+        // must point at some buffer).
+        (BINDING_ERROR_STATS, "error statistics", if plan.error_estimate { bytes(pixels, std::mem::size_of::<ErrorStats>()) } else { 16 }),
+        (BINDING_ERROR_OUTPUT, "error estimate", if plan.error_estimate { bytes(pixels, 16) } else { 16 }),
     ]
 }
 
@@ -277,8 +281,9 @@ pub fn create_buffers(
     bindings: &DescriptorBindings,
     scene: &SceneData,
     frame: &FrameConstants,
+    plan: &RenderPlan,
 ) -> Result<RenderBuffers, GpuError> {
-    let sizes = buffer_plan(scene, frame);
+    let sizes = buffer_plan(scene, frame, plan);
     let max_range = ctx.limits.max_storage_buffer_range as u64;
     if let Some((_, name, size)) = sizes
         .iter()
@@ -336,6 +341,7 @@ pub fn create_buffers(
                 BINDING_DIRECT_ACCUM,
                 BINDING_VISIBLE_POINTS,
                 BINDING_COUNTERS,
+                BINDING_ERROR_STATS,
             ] {
                 let buffer = &buffers[b as usize];
                 rec.fill(buffer, 0, vk::WHOLE_SIZE, 0);

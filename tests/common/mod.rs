@@ -54,7 +54,7 @@ pub fn render(
 ) -> RenderOutput {
     let mut renderer = Renderer::new(ctx, scene, settings).expect("renderer");
     renderer
-        .render(Some(iterations), None, |_| {})
+        .render(Some(iterations), None, |_| Ok(false))
         .expect("render");
     renderer.resolve().expect("resolve")
 }
