@@ -15,6 +15,11 @@ pub enum Operation {
     /// [`read_reference`](super::read_reference): reading an EXR and fitting it to the render size.
     ReadReference,
     WritePng,
+    /// [`Report::write`](super::Report::write) and its JSON and CSV writers.
+    WriteReport,
+    ReadReport,
+    /// [`plot_reports`](super::plot_reports), SVG or PNG.
+    WritePlot,
 }
 
 impl fmt::Display for Operation {
@@ -25,6 +30,9 @@ impl fmt::Display for Operation {
             Operation::ReadExrMetadata => "reading EXR metadata",
             Operation::ReadReference => "reading reference",
             Operation::WritePng => "writing PNG",
+            Operation::WriteReport => "writing report",
+            Operation::ReadReport => "reading report",
+            Operation::WritePlot => "writing plot",
         })
     }
 }
@@ -58,6 +66,24 @@ pub enum OutputError {
         source: png::EncodingError,
     },
 
+    /// serde_json could not encode or decode a report (for reading: not JSON, or not a report).
+    #[error("{operation} {}: {source}", path.display())]
+    Json {
+        operation: Operation,
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
+
+    /// The plotting library failed to rasterize a plot (its error types borrow the backend, so
+    /// the message is kept as text).
+    #[error("{operation} {}: drawing: {message}", path.display())]
+    Draw {
+        operation: Operation,
+        path: PathBuf,
+        message: String,
+    },
+
     /// The file or the data to be written is well-formed but not acceptable: non-finite pixels,
     /// missing R,G,B channels, a bad layer or metadata name, a size that cannot be downsampled.
     #[error("{operation} {}: {message}", path.display())]
@@ -71,6 +97,11 @@ pub enum OutputError {
     /// `operation` reads like "box-downsampling by 3" or "comparing image with reference".
     #[error("{operation}: {message}")]
     Image { operation: String, message: String },
+
+    /// A report step without a file got bad input: a [`LogSchedule`](super::LogSchedule) with a
+    /// first mark or factor that cannot space marks geometrically.
+    #[error("{operation}: {message}")]
+    Report { operation: String, message: String },
 }
 
 impl OutputError {

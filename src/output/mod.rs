@@ -6,6 +6,7 @@
 //! - [`read_reference`]: a reference EXR fitted to the render size by box downsampling;
 //! - [`write_png`]: tone-mapped 8-bit sRGB preview, also written atomically;
 //! - [`box_downsample`], [`downsample_to`], [`compare`]: the comparison of scenes/README.md.
+//! - [`Report`], [`ReportSample`], [`LogSchedule`]: the convergence report as JSON or CSV.
 //!
 //! Nothing here writes a NaN or infinity: the writers refuse images that contain one.
 
@@ -15,9 +16,11 @@ mod exr_io;
 mod image;
 mod metrics;
 mod png_preview;
+mod report;
 
 pub use error::{Operation, OutputError};
 pub use exr_io::{read_exr, read_exr_layer, read_exr_metadata, read_reference, write_exr};
 pub use image::Image;
 pub use metrics::{box_downsample, compare, downsample_to, Metrics, REL_MSE_EPSILON};
 pub use png_preview::{encode_srgb8, write_png};
+pub use report::{ActualError, ErrorSummary, LogSchedule, Report, ReportSample, CSV_COLUMNS};
