@@ -7,6 +7,7 @@
 //! - [`write_png`]: tone-mapped 8-bit sRGB preview, also written atomically;
 //! - [`box_downsample`], [`downsample_to`], [`compare`]: the comparison of scenes/README.md.
 //! - [`Report`], [`ReportSample`], [`LogSchedule`]: the convergence report as JSON or CSV.
+//! - [`plot_reports`]: error against run time, log-log, as SVG or PNG.
 //!
 //! Nothing here writes a NaN or infinity: the writers refuse images that contain one.
 
@@ -15,6 +16,7 @@ mod error;
 mod exr_io;
 mod image;
 mod metrics;
+mod plot;
 mod png_preview;
 mod report;
 
@@ -22,5 +24,6 @@ pub use error::{Operation, OutputError};
 pub use exr_io::{read_exr, read_exr_layer, read_exr_metadata, read_reference, write_exr};
 pub use image::Image;
 pub use metrics::{box_downsample, compare, downsample_to, Metrics, REL_MSE_EPSILON};
+pub use plot::{plot_reports, PlotMetric, PLOT_SIZE};
 pub use png_preview::{encode_srgb8, write_png};
 pub use report::{ActualError, ErrorSummary, LogSchedule, Report, ReportSample, CSV_COLUMNS};
