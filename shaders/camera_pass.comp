@@ -86,7 +86,9 @@ void main() {
     // Pinhole ray through a jittered point of the pixel (box filter). Across iterations the
     // points follow the R2 sequence (Roberts 2018) with a per-pixel random rotation
     // (Cranley-Patterson), so each pixel's area is stratified: edges converge far faster
-    // than with independent jitter, and the estimate stays unbiased.
+    // than with independent jitter, and the estimate stays unbiased. (The error estimate's
+    // variance assumes independent passes, so it overstates the noise where the stratified
+    // jitter matters most: pixels straddling a bright edge.)
     uvec4 pixel_rng = rng_seed(frame.seed.x, 0u, pixel, STREAM_JITTER);
     vec2 rotation = rng_next2(pixel_rng);
     // Step (1/phi_2, 1/phi_2^2) in 0.32 fixed point: exact modulo 1 for any iteration count.

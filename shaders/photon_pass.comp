@@ -38,7 +38,7 @@ void deposit(vec3 x, vec3 w_photon, vec3 flux, float cell_size) {
         vec3 phi = vp.beta.rgb * f * flux * frame.flux.x;
         if (max_component(phi) <= 0.0) continue;
         float t_sq = dist_sq / radius_sq;
-        if (KERNEL == KERNEL_BIWEIGHT) {
+        if (kernel_is_biweight()) {
             float k = 1.0 - t_sq;
             phi *= 3.0 * k * k;
         }

@@ -5,9 +5,10 @@
 // The shrink (1 - alpha) M / (alpha C + M) = 1 - R'^2/R^2 is applied as v - v * shrink: it stays
 // accurate for huge C where 1 - shrink would round to a multiple of 2^-24 (long runs; CPU
 // mirror in src/render/update_math.rs). Pixels with M = 0 are left unchanged.
-// With error estimation (Hachisuka, Jarosz & Jensen 2010) it also keeps, per pixel, the
-// Laplacian flux (updated like tau) and Welford's running mean and M2 (Welford 1962) of the
-// per-pass estimates L_i = L_direct,i + Phi_i / (N_p pi R_i^2), for every pass.
+// With error estimation (Hachisuka, Jarosz & Jensen 2010) it also adds, for every pass, the
+// per-pass estimate L_i = L_direct,i + Phi_i / (N_p pi R_i^2) and the per-pass bias estimate
+// B_i = (R_i^2 / 2) k2 Laplacian_i(L), Laplacian_i(L) = Lap_i / (N_p pi R_i^4) (Lap_i the pass's
+// Laplacian-weighted sum, photon_pass.comp), to Welford's running mean and M2 of each.
 // Reads: frame, pass_accum, direct_accum.last. Writes: pixel_stats, error_stats; zeroes
 // pass_accum for the next pass.
 // Dispatch: one invocation per pixel.
@@ -28,23 +29,25 @@ void main() {
     PixelStats stats = pixel_stats[pixel];
 
     if (ERROR_ESTIMATE) {
-        ErrorStats err = error_stats[pixel];
         float radius_sq = stats.tau_radius_sq.a;
-        vec3 pass_estimate = direct_accum[pixel].last.rgb;
-        if (radius_sq > 0.0) pass_estimate += phi / (float(frame.sizes.z) * PI * radius_sq);
-        float x = mean_component(pass_estimate);
-        float n = err.welford.z + 1.0;
-        float delta = x - err.welford.x;
-        err.welford.x += delta / n;
-        err.welford.y += delta * (x - err.welford.x);
-        err.welford.z = n;
-        if (m > 0u) {
+        vec3 estimate = direct_accum[pixel].last.rgb;
+        float bias = 0.0;
+        if (radius_sq > 0.0) {
+            float photons = float(frame.sizes.z);
+            estimate += phi / (photons * PI * radius_sq);
             vec3 lap = vec3(from_fixed64_signed(acc.lap_r_lo, acc.lap_r_hi, fixed_to_flux),
                             from_fixed64_signed(acc.lap_g_lo, acc.lap_g_hi, fixed_to_flux),
                             from_fixed64_signed(acc.lap_b_lo, acc.lap_b_hi, fixed_to_flux));
-            err.laplacian.rgb += lap;  // scaled with tau below
+            float k2 = kernel_is_biweight() ? 0.125 : 0.25;
+            bias = 0.5 * k2 * mean_component(lap) / (photons * PI * radius_sq);
         }
-        error_stats[pixel] = err;
+        vec4 w = error_stats[pixel].welford;
+        float n = float(push.iteration + 1u);
+        vec2 x = vec2(mean_component(estimate), bias);
+        vec2 delta = x - w.xz;
+        w.xz += delta / n;
+        w.yw += delta * (x - w.xz);
+        error_stats[pixel].welford = w;
     }
     if (m == 0u) return;
 
@@ -58,10 +61,6 @@ void main() {
     stats.photon_count.y += lo < m ? 1u : 0u;
     stats.photon_count.x = lo;
     pixel_stats[pixel] = stats;
-    if (ERROR_ESTIMATE) {
-        vec3 lap = error_stats[pixel].laplacian.rgb;
-        error_stats[pixel].laplacian.rgb = lap - lap * shrink;
-    }
 
     pass_accum[pixel] = PassAccum(0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
 }

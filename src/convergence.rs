@@ -7,7 +7,11 @@ use crate::render::ErrorEstimate;
 
 /// The channel mean of every pixel.
 pub fn pixel_values(image: &Image) -> Vec<f32> {
-    image.pixels.iter().map(|p| (p[0] + p[1] + p[2]) / 3.0).collect()
+    image
+        .pixels
+        .iter()
+        .map(|p| (p[0] + p[1] + p[2]) / 3.0)
+        .collect()
 }
 
 fn percentile(sorted: &[f32], q: f64) -> f64 {
@@ -21,7 +25,11 @@ fn percentile(sorted: &[f32], q: f64) -> f64 {
 /// Mean and percentiles of the estimated bound, and the fraction of pixels whose bound is at
 /// most `threshold` (1 when no threshold is given and every bound is finite).
 pub fn summarize(error: &ErrorEstimate, threshold: Option<f32>) -> ErrorSummary {
-    let mut bounds: Vec<f32> = error.bound.iter().map(|b| if b.is_finite() { *b } else { f32::MAX }).collect();
+    let mut bounds: Vec<f32> = error
+        .bound
+        .iter()
+        .map(|b| if b.is_finite() { *b } else { f32::MAX })
+        .collect();
     bounds.sort_by(|a, b| a.total_cmp(b));
     let n = bounds.len().max(1) as f64;
     let mean = bounds.iter().map(|b| *b as f64).sum::<f64>() / n;
@@ -41,14 +49,29 @@ pub fn summarize(error: &ErrorEstimate, threshold: Option<f32>) -> ErrorSummary 
 pub fn actual_error(image: &Image, reference: &Image) -> Result<ActualError, OutputError> {
     let m = compare(image, reference)?;
     let (a, b) = (pixel_values(image), pixel_values(reference));
-    let mean_abs_error = a.iter().zip(&b).map(|(x, y)| (x - y).abs() as f64).sum::<f64>() / a.len().max(1) as f64;
-    Ok(ActualError { rmse: m.rmse, rel_rmse: m.rel_rmse, rel_mse: m.rel_mse, mean_abs_error })
+    let mean_abs_error = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs() as f64)
+        .sum::<f64>()
+        / a.len().max(1) as f64;
+    Ok(ActualError {
+        rmse: m.rmse,
+        rel_rmse: m.rel_rmse,
+        rel_mse: m.rel_mse,
+        mean_abs_error,
+    })
 }
 
 /// Fraction of pixels whose actual error (channel mean) is within their estimated bound.
 pub fn fraction_within_bound(image: &Image, reference: &Image, bound: &[f32]) -> f64 {
     let (a, b) = (pixel_values(image), pixel_values(reference));
-    let inside = a.iter().zip(&b).zip(bound).filter(|((x, y), e)| (*x - *y).abs() <= **e).count();
+    let inside = a
+        .iter()
+        .zip(&b)
+        .zip(bound)
+        .filter(|((x, y), e)| (*x - *y).abs() <= **e)
+        .count();
     inside as f64 / a.len().max(1) as f64
 }
 
@@ -57,7 +80,11 @@ pub fn fraction_within_bound(image: &Image, reference: &Image, bound: &[f32]) ->
 pub fn bounded_pixels_image(image: &Image, bound: &[f32], threshold: f32) -> Image {
     let mut out = Image::new(image.width, image.height);
     for ((dst, src), e) in out.pixels.iter_mut().zip(&image.pixels).zip(bound) {
-        *dst = if *e <= threshold { *src } else { [1.0, 0.0, 0.0] };
+        *dst = if *e <= threshold {
+            *src
+        } else {
+            [1.0, 0.0, 0.0]
+        };
     }
     out
 }

@@ -7,17 +7,17 @@ use std::time::{Duration, Instant};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use sppm::gpu::{list_devices, GpuContext, Validation};
 use sppm::convergence;
+use sppm::gpu::{list_devices, GpuContext, Validation};
 use sppm::output::{
-    compare, plot_reports, read_exr, read_reference, write_exr, write_png, Image, LogSchedule, PlotMetric, Report,
-    ReportSample,
+    compare, plot_reports, read_exr, read_reference, write_exr, write_png, Image, LogSchedule,
+    PlotMetric, Report, ReportSample,
 };
-use sppm::stats::Kernel;
 use sppm::render::{
     memory_plan, DirectLighting, RenderError, RenderOutput, RenderPlan, RenderSettings, Renderer,
 };
 use sppm::scene::Scene;
+use sppm::stats::Kernel;
 
 #[derive(Parser)]
 #[command(
@@ -245,14 +245,21 @@ fn save(args: &RenderArgs, ctx: &GpuContext, renderer: &Renderer, out: &RenderOu
     let layer = |values: &mut dyn Iterator<Item = f32>| layer_image(s.width, s.height, values);
     let mut layers = vec![
         ("radius", layer(&mut out.radius.iter().copied())),
-        ("photon_count", layer(&mut out.photon_count.iter().map(|c| *c as f32))),
+        (
+            "photon_count",
+            layer(&mut out.photon_count.iter().map(|c| *c as f32)),
+        ),
     ];
     if let Some(e) = &out.error {
         layers.push(("error_bound", layer(&mut e.bound.iter().copied())));
         layers.push(("bias", layer(&mut e.bias.iter().copied())));
         layers.push(("noise", layer(&mut e.noise.iter().copied())));
         // noise / |bias|, capped so that a zero bias stays finite.
-        let ratio = e.noise.iter().zip(&e.bias).map(|(n, b)| (n / b.abs().max(1e-30)).min(1e30));
+        let ratio = e
+            .noise
+            .iter()
+            .zip(&e.bias)
+            .map(|(n, b)| (n / b.abs().max(1e-30)).min(1e30));
         layers.push(("noise_bias_ratio", layer(&mut ratio.into_iter())));
     }
     let st = &renderer.stats;
@@ -279,7 +286,10 @@ fn save(args: &RenderArgs, ctx: &GpuContext, renderer: &Renderer, out: &RenderOu
 
 fn check_output_folders<'a>(targets: impl Iterator<Item = &'a PathBuf>) -> CliResult {
     for target in targets {
-        let dir = target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let dir = target
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
         if !dir.is_dir() {
             let (dir, target) = (dir.display(), target.display());
             return Err(format!("output folder {dir} of {target} does not exist").into());
@@ -301,7 +311,10 @@ fn sample(
         iteration: st.iterations,
         photons: st.photons_emitted,
         image_mean: Some(out.image.mean_all()),
-        estimated_error: out.error.as_ref().map(|e| convergence::summarize(e, threshold)),
+        estimated_error: out
+            .error
+            .as_ref()
+            .map(|e| convergence::summarize(e, threshold)),
         actual: match reference {
             Some(r) => Some(convergence::actual_error(&out.image, r)?),
             None => None,
@@ -311,7 +324,10 @@ fn sample(
 
 fn render(args: &RenderArgs) -> CliResult {
     check_output_folders(
-        std::iter::once(&args.output).chain(&args.png).chain(&args.bounded_png).chain(&args.report),
+        std::iter::once(&args.output)
+            .chain(&args.png)
+            .chain(&args.bounded_png)
+            .chain(&args.report),
     )?;
     if !(args.fraction > 0.0 && args.fraction <= 1.0) {
         return Err(format!("--fraction {} must be in (0, 1]", args.fraction).into());
@@ -327,8 +343,10 @@ fn render(args: &RenderArgs) -> CliResult {
     }
     let scene = Scene::load(&args.scene, args.common.camera.as_deref())?;
     let mut settings = settings_from(&args.common, &scene);
-    settings.error_estimate =
-        args.error || args.target_error.is_some() || args.report.is_some() || args.bounded_png.is_some();
+    settings.error_estimate = args.error
+        || args.target_error.is_some()
+        || args.report.is_some()
+        || args.bounded_png.is_some();
     let reference = match &args.reference {
         Some(path) => Some(read_reference(path, settings.width, settings.height)?),
         None => None,
@@ -345,14 +363,21 @@ fn render(args: &RenderArgs) -> CliResult {
         (None, Some(t)) => ProgressBar::new(t.as_millis() as u64),
         _ => ProgressBar::new_spinner(),
     };
-    bar.set_style(ProgressStyle::with_template("{bar:30} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
     let by_time = iterations.is_none();
     let mut schedule = LogSchedule::new(0.25, 1.25)?;
     let mut samples = Vec::new();
     let mut reached = false;
     renderer.render(iterations, time, |r| {
         let st = &r.stats;
-        bar.set_position(if by_time { st.elapsed.as_millis() as u64 } else { st.iterations as u64 });
+        bar.set_position(if by_time {
+            st.elapsed.as_millis() as u64
+        } else {
+            st.iterations as u64
+        });
         let mut message = format!(
             "{} iterations, {:.3e} photons, {:.1} s",
             st.iterations,
@@ -368,12 +393,18 @@ fn render(args: &RenderArgs) -> CliResult {
                 if threshold.is_some() {
                     message += &format!(", {:.1}% bounded", 100.0 * summary.bounded_fraction);
                 }
-                if args.target_error.is_some() && summary.bounded_fraction >= args.fraction && st.iterations >= 2 {
+                if args.target_error.is_some()
+                    && summary.bounded_fraction >= args.fraction
+                    && st.iterations >= 2
+                {
                     reached = true;
                 }
             }
             if log_now {
-                samples.push(sample(r, &out, reference.as_ref(), threshold).map_err(|e| RenderError::Settings(e.to_string()))?);
+                samples.push(
+                    sample(r, &out, reference.as_ref(), threshold)
+                        .map_err(|e| RenderError::Settings(e.to_string()))?,
+                );
             }
         }
         bar.set_message(message);
@@ -383,18 +414,31 @@ fn render(args: &RenderArgs) -> CliResult {
     let out = renderer.resolve()?;
     save(args, &ctx, &renderer, &out)?;
     if let (Some(path), Some(t), Some(e)) = (&args.bounded_png, threshold, &out.error) {
-        write_png(path, &convergence::bounded_pixels_image(&out.image, &e.bound, t), args.exposure)?;
+        write_png(
+            path,
+            &convergence::bounded_pixels_image(&out.image, &e.bound, t),
+            args.exposure,
+        )?;
     }
     if let Some(path) = &args.report {
         samples.push(sample(&renderer, &out, reference.as_ref(), threshold)?);
         let report = Report {
-            label: args.label.clone().unwrap_or_else(|| args.output.display().to_string()),
+            label: args
+                .label
+                .clone()
+                .unwrap_or_else(|| args.output.display().to_string()),
             scene: args.scene.display().to_string(),
             device: ctx.info.name.clone(),
             settings: vec![
                 ("alpha".into(), renderer.settings.alpha.to_string()),
-                ("photonsPerIteration".into(), renderer.settings.photons_per_iteration.to_string()),
-                ("confidence".into(), renderer.settings.confidence.to_string()),
+                (
+                    "photonsPerIteration".into(),
+                    renderer.settings.photons_per_iteration.to_string(),
+                ),
+                (
+                    "confidence".into(),
+                    renderer.settings.confidence.to_string(),
+                ),
                 ("kernel".into(), format!("{:?}", renderer.settings.kernel)),
                 ("seed".into(), renderer.settings.seed.to_string()),
             ],
@@ -403,8 +447,15 @@ fn render(args: &RenderArgs) -> CliResult {
         report.write(path)?;
     }
     if let Some(target) = args.target_error {
-        let status = if reached { "reached" } else { "not reached before the cap" };
-        eprintln!("target error {target} for {:.0}% of pixels: {status}", 100.0 * args.fraction);
+        let status = if reached {
+            "reached"
+        } else {
+            "not reached before the cap"
+        };
+        eprintln!(
+            "target error {target} for {:.0}% of pixels: {status}",
+            100.0 * args.fraction
+        );
     }
     eprintln!(
         "wrote {} ({}x{}, {} iterations, {:.3e} photon paths, {:.2} s on {})",
@@ -590,7 +641,10 @@ fn plot(paths: &[PathBuf], output: &Path, metric: MetricArg) -> CliResult {
     if paths.is_empty() {
         return Err("give at least one report".into());
     }
-    let reports = paths.iter().map(|p| Report::read_json(p)).collect::<Result<Vec<_>, _>>()?;
+    let reports = paths
+        .iter()
+        .map(|p| Report::read_json(p))
+        .collect::<Result<Vec<_>, _>>()?;
     let metric = match metric {
         MetricArg::RelRmse => PlotMetric::RelRmse,
         MetricArg::Rmse => PlotMetric::Rmse,
@@ -625,7 +679,11 @@ fn main() -> ExitCode {
         Command::Devices => devices(),
         Command::Bench(args) => bench(args),
         Command::Compare { image, reference } => compare_images(image, reference),
-        Command::Plot { reports, output, metric } => plot(reports, output, *metric),
+        Command::Plot {
+            reports,
+            output,
+            metric,
+        } => plot(reports, output, *metric),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

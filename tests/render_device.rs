@@ -69,9 +69,13 @@ fn cornell_matches_the_reference_and_error_falls_with_iterations() {
     let scene = load("cornell");
     let reference = reference("cornell", "reference.exr", 64, 64);
     let mut renderer = Renderer::new(&ctx, &scene, settings(64, 64, 25_000)).expect("renderer");
-    renderer.render(Some(64), None, |_| Ok(false)).expect("render");
+    renderer
+        .render(Some(64), None, |_| Ok(false))
+        .expect("render");
     let short = metrics(&renderer.resolve().expect("resolve").image, &reference);
-    renderer.render(Some(256), None, |_| Ok(false)).expect("render");
+    renderer
+        .render(Some(256), None, |_| Ok(false))
+        .expect("render");
     let out = renderer.resolve().expect("resolve");
     let long = metrics(&out.image, &reference);
     assert_finite(&out.image);

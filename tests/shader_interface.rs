@@ -275,7 +275,7 @@ fn expected_resources() -> Vec<Resource> {
             Some(BINDING_ERROR_STATS),
             Storage,
             "ErrorStatsBuffer",
-            StructArray(layout!(ErrorStats { laplacian, welford })),
+            StructArray(layout!(ErrorStats { welford })),
         ),
         resource(
             "BINDING_ERROR_OUTPUT",

@@ -30,6 +30,13 @@ layout(constant_id = SPEC_DIRECT_PHOTONS) const bool DIRECT_PHOTONS = false;
 layout(constant_id = SPEC_KERNEL) const uint KERNEL = KERNEL_BOX;
 layout(constant_id = SPEC_ERROR_ESTIMATE) const bool ERROR_ESTIMATE = false;
 
+// Through a local so glslang emits a plain comparison, not an OpSpecConstantOp (which naga's
+// SPIR-V reader cannot take); the driver folds it when it specializes the pipeline.
+bool kernel_is_biweight() {
+    uint kernel = KERNEL;
+    return kernel == KERNEL_BIWEIGHT;
+}
+
 layout(local_size_x_id = SPEC_WORKGROUP_SIZE) in;
 
 #endif

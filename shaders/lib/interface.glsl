@@ -114,11 +114,11 @@ struct DirectAccum {
     vec4 last;          // rgb: this iteration's L_direct sample (for the per-pass estimate)
 };
 
-// Progressive error estimation (Hachisuka, Jarosz & Jensen 2010), per pixel.
+// Progressive error estimation (Hachisuka, Jarosz & Jensen 2010), per pixel: Welford's running
+// mean and M2 (Welford 1962) of the per-pass estimates L_i and of the per-pass bias estimates
+// B_i (channel means); the number of passes is the iteration count.
 struct ErrorStats {
-    vec4 laplacian;     // rgb: accumulated Laplacian flux, scaled like tau
-    vec4 welford;       // x: mean of the per-pass estimates (channel mean); y: their M2;
-                        // z: number of passes; w: unused
+    vec4 welford;  // x: mean of L_i; y: M2 of L_i; z: mean of B_i; w: M2 of B_i
 };
 
 struct Counters {

@@ -127,7 +127,10 @@ impl RenderSettings {
             ));
         }
         if !(self.confidence > 0.0 && self.confidence < 1.0) {
-            return bad(format!("--confidence {} must be in (0, 1)", self.confidence));
+            return bad(format!(
+                "--confidence {} must be in (0, 1)",
+                self.confidence
+            ));
         }
         if !self.workgroup_size.is_power_of_two() || !(8..=1024).contains(&self.workgroup_size) {
             return bad(format!(
@@ -138,6 +141,9 @@ impl RenderSettings {
         Ok(())
     }
 }
+
+/// A pass's name, SPIR-V, workgroup size and specialization constants.
+type PassSource<'a> = (&'static str, &'a [u8], u32, &'a [(u32, u32)]);
 
 struct Pipelines {
     camera_pass: ComputePipeline,
@@ -159,7 +165,7 @@ impl Pipelines {
         let mut scan_spec = spec.clone();
         scan_spec[0] = (SPEC_WORKGROUP_SIZE, SCAN_BLOCK);
         let wg = plan.workgroup_size;
-        let passes: [(&'static str, &[u8], u32, &[(u32, u32)]); 7] = [
+        let passes: [PassSource; 7] = [
             ("camera_pass", shaders::CAMERA_PASS, wg, &spec),
             ("grid_count", shaders::GRID_COUNT, wg, &spec),
             ("grid_scan", shaders::GRID_SCAN, SCAN_BLOCK, &scan_spec),
@@ -325,6 +331,7 @@ impl<'a> Renderer<'a> {
     }
 
     fn push(&self, iteration: u32, phase: u32) -> PushConstants {
+        // t_{1-beta/2, i-1} of the noise bound (resolve.comp), once per resolve.
         let t_factor = two_sided_t(self.settings.confidence, self.stats.iterations).unwrap_or(0.0);
         PushConstants {
             iteration,
@@ -463,7 +470,9 @@ impl<'a> Renderer<'a> {
             .map(|s| s.photon_count[0] as u64 | (s.photon_count[1] as u64) << 32)
             .collect();
         let error = if self.settings.error_estimate {
-            let raw = self.ctx.download(self.buffers().get(BINDING_ERROR_OUTPUT))?;
+            let raw = self
+                .ctx
+                .download(self.buffers().get(BINDING_ERROR_OUTPUT))?;
             let e: &[[f32; 4]] = bytemuck::cast_slice(&raw[..(w * h) as usize * 16]);
             Some(ErrorEstimate {
                 bias: e.iter().map(|p| p[0]).collect(),

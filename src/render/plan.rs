@@ -27,7 +27,14 @@ impl RenderPlan {
                 *u = true;
             }
         }
-        let used_materials = || scene.materials.iter().zip(&used).filter(|(_, u)| **u).map(|(m, _)| m);
+        let used_materials = || {
+            scene
+                .materials
+                .iter()
+                .zip(&used)
+                .filter(|(_, u)| **u)
+                .map(|(m, _)| m)
+        };
         RenderPlan {
             has_specular: used_materials().any(|m| m.kind != MaterialKind::Lambert),
             has_area_lights: used_materials().any(|m| m.is_emissive()),
@@ -50,7 +57,10 @@ impl RenderPlan {
             (SPEC_HAS_SPECULAR, self.has_specular as u32),
             (SPEC_HAS_AREA_LIGHTS, self.has_area_lights as u32),
             (SPEC_HAS_POINT_LIGHTS, self.has_point_lights as u32),
-            (SPEC_DIRECT_PHOTONS, (self.direct == DirectLighting::Photons) as u32),
+            (
+                SPEC_DIRECT_PHOTONS,
+                (self.direct == DirectLighting::Photons) as u32,
+            ),
             (SPEC_KERNEL, kernel),
             (SPEC_ERROR_ESTIMATE, self.error_estimate as u32),
         ]
@@ -60,10 +70,16 @@ impl RenderPlan {
     pub fn describe(&self) -> Vec<String> {
         let on = |b: bool| if b { "compiled in" } else { "left out" };
         let direct = match self.direct {
-            DirectLighting::NextEvent => "next-event estimation with MIS at the visible point, photons at depth >= 1",
+            DirectLighting::NextEvent => {
+                "next-event estimation with MIS at the visible point, photons at depth >= 1"
+            }
             DirectLighting::Photons => "photons only (all depths)",
         };
-        let error = if self.error_estimate { "on (Laplacian and per-pass variance kept)" } else { "off" };
+        let error = if self.error_estimate {
+            "on (Laplacian and per-pass variance kept)"
+        } else {
+            "off"
+        };
         vec![
             format!("specular (mirror/glass) code: {}", on(self.has_specular)),
             format!("area-light sampling: {}", on(self.has_area_lights)),

@@ -194,7 +194,11 @@ pub fn descriptor_kinds() -> Vec<vk::DescriptorType> {
 
 /// (binding, debug name, bytes) of every buffer a render allocates: the per-pass buffers at
 /// their largest size. `sppm info` prints this as the device memory plan.
-pub fn buffer_plan(scene: &SceneData, frame: &FrameConstants, plan: &RenderPlan) -> Vec<(u32, &'static str, u64)> {
+pub fn buffer_plan(
+    scene: &SceneData,
+    frame: &FrameConstants,
+    plan: &RenderPlan,
+) -> Vec<(u32, &'static str, u64)> {
     let pixels = frame.image[2] as u64;
     let cells = frame.image[3] as u64;
     let bytes = |count: u64, size: usize| count * size as u64;
@@ -270,8 +274,24 @@ pub fn buffer_plan(scene: &SceneData, frame: &FrameConstants, plan: &RenderPlan)
         (BINDING_OUTPUT, "resolved image", bytes(pixels, 16)),
         // Only a render that estimates its error needs these (16 bytes otherwise: a binding
         // must point at some buffer).
-        (BINDING_ERROR_STATS, "error statistics", if plan.error_estimate { bytes(pixels, std::mem::size_of::<ErrorStats>()) } else { 16 }),
-        (BINDING_ERROR_OUTPUT, "error estimate", if plan.error_estimate { bytes(pixels, 16) } else { 16 }),
+        (
+            BINDING_ERROR_STATS,
+            "error statistics",
+            if plan.error_estimate {
+                bytes(pixels, std::mem::size_of::<ErrorStats>())
+            } else {
+                16
+            },
+        ),
+        (
+            BINDING_ERROR_OUTPUT,
+            "error estimate",
+            if plan.error_estimate {
+                bytes(pixels, 16)
+            } else {
+                16
+            },
+        ),
     ]
 }
 
