@@ -5,16 +5,25 @@
 
 use bytemuck::{Pod, Zeroable};
 
-/// One node of the binary BVH (obvhs Bvh2 layout repacked to 32 bytes).
-/// `prim_count == 0`: inner node with children `first_index` and `first_index + 1`;
-/// otherwise a leaf with triangles `first_index .. first_index + prim_count` (already reordered).
+/// One child slot of a [`BvhNode`]: the child's bounds and what it is. `count == 0`: an inner
+/// node, `index` is its [`BvhNode`]; otherwise a leaf, triangles `index .. index + count` of the
+/// reordered list.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct BvhChild {
+    pub aabb_min: [f32; 3],
+    pub index: u32,
+    pub aabb_max: [f32; 3],
+    pub count: u32,
+}
+
+/// One inner node of the binary BVH with both children's bounds in it (64 bytes), so a
+/// traversal step is one node fetch (GLSL `BvhNode`: `left_*` is `children[0]`, `right_*` is
+/// `children[1]`). Leaves are child slots, not nodes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
 pub struct BvhNode {
-    pub aabb_min: [f32; 3],
-    pub first_index: u32,
-    pub aabb_max: [f32; 3],
-    pub prim_count: u32,
+    pub children: [BvhChild; 2],
 }
 
 // ---- descriptor set 0 bindings (shaders/lib/interface.glsl BINDING_*) ----

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use base64::Engine;
 use glam::Vec3;
 use serde_json::{json, Value};
-use sppm::interface::BvhNode;
+use sppm::interface::BvhChild;
 use sppm::scene::{bvh, MaterialKind, Scene, SceneError, Triangle};
 
 // ---------------------------------------------------------------------------------------------
@@ -788,15 +788,17 @@ fn intersect(t: &Triangle, origin: Vec3, dir: Vec3, t_max: f32) -> Option<f32> {
 }
 
 /// Slab test: entry distance if the ray meets the box before `t_max`.
-fn hit_box(node: &BvhNode, origin: Vec3, inv_dir: Vec3, t_max: f32) -> Option<f32> {
-    let t0 = (Vec3::from(node.aabb_min) - origin) * inv_dir;
-    let t1 = (Vec3::from(node.aabb_max) - origin) * inv_dir;
+fn hit_box(child: &BvhChild, origin: Vec3, inv_dir: Vec3, t_max: f32) -> Option<f32> {
+    let t0 = (Vec3::from(child.aabb_min) - origin) * inv_dir;
+    let t1 = (Vec3::from(child.aabb_max) - origin) * inv_dir;
     let t_enter = t0.min(t1).max_element().max(0.0);
     let t_exit = t0.max(t1).min_element().min(t_max);
     (t_enter <= t_exit).then_some(t_enter)
 }
 
-/// The traversal the shaders use: a fixed-size stack, near child first, far child pushed.
+/// The traversal the shaders use (shaders/lib/trace.glsl): per node, slab-test both child slots,
+/// intersect the hit leaves as one range (sibling leaves are adjacent), then go to the nearer
+/// inner child still in front of the closest hit and push the farther one on a fixed-size stack.
 /// Returns (distance, index in the reordered list) and the deepest stack use.
 fn traverse(
     bvh: &bvh::Bvh,
@@ -812,45 +814,53 @@ fn traverse(
         return (None, 0);
     }
     let inv_dir = dir.recip();
+    let t_best = |best: &Option<(f32, usize)>| best.map_or(f32::INFINITY, |b| b.0);
     let mut node_index = 0u32;
-    if hit_box(&bvh.nodes[0], origin, inv_dir, f32::INFINITY).is_none() {
-        return (None, 0);
-    }
     loop {
-        let node = &bvh.nodes[node_index as usize];
-        let t_max = best.map_or(f32::INFINITY, |b| b.0);
-        let mut next = None;
-        if node.prim_count > 0 {
-            for i in node.first_index..node.first_index + node.prim_count {
-                let t_max = best.map_or(f32::INFINITY, |b| b.0);
-                if let Some(t) = intersect(&reordered[i as usize], origin, dir, t_max) {
-                    best = Some((t, i as usize));
-                }
-            }
-        } else {
-            let (a, b) = (node.first_index, node.first_index + 1);
-            let ta = hit_box(&bvh.nodes[a as usize], origin, inv_dir, t_max);
-            let tb = hit_box(&bvh.nodes[b as usize], origin, inv_dir, t_max);
-            next = match (ta, tb) {
-                (Some(ta), Some(tb)) => {
-                    let (near, far) = if ta <= tb { (a, b) } else { (b, a) };
-                    stack[stack_size] = far;
-                    stack_size += 1;
-                    deepest = deepest.max(stack_size);
-                    Some(near)
-                }
-                (Some(_), None) => Some(a),
-                (None, Some(_)) => Some(b),
-                (None, None) => None,
-            };
+        let [left, right] = &bvh.nodes[node_index as usize].children;
+        let t_left = hit_box(left, origin, inv_dir, t_best(&best));
+        let t_right = hit_box(right, origin, inv_dir, t_best(&best));
+        let left_leaf = t_left.is_some() && left.count > 0;
+        let right_leaf = t_right.is_some() && right.count > 0;
+        let first = if left_leaf { left.index } else { right.index };
+        let end = match (left_leaf, right_leaf) {
+            (_, true) => right.index + right.count,
+            (true, false) => left.index + left.count,
+            (false, false) => first,
+        };
+        if left_leaf && right_leaf {
+            assert!(
+                left.index + left.count == right.index || left == right,
+                "sibling leaves are not adjacent"
+            );
         }
-        node_index = match next {
-            Some(n) => n,
-            None if stack_size > 0 => {
+        for i in first..end {
+            if let Some(t) = intersect(&reordered[i as usize], origin, dir, t_best(&best)) {
+                best = Some((t, i as usize));
+            }
+        }
+        let in_front = |t: Option<f32>| t.is_some_and(|t| t < t_best(&best));
+        let left_inner = left.count == 0 && in_front(t_left);
+        let right_inner = right.count == 0 && in_front(t_right);
+        node_index = match (left_inner, right_inner) {
+            (true, true) => {
+                let (near, far) = if t_left <= t_right {
+                    (left.index, right.index)
+                } else {
+                    (right.index, left.index)
+                };
+                stack[stack_size] = far;
+                stack_size += 1;
+                deepest = deepest.max(stack_size);
+                near
+            }
+            (true, false) => left.index,
+            (false, true) => right.index,
+            (false, false) if stack_size > 0 => {
                 stack_size -= 1;
                 stack[stack_size]
             }
-            None => break,
+            (false, false) => break,
         };
     }
     (best, deepest)
@@ -867,7 +877,8 @@ fn brute_force(triangles: &[Triangle], origin: Vec3, dir: Vec3) -> Option<(f32, 
     best
 }
 
-/// Structure: a permutation, adjacent children in range, boxes that contain their contents.
+/// Structure: a permutation, children in range, boxes that contain their contents, sibling
+/// leaves adjacent, every node reachable once.
 fn check_structure(bvh: &bvh::Bvh, triangles: &[Triangle]) {
     let mut seen = vec![0u32; triangles.len()];
     for &i in &bvh.triangle_order {
@@ -880,24 +891,40 @@ fn check_structure(bvh: &bvh::Bvh, triangles: &[Triangle]) {
     let reordered = bvh.reorder(triangles);
 
     let mut covered = vec![0u32; triangles.len()];
+    let mut visited = vec![0u32; bvh.nodes.len()];
     let mut depth_seen = 0;
     let mut stack = vec![(0usize, 1u32)];
     while let Some((index, depth)) = stack.pop() {
         depth_seen = depth_seen.max(depth);
-        let node = bvh.nodes[index];
-        let (lo, hi) = (Vec3::from(node.aabb_min), Vec3::from(node.aabb_max));
-        let contains = |p: Vec3| p.cmpge(lo).all() && p.cmple(hi).all();
-        if node.prim_count > 0 {
-            for i in node.first_index..node.first_index + node.prim_count {
-                covered[i as usize] += 1;
-                assert!(reordered[i as usize].positions.iter().all(|&p| contains(p)));
-            }
+        visited[index] += 1;
+        let [left, right] = &bvh.nodes[index].children;
+        // One leaf for the whole tree: node 0 holds it twice.
+        let children: &[&BvhChild] = if index == 0 && left == right && left.count > 0 {
+            &[left]
         } else {
-            let first = node.first_index as usize;
-            assert!(first + 1 < bvh.nodes.len());
-            for child in [first, first + 1] {
-                let c = bvh.nodes[child];
-                assert!(contains(Vec3::from(c.aabb_min)) && contains(Vec3::from(c.aabb_max)));
+            &[left, right]
+        };
+        if left.count > 0 && right.count > 0 && left != right {
+            assert_eq!(
+                left.index + left.count,
+                right.index,
+                "node {index}: sibling leaves not adjacent"
+            );
+        }
+        for c in children {
+            let (lo, hi) = (Vec3::from(c.aabb_min), Vec3::from(c.aabb_max));
+            let contains = |p: Vec3| p.cmpge(lo).all() && p.cmple(hi).all();
+            if c.count > 0 {
+                for i in c.index..c.index + c.count {
+                    covered[i as usize] += 1;
+                    assert!(reordered[i as usize].positions.iter().all(|&p| contains(p)));
+                }
+            } else {
+                let child = c.index as usize;
+                assert!(child > 0 && child < bvh.nodes.len());
+                for g in &bvh.nodes[child].children {
+                    assert!(contains(Vec3::from(g.aabb_min)) && contains(Vec3::from(g.aabb_max)));
+                }
                 stack.push((child, depth + 1));
             }
         }
@@ -905,6 +932,10 @@ fn check_structure(bvh: &bvh::Bvh, triangles: &[Triangle]) {
     assert!(
         covered.iter().all(|&n| n == 1),
         "leaves do not cover each triangle once"
+    );
+    assert!(
+        visited.iter().all(|&n| n == 1),
+        "nodes unreachable or reached twice"
     );
     assert_eq!(depth_seen, bvh.max_depth);
     assert!(
@@ -970,13 +1001,18 @@ fn bvh_of_one_and_zero_triangles() {
         material: 0,
     };
     let one = bvh::build(&[triangle]);
+    // The root is a leaf: node 0 holds it in both slots.
     assert_eq!(one.nodes.len(), 1);
     assert_eq!(one.triangle_order, vec![0]);
     assert_eq!(one.max_depth, 1);
-    assert_eq!(one.nodes[0].prim_count, 1);
-    assert_eq!(one.nodes[0].first_index, 0);
-    assert_eq!(one.nodes[0].aabb_min, [0.0, 0.0, 0.0]);
-    assert_eq!(one.nodes[0].aabb_max, [1.0, 1.0, 0.0]);
+    let leaf = BvhChild {
+        aabb_min: [0.0, 0.0, 0.0],
+        index: 0,
+        aabb_max: [1.0, 1.0, 0.0],
+        count: 1,
+    };
+    assert_eq!(one.nodes[0].children, [leaf, leaf]);
+    check_structure(&one, &[triangle]);
     let (hit, _) = traverse(&one, &[triangle], Vec3::new(0.2, 0.2, 1.0), -Vec3::Z);
     assert_eq!(hit, Some((1.0, 0)));
 

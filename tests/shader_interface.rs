@@ -135,14 +135,15 @@ fn expected_resources() -> Vec<Resource> {
             "TriangleBuffer",
             StructArray(layout!(GpuTriangle { p0, e1, e2 })),
         ),
-        // GLSL packs the child/triangle index and the triangle count into the w lanes of the
-        // bounds (`bvh_node_index_and_count_are_the_w_lanes` checks those two Rust fields).
+        // GLSL flattens the two child slots into four vec4s and packs each child's index and
+        // triangle count into the w lanes (`bvh_node_index_and_count_are_the_w_lanes` checks
+        // those Rust fields).
         resource(
             "BINDING_BVH_NODES",
             Some(BINDING_BVH_NODES),
             Storage,
             "BvhNodeBuffer",
-            StructArray(layout!(BvhNode { aabb_min_first = aabb_min, aabb_max_count = aabb_max })),
+            StructArray(bvh_node_layout()),
         ),
         resource(
             "BINDING_MATERIALS",
@@ -301,6 +302,52 @@ fn expected_resources() -> Vec<Resource> {
             })),
         ),
     ]
+}
+
+/// `BvhNode` as GLSL sees it: (GLSL member, the Rust field at its xyz, at its w, offsets).
+fn bvh_node_lanes() -> Vec<(&'static str, &'static str, &'static str, usize, usize)> {
+    let slot = |i: usize| offset_of!(BvhNode, children) + i * size_of::<BvhChild>();
+    vec![
+        (
+            "left_min_index",
+            "children[0].aabb_min",
+            "children[0].index",
+            slot(0) + offset_of!(BvhChild, aabb_min),
+            slot(0) + offset_of!(BvhChild, index),
+        ),
+        (
+            "left_max_count",
+            "children[0].aabb_max",
+            "children[0].count",
+            slot(0) + offset_of!(BvhChild, aabb_max),
+            slot(0) + offset_of!(BvhChild, count),
+        ),
+        (
+            "right_min_index",
+            "children[1].aabb_min",
+            "children[1].index",
+            slot(1) + offset_of!(BvhChild, aabb_min),
+            slot(1) + offset_of!(BvhChild, index),
+        ),
+        (
+            "right_max_count",
+            "children[1].aabb_max",
+            "children[1].count",
+            slot(1) + offset_of!(BvhChild, aabb_max),
+            slot(1) + offset_of!(BvhChild, count),
+        ),
+    ]
+}
+
+fn bvh_node_layout() -> Layout {
+    Layout {
+        rust_name: "BvhNode",
+        size: size_of::<BvhNode>(),
+        members: bvh_node_lanes()
+            .into_iter()
+            .map(|(glsl, rust_xyz, _, offset, _)| (glsl, rust_xyz, offset))
+            .collect(),
+    }
 }
 
 /// GLSL specialization constant name -> Rust `SPEC_*` id. `local_size_x_id` has no name.
@@ -933,8 +980,8 @@ fn resource_bindings_match_rust_layouts() {
     fail_on(errors);
 }
 
-/// GLSL `BvhNode` is two vec4s whose w lanes carry `first_index` and `prim_count`
-/// (uintBitsToFloat); the Rust struct names those lanes as fields.
+/// GLSL `BvhNode` is four vec4s whose w lanes carry each child's `index` and `count`
+/// (uintBitsToFloat); the Rust struct names those lanes as fields of its two `BvhChild` slots.
 #[test]
 fn bvh_node_index_and_count_are_the_w_lanes() {
     let (name, spv) = sppm::shaders::ALL[0];
@@ -953,22 +1000,8 @@ fn bvh_node_index_and_count_are_the_w_lanes() {
             .find(|m| m.name.as_deref() == Some(n))
             .unwrap_or_else(|| panic!("BvhNode.{n} is reflected"))
     };
-    for (glsl, xyz, w, rust_xyz, rust_w) in [
-        (
-            "aabb_min_first",
-            "aabb_min",
-            "first_index",
-            offset_of!(BvhNode, aabb_min),
-            offset_of!(BvhNode, first_index),
-        ),
-        (
-            "aabb_max_count",
-            "aabb_max",
-            "prim_count",
-            offset_of!(BvhNode, aabb_max),
-            offset_of!(BvhNode, prim_count),
-        ),
-    ] {
+    assert_eq!(members.len(), bvh_node_lanes().len());
+    for (glsl, xyz, w, rust_xyz, rust_w) in bvh_node_lanes() {
         let m = member(glsl);
         assert!(
             matches!(module.types[m.ty].inner, TypeInner::Vector { size: VectorSize::Quad, scalar } if scalar.width == 4),
@@ -984,6 +1017,7 @@ fn bvh_node_index_and_count_are_the_w_lanes() {
             "BvhNode.{w} is not at BvhNode.{glsl}.w"
         );
     }
+    assert_eq!(size_of::<BvhChild>(), 32);
     assert_eq!(size_of::<u32>(), size_of::<f32>());
 }
 

@@ -56,9 +56,14 @@ struct GpuTriangle {
     vec4 e2;   // xyz: p2 - p0; w: unused
 };
 
+// Inner node of the binary BVH with both children's bounds (64 bytes; src/scene/bvh.rs). A child
+// with count 0 is an inner node (index: its BvhNode), otherwise a leaf of triangles
+// index .. index + count. Node 0 is the root.
 struct BvhNode {
-    vec4 aabb_min_first;  // xyz: bounds min; w: first child or first triangle (uintBitsToFloat)
-    vec4 aabb_max_count;  // xyz: bounds max; w: triangle count, 0 for inner nodes (uintBitsToFloat)
+    vec4 left_min_index;   // xyz: left child bounds min; w: node or first triangle (uintBitsToFloat)
+    vec4 left_max_count;   // xyz: left child bounds max; w: triangle count, 0: inner (uintBitsToFloat)
+    vec4 right_min_index;  // the same for the right child
+    vec4 right_max_count;
 };
 
 struct GpuMaterial {

@@ -1,4 +1,5 @@
-// Ray casting against the BVH (binary, obvhs layout repacked in src/scene/bvh.rs).
+// Ray casting against the BVH (binary, both child boxes in each node; built by obvhs and repacked
+// in src/scene/bvh.rs).
 // Requires bindings.glsl. Triangles are intersected with Moeller-Trumbore (1997).
 #ifndef TRACE_GLSL
 #define TRACE_GLSL
@@ -56,6 +57,9 @@ float intersect_aabb(vec3 origin, vec3 inv_dir, vec3 lo, vec3 hi, float t_max) {
 }
 
 // Closest hit (any_hit = false) or first hit found (any_hit = true, for shadow rays) in (0, t_max).
+// One loop step fetches one BvhNode, slab-tests both children (boxes stored in the parent, Aila
+// and Laine 2009), intersects the triangles of the hit leaf children and descends into the
+// nearer hit inner child, pushing the farther one.
 bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     // Replace zero direction components so inv_dir stays finite and the slab test NaN-free.
     vec3 safe_dir = mix(dir, vec3(1e-30), equal(dir, vec3(0.0)));
@@ -67,46 +71,55 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     hit.t = t_max;
     hit.triangle = 0u;
     hit.barycentrics = vec2(0.0);
-    if (intersect_aabb(origin, inv_dir, bvh_nodes[0].aabb_min_first.xyz, bvh_nodes[0].aabb_max_count.xyz, t_max) == RAY_T_MAX) {
-        return false;
-    }
+    if (frame.sizes.x == 0u) return false;  // no triangles, no nodes
     while (true) {
-        BvhNode node = bvh_nodes[node_index];
-        uint count = floatBitsToUint(node.aabb_max_count.w);
-        uint first = floatBitsToUint(node.aabb_min_first.w);
-        if (count > 0u) {
-            for (uint i = first; i < first + count; ++i) {
-                float t;
-                vec2 bary;
-                if (intersect_triangle(origin, dir, triangles[i], hit.t, t, bary)) {
-                    hit.t = t;
-                    hit.triangle = i;
-                    hit.barycentrics = bary;
-                    found = true;
-                    if (any_hit) return true;
-                }
-            }
-        } else {
-            BvhNode left = bvh_nodes[first];
-            BvhNode right = bvh_nodes[first + 1u];
-            float t_left = intersect_aabb(origin, inv_dir, left.aabb_min_first.xyz, left.aabb_max_count.xyz, hit.t);
-            float t_right = intersect_aabb(origin, inv_dir, right.aabb_min_first.xyz, right.aabb_max_count.xyz, hit.t);
-            if (t_left != RAY_T_MAX && t_right != RAY_T_MAX) {
-                // Visit the nearer child first; the farther one waits on the stack.
-                bool left_first = t_left <= t_right;
-                node_index = left_first ? first : first + 1u;
-                if (stack_size < BVH_STACK_SIZE) stack[stack_size++] = left_first ? first + 1u : first;
-                continue;
-            } else if (t_left != RAY_T_MAX) {
-                node_index = first;
-                continue;
-            } else if (t_right != RAY_T_MAX) {
-                node_index = first + 1u;
-                continue;
+        vec4 left_lo = bvh_nodes[node_index].left_min_index;
+        vec4 left_hi = bvh_nodes[node_index].left_max_count;
+        vec4 right_lo = bvh_nodes[node_index].right_min_index;
+        vec4 right_hi = bvh_nodes[node_index].right_max_count;
+        float t_left = intersect_aabb(origin, inv_dir, left_lo.xyz, left_hi.xyz, hit.t);
+        float t_right = intersect_aabb(origin, inv_dir, right_lo.xyz, right_hi.xyz, hit.t);
+        uint left_index = floatBitsToUint(left_lo.w);
+        uint left_count = floatBitsToUint(left_hi.w);
+        uint right_index = floatBitsToUint(right_lo.w);
+        uint right_count = floatBitsToUint(right_hi.w);
+        bool left_hit = t_left != RAY_T_MAX;
+        bool right_hit = t_right != RAY_T_MAX;
+
+        // The hit leaves as one triangle range: sibling leaves are adjacent (src/scene/bvh.rs).
+        bool left_leaf = left_hit && left_count > 0u;
+        bool right_leaf = right_hit && right_count > 0u;
+        uint first = left_leaf ? left_index : right_index;
+        uint end = right_leaf ? right_index + right_count : (left_leaf ? left_index + left_count : first);
+        for (uint i = first; i < end; ++i) {
+            float t;
+            vec2 bary;
+            if (intersect_triangle(origin, dir, triangles[i], hit.t, t, bary)) {
+                hit.t = t;
+                hit.triangle = i;
+                hit.barycentrics = bary;
+                found = true;
+                if (any_hit) return true;
             }
         }
-        if (stack_size == 0) break;
-        node_index = stack[--stack_size];
+
+        // Inner children still in front of the closest hit (a box entered at t >= hit.t holds
+        // no nearer hit).
+        bool left_inner = left_count == 0u && t_left < hit.t;
+        bool right_inner = right_count == 0u && t_right < hit.t;
+        if (left_inner && right_inner) {
+            // Visit the nearer child first; the farther one waits on the stack.
+            bool left_first = t_left <= t_right;
+            node_index = left_first ? left_index : right_index;
+            if (stack_size < BVH_STACK_SIZE) stack[stack_size++] = left_first ? right_index : left_index;
+        } else if (left_inner) {
+            node_index = left_index;
+        } else if (right_inner) {
+            node_index = right_index;
+        } else {
+            if (stack_size == 0) break;
+            node_index = stack[--stack_size];
+        }
     }
     return found;
 }

@@ -1,30 +1,35 @@
 //! Binary BVH over the scene triangles, in the layout the shaders traverse.
 //!
 //! Built with obvhs (PLOC, reinsertion, leaf collapse; no spatial splits, so every triangle is in
-//! exactly one leaf) and repacked depth-first into [`BvhNode`]s: node 0 is the root, the two
-//! children of an inner node are adjacent, and each leaf's triangles are contiguous in the
-//! reordered triangle list.
+//! exactly one leaf) and repacked depth-first into [`BvhNode`]s that hold both children's bounds
+//! (Aila and Laine 2009, "Understanding the Efficiency of Ray Traversal on GPUs", §2: the child
+//! boxes live in the parent, so one node fetch serves both slab tests). Node 0 is the root; an
+//! inner child usually follows its parent; leaves are child slots with a triangle range, and the
+//! ranges of two sibling leaves are adjacent in the reordered triangle list.
 
 use std::time::Duration;
 
 use glam::Vec3A;
 use obvhs::bvh2::builder::build_bvh2_from_tris;
+use obvhs::bvh2::node::Bvh2Node;
 use obvhs::bvh2::Bvh2;
 use obvhs::BvhBuildParams;
 
 use super::Triangle;
-use crate::interface::BvhNode;
+use crate::interface::{BvhChild, BvhNode};
 
 pub struct Bvh {
-    /// Node 0 is the root. Inner node: `prim_count == 0`, children at `first_index` and
-    /// `first_index + 1`. Leaf: triangles `first_index .. first_index + prim_count` of the
-    /// reordered list. Empty when there are no triangles.
+    /// Node 0 is the root. A child slot with `count == 0` is an inner node (`index` is its node);
+    /// otherwise a leaf of triangles `index .. index + count` of the reordered list. When the whole
+    /// tree is one leaf (a few triangles), node 0 has that leaf in both slots. Empty when there
+    /// are no triangles.
     pub nodes: Vec<BvhNode>,
     /// The reordered list is `reordered[i] = triangles[triangle_order[i]]`; every input triangle
     /// appears exactly once.
     pub triangle_order: Vec<u32>,
-    /// Nodes on the longest root-to-leaf path (1 for a single leaf, 0 when empty). A traversal
-    /// stack with `max_depth` entries always suffices, whether it pushes one or both children.
+    /// Nodes on the longest path from the root (1 when node 0 has only leaves, 0 when empty). The
+    /// traversal pushes at most one child per node on its path, so a stack of `max_depth - 1`
+    /// entries suffices.
     pub max_depth: u32,
 }
 
@@ -40,7 +45,25 @@ impl Bvh {
     }
 }
 
+/// obvhs build settings: its medium preset, without spatial splits (each triangle must be in
+/// exactly one leaf).
+pub fn build_params() -> BvhBuildParams {
+    BvhBuildParams {
+        pre_split: false,
+        ..BvhBuildParams::medium_build()
+    }
+}
+
 pub fn build(triangles: &[Triangle]) -> Bvh {
+    build_with(triangles, build_params())
+}
+
+/// [`build`] with other obvhs settings; `params.pre_split` must be false.
+pub fn build_with(triangles: &[Triangle], params: BvhBuildParams) -> Bvh {
+    debug_assert!(
+        !params.pre_split,
+        "spatial splits would duplicate triangles"
+    );
     if triangles.is_empty() {
         return Bvh {
             nodes: Vec::new(),
@@ -56,63 +79,93 @@ pub fn build(triangles: &[Triangle]) -> Bvh {
             v2: Vec3A::from(t.positions[2]),
         })
         .collect();
-    let params = BvhBuildParams {
-        pre_split: false,
-        ..BvhBuildParams::medium_build()
-    };
     let mut build_time = Duration::ZERO;
     let bvh2 = build_bvh2_from_tris(&tris, params, &mut build_time);
     repack(&bvh2)
 }
 
-/// Depth-first copy of the reachable obvhs nodes, mapping leaf ranges through
-/// `primitive_indices` so that leaves index the reordered triangle list directly.
+/// Depth-first copy of the reachable obvhs nodes: every inner obvhs node becomes a [`BvhNode`]
+/// holding its two children's bounds, and leaf ranges are mapped through `primitive_indices` so
+/// that leaves index the reordered triangle list directly.
 fn repack(bvh2: &Bvh2) -> Bvh {
-    let to_node = |src: &obvhs::bvh2::node::Bvh2Node, first_index: u32, prim_count: u32| {
-        let aabb = src.aabb();
-        BvhNode {
-            aabb_min: aabb.min.to_array(),
-            first_index,
-            aabb_max: aabb.max.to_array(),
-            prim_count,
-        }
-    };
-
-    let mut nodes = vec![BvhNode::default()];
+    let mut nodes: Vec<BvhNode> = Vec::new();
     let mut triangle_order = Vec::with_capacity(bvh2.primitive_indices.len());
     let mut max_depth = 0;
-    // (source node, destination slot, depth of that node)
-    let mut stack = vec![(0usize, 0usize, 1u32)];
-    while let Some((src_index, dst_index, depth)) = stack.pop() {
-        // A well-formed tree has no more nodes than obvhs made; stop rather than loop forever.
-        let (Some(src), true) = (bvh2.nodes.get(src_index), nodes.len() <= bvh2.nodes.len()) else {
-            debug_assert!(false, "malformed obvhs tree at node {src_index}");
-            break;
+    let Some(root) = bvh2.nodes.first() else {
+        return Bvh {
+            nodes,
+            triangle_order,
+            max_depth,
         };
-        max_depth = max_depth.max(depth);
-        let node = if src.is_leaf() {
-            let first = src.first_index as usize;
-            let range = first..first + src.prim_count as usize;
-            let first_index = triangle_order.len() as u32;
-            let prims = bvh2.primitive_indices.get(range).unwrap_or_default();
-            triangle_order.extend_from_slice(prims);
-            to_node(src, first_index, prims.len() as u32)
-        } else {
-            let first_child = nodes.len();
-            nodes.extend([BvhNode::default(); 2]);
-            // Push the second child first so the first child's subtree is laid out next.
-            let src_child = src.first_index as usize;
-            stack.push((src_child + 1, first_child + 1, depth + 1));
-            stack.push((src_child, first_child, depth + 1));
-            to_node(src, first_child as u32, 0)
-        };
-        if let Some(slot) = nodes.get_mut(dst_index) {
-            *slot = node;
+    };
+    // The leaf's triangles are appended to the reordered list now, so the two leaves of one node
+    // get adjacent ranges.
+    let leaf = |src: &Bvh2Node, triangle_order: &mut Vec<u32>| {
+        let first = src.first_index as usize;
+        let prims = bvh2
+            .primitive_indices
+            .get(first..first + src.prim_count as usize)
+            .unwrap_or_default();
+        debug_assert!(!prims.is_empty(), "obvhs leaf without primitives");
+        let index = triangle_order.len() as u32;
+        triangle_order.extend_from_slice(prims);
+        child(src, index, prims.len() as u32)
+    };
+    if root.is_leaf() {
+        let only = leaf(root, &mut triangle_order);
+        nodes.push(BvhNode {
+            children: [only, only],
+        });
+        max_depth = 1;
+    } else {
+        // (obvhs inner node, parent node and child slot to point at it, depth of the node)
+        let mut stack = vec![(0usize, None::<(usize, usize)>, 1u32)];
+        while let Some((src_index, parent, depth)) = stack.pop() {
+            // A well-formed tree has fewer inner nodes than obvhs made; stop rather than loop.
+            let (Some(src), true) = (bvh2.nodes.get(src_index), nodes.len() < bvh2.nodes.len())
+            else {
+                debug_assert!(false, "malformed obvhs tree at node {src_index}");
+                break;
+            };
+            let index = nodes.len();
+            if let Some((p, slot)) = parent {
+                nodes[p].children[slot].index = index as u32;
+            }
+            max_depth = max_depth.max(depth);
+            let mut node = BvhNode::default();
+            let first_child = src.first_index as usize;
+            // Push the right child first so the left child's subtree is laid out next.
+            for slot in [1, 0] {
+                let Some(c) = bvh2.nodes.get(first_child + slot) else {
+                    continue;
+                };
+                if c.is_leaf() {
+                    continue;
+                }
+                node.children[slot] = child(c, 0, 0); // index set when the child is laid out
+                stack.push((first_child + slot, Some((index, slot)), depth + 1));
+            }
+            for slot in [0, 1] {
+                if let Some(c) = bvh2.nodes.get(first_child + slot).filter(|c| c.is_leaf()) {
+                    node.children[slot] = leaf(c, &mut triangle_order);
+                }
+            }
+            nodes.push(node);
         }
     }
     Bvh {
         nodes,
         triangle_order,
         max_depth,
+    }
+}
+
+fn child(src: &Bvh2Node, index: u32, count: u32) -> BvhChild {
+    let aabb = src.aabb();
+    BvhChild {
+        aabb_min: aabb.min.to_array(),
+        index,
+        aabb_max: aabb.max.to_array(),
+        count,
     }
 }
