@@ -152,15 +152,27 @@ fn cornell_spheres_matches_the_reference_including_the_caustic() {
     assert_finite(&out.image);
     let m = metrics(&out.image, &reference);
     let value = |p: [f32; 3]| (p[0] + p[1] + p[2]) as f64 / 3.0;
-    let mut floor: Vec<(f64, u32, u32)> =
-        (52..64).flat_map(|y| (0..64).map(move |x| (x, y))).map(|(x, y)| (value(reference.get(x, y)), x, y)).collect();
+    let mut floor: Vec<(f64, u32, u32)> = (52..64)
+        .flat_map(|y| (0..64).map(move |x| (x, y)))
+        .map(|(x, y)| (value(reference.get(x, y)), x, y))
+        .collect();
     floor.sort_by(|a, b| b.0.total_cmp(&a.0));
     let caustic = &floor[..16];
     let reference_mean = caustic.iter().map(|c| c.0).sum::<f64>() / 16.0;
-    let image_mean = caustic.iter().map(|c| value(out.image.get(c.1, c.2))).sum::<f64>() / 16.0;
+    let image_mean = caustic
+        .iter()
+        .map(|c| value(out.image.get(c.1, c.2)))
+        .sum::<f64>()
+        / 16.0;
     let ratio = image_mean / reference_mean;
-    eprintln!("cornell-spheres relative RMSE {:.4}; caustic mean {image_mean:.4} vs {reference_mean:.4}", m.rel_rmse);
+    eprintln!(
+        "cornell-spheres relative RMSE {:.4}; caustic mean {image_mean:.4} vs {reference_mean:.4}",
+        m.rel_rmse
+    );
     assert!(m.rel_rmse <= 0.06, "relative RMSE {:.4} > 6%", m.rel_rmse);
-    assert!((ratio - 1.0).abs() <= 0.10, "caustic mean is {ratio:.3}x the reference's");
+    assert!(
+        (ratio - 1.0).abs() <= 0.10,
+        "caustic mean is {ratio:.3}x the reference's"
+    );
     assert_no_validation_messages(&ctx);
 }
