@@ -2,7 +2,8 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use common::TempDir;
+
 use std::process::{Command, Output};
 
 fn sppm(args: &[&str]) -> Output {
@@ -10,13 +11,6 @@ fn sppm(args: &[&str]) -> Output {
         .args(args)
         .output()
         .expect("sppm runs")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sppm-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
 }
 
 fn scene(name: &str) -> String {
@@ -28,16 +22,6 @@ fn scene(name: &str) -> String {
 
 fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn files_in(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .expect("readable")
-        .flatten()
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
 }
 
 #[test]
@@ -66,8 +50,8 @@ fn info_describes_the_scene_and_plan_without_a_device() {
 
 #[test]
 fn a_missing_scene_fails_naming_the_file_and_writes_nothing() {
-    let dir = scratch("missing");
-    let output = dir.join("out.exr");
+    let dir = TempDir::new("missing");
+    let output = dir.path("out.exr");
     let out = sppm(&[
         "render",
         "no/such/scene.gltf",
@@ -80,17 +64,13 @@ fn a_missing_scene_fails_naming_the_file_and_writes_nothing() {
         "{}",
         stderr(&out)
     );
-    assert!(
-        files_in(&dir).is_empty(),
-        "left behind: {:?}",
-        files_in(&dir)
-    );
+    assert!(dir.entries().is_empty(), "left behind: {:?}", dir.entries());
 }
 
 #[test]
 fn bad_settings_are_refused_before_any_work() {
-    let dir = scratch("settings");
-    let output = dir.join("out.exr");
+    let dir = TempDir::new("settings");
+    let output = dir.path("out.exr");
     let out = sppm(&[
         "render",
         &scene("cornell"),
@@ -105,7 +85,7 @@ fn bad_settings_are_refused_before_any_work() {
         "{}",
         stderr(&out)
     );
-    assert!(files_in(&dir).is_empty());
+    assert!(dir.entries().is_empty());
 }
 
 #[test]
@@ -113,9 +93,9 @@ fn render_writes_exr_with_metadata_and_png_and_nothing_else() {
     if common::device().is_none() {
         return;
     }
-    let dir = scratch("render");
-    let exr = dir.join("plane.exr");
-    let png = dir.join("plane.png");
+    let dir = TempDir::new("render");
+    let exr = dir.path("plane.exr");
+    let png = dir.path("plane.png");
     let out = sppm(&[
         "render",
         &scene("plane-point"),
@@ -135,7 +115,7 @@ fn render_writes_exr_with_metadata_and_png_and_nothing_else() {
         "5",
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
-    assert_eq!(files_in(&dir), ["plane.exr", "plane.png"]);
+    assert_eq!(dir.entries(), ["plane.exr", "plane.png"]);
     let image = sppm::output::read_exr(&exr).expect("EXR reads");
     assert_eq!((image.width, image.height), (40, 30));
     assert_eq!(image.non_finite_count(), 0);

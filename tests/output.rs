@@ -1,7 +1,11 @@
 //! Output module: EXR/PNG writing and reading, the bundled references, metrics. No device needed.
 
+mod common;
+
 use std::fs;
 use std::path::{Path, PathBuf};
+
+use common::TempDir;
 
 use sppm::output::{
     box_downsample, compare, downsample_to, encode_srgb8, read_exr, read_exr_layer,
@@ -10,34 +14,6 @@ use sppm::output::{
 
 fn scenes_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")
-}
-
-/// A fresh, empty folder under cargo's per-test-target temp dir, removed by `Drop`.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> TempDir {
-        let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-            .join(format!("output-{name}-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap();
-        TempDir(dir)
-    }
-
-    fn entries(&self) -> Vec<String> {
-        let mut names: Vec<String> = fs::read_dir(&self.0)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        names.sort();
-        names
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
 }
 
 /// Values that exercise every bit pattern class a render produces: zero, tiny, large, fractional.
@@ -85,7 +61,7 @@ fn rms(image: &Image) -> f64 {
 #[test]
 fn exr_round_trip_is_bit_identical_with_layers_and_metadata() {
     let dir = TempDir::new("round-trip");
-    let path = dir.0.join("render.exr");
+    let path = dir.path("render.exr");
     let image = test_image(37, 21, 0.0);
     let error_bound = test_image(37, 21, 5.5);
     let radius = test_image(37, 21, 11.0);
@@ -145,7 +121,7 @@ fn exr_round_trip_is_bit_identical_with_layers_and_metadata() {
 #[test]
 fn exr_overwrites_an_existing_file() {
     let dir = TempDir::new("overwrite");
-    let path = dir.0.join("out.exr");
+    let path = dir.path("out.exr");
     write_exr(&path, &test_image(4, 3, 0.0), &[], &[]).unwrap();
     let second = test_image(5, 2, 1.0);
     write_exr(&path, &second, &[], &[("run", "2".to_string())]).unwrap();
@@ -160,7 +136,7 @@ fn exr_overwrites_an_existing_file() {
 #[test]
 fn exr_write_into_missing_directory_fails_naming_the_path() {
     let dir = TempDir::new("missing-dir");
-    let path = dir.0.join("no-such-dir").join("x.exr");
+    let path = dir.path("no-such-dir").join("x.exr");
     let error = write_exr(&path, &test_image(2, 2, 0.0), &[], &[]).unwrap_err();
     let message = error.to_string();
     assert!(matches!(error, OutputError::Io { .. }), "{error:?}");
@@ -172,7 +148,7 @@ fn exr_write_into_missing_directory_fails_naming_the_path() {
 #[test]
 fn exr_refuses_non_finite_pixels() {
     let dir = TempDir::new("nan");
-    let path = dir.0.join("nan.exr");
+    let path = dir.path("nan.exr");
 
     let mut image = test_image(6, 4, 0.0);
     image.set(2, 1, [0.0, f32::NAN, 0.0]);
@@ -211,7 +187,7 @@ fn exr_refuses_non_finite_pixels() {
 #[test]
 fn exr_refuses_bad_layers_and_metadata_names() {
     let dir = TempDir::new("bad-names");
-    let path = dir.0.join("bad.exr");
+    let path = dir.path("bad.exr");
     let image = test_image(4, 4, 0.0);
     let small = test_image(2, 2, 0.0);
     type Layers<'a> = Vec<(&'a str, &'a Image)>;
@@ -303,7 +279,7 @@ fn exr_reads_half_float_files_and_names_missing_channels() {
             .unwrap();
     };
 
-    let rgb = dir.0.join("half.exr");
+    let rgb = dir.path("half.exr");
     write(&rgb, ["R", "G", "B"]);
     let image = read_exr(&rgb).unwrap();
     assert_eq!((image.width, image.height), (2, 2));
@@ -312,7 +288,7 @@ fn exr_reads_half_float_files_and_names_missing_channels() {
     assert_eq!(image.get(0, 1), [0.5, 3.0, 16.0]);
     assert_eq!(image.get(1, 1), [0.25, 4.0, 1024.0]);
 
-    let xyz = dir.0.join("xyz.exr");
+    let xyz = dir.path("xyz.exr");
     write(&xyz, ["X", "Y", "Z"]);
     let message = read_exr(&xyz).unwrap_err().to_string();
     assert!(
@@ -324,7 +300,7 @@ fn exr_reads_half_float_files_and_names_missing_channels() {
         "{message}"
     );
 
-    let missing = dir.0.join("missing.exr");
+    let missing = dir.path("missing.exr");
     let message = read_exr(&missing).unwrap_err().to_string();
     assert!(
         message.starts_with(&format!("reading EXR {}", missing.display())),
@@ -635,7 +611,7 @@ fn srgb_encoding() {
 #[test]
 fn png_preview_decodes_with_srgb_values() {
     let dir = TempDir::new("png");
-    let path = dir.0.join("preview.png");
+    let path = dir.path("preview.png");
     let mut image = Image::new(5, 3);
     image.set(0, 0, [0.5, 0.0, 1.0]);
     image.set(4, 2, [0.25, 20.0, -3.0]);
@@ -681,7 +657,7 @@ fn png_preview_decodes_with_srgb_values() {
         "{message}"
     );
 
-    let missing = dir.0.join("nope").join("preview.png");
+    let missing = dir.path("nope").join("preview.png");
     let message = write_png(&missing, &Image::new(2, 2), 0.0)
         .unwrap_err()
         .to_string();
@@ -696,7 +672,7 @@ fn png_preview_decodes_with_srgb_values() {
 fn failed_rename_removes_the_temporary_file() {
     let dir = TempDir::new("rename");
     // The target is a directory: the data is written, the rename fails, the temporary goes.
-    let target = dir.0.join("busy.exr");
+    let target = dir.path("busy.exr");
     fs::create_dir(&target).unwrap();
     let message = write_exr(&target, &test_image(3, 3, 0.0), &[], &[])
         .unwrap_err()

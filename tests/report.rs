@@ -1,45 +1,16 @@
 //! Convergence report and plot: JSON/CSV round trips, log schedule, SVG and PNG plots. No device
 //! needed.
 
+mod common;
+
 use std::fs;
-use std::path::{Path, PathBuf};
+
+use common::TempDir;
 
 use sppm::output::{
     plot_reports, ActualError, ErrorSummary, LogSchedule, Operation, OutputError, PlotMetric,
     Report, ReportSample, CSV_COLUMNS, PLOT_SIZE,
 };
-
-/// A fresh, empty folder under cargo's per-test-target temp dir, removed by `Drop`.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> TempDir {
-        let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-            .join(format!("report-{name}-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap();
-        TempDir(dir)
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-
-    fn entries(&self) -> Vec<String> {
-        let mut names: Vec<String> = fs::read_dir(&self.0)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        names.sort();
-        names
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
 
 /// Error falling as `1/sqrt(t)` (estimated a little above actual), logged at 0.1 s * 1.25^k.
 fn converging_report(label: &str, scale: f64) -> Report {

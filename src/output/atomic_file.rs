@@ -17,6 +17,21 @@ use super::{Operation, OutputError};
 
 static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
+/// `write_atomically` for a file that is one block of text (SVG, JSON, CSV).
+pub(crate) fn write_text_atomically(
+    path: &Path,
+    operation: Operation,
+    text: &str,
+) -> Result<(), OutputError> {
+    write_atomically(path, operation, |writer| {
+        std::io::Write::write_all(writer, text.as_bytes()).map_err(|source| OutputError::Io {
+            operation,
+            path: path.to_path_buf(),
+            source,
+        })
+    })
+}
+
 /// Creates a temporary file next to `path`, lets `write` fill it, then renames it over `path`.
 pub(crate) fn write_atomically<F>(
     path: &Path,

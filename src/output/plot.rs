@@ -11,7 +11,6 @@
 //! or freetype is involved and the PNG looks the same on every machine.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -20,7 +19,7 @@ use plotters::prelude::{BitMapBackend, Circle, IntoDrawingArea, PathElement, Rec
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{FontFamily, FontStyle, IntoFont, RGBColor, ShapeStyle, TextStyle};
 
-use super::atomic_file::write_atomically;
+use super::atomic_file::{write_atomically, write_text_atomically};
 use super::{Operation, OutputError, Report};
 
 /// Width and height of the plot: SVG user units, PNG pixels.
@@ -90,18 +89,7 @@ pub fn plot_reports(
 
     let figure = layout(reports, &series, metric);
     match format {
-        Format::Svg => {
-            let text = figure.to_svg();
-            write_atomically(path, operation, |writer| {
-                writer
-                    .write_all(text.as_bytes())
-                    .map_err(|source| OutputError::Io {
-                        operation,
-                        path: path.to_path_buf(),
-                        source,
-                    })
-            })
-        }
+        Format::Svg => write_text_atomically(path, operation, &figure.to_svg()),
         Format::Png => {
             let rgb = figure.rasterize().map_err(|message| OutputError::Draw {
                 operation,

@@ -22,7 +22,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::atomic_file::write_atomically;
+use super::atomic_file::{write_atomically, write_text_atomically};
 use super::{Operation, OutputError};
 
 /// The `format` field of a report's JSON.
@@ -177,15 +177,7 @@ impl Report {
             message,
         })?;
         let text = self.csv_text();
-        write_atomically(path, operation, |writer| {
-            writer
-                .write_all(text.as_bytes())
-                .map_err(|source| OutputError::Io {
-                    operation,
-                    path: path.to_path_buf(),
-                    source,
-                })
-        })
+        write_text_atomically(path, operation, &text)
     }
 
     /// Reads a report written by [`write_json`](Report::write_json); errors name the file and say

@@ -13,13 +13,6 @@ impl Renderer<'_> {
         push: &PushConstants,
         timer: Option<&mut PassTimer>,
     ) {
-        let p = &self.pipelines.camera_pass;
-        rec.dispatch(
-            p,
-            &self.bindings,
-            bytemuck::bytes_of(push),
-            p.groups_for(self.frame.image[2]),
-            timer,
-        );
+        self.dispatch_per_pixel(rec, &self.pipelines.camera_pass, push, timer);
     }
 }

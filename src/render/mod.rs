@@ -344,6 +344,24 @@ impl<'a> Renderer<'a> {
         }
     }
 
+    /// Dispatches `pipeline` with one invocation per pixel.
+    fn dispatch_per_pixel(
+        &self,
+        rec: &mut Recorder,
+        pipeline: &ComputePipeline,
+        push: &PushConstants,
+        timer: Option<&mut PassTimer>,
+    ) {
+        let groups = pipeline.groups_for(self.frame.image[2]);
+        rec.dispatch(
+            pipeline,
+            &self.bindings,
+            bytemuck::bytes_of(push),
+            groups,
+            timer,
+        );
+    }
+
     /// One SPPM iteration, top to bottom.
     fn record_iteration(&self, rec: &mut Recorder, iteration: u32, timer: &mut Option<PassTimer>) {
         let push = self.push(iteration, 0);

@@ -6,15 +6,8 @@ use crate::interface::PushConstants;
 use super::Renderer;
 
 impl Renderer<'_> {
-    /// L = L_direct / iterations + tau / (N_e pi R^2) into the output buffer.
+    /// L = L_direct / iterations + tau / (N_e pi R^2) (and the error estimate) into the output.
     pub(super) fn resolve_pass(&self, rec: &mut Recorder, push: &PushConstants) {
-        let p = &self.pipelines.resolve;
-        rec.dispatch(
-            p,
-            &self.bindings,
-            bytemuck::bytes_of(push),
-            p.groups_for(self.frame.image[2]),
-            None,
-        );
+        self.dispatch_per_pixel(rec, &self.pipelines.resolve, push, None);
     }
 }

@@ -6,20 +6,13 @@ use crate::interface::PushConstants;
 use super::Renderer;
 
 impl Renderer<'_> {
-    /// The per-pixel N/R/tau update of the pass just traced.
+    /// The per-pixel N/R/tau update of the pass just traced (and the error statistics).
     pub(super) fn update_stats(
         &self,
         rec: &mut Recorder,
         push: &PushConstants,
         timer: Option<&mut PassTimer>,
     ) {
-        let p = &self.pipelines.update_stats;
-        rec.dispatch(
-            p,
-            &self.bindings,
-            bytemuck::bytes_of(push),
-            p.groups_for(self.frame.image[2]),
-            timer,
-        );
+        self.dispatch_per_pixel(rec, &self.pipelines.update_stats, push, timer);
     }
 }
