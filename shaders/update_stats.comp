@@ -5,10 +5,10 @@
 // The shrink (1 - alpha) M / (alpha C + M) = 1 - R'^2/R^2 is applied as v - v * shrink: it stays
 // accurate for huge C where 1 - shrink would round to a multiple of 2^-24 (long runs; CPU
 // mirror in src/render/update_math.rs). Pixels with M = 0 are left unchanged.
-// With error estimation (Hachisuka, Jarosz & Jensen 2010) it also adds, for every pass, the
-// per-pass estimate L_i = L_direct,i + Phi_i / (N_p pi R_i^2) and the per-pass bias estimate
-// B_i = (R_i^2 / 2) k2 Laplacian_i(L), Laplacian_i(L) = Lap_i / (N_p pi R_i^4) (Lap_i the pass's
-// Laplacian-weighted sum, photon_pass.comp), to Welford's running mean and M2 of each.
+// With error estimation (Hachisuka, Jarosz & Jensen 2010) it also accumulates the pass's
+// Laplacian-weighted sum Lap_i (photon_pass.comp) like tau, and adds the per-pass estimate
+// L_i = L_direct,i + Phi_i / (N_p pi R_i^2) and the per-pass bias estimate
+// B_i = (R_i^2 / 2) k2 Lap_i / (N_p pi R_i^4) to Welford's running mean and M2 of each.
 // Reads: frame, pass_accum, direct_accum.last. Writes: pixel_stats, error_stats; zeroes
 // pass_accum for the next pass.
 // Dispatch: one invocation per pixel.
@@ -38,8 +38,8 @@ void main() {
             vec3 lap = vec3(from_fixed64_signed(acc.lap_r_lo, acc.lap_r_hi, fixed_to_flux),
                             from_fixed64_signed(acc.lap_g_lo, acc.lap_g_hi, fixed_to_flux),
                             from_fixed64_signed(acc.lap_b_lo, acc.lap_b_hi, fixed_to_flux));
-            float k2 = kernel_is_biweight() ? 0.125 : 0.25;
-            bias = 0.5 * k2 * mean_component(lap) / (photons * PI * radius_sq);
+            bias = 0.5 * frame.flux.w * mean_component(lap) / (photons * PI * radius_sq);
+            error_stats[pixel].laplacian.rgb += lap;  // scaled with tau below
         }
         vec4 w = error_stats[pixel].welford;
         float n = float(push.iteration + 1u);
@@ -61,6 +61,10 @@ void main() {
     stats.photon_count.y += lo < m ? 1u : 0u;
     stats.photon_count.x = lo;
     pixel_stats[pixel] = stats;
+    if (ERROR_ESTIMATE) {
+        vec3 lap = error_stats[pixel].laplacian.rgb;
+        error_stats[pixel].laplacian.rgb = lap - lap * shrink;
+    }
 
     pass_accum[pixel] = PassAccum(0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
 }

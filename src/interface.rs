@@ -141,6 +141,7 @@ pub struct DirectAccum {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct ErrorStats {
+    pub laplacian: [f32; 4],
     pub welford: [f32; 4],
 }
 

@@ -276,7 +276,7 @@ fn expected_resources() -> Vec<Resource> {
             Some(BINDING_ERROR_STATS),
             Storage,
             "ErrorStatsBuffer",
-            StructArray(layout!(ErrorStats { welford })),
+            StructArray(layout!(ErrorStats { laplacian, welford })),
         ),
         resource(
             "BINDING_ERROR_OUTPUT",

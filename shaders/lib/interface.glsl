@@ -119,11 +119,13 @@ struct DirectAccum {
     vec4 last;          // rgb: this iteration's L_direct sample (for the per-pass estimate)
 };
 
-// Progressive error estimation (Hachisuka, Jarosz & Jensen 2010), per pixel: Welford's running
-// mean and M2 (Welford 1962) of the per-pass estimates L_i and of the per-pass bias estimates
-// B_i (channel means); the number of passes is the iteration count.
+// Progressive error estimation (Hachisuka, Jarosz & Jensen 2010), per pixel: the Laplacian
+// flux accumulated like tau, and Welford's running mean and M2 (Welford 1962) of the per-pass
+// estimates L_i and of the per-pass bias estimates B_i (channel means; the number of passes is
+// the iteration count).
 struct ErrorStats {
-    vec4 welford;  // x: mean of L_i; y: M2 of L_i; z: mean of B_i; w: M2 of B_i
+    vec4 laplacian;  // rgb: accumulated Laplacian flux (scaled by R'^2/R^2 like tau)
+    vec4 welford;    // x: mean of L_i; y: M2 of L_i; z: mean of B_i; w: M2 of B_i
 };
 
 struct Counters {
@@ -143,7 +145,8 @@ struct FrameConstants {
     vec4 scene_min_extent;   // xyz: scene bounds min (grid origin); w: bounds diagonal
     vec4 radius;             // x: fixed initial radius (0: use the pixel footprint);
                              // y: initial radius in pixel widths; z: alpha; w: pixel angle (rad)
-    vec4 flux;               // x: flux_to_fixed scale; y: fixed_to_flux; z: total light power
+    vec4 flux;               // x: flux_to_fixed scale; y: fixed_to_flux; z: total light power;
+                             // w: k2, the density kernel's second moment (error estimation)
     uvec4 seed;              // x: user seed; yzw: unused
 };
 

@@ -609,7 +609,12 @@ fn frame_constants(scene: &Scene, settings: &RenderSettings, data: &SceneData) -
             settings.alpha,
             2.0 * tan_y / settings.height as f32,
         ],
-        flux: [scale, 1.0 / scale, data.total_power, 0.0],
+        flux: [
+            scale,
+            1.0 / scale,
+            data.total_power,
+            settings.kernel.second_moment() as f32,
+        ],
         seed: [settings.seed, 0, 0, 0],
     }
 }
