@@ -937,6 +937,25 @@ fn check_structure(bvh: &bvh::Bvh, triangles: &[Triangle]) {
         visited.iter().all(|&n| n == 1),
         "nodes unreachable or reached twice"
     );
+    // Leaves list their triangles in depth-first order, left subtree first (the light order
+    // follows the triangle order, so it must not depend on the node layout).
+    let [left, right] = bvh.nodes[0].children;
+    let mut slots = if left == right {
+        vec![left]
+    } else {
+        vec![right, left]
+    };
+    let mut next = 0;
+    while let Some(c) = slots.pop() {
+        if c.count > 0 {
+            assert_eq!(c.index, next, "leaves out of depth-first order");
+            next += c.count;
+        } else {
+            let [l, r] = bvh.nodes[c.index as usize].children;
+            slots.extend([r, l]);
+        }
+    }
+    assert_eq!(next as usize, triangles.len());
     assert_eq!(depth_seen, bvh.max_depth);
     assert!(
         bvh.max_depth <= 64,

@@ -2,7 +2,7 @@
 //!
 //! Built with obvhs (PLOC, reinsertion, leaf collapse; no spatial splits, so every triangle is in
 //! exactly one leaf) and repacked depth-first into [`BvhNode`]s that hold both children's bounds
-//! (Aila and Laine 2009, "Understanding the Efficiency of Ray Traversal on GPUs", §2: the child
+//! (as in Aila and Laine 2009, "Understanding the Efficiency of Ray Traversal on GPUs": the child
 //! boxes live in the parent, so one node fetch serves both slab tests). Node 0 is the root; an
 //! inner child usually follows its parent; leaves are child slots with a triangle range, and the
 //! ranges of two sibling leaves are adjacent in the reordered triangle list.
@@ -98,8 +98,10 @@ fn repack(bvh2: &Bvh2) -> Bvh {
             max_depth,
         };
     };
-    // The leaf's triangles are appended to the reordered list now, so the two leaves of one node
-    // get adjacent ranges.
+    // Leaves append their triangles to the reordered list in depth-first order, left subtree
+    // first (the order of the earlier one-node-per-leaf layout, so triangle and light indices do
+    // not change); the two leaves of one node are visited one after the other, so their ranges are
+    // adjacent.
     let leaf = |src: &Bvh2Node, triangle_order: &mut Vec<u32>| {
         let first = src.first_index as usize;
         let prims = bvh2
@@ -118,39 +120,35 @@ fn repack(bvh2: &Bvh2) -> Bvh {
         });
         max_depth = 1;
     } else {
-        // (obvhs inner node, parent node and child slot to point at it, depth of the node)
+        // (obvhs node, the BvhNode and child slot that point at it, depth of its BvhNode)
         let mut stack = vec![(0usize, None::<(usize, usize)>, 1u32)];
+        let mut visited = 0;
         while let Some((src_index, parent, depth)) = stack.pop() {
-            // A well-formed tree has fewer inner nodes than obvhs made; stop rather than loop.
-            let (Some(src), true) = (bvh2.nodes.get(src_index), nodes.len() < bvh2.nodes.len())
-            else {
+            // A well-formed tree visits each obvhs node once; stop rather than loop forever.
+            visited += 1;
+            let (Some(src), true) = (bvh2.nodes.get(src_index), visited <= bvh2.nodes.len()) else {
                 debug_assert!(false, "malformed obvhs tree at node {src_index}");
                 break;
             };
-            let index = nodes.len();
-            if let Some((p, slot)) = parent {
-                nodes[p].children[slot].index = index as u32;
-            }
-            max_depth = max_depth.max(depth);
-            let mut node = BvhNode::default();
-            let first_child = src.first_index as usize;
-            // Push the right child first so the left child's subtree is laid out next.
-            for slot in [1, 0] {
-                let Some(c) = bvh2.nodes.get(first_child + slot) else {
-                    continue;
-                };
-                if c.is_leaf() {
-                    continue;
+            let slot = if src.is_leaf() {
+                leaf(src, &mut triangle_order)
+            } else {
+                let index = nodes.len();
+                nodes.push(BvhNode::default());
+                max_depth = max_depth.max(depth);
+                // Right child pushed first: the left subtree is laid out (and its leaves listed)
+                // first.
+                let first_child = src.first_index as usize;
+                for side in [1, 0] {
+                    stack.push((first_child + side, Some((index, side)), depth + 1));
                 }
-                node.children[slot] = child(c, 0, 0); // index set when the child is laid out
-                stack.push((first_child + slot, Some((index, slot)), depth + 1));
-            }
-            for slot in [0, 1] {
-                if let Some(c) = bvh2.nodes.get(first_child + slot).filter(|c| c.is_leaf()) {
-                    node.children[slot] = leaf(c, &mut triangle_order);
+                child(src, index as u32, 0)
+            };
+            if let Some((p, side)) = parent {
+                if let Some(node) = nodes.get_mut(p) {
+                    node.children[side] = slot;
                 }
             }
-            nodes.push(node);
         }
     }
     Bvh {
