@@ -1,7 +1,7 @@
 #version 460
 // camera_pass: one camera path per pixel (SPPM, Hachisuka & Jensen 2009 §4: new jittered sample
 // each iteration) through specular vertices to the first diffuse vertex, the visible point.
-// Reads: frame, triangles, bvh_nodes, materials, lights, pixel_stats (R^2).
+// Reads: frame, triangles, bvh_texels, materials, lights, pixel_stats (R^2).
 // Writes: visible_points, direct_accum (emission seen + NEE), pixel_stats (initial R^2),
 //         counters.max_radius_bits and camera_rays.
 // Dispatch: one invocation per pixel, ceil(pixel_count / workgroup) x 1 x 1.

@@ -3,7 +3,7 @@
 // Russian roulette, and at every diffuse hit deposit it into the pass statistics of the visible
 // points within their radius (SPPM, Hachisuka & Jensen 2009 §4; the per-pass M and Phi of
 // Hachisuka et al. 2008 eq. 5-6). Depth-0 hits are skipped when NEE handles direct light.
-// Reads: frame, triangles, bvh_nodes, materials, lights, visible_points, pixel_stats (R^2),
+// Reads: frame, triangles, bvh_texels, materials, lights, visible_points, pixel_stats (R^2),
 //        grid_count, grid_end, grid_entries, counters.max_radius_bits.
 // Writes: pass_accum (atomic M and fixed-point Phi), counters.photon_rays.
 // Dispatch: photon_invocations (src/render/photon_pass.rs) invocations, each tracing every

@@ -29,7 +29,7 @@ pub struct BvhNode {
 // ---- descriptor set 0 bindings (shaders/lib/interface.glsl BINDING_*) ----
 pub const BINDING_FRAME: u32 = 0;
 pub const BINDING_TRIANGLES: u32 = 1;
-pub const BINDING_BVH_NODES: u32 = 2;
+pub const BINDING_BVH_TEXELS: u32 = 2;
 pub const BINDING_MATERIALS: u32 = 3;
 pub const BINDING_LIGHTS: u32 = 4;
 pub const BINDING_VISIBLE_POINTS: u32 = 5;
@@ -68,6 +68,27 @@ pub const LIGHT_POINT: u32 = 1;
 pub const SCAN_BLOCK: u32 = 256;
 pub const GRID_MAX_CELLS_PER_POINT: u32 = 27;
 pub const BVH_STACK_SIZE: u32 = 64;
+/// The BVH image (`BINDING_BVH_TEXELS`, RGBA32F) is `1 << BVH_TEXELS_ROW_SHIFT` texels wide and holds
+/// the [`GpuTriangle`]s in BVH order (`BVH_TRIANGLE_TEXELS` texels each) followed by the
+/// [`BvhNode`]s (`BVH_NODE_TEXELS` each), texel `i` at `(i % width, i / width)`.
+pub const BVH_TEXELS_ROW_SHIFT: u32 = 12;
+pub const BVH_TRIANGLE_TEXELS: u32 = 3;
+pub const BVH_NODE_TEXELS: u32 = 4;
+/// Width of the BVH image in texels.
+pub const BVH_TEXELS_WIDTH: u32 = 1 << BVH_TEXELS_ROW_SHIFT;
+
+/// The texels of the BVH image, row by row: every triangle, then every node, zero-padded to
+/// whole rows of [`BVH_TEXELS_WIDTH`] (at least one row).
+pub fn bvh_image_texels(triangles: &[GpuTriangle], nodes: &[BvhNode]) -> Vec<[f32; 4]> {
+    let mut texels: Vec<[f32; 4]> = Vec::with_capacity(
+        triangles.len() * BVH_TRIANGLE_TEXELS as usize + nodes.len() * BVH_NODE_TEXELS as usize,
+    );
+    texels.extend(bytemuck::cast_slice::<GpuTriangle, [f32; 4]>(triangles));
+    texels.extend(bytemuck::cast_slice::<BvhNode, [f32; 4]>(nodes));
+    let width = BVH_TEXELS_WIDTH as usize;
+    texels.resize(texels.len().div_ceil(width).max(1) * width, [0.0; 4]);
+    texels
+}
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]

@@ -18,8 +18,8 @@ use std::mem::{offset_of, size_of};
 
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use naga::{
-    AddressSpace, ArraySize, Expression, Handle, Literal, Module, ScalarKind, ShaderStage, Type,
-    TypeInner, VectorSize,
+    AddressSpace, ArraySize, Expression, Handle, ImageClass, ImageDimension, Literal, Module,
+    ScalarKind, ShaderStage, StorageAccess, StorageFormat, Type, TypeInner, VectorSize,
 };
 use sppm::interface::*;
 
@@ -60,6 +60,8 @@ enum Space {
     Storage,
     /// `layout(push_constant)`; naga 31 calls the address space `Immediate`.
     PushConstant,
+    /// Images and samplers (naga's `Handle` address space).
+    Image,
 }
 
 /// Element of a buffer that is not a struct: (GLSL type, host element size).
@@ -76,6 +78,8 @@ enum Content {
     PlainArray(Plain),
     /// `Block { Struct name; }`
     Single(Layout),
+    /// `layout(rgba32f) uniform readonly image2D name;` (the `block` field is the variable name).
+    StorageImage,
 }
 
 struct Resource {
@@ -135,15 +139,14 @@ fn expected_resources() -> Vec<Resource> {
             "TriangleBuffer",
             StructArray(layout!(GpuTriangle { p0, e1, e2 })),
         ),
-        // GLSL flattens the two child slots into four vec4s and packs each child's index and
-        // triangle count into the w lanes (`bvh_node_index_and_count_are_the_w_lanes` checks
-        // those Rust fields).
+        // Read-only RGBA32F image: the triangles then the nodes as texels (BVH_*_TEXELS;
+        // `bvh_image_holds_triangles_then_nodes` checks the packing).
         resource(
-            "BINDING_BVH_NODES",
-            Some(BINDING_BVH_NODES),
-            Storage,
-            "BvhNodeBuffer",
-            StructArray(bvh_node_layout()),
+            "BINDING_BVH_TEXELS",
+            Some(BINDING_BVH_TEXELS),
+            Image,
+            "bvh_texels",
+            StorageImage,
         ),
         resource(
             "BINDING_MATERIALS",
@@ -304,7 +307,8 @@ fn expected_resources() -> Vec<Resource> {
     ]
 }
 
-/// `BvhNode` as GLSL sees it: (GLSL member, the Rust field at its xyz, at its w, offsets).
+/// `BvhNode` as GLSL sees it (four texels of the BVH image): (GLSL member, the Rust field at its
+/// xyz, at its w, their offsets).
 fn bvh_node_lanes() -> Vec<(&'static str, &'static str, &'static str, usize, usize)> {
     let slot = |i: usize| offset_of!(BvhNode, children) + i * size_of::<BvhChild>();
     vec![
@@ -339,17 +343,6 @@ fn bvh_node_lanes() -> Vec<(&'static str, &'static str, &'static str, usize, usi
     ]
 }
 
-fn bvh_node_layout() -> Layout {
-    Layout {
-        rust_name: "BvhNode",
-        size: size_of::<BvhNode>(),
-        members: bvh_node_lanes()
-            .into_iter()
-            .map(|(glsl, rust_xyz, _, offset, _)| (glsl, rust_xyz, offset))
-            .collect(),
-    }
-}
-
 /// GLSL specialization constant name -> Rust `SPEC_*` id. `local_size_x_id` has no name.
 const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
     ("HAS_SPECULAR", SPEC_HAS_SPECULAR),
@@ -364,7 +357,7 @@ const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
 const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("BINDING_FRAME", BINDING_FRAME),
     ("BINDING_TRIANGLES", BINDING_TRIANGLES),
-    ("BINDING_BVH_NODES", BINDING_BVH_NODES),
+    ("BINDING_BVH_TEXELS", BINDING_BVH_TEXELS),
     ("BINDING_MATERIALS", BINDING_MATERIALS),
     ("BINDING_LIGHTS", BINDING_LIGHTS),
     ("BINDING_VISIBLE_POINTS", BINDING_VISIBLE_POINTS),
@@ -397,6 +390,9 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("SCAN_BLOCK", SCAN_BLOCK),
     ("GRID_MAX_CELLS_PER_POINT", GRID_MAX_CELLS_PER_POINT),
     ("BVH_STACK_SIZE", BVH_STACK_SIZE),
+    ("BVH_TEXELS_ROW_SHIFT", BVH_TEXELS_ROW_SHIFT),
+    ("BVH_TRIANGLE_TEXELS", BVH_TRIANGLE_TEXELS),
+    ("BVH_NODE_TEXELS", BVH_NODE_TEXELS),
 ];
 
 /// Modules naga 31's SPIR-V front end cannot read, with its error. spirv-val (vulkan1.2) accepts
@@ -559,6 +555,7 @@ fn space_of(space: AddressSpace) -> Option<Space> {
         AddressSpace::Uniform => Some(Space::Uniform),
         AddressSpace::Storage { .. } => Some(Space::Storage),
         AddressSpace::Immediate => Some(Space::PushConstant),
+        AddressSpace::Handle => Some(Space::Image),
         _ => None,
     }
 }
@@ -801,6 +798,39 @@ fn check_block(
     }
 }
 
+/// A read-only 2D RGBA32F storage image named `expected.block`.
+fn check_storage_image(
+    module: &Module,
+    global: &naga::GlobalVariable,
+    expected: &Resource,
+    context: &str,
+    errors: &mut Vec<String>,
+) {
+    if global.name.as_deref() != Some(expected.block) {
+        errors.push(format!(
+            "{context}: image is {:?}, expected {}",
+            global.name, expected.block
+        ));
+    }
+    let inner = &module.types[global.ty].inner;
+    let ok = matches!(
+        inner,
+        TypeInner::Image {
+            dim: ImageDimension::D2,
+            arrayed: false,
+            class: ImageClass::Storage {
+                format: StorageFormat::Rgba32Float,
+                access,
+            },
+        } if *access == StorageAccess::LOAD
+    );
+    if !ok {
+        errors.push(format!(
+            "{context}: {inner:?}, expected a readonly rgba32f image2D"
+        ));
+    }
+}
+
 fn fail_on(errors: Vec<String>) {
     assert!(
         errors.is_empty(),
@@ -966,7 +996,12 @@ fn resource_bindings_match_rust_layouts() {
                     global.space, resource.space
                 ));
             }
-            check_block(&module, global.ty, resource, &context, &mut errors);
+            match resource.content {
+                Content::StorageImage => {
+                    check_storage_image(&module, global, resource, &context, &mut errors)
+                }
+                _ => check_block(&module, global.ty, resource, &context, &mut errors),
+            }
         }
     }
     for resource in &expected {
@@ -980,8 +1015,9 @@ fn resource_bindings_match_rust_layouts() {
     fail_on(errors);
 }
 
-/// GLSL `BvhNode` is four vec4s whose w lanes carry each child's `index` and `count`
-/// (uintBitsToFloat); the Rust struct names those lanes as fields of its two `BvhChild` slots.
+/// GLSL `BvhNode` (four texels of the BVH image, read member by member in trace.glsl's `bvh_node`)
+/// is four vec4s whose w lanes carry each child's `index` and `count` (uintBitsToFloat); the Rust
+/// struct names those lanes as fields of its two `BvhChild` slots.
 #[test]
 fn bvh_node_index_and_count_are_the_w_lanes() {
     let (name, spv) = sppm::shaders::ALL[0];
@@ -1019,6 +1055,59 @@ fn bvh_node_index_and_count_are_the_w_lanes() {
     }
     assert_eq!(size_of::<BvhChild>(), 32);
     assert_eq!(size_of::<u32>(), size_of::<f32>());
+    assert_eq!(size_of::<BvhNode>(), BVH_NODE_TEXELS as usize * 16);
+    assert_eq!(size_of::<GpuTriangle>(), BVH_TRIANGLE_TEXELS as usize * 16);
+}
+
+/// The BVH image as trace.glsl addresses it: triangle `j` at texels `3 j ..`, node `i` at
+/// `3 T + 4 i ..`, texel `k` at column `k & (width - 1)`, row `k >> BVH_TEXELS_ROW_SHIFT`.
+#[test]
+fn bvh_image_holds_triangles_then_nodes() {
+    let value = |k: usize| {
+        [
+            k as f32,
+            -(k as f32),
+            0.5 * k as f32,
+            f32::from_bits(k as u32),
+        ]
+    };
+    let triangles: Vec<GpuTriangle> = (0..1500)
+        .map(|j| GpuTriangle {
+            p0: value(3 * j),
+            e1: value(3 * j + 1),
+            e2: value(3 * j + 2),
+        })
+        .collect();
+    let t = triangles.len();
+    let nodes: Vec<BvhNode> = (0..700)
+        .map(|i| {
+            let texel = |k: usize| value(3 * t + 4 * i + k);
+            let child = |lo: [f32; 4], hi: [f32; 4]| BvhChild {
+                aabb_min: [lo[0], lo[1], lo[2]],
+                index: lo[3].to_bits(),
+                aabb_max: [hi[0], hi[1], hi[2]],
+                count: hi[3].to_bits(),
+            };
+            BvhNode {
+                children: [child(texel(0), texel(1)), child(texel(2), texel(3))],
+            }
+        })
+        .collect();
+    let texels = bvh_image_texels(&triangles, &nodes);
+    let width = 1usize << BVH_TEXELS_ROW_SHIFT;
+    assert_eq!(width, BVH_TEXELS_WIDTH as usize);
+    let used = t * BVH_TRIANGLE_TEXELS as usize + nodes.len() * BVH_NODE_TEXELS as usize;
+    assert_eq!(texels.len(), used.div_ceil(width) * width);
+    let at = |k: usize| texels[(k >> BVH_TEXELS_ROW_SHIFT) * width + (k & (width - 1))];
+    for k in 0..used {
+        assert_eq!(
+            at(k).map(f32::to_bits),
+            value(k).map(f32::to_bits),
+            "texel {k}"
+        );
+    }
+    assert!(texels[used..].iter().all(|texel| *texel == [0.0; 4]));
+    assert_eq!(bvh_image_texels(&[], &[]).len(), width);
 }
 
 #[test]

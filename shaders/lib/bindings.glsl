@@ -5,7 +5,9 @@
 
 layout(set = 0, binding = BINDING_FRAME, std140) uniform FrameBlock { FrameConstants frame; };
 layout(set = 0, binding = BINDING_TRIANGLES, std430) readonly buffer TriangleBuffer { GpuTriangle triangles[]; };
-layout(set = 0, binding = BINDING_BVH_NODES, std430) readonly buffer BvhNodeBuffer { BvhNode bvh_nodes[]; };
+// Texel i at (i % 4096, i / 4096): the triangles (BVH_TRIANGLE_TEXELS each, the same 48 bytes as
+// `triangles`) then the nodes (BVH_NODE_TEXELS each). Read with imageLoad in trace.glsl.
+layout(set = 0, binding = BINDING_BVH_TEXELS, rgba32f) uniform readonly image2D bvh_texels;
 layout(set = 0, binding = BINDING_MATERIALS, std430) readonly buffer MaterialBuffer { GpuMaterial materials[]; };
 layout(set = 0, binding = BINDING_LIGHTS, std430) readonly buffer LightBuffer { GpuLight lights[]; };
 layout(set = 0, binding = BINDING_VISIBLE_POINTS, std430) buffer VisiblePointBuffer { VisiblePoint visible_points[]; };

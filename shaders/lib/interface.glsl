@@ -8,7 +8,7 @@
 // ---- descriptor set 0 bindings ----
 #define BINDING_FRAME           0  // uniform FrameConstants
 #define BINDING_TRIANGLES       1  // GpuTriangle[], in BVH order
-#define BINDING_BVH_NODES       2  // BvhNode[]
+#define BINDING_BVH_TEXELS      2  // rgba32f image2D: GpuTriangle[] in BVH order, then BvhNode[]
 #define BINDING_MATERIALS       3  // GpuMaterial[]
 #define BINDING_LIGHTS          4  // GpuLight[], with the power CDF for light selection
 #define BINDING_VISIBLE_POINTS  5  // VisiblePoint[pixel], rewritten by every camera pass
@@ -48,6 +48,9 @@
 #define SCAN_BLOCK 256u          // elements per workgroup in grid_scan (one per invocation)
 #define GRID_MAX_CELLS_PER_POINT 27u
 #define BVH_STACK_SIZE 64
+#define BVH_TEXELS_ROW_SHIFT 12  // the BVH image is 1 << 12 = 4096 texels wide
+#define BVH_TRIANGLE_TEXELS 3    // texels per GpuTriangle in the BVH image
+#define BVH_NODE_TEXELS 4        // texels per BvhNode in the BVH image
 
 // ---- structs ----
 struct GpuTriangle {
@@ -56,9 +59,9 @@ struct GpuTriangle {
     vec4 e2;   // xyz: p2 - p0; w: unused
 };
 
-// Inner node of the binary BVH with both children's bounds (64 bytes; src/scene/bvh.rs). A child
-// with count 0 is an inner node (index: its BvhNode), otherwise a leaf of triangles
-// index .. index + count. Node 0 is the root.
+// Inner node of the binary BVH with both children's bounds (64 bytes, four texels of the BVH
+// image; src/scene/bvh.rs). A child with count 0 is an inner node (index: its BvhNode), otherwise
+// a leaf of triangles index .. index + count. Node 0 is the root.
 struct BvhNode {
     vec4 left_min_index;   // xyz: left child bounds min; w: node or first triangle (uintBitsToFloat)
     vec4 left_max_count;   // xyz: left child bounds max; w: triangle count, 0: inner (uintBitsToFloat)

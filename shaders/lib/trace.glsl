@@ -1,6 +1,9 @@
 // Ray casting against the BVH (binary, both child boxes in each node; built by obvhs and repacked
 // in src/scene/bvh.rs).
 // Requires bindings.glsl. Triangles are intersected with Moeller-Trumbore (1997).
+// Traversal reads nodes and triangles as texels of one RGBA32F image (as Aila and Laine 2009
+// fetch them through the texture path): on lavapipe an image load fetches each lane's 16 bytes
+// with one vector load, where a divergent storage-buffer load loops over the lanes per component.
 #ifndef TRACE_GLSL
 #define TRACE_GLSL
 
@@ -27,14 +30,32 @@ vec3 offset_ray_origin(vec3 p, vec3 geometric_normal, vec3 toward) {
     return p + geometric_normal * (side * ray_epsilon(p));
 }
 
-bool intersect_triangle(vec3 origin, vec3 dir, GpuTriangle tri, float t_max, out float t, out vec2 bary) {
-    vec3 e1 = tri.e1.xyz;
-    vec3 e2 = tri.e2.xyz;
+vec4 bvh_texel(uint texel) {
+    return imageLoad(bvh_texels, ivec2(texel & ((1u << BVH_TEXELS_ROW_SHIFT) - 1u), texel >> BVH_TEXELS_ROW_SHIFT));
+}
+
+// Node `node` of the BVH image; the nodes follow the frame.sizes.x triangles.
+BvhNode bvh_node(uint node) {
+    uint texel = frame.sizes.x * BVH_TRIANGLE_TEXELS + node * BVH_NODE_TEXELS;
+    BvhNode n;
+    n.left_min_index = bvh_texel(texel);
+    n.left_max_count = bvh_texel(texel + 1u);
+    n.right_min_index = bvh_texel(texel + 2u);
+    n.right_max_count = bvh_texel(texel + 3u);
+    return n;
+}
+
+// Triangle `triangle` (BVH order) from the BVH image: xyz of p0, e1, e2.
+bool intersect_triangle(vec3 origin, vec3 dir, uint triangle, float t_max, out float t, out vec2 bary) {
+    uint texel = triangle * BVH_TRIANGLE_TEXELS;
+    vec3 p0 = bvh_texel(texel).xyz;
+    vec3 e1 = bvh_texel(texel + 1u).xyz;
+    vec3 e2 = bvh_texel(texel + 2u).xyz;
     vec3 pvec = cross(dir, e2);
     float det = dot(e1, pvec);
     if (det == 0.0) return false;
     float inv_det = 1.0 / det;
-    vec3 tvec = origin - tri.p0.xyz;
+    vec3 tvec = origin - p0;
     float u = dot(tvec, pvec) * inv_det;
     if (u < 0.0 || u > 1.0) return false;
     vec3 qvec = cross(tvec, e1);
@@ -73,10 +94,11 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     hit.barycentrics = vec2(0.0);
     if (frame.sizes.x == 0u) return false;  // no triangles, no nodes
     while (true) {
-        vec4 left_lo = bvh_nodes[node_index].left_min_index;
-        vec4 left_hi = bvh_nodes[node_index].left_max_count;
-        vec4 right_lo = bvh_nodes[node_index].right_min_index;
-        vec4 right_hi = bvh_nodes[node_index].right_max_count;
+        BvhNode node = bvh_node(node_index);
+        vec4 left_lo = node.left_min_index;
+        vec4 left_hi = node.left_max_count;
+        vec4 right_lo = node.right_min_index;
+        vec4 right_hi = node.right_max_count;
         float t_left = intersect_aabb(origin, inv_dir, left_lo.xyz, left_hi.xyz, hit.t);
         float t_right = intersect_aabb(origin, inv_dir, right_lo.xyz, right_hi.xyz, hit.t);
         uint left_index = floatBitsToUint(left_lo.w);
@@ -94,7 +116,7 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
         for (uint i = first; i < end; ++i) {
             float t;
             vec2 bary;
-            if (intersect_triangle(origin, dir, triangles[i], hit.t, t, bary)) {
+            if (intersect_triangle(origin, dir, i, hit.t, t, bary)) {
                 hit.t = t;
                 hit.triangle = i;
                 hit.barycentrics = bary;

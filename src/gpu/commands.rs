@@ -3,7 +3,7 @@
 use ash::vk;
 
 use super::context::{vk_err, GpuContext, GpuError};
-use super::memory::GpuBuffer;
+use super::memory::{color_range, GpuBuffer, GpuImage};
 use super::pipeline::{ComputePipeline, DescriptorBindings};
 use super::timing::PassTimer;
 
@@ -32,6 +32,69 @@ impl Recorder<'_> {
                 .device
                 .cmd_copy_buffer(self.cmd, src.buffer, dst.buffer, &region)
         };
+    }
+
+    /// Copies `src` (tightly packed texels, row by row) into the whole of `dst`: layout
+    /// `UNDEFINED` to `TRANSFER_DST_OPTIMAL` for the copy, then `GENERAL` for compute reads.
+    pub fn copy_buffer_to_image(&mut self, src: &GpuBuffer, dst: &GpuImage) {
+        let device = &self.ctx.device;
+        let to_transfer = [vk::ImageMemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::empty())
+            .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+            .old_layout(vk::ImageLayout::UNDEFINED)
+            .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(dst.image)
+            .subresource_range(color_range())];
+        let region = [vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width: dst.width,
+                height: dst.height,
+                depth: 1,
+            })];
+        let to_general = [vk::ImageMemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(vk::AccessFlags::SHADER_READ)
+            .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+            .new_layout(vk::ImageLayout::GENERAL)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(dst.image)
+            .subresource_range(color_range())];
+        unsafe {
+            device.cmd_pipeline_barrier(
+                self.cmd,
+                vk::PipelineStageFlags::TOP_OF_PIPE,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &to_transfer,
+            );
+            device.cmd_copy_buffer_to_image(
+                self.cmd,
+                src.buffer,
+                dst.image,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &region,
+            );
+            device.cmd_pipeline_barrier(
+                self.cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &to_general,
+            );
+        }
     }
 
     /// vkCmdFillBuffer with a 32-bit pattern over `size` bytes (multiple of 4) from `offset`.

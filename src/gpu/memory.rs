@@ -1,5 +1,5 @@
-//! Buffers through gpu-allocator. Storage buffers live in device-local memory; uploads and
-//! downloads go through a temporary host-visible staging buffer.
+//! Buffers and images through gpu-allocator. Storage buffers and images live in device-local
+//! memory; uploads and downloads go through a temporary host-visible staging buffer.
 
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
@@ -13,6 +13,20 @@ pub struct GpuBuffer {
     pub size: u64,
     pub name: String,
 }
+
+/// A 2D `R32G32B32A32_SFLOAT` storage image (read-only in the shaders, `GENERAL` layout once
+/// uploaded) with its view.
+pub struct GpuImage {
+    pub image: vk::Image,
+    pub view: vk::ImageView,
+    allocation: Option<Allocation>,
+    pub width: u32,
+    pub height: u32,
+    pub name: String,
+}
+
+/// Bytes per texel of a [`GpuImage`].
+pub const TEXEL_BYTES: u64 = 16;
 
 impl GpuContext {
     pub fn create_buffer(
@@ -127,6 +141,151 @@ impl GpuContext {
         result
     }
 
+    /// A device-local `width x height` RGBA32F storage image that can be uploaded to.
+    pub fn create_texel_image(
+        &self,
+        name: &str,
+        width: u32,
+        height: u32,
+    ) -> Result<GpuImage, GpuError> {
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(vk::Format::R32G32B32A32_SFLOAT)
+            .extent(vk::Extent3D {
+                width,
+                height,
+                depth: 1,
+            })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_DST)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid create info; the image is destroyed in destroy_image.
+        let image = unsafe { self.device.create_image(&info, None) }.map_err(vk_err(format!(
+            "creating image {name:?} ({width}x{height})"
+        )))?;
+        let requirements = unsafe { self.device.get_image_memory_requirements(image) };
+        let allocation = self
+            .allocator
+            .lock()
+            .map_err(|_| GpuError::Other("the memory allocator lock is poisoned".into()))
+            .and_then(|mut allocator| {
+                allocator
+                    .allocate(&AllocationCreateDesc {
+                        name,
+                        requirements,
+                        location: MemoryLocation::GpuOnly,
+                        linear: false,
+                        allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+                    })
+                    .map_err(|e| GpuError::Allocation {
+                        operation: format!(
+                            "allocating {} bytes for image {name:?}",
+                            requirements.size
+                        ),
+                        message: e.to_string(),
+                    })
+            });
+        let allocation = match allocation {
+            Ok(a) => a,
+            Err(e) => {
+                unsafe { self.device.destroy_image(image, None) };
+                return Err(e);
+            }
+        };
+        // SAFETY: the memory stays allocated until destroy_image frees it after the image.
+        let (memory, offset) = unsafe { (allocation.memory(), allocation.offset()) };
+        let texels = GpuImage {
+            image,
+            view: vk::ImageView::null(),
+            allocation: Some(allocation),
+            width,
+            height,
+            name: name.to_string(),
+        };
+        let bound = unsafe { self.device.bind_image_memory(image, memory, offset) }
+            .map_err(vk_err(format!("binding memory of image {name:?}")));
+        let view = bound.and_then(|_| {
+            let view_info = vk::ImageViewCreateInfo::default()
+                .image(image)
+                .view_type(vk::ImageViewType::TYPE_2D)
+                .format(vk::Format::R32G32B32A32_SFLOAT)
+                .subresource_range(color_range());
+            unsafe { self.device.create_image_view(&view_info, None) }
+                .map_err(vk_err(format!("creating the view of image {name:?}")))
+        });
+        match view {
+            Ok(view) => {
+                let texels = GpuImage { view, ..texels };
+                self.set_name(image, name);
+                self.set_name(view, &format!("{name} view"));
+                Ok(texels)
+            }
+            Err(e) => {
+                self.destroy_image(texels);
+                Err(e)
+            }
+        }
+    }
+
+    pub fn destroy_image(&self, mut image: GpuImage) {
+        // SAFETY: the caller has waited for all work using the image; view before image.
+        unsafe {
+            if image.view != vk::ImageView::null() {
+                self.device.destroy_image_view(image.view, None);
+            }
+            self.device.destroy_image(image.image, None);
+        }
+        if let Some(allocation) = image.allocation.take() {
+            if let Ok(mut allocator) = self.allocator.lock() {
+                let _ = allocator.free(allocation);
+            }
+        }
+    }
+
+    /// Fills the whole image with `texels` (row by row, `width * height` of them) through a
+    /// staging buffer, leaves it in the `GENERAL` layout for shader reads, and waits.
+    pub fn upload_image(&self, target: &GpuImage, texels: &[[f32; 4]]) -> Result<(), GpuError> {
+        let count = target.width as u64 * target.height as u64;
+        if texels.len() as u64 != count {
+            return Err(GpuError::Other(format!(
+                "uploading {} texels to image {:?} of {}x{}",
+                texels.len(),
+                target.name,
+                target.width,
+                target.height
+            )));
+        }
+        let bytes: &[u8] = bytemuck::cast_slice(texels);
+        let mut staging = self.create_buffer(
+            &format!("staging for {}", target.name),
+            bytes.len() as u64,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::CpuToGpu,
+        )?;
+        let result = (|| {
+            let mapped = staging
+                .allocation
+                .as_mut()
+                .and_then(|a| a.mapped_slice_mut())
+                .ok_or_else(|| {
+                    GpuError::Other(format!(
+                        "staging buffer for {:?} is not host-visible",
+                        target.name
+                    ))
+                })?;
+            mapped[..bytes.len()].copy_from_slice(bytes);
+            self.submit_and_wait(&format!("upload to {}", target.name), |rec| {
+                rec.copy_buffer_to_image(&staging, target);
+            })
+        })();
+        self.destroy_buffer(staging);
+        result
+    }
+
     /// Reads the whole buffer back to the host (waits for the copy).
     pub fn download(&self, source: &GpuBuffer) -> Result<Vec<u8>, GpuError> {
         let staging = self.create_buffer(
@@ -158,5 +317,16 @@ impl GpuContext {
             });
         self.destroy_buffer(staging);
         result
+    }
+}
+
+/// The one mip level and layer of a colour image.
+pub(crate) fn color_range() -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        base_mip_level: 0,
+        level_count: 1,
+        base_array_layer: 0,
+        layer_count: 1,
     }
 }

@@ -1,4 +1,4 @@
-//! Thin ash wrappers (DESIGN.md §8): context and device selection, buffers through gpu-allocator,
+//! Thin ash wrappers (DESIGN.md §8): context and device selection, buffers and images through gpu-allocator,
 //! compute pipelines with specialization constants, one-shot command submission, timestamps.
 
 mod commands;
@@ -9,6 +9,6 @@ mod timing;
 
 pub use commands::Recorder;
 pub use context::{list_devices, DeviceInfo, GpuContext, GpuError, Validation};
-pub use memory::GpuBuffer;
+pub use memory::{GpuBuffer, GpuImage, TEXEL_BYTES};
 pub use pipeline::{ComputePipeline, DescriptorBindings};
 pub use timing::PassTimer;

@@ -4,7 +4,7 @@
 use ash::vk;
 
 use super::context::{vk_err, GpuContext, GpuError};
-use super::memory::GpuBuffer;
+use super::memory::{GpuBuffer, GpuImage};
 
 /// The descriptor set layout, pipeline layout, pool and the one set all passes bind.
 pub struct DescriptorBindings {
@@ -56,26 +56,16 @@ impl DescriptorBindings {
         }
         .map_err(vk_err("creating the pipeline layout"))?;
         ctx.set_name(pipeline_layout, "sppm pipeline layout");
-        let storage = kinds
-            .iter()
-            .filter(|k| **k == vk::DescriptorType::STORAGE_BUFFER)
-            .count() as u32;
-        let uniform = kinds
-            .iter()
-            .filter(|k| **k == vk::DescriptorType::UNIFORM_BUFFER)
-            .count() as u32;
-        let mut sizes = Vec::new();
-        if storage > 0 {
-            sizes.push(vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::STORAGE_BUFFER,
-                descriptor_count: storage,
-            });
-        }
-        if uniform > 0 {
-            sizes.push(vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::UNIFORM_BUFFER,
-                descriptor_count: uniform,
-            });
+        // One pool entry per descriptor type in use.
+        let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
+        for kind in kinds {
+            match sizes.iter_mut().find(|s| s.ty == *kind) {
+                Some(size) => size.descriptor_count += 1,
+                None => sizes.push(vk::DescriptorPoolSize {
+                    ty: *kind,
+                    descriptor_count: 1,
+                }),
+            }
         }
         let pool = unsafe {
             device.create_descriptor_pool(
@@ -122,6 +112,21 @@ impl DescriptorBindings {
             .dst_binding(binding)
             .descriptor_type(kind)
             .buffer_info(&info)];
+        unsafe { ctx.device.update_descriptor_sets(&write, &[]) };
+    }
+
+    /// Points binding `binding` (a `STORAGE_IMAGE`) at `image` in the `GENERAL` layout.
+    pub fn bind_storage_image(&self, ctx: &GpuContext, binding: u32, image: &GpuImage) {
+        let info = [vk::DescriptorImageInfo {
+            sampler: vk::Sampler::null(),
+            image_view: image.view,
+            image_layout: vk::ImageLayout::GENERAL,
+        }];
+        let write = [vk::WriteDescriptorSet::default()
+            .dst_set(self.set)
+            .dst_binding(binding)
+            .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
+            .image_info(&info)];
         unsafe { ctx.device.update_descriptor_sets(&write, &[]) };
     }
 

@@ -1,12 +1,12 @@
-//! GPU buffers of one render: the scene (triangles in BVH order, nodes, materials, lights with
-//! their power CDF), per-pixel state that lasts across iterations, and per-pass buffers
-//! allocated once at their largest size (DESIGN.md §3).
+//! GPU buffers of one render: the scene (triangles in BVH order, the BVH image of triangles and
+//! nodes, materials, lights with their power CDF), per-pixel state that lasts across iterations,
+//! and per-pass buffers allocated once at their largest size (DESIGN.md §3).
 
 use ash::vk;
 use glam::Vec3;
 use gpu_allocator::MemoryLocation;
 
-use crate::gpu::{DescriptorBindings, GpuBuffer, GpuContext, GpuError};
+use crate::gpu::{DescriptorBindings, GpuBuffer, GpuContext, GpuError, GpuImage, TEXEL_BYTES};
 use crate::interface::*;
 use crate::scene::{bvh, MaterialKind, Scene};
 
@@ -16,6 +16,9 @@ use super::{RenderError, RenderPlan};
 pub struct SceneData {
     pub triangles: Vec<GpuTriangle>,
     pub nodes: Vec<BvhNode>,
+    /// The BVH image, row by row (`BVH_TEXELS_ROW_SHIFT`): `triangles` then `nodes` as texels,
+    /// zero-padded to whole rows.
+    pub bvh_texels: Vec<[f32; 4]>,
     pub materials: Vec<GpuMaterial>,
     pub lights: Vec<GpuLight>,
     /// Largest per-channel flux a photon can carry (`Le pi A / p_select` or `I 4 pi / p_select`);
@@ -136,9 +139,11 @@ impl SceneData {
                 max_photon_flux = max_photon_flux.max((peak * scale / p_select) as f32);
             }
         }
+        let bvh_texels = bvh_image_texels(&triangles, &bvh.nodes);
         Ok(SceneData {
             triangles,
             nodes: bvh.nodes,
+            bvh_texels,
             materials,
             lights,
             max_photon_flux,
@@ -163,19 +168,38 @@ pub fn flux_to_fixed_scale(max_photon_flux: f32) -> f32 {
         as f32
 }
 
-/// Every buffer of a render, in binding order.
+/// Every buffer of a render, in binding order, and the BVH image.
 pub struct RenderBuffers {
-    pub buffers: Vec<GpuBuffer>,
+    /// Indexed by binding; `None` only at `BINDING_BVH_TEXELS`, which is `bvh_texels`.
+    pub buffers: Vec<Option<GpuBuffer>>,
+    pub bvh_texels: Option<GpuImage>,
 }
 
 impl RenderBuffers {
+    /// The buffer at `binding`, which must be a buffer binding (not `BINDING_BVH_TEXELS`).
     pub fn get(&self, binding: u32) -> &GpuBuffer {
-        &self.buffers[binding as usize]
+        match self.buffers.get(binding as usize) {
+            Some(Some(buffer)) => buffer,
+            _ => panic!("binding {binding} holds no buffer"),
+        }
     }
 
+    /// Destroys everything in reverse binding order.
     pub fn destroy(self, ctx: &GpuContext) {
+        let mut image = self.bvh_texels;
         for buffer in self.buffers.into_iter().rev() {
-            ctx.destroy_buffer(buffer);
+            match buffer {
+                Some(buffer) => ctx.destroy_buffer(buffer),
+                None => {
+                    if let Some(image) = image.take() {
+                        ctx.destroy_image(image);
+                    }
+                }
+            }
+        }
+        // Created but not yet recorded in `buffers` (a failed upload).
+        if let Some(image) = image {
+            ctx.destroy_image(image);
         }
     }
 }
@@ -185,6 +209,8 @@ pub fn descriptor_kinds() -> Vec<vk::DescriptorType> {
         .map(|b| {
             if b == BINDING_FRAME {
                 vk::DescriptorType::UNIFORM_BUFFER
+            } else if b == BINDING_BVH_TEXELS {
+                vk::DescriptorType::STORAGE_IMAGE
             } else {
                 vk::DescriptorType::STORAGE_BUFFER
             }
@@ -217,9 +243,9 @@ pub fn buffer_plan(
             ),
         ),
         (
-            BINDING_BVH_NODES,
-            "bvh nodes",
-            bytes(scene.nodes.len() as u64, std::mem::size_of::<BvhNode>()),
+            BINDING_BVH_TEXELS,
+            "bvh image",
+            bytes(scene.bvh_texels.len() as u64, TEXEL_BYTES as usize),
         ),
         (
             BINDING_MATERIALS,
@@ -307,49 +333,56 @@ pub fn create_buffers(
     let max_range = ctx.limits.max_storage_buffer_range as u64;
     if let Some((_, name, size)) = sizes
         .iter()
-        .find(|(b, _, size)| *b != BINDING_FRAME && *size > max_range)
+        .find(|(b, _, size)| *b != BINDING_FRAME && *b != BINDING_BVH_TEXELS && *size > max_range)
     {
         return Err(GpuError::Other(format!(
             "buffer {name:?} needs {size} bytes, more than the device's maxStorageBufferRange of {max_range}; render a smaller image"
         )));
     }
-    let mut buffers: Vec<GpuBuffer> = Vec::with_capacity(sizes.len());
+    let bvh_rows = (scene.bvh_texels.len() / BVH_TEXELS_WIDTH as usize) as u32;
+    let max_dimension = ctx.limits.max_image_dimension2_d;
+    if BVH_TEXELS_WIDTH > max_dimension || bvh_rows > max_dimension {
+        return Err(GpuError::Other(format!(
+            "the BVH image needs {BVH_TEXELS_WIDTH}x{bvh_rows} texels, more than the device's maxImageDimension2D of {max_dimension}; the scene has too many triangles"
+        )));
+    }
+    let mut render_buffers = RenderBuffers {
+        buffers: Vec::with_capacity(sizes.len()),
+        bvh_texels: None,
+    };
     let result = (|| {
         for (binding, name, size) in sizes {
             let buffer = if binding == BINDING_FRAME {
-                ctx.create_buffer(
+                Some(ctx.create_buffer(
                     name,
                     size,
                     vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
                     MemoryLocation::GpuOnly,
-                )?
+                )?)
+            } else if binding == BINDING_BVH_TEXELS {
+                let image = ctx.create_texel_image(name, BVH_TEXELS_WIDTH, bvh_rows)?;
+                let image = render_buffers.bvh_texels.insert(image);
+                ctx.upload_image(image, &scene.bvh_texels)?;
+                None
             } else {
-                ctx.create_storage_buffer(name, size)?
+                Some(ctx.create_storage_buffer(name, size)?)
             };
-            buffers.push(buffer);
+            render_buffers.buffers.push(buffer);
         }
+        let buffers = &render_buffers;
+        ctx.upload(buffers.get(BINDING_FRAME), 0, bytemuck::bytes_of(frame))?;
         ctx.upload(
-            &buffers[BINDING_FRAME as usize],
-            0,
-            bytemuck::bytes_of(frame),
-        )?;
-        ctx.upload(
-            &buffers[BINDING_TRIANGLES as usize],
+            buffers.get(BINDING_TRIANGLES),
             0,
             bytemuck::cast_slice(&scene.triangles),
         )?;
         ctx.upload(
-            &buffers[BINDING_BVH_NODES as usize],
-            0,
-            bytemuck::cast_slice(&scene.nodes),
-        )?;
-        ctx.upload(
-            &buffers[BINDING_MATERIALS as usize],
+            buffers.get(BINDING_MATERIALS),
             0,
             bytemuck::cast_slice(&scene.materials),
         )?;
         ctx.upload(
-            &buffers[BINDING_LIGHTS as usize],
+            buffers.get(BINDING_LIGHTS),
             0,
             bytemuck::cast_slice(&scene.lights),
         )?;
@@ -363,24 +396,23 @@ pub fn create_buffers(
                 BINDING_COUNTERS,
                 BINDING_ERROR_STATS,
             ] {
-                let buffer = &buffers[b as usize];
-                rec.fill(buffer, 0, vk::WHOLE_SIZE, 0);
+                rec.fill(buffers.get(b), 0, vk::WHOLE_SIZE, 0);
             }
         })?;
         Ok(())
     })();
-    let render_buffers = RenderBuffers { buffers };
     if let Err(e) = result {
         render_buffers.destroy(ctx);
         return Err(e);
     }
     for (binding, kind) in descriptor_kinds().into_iter().enumerate() {
-        bindings.bind_buffer(
-            ctx,
-            binding as u32,
-            kind,
-            render_buffers.get(binding as u32),
-        );
+        let binding = binding as u32;
+        match &render_buffers.bvh_texels {
+            Some(image) if binding == BINDING_BVH_TEXELS => {
+                bindings.bind_storage_image(ctx, binding, image)
+            }
+            _ => bindings.bind_buffer(ctx, binding, kind, render_buffers.get(binding)),
+        }
     }
     Ok(render_buffers)
 }
