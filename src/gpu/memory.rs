@@ -5,6 +5,7 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 
+use super::commands::Recorder;
 use super::context::{vk_err, GpuContext, GpuError};
 
 pub struct GpuBuffer {
@@ -29,6 +30,34 @@ pub struct GpuImage {
 pub const TEXEL_BYTES: u64 = 16;
 
 impl GpuContext {
+    /// Copies `bytes` into a temporary host-visible staging buffer, records `copy` from it
+    /// (to a buffer or an image named `target`), submits and waits, and frees the staging buffer.
+    fn upload_through_staging(
+        &self,
+        target: &str,
+        bytes: &[u8],
+        copy: impl FnOnce(&mut Recorder, &GpuBuffer),
+    ) -> Result<(), GpuError> {
+        let mut staging = self.create_buffer(
+            &format!("staging for {target}"),
+            bytes.len() as u64,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::CpuToGpu,
+        )?;
+        let result = (|| {
+            let mapped = staging
+                .allocation
+                .as_mut()
+                .and_then(|a| a.mapped_slice_mut())
+                .ok_or_else(|| {
+                    GpuError::Other(format!("staging buffer for {target:?} is not host-visible"))
+                })?;
+            mapped[..bytes.len()].copy_from_slice(bytes);
+            self.submit_and_wait(&format!("upload to {target}"), |rec| copy(rec, &staging))
+        })();
+        self.destroy_buffer(staging);
+        result
+    }
     pub fn create_buffer(
         &self,
         name: &str,
@@ -115,30 +144,9 @@ impl GpuContext {
                 target.size
             )));
         }
-        let mut staging = self.create_buffer(
-            &format!("staging for {}", target.name),
-            bytes.len() as u64,
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            MemoryLocation::CpuToGpu,
-        )?;
-        let result = (|| {
-            let mapped = staging
-                .allocation
-                .as_mut()
-                .and_then(|a| a.mapped_slice_mut())
-                .ok_or_else(|| {
-                    GpuError::Other(format!(
-                        "staging buffer for {:?} is not host-visible",
-                        target.name
-                    ))
-                })?;
-            mapped[..bytes.len()].copy_from_slice(bytes);
-            self.submit_and_wait(&format!("upload to {}", target.name), |rec| {
-                rec.copy_buffer(&staging, 0, target, offset, bytes.len() as u64);
-            })
-        })();
-        self.destroy_buffer(staging);
-        result
+        self.upload_through_staging(&target.name, bytes, |rec, staging| {
+            rec.copy_buffer(staging, 0, target, offset, bytes.len() as u64);
+        })
     }
 
     /// A device-local `width x height` RGBA32F storage image that can be uploaded to.
@@ -260,30 +268,9 @@ impl GpuContext {
             )));
         }
         let bytes: &[u8] = bytemuck::cast_slice(texels);
-        let mut staging = self.create_buffer(
-            &format!("staging for {}", target.name),
-            bytes.len() as u64,
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            MemoryLocation::CpuToGpu,
-        )?;
-        let result = (|| {
-            let mapped = staging
-                .allocation
-                .as_mut()
-                .and_then(|a| a.mapped_slice_mut())
-                .ok_or_else(|| {
-                    GpuError::Other(format!(
-                        "staging buffer for {:?} is not host-visible",
-                        target.name
-                    ))
-                })?;
-            mapped[..bytes.len()].copy_from_slice(bytes);
-            self.submit_and_wait(&format!("upload to {}", target.name), |rec| {
-                rec.copy_buffer_to_image(&staging, target);
-            })
-        })();
-        self.destroy_buffer(staging);
-        result
+        self.upload_through_staging(&target.name, bytes, |rec, staging| {
+            rec.copy_buffer_to_image(staging, target);
+        })
     }
 
     /// Reads the whole buffer back to the host (waits for the copy).
