@@ -3,7 +3,7 @@
 // each iteration) through specular vertices to the first diffuse vertex, the visible point.
 // Reads: frame, triangles, bvh_texels, materials, lights, pixel_stats (R^2).
 // Writes: visible_points, direct_accum (emission seen + NEE), pixel_stats (initial R^2),
-//         counters.max_radius_bits and camera_rays.
+//         counters.max_radius_bits, camera_rays and camera_paths_cut.
 // Dispatch: one invocation per pixel, ceil(pixel_count / workgroup) x 1 x 1.
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"
@@ -15,13 +15,13 @@
 
 // Direct light at a diffuse vertex: one light sample and one BSDF sample combined with the power
 // heuristic (Veach 1997 §9.2; pbrt-v4 SampleLd). Point lights have no BSDF strategy.
-vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint rays) {
+vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 albedo, inout uvec4 rng, inout uint rays) {
     vec3 radiance = vec3(0.0);
     uint light = select_light(rng_next_bits(rng));
     float p_select = light_selection_pdf(light);
     vec2 u_light = rng_next2(rng);
     vec2 u_bsdf = rng_next2(rng);
-    vec3 origin = offset_ray_origin(x, n, n);
+    vec3 origin = offset_ray_origin(x, scale, n, n);
     Hit hit;
 
     if (HAS_POINT_LIGHTS && light_kind(light) == LIGHT_POINT) {
@@ -108,11 +108,12 @@ void main() {
     vp.normal_material = vec4(0.0);
     vp.beta = vec4(0.0);
 
-    for (uint depth = 0u; depth < frame.sizes.w; ++depth) {
+    uint depth = 0u;
+    for (; depth < frame.sizes.w; ++depth) {
         Hit hit;
         rays += 1u;
         if (!trace_ray(origin, dir, RAY_T_MAX, false, hit)) break;
-        vec3 x = origin + hit.t * dir;
+        vec3 x = hit_position(hit);
         path_length += hit.t;
         uint material = triangle_material(hit.triangle);
         vec3 ng = normalize(triangle_normal(hit.triangle));
@@ -130,15 +131,18 @@ void main() {
             if (DIRECT_PHOTONS) {
                 // photons carry direct light too
             } else {
-                radiance += beta * estimate_direct(x, n, material_base_color(material), rng, rays);
+                radiance += beta * estimate_direct(x, hit.scale, n, material_base_color(material), rng, rays);
             }
             break;
         }
         dir = scatter_specular(material, ng, dir, rng_next(rng), true, beta);
-        origin = offset_ray_origin(x, ng, dir);
+        origin = offset_ray_origin(x, hit.scale, ng, dir);
         if (max_component(beta) <= 0.0) break;
     }
     visible_points[pixel] = vp;
+    // Every exit above breaks out before the increment: only the depth limit ends here.
+    if (depth == frame.sizes.w) atomicAdd(counters.camera_paths_cut, 1u);
+    atomicAdd(counters.camera_paths_done, 1u);
 
     if (vp.position_valid.w > 0.0) {
         // Initial radius from the pixel footprint at the visible point (DESIGN.md §2), unless fixed.

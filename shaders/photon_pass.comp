@@ -5,7 +5,8 @@
 // Hachisuka et al. 2008 eq. 5-6). Depth-0 hits are skipped when NEE handles direct light.
 // Reads: frame, triangles, bvh_texels, materials, lights, visible_points, pixel_stats (R^2),
 //        grid_count, grid_end, grid_entries, counters.max_radius_bits.
-// Writes: pass_accum (atomic M and fixed-point Phi), counters.photon_rays.
+// Writes: pass_accum (atomic M and fixed-point Phi), counters.photon_rays and the paths and
+//         flux cut by the depth limit.
 // Dispatch: photon_invocations (src/render/photon_pass.rs) invocations, each tracing every
 //           stride-th photon path.
 #extension GL_GOOGLE_include_directive : require
@@ -71,7 +72,8 @@ void emit_photon(uint photon, out uvec4 rng, out vec3 origin, out vec3 dir, out 
         vec3 light_n;
         vec3 y = sample_triangle_light(light, u_pos, light_n);
         dir = sample_cosine_hemisphere(light_n, u_dir);
-        origin = offset_ray_origin(y, light_n, light_n);
+        GpuLight l = lights[light];
+        origin = offset_ray_origin(y, triangle_scale(l.p0_kind.xyz, l.e1_area.xyz, l.e2.xyz), light_n, light_n);
         flux = lights[light].emission.rgb * (PI * lights[light].e1_area.w / p_select);
     }
 }
@@ -92,9 +94,14 @@ void main() {
     uint depth = 0u;
     bool alive = false;
     uint rays = 0u;
+    uint paths_done = 0u;
+    bool started = false;
     while (true) {
         if (!alive) {
+            if (started) paths_done += 1u;  // the previous path ended (a loop cut short does not get here)
+            started = false;
             if (next_photon >= frame.sizes.z) break;
+            started = true;
             emit_photon(next_photon, rng, origin, dir, flux);
             next_photon += stride;
             depth = 0u;
@@ -106,7 +113,7 @@ void main() {
             alive = false;
             continue;
         }
-        vec3 x = origin + hit.t * dir;
+        vec3 x = hit_position(hit);
         uint material = triangle_material(hit.triangle);
         vec3 ng = normalize(triangle_normal(hit.triangle));
         uint kind = material_kind(material);
@@ -123,15 +130,23 @@ void main() {
             flux *= albedo / q;
             vec3 n = dot(ng, dir) < 0.0 ? ng : -ng;
             dir = sample_cosine_hemisphere(n, rng_next2(rng));
-            origin = offset_ray_origin(x, n, n);
+            origin = offset_ray_origin(x, hit.scale, n, n);
         } else {
             vec3 throughput = vec3(1.0);
             dir = scatter_specular(material, ng, dir, rng_next(rng), false, throughput);
             flux *= throughput;
-            origin = offset_ray_origin(x, ng, dir);
+            origin = offset_ray_origin(x, hit.scale, ng, dir);
         }
         depth += 1u;
-        alive = depth < frame.sizes.w && max_component(flux) > 0.0;
+        alive = max_component(flux) > 0.0;
+        if (alive && depth == frame.sizes.w) {
+            // The depth limit ends a path that still carries flux: count the energy lost.
+            alive = false;
+            atomicAdd(counters.photon_paths_cut, 1u);
+            ATOMIC_ADD_FIXED64(counters.photon_flux_cut_lo, counters.photon_flux_cut_hi,
+                               to_fixed64(mean_component(flux) * frame.flux.x));
+        }
     }
     atomicAdd(counters.photon_rays, rays);
+    atomicAdd(counters.photon_paths_done, paths_done);
 }

@@ -173,6 +173,14 @@ pub struct Counters {
     pub camera_rays: u32,
     pub photon_rays: u32,
     pub grid_entries: u32,
+    pub camera_paths_cut: u32,
+    pub photon_paths_cut: u32,
+    pub photon_flux_cut_lo: u32,
+    pub photon_flux_cut_hi: u32,
+    pub camera_paths_done: u32,
+    pub photon_paths_done: u32,
+    pub pad0: u32,
+    pub pad1: u32,
 }
 
 #[repr(C)]

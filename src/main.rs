@@ -457,6 +457,20 @@ fn render(args: &RenderArgs) -> CliResult {
             100.0 * args.fraction
         );
     }
+    let st = &renderer.stats;
+    if st.camera_paths_cut > 0 || st.photon_paths_cut > 0 {
+        eprintln!(
+            "--max-depth {} cut {} camera paths (no visible point: {:.3}% of pixel samples) and {} \
+             photon paths ({:.3}% of the emitted energy)",
+            renderer.settings.max_depth,
+            st.camera_paths_cut,
+            100.0 * st.camera_paths_cut as f64
+                / (st.iterations as f64 * renderer.settings.width as f64 * renderer.settings.height as f64)
+                    .max(1.0),
+            st.photon_paths_cut,
+            100.0 * st.photon_energy_cut()
+        );
+    }
     eprintln!(
         "wrote {} ({}x{}, {} iterations, {:.3e} photon paths, {:.2} s on {})",
         args.output.display(),

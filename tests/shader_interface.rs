@@ -264,7 +264,15 @@ fn expected_resources() -> Vec<Resource> {
                 max_radius_bits,
                 camera_rays,
                 photon_rays,
-                grid_entries
+                grid_entries,
+                camera_paths_cut,
+                photon_paths_cut,
+                photon_flux_cut_lo,
+                photon_flux_cut_hi,
+                camera_paths_done,
+                photon_paths_done,
+                pad0,
+                pad1
             })),
         ),
         resource(

@@ -10,7 +10,9 @@ float grid_cell_size() {
 }
 
 ivec3 grid_cell(vec3 p, float cell_size) {
-    vec3 c = floor((p - frame.scene_min_extent.xyz) / cell_size);
+    // Cells are counted from the world origin, not the scene's bounds: p - bounds_min would
+    // lose p's low bits when one vertex lies far away (a 1e7 m bound has a 1 m float spacing).
+    vec3 c = floor(p / cell_size);
     return ivec3(clamp(c, vec3(-1e9), vec3(1e9)));
 }
 

@@ -19,7 +19,7 @@
 #define BINDING_GRID_END       10  // uint[hash_size]: exclusive scan, then cell end after scatter
 #define BINDING_GRID_ENTRIES   11  // uint[GRID_MAX_CELLS_PER_POINT * pixel_count]: pixels by bucket
 #define BINDING_SCAN_BLOCKS    12  // uint[hash_size / SCAN_BLOCK]: per-block sums of the scan
-#define BINDING_COUNTERS       13  // Counters: max radius, ray counts
+#define BINDING_COUNTERS       13  // Counters: max radius, ray counts, paths cut by the depth limit
 #define BINDING_OUTPUT         14  // vec4[pixel]: resolved radiance (rgb), radius (a)
 #define BINDING_ERROR_STATS    15  // ErrorStats[pixel] (only with error estimation)
 #define BINDING_ERROR_OUTPUT   16  // vec4[pixel]: bias, noise bound, error bound, unused
@@ -136,6 +136,20 @@ struct Counters {
     uint camera_rays;
     uint photon_rays;
     uint grid_entries;
+    // Paths the --max-depth limit ended (trapped light, DESIGN.md §7 stability cases): camera
+    // paths still on specular vertices, photon paths still carrying flux, and that flux's
+    // channel mean in the Phi fixed point (FrameConstants.flux.x), 64 bits.
+    uint camera_paths_cut;
+    uint photon_paths_cut;
+    uint photon_flux_cut_lo;
+    uint photon_flux_cut_hi;
+    // Paths that reached their end (any end): the host checks them against the paths
+    // launched, so a device that stops shader loops early cannot drop light silently (Mesa's
+    // llvmpipe ends any loop after 65535 iterations, nested loops included).
+    uint camera_paths_done;
+    uint photon_paths_done;
+    uint pad0;
+    uint pad1;
 };
 
 struct FrameConstants {
@@ -145,7 +159,7 @@ struct FrameConstants {
     vec4 camera_forward;     // xyz: viewing direction
     uvec4 image;             // x: width; y: height; z: pixel count; w: hash cells (power of two)
     uvec4 sizes;             // x: triangles; y: lights; z: photons per pass; w: max path depth
-    vec4 scene_min_extent;   // xyz: scene bounds min (grid origin); w: bounds diagonal
+    vec4 scene_min_extent;   // xyz: scene bounds min; w: bounds diagonal
     vec4 radius;             // x: fixed initial radius (0: use the pixel footprint);
                              // y: initial radius in pixel widths; z: alpha; w: pixel angle (rad)
     vec4 flux;               // x: flux_to_fixed scale; y: fixed_to_flux; z: total light power;

@@ -15,19 +15,33 @@ struct Hit {
     float t;
     uint triangle;
     vec2 barycentrics;
+    float scale;  // largest vertex coordinate magnitude of the hit triangle (triangle_scale)
 };
 
-// Relative ray epsilon: 64 float ulps of the position's magnitude plus 1e-6 of the scene's
-// extent; no absolute epsilon, so it follows the scene's scale (DESIGN.md §7 stability cases).
-float ray_epsilon(vec3 p) {
-    vec3 a = abs(p);
-    return 7.62939453e-6 * max(a.x, max(a.y, a.z)) + 1e-6 * frame.scene_min_extent.w;
+float max_abs_component(vec3 v) {
+    vec3 a = abs(v);
+    return max(a.x, max(a.y, a.z));
 }
 
-// Origin pushed off the surface to the side `toward` points to.
-vec3 offset_ray_origin(vec3 p, vec3 geometric_normal, vec3 toward) {
+// Magnitude that bounds the rounding error of a point computed on the triangle (p0, p0 + e1,
+// p0 + e2) from its barycentrics (pbrt-v4 6.8.6 bounds it by gamma_n times the vertex magnitudes).
+float triangle_scale(vec3 p0, vec3 e1, vec3 e2) {
+    return max(max_abs_component(p0), max(max_abs_component(p0 + e1), max_abs_component(p0 + e2)));
+}
+
+// Relative ray epsilon: 64 float ulps of the larger of the point's and its triangle's vertex
+// magnitudes. Nothing absolute and nothing scene-wide: it follows the scene's scale, and one
+// vertex far from the origin does not push every other ray off its surface (DESIGN.md §7
+// stability cases; tests/stress.rs).
+float ray_epsilon(vec3 p, float scale) {
+    return 7.62939453e-6 * max(max_abs_component(p), scale);
+}
+
+// Origin pushed off the surface to the side `toward` points to; `scale` is the surface's
+// triangle_scale (Hit.scale).
+vec3 offset_ray_origin(vec3 p, float scale, vec3 geometric_normal, vec3 toward) {
     float side = dot(geometric_normal, toward) >= 0.0 ? 1.0 : -1.0;
-    return p + geometric_normal * (side * ray_epsilon(p));
+    return p + geometric_normal * (side * ray_epsilon(p, scale));
 }
 
 vec4 bvh_texel(uint texel) {
@@ -92,6 +106,7 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     hit.t = t_max;
     hit.triangle = 0u;
     hit.barycentrics = vec2(0.0);
+    hit.scale = 0.0;
     if (frame.sizes.x == 0u) return false;  // no triangles, no nodes
     while (true) {
         BvhNode node = bvh_node(node_index);
@@ -143,7 +158,18 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
             node_index = stack[--stack_size];
         }
     }
+    if (found) {
+        GpuTriangle tri = triangles[hit.triangle];
+        hit.scale = triangle_scale(tri.p0.xyz, tri.e1.xyz, tri.e2.xyz);
+    }
     return found;
+}
+
+// The hit point from its barycentrics rather than origin + t * dir: its error is then bounded
+// by the triangle's vertex magnitudes (Hit.scale), however far the ray came from.
+vec3 hit_position(Hit hit) {
+    GpuTriangle tri = triangles[hit.triangle];
+    return tri.p0.xyz + hit.barycentrics.x * tri.e1.xyz + hit.barycentrics.y * tri.e2.xyz;
 }
 
 // Unnormalized geometric normal along the counter-clockwise winding.

@@ -41,6 +41,9 @@ pub enum RenderError {
     Settings(String),
     #[error("{0}")]
     Scene(String),
+    /// The device did not finish the work it was given (see `check_paths_done`).
+    #[error("incomplete work on the device: {0}")]
+    Incomplete(String),
 }
 
 /// How direct light is estimated (DESIGN.md §2).
@@ -223,6 +226,15 @@ pub struct RenderStats {
     pub camera_rays: u64,
     pub photon_rays: u64,
     pub grid_entries: u64,
+    /// Camera paths the depth limit ended on a specular vertex (no visible point).
+    pub camera_paths_cut: u64,
+    /// Photon paths the depth limit ended while they still carried flux.
+    pub photon_paths_cut: u64,
+    /// Channel-mean flux of those photon paths at the cut, summed (the units of emitted power
+    /// times photon paths: see `photon_energy_cut`).
+    pub photon_flux_cut: f64,
+    /// Channel-mean power of all lights, the mean flux an emitted photon path starts with.
+    pub light_power: f64,
     /// Wall-clock time spent in submitted iterations.
     pub elapsed: Duration,
     /// Per pass, GPU milliseconds of every timed iteration.
@@ -230,6 +242,17 @@ pub struct RenderStats {
 }
 
 impl RenderStats {
+    /// Fraction of the emitted photon energy the --max-depth limit discarded (trapped light):
+    /// the flux still carried by cut paths over N_e times the mean flux at emission.
+    pub fn photon_energy_cut(&self) -> f64 {
+        let emitted = self.photons_emitted as f64 * self.light_power;
+        if emitted > 0.0 {
+            self.photon_flux_cut / emitted
+        } else {
+            0.0
+        }
+    }
+
     fn record_pass(&mut self, label: &'static str, ms: f64) {
         match self.pass_ms.iter_mut().find(|(l, _)| *l == label) {
             Some((_, v)) => v.push(ms),
@@ -309,7 +332,10 @@ impl<'a> Renderer<'a> {
             buffers: None,
             pipelines,
             timer: None,
-            stats: RenderStats::default(),
+            stats: RenderStats {
+                light_power: data.total_power as f64,
+                ..RenderStats::default()
+            },
             batch: 1,
         };
         // From here on Drop releases whatever was created.
@@ -417,11 +443,17 @@ impl<'a> Renderer<'a> {
             &self.ctx.download(self.buffers().get(BINDING_COUNTERS))?
                 [..std::mem::size_of::<Counters>()],
         );
+        check_paths_done(&counters, count, &self.settings)?;
         self.stats.iterations += count;
         self.stats.photons_emitted += count as u64 * self.settings.photons_per_iteration as u64;
         self.stats.camera_rays += counters.camera_rays as u64;
         self.stats.photon_rays += counters.photon_rays as u64;
         self.stats.grid_entries += counters.grid_entries as u64;
+        self.stats.camera_paths_cut += counters.camera_paths_cut as u64;
+        self.stats.photon_paths_cut += counters.photon_paths_cut as u64;
+        let flux_cut =
+            ((counters.photon_flux_cut_hi as u64) << 32) | counters.photon_flux_cut_lo as u64;
+        self.stats.photon_flux_cut += flux_cut as f64 * self.frame.flux[1] as f64;
         self.stats.elapsed += elapsed;
         // Aim for about a quarter second per submission: responsive progress, little overhead.
         let per_iteration = elapsed.as_secs_f64() / count as f64;
@@ -572,6 +604,32 @@ fn check_dispatch_limits(ctx: &GpuContext, settings: &RenderSettings) -> Result<
         ))),
         None => Ok(()),
     }
+}
+
+/// Every camera and photon path launched in a submission must have reached an end. A device
+/// that stops long shader loops (Mesa's llvmpipe ends any loop after 65535 iterations, inner
+/// loops included) would otherwise drop light without a trace.
+fn check_paths_done(
+    counters: &Counters,
+    iterations: u32,
+    settings: &RenderSettings,
+) -> Result<(), RenderError> {
+    let camera = iterations as u64 * settings.width as u64 * settings.height as u64;
+    let photons = iterations as u64 * settings.photons_per_iteration as u64;
+    let (camera_done, photons_done) = (
+        counters.camera_paths_done as u64,
+        counters.photon_paths_done as u64,
+    );
+    if camera_done == camera && photons_done == photons {
+        return Ok(());
+    }
+    Err(RenderError::Incomplete(format!(
+        "the device ended {} of {camera} camera paths and {} of {photons} photon paths early \
+         (shader loops stopped before the paths finished; llvmpipe stops any loop after 65535 \
+         iterations): lower --max-depth, or render on another device",
+        camera - camera_done.min(camera),
+        photons - photons_done.min(photons)
+    )))
 }
 
 /// Number of hash-grid buckets: the pixel count rounded up to a power of two (>= SCAN_BLOCK).

@@ -24,9 +24,18 @@ impl Renderer<'_> {
     }
 }
 
-/// Invocations of the photon pass: each regenerates paths until its share is done, so fewer
-/// invocations than photons keep lanes busy; 16 paths each, at least 1024 and at most 2^18
-/// invocations (enough to fill a large GPU).
+/// Photon paths one invocation traces in turn (path regeneration keeps SIMD lanes busy despite
+/// Russian roulette). Kept small: llvmpipe ends any shader loop after 65535 iterations, counting
+/// the BVH traversal and grid scans nested inside, so an invocation's whole sequence of paths
+/// must stay well inside that (tests/stress.rs found 16 paths of depth 64 cut short;
+/// `check_paths_done` reports any that still are).
+pub const PATHS_PER_INVOCATION: u32 = 1;
+
+/// Invocations of the photon pass: `PATHS_PER_INVOCATION` paths each, at least 1024 (or all
+/// photons, if fewer).
 pub(super) fn photon_invocations(photons: u32) -> u32 {
-    (photons / 16).clamp(1024, 1 << 18).min(photons)
+    photons
+        .div_ceil(PATHS_PER_INVOCATION)
+        .max(1024)
+        .min(photons)
 }
