@@ -54,6 +54,8 @@ pub const SPEC_HAS_POINT_LIGHTS: u32 = 3;
 pub const SPEC_DIRECT_PHOTONS: u32 = 4;
 pub const SPEC_KERNEL: u32 = 5;
 pub const SPEC_ERROR_ESTIMATE: u32 = 6;
+// sampling harness: the routine of shaders/tests/sampling_test.comp (test shader only)
+pub const SPEC_SAMPLING_ROUTINE: u32 = 16;
 
 pub const KERNEL_BOX: u32 = 0;
 pub const KERNEL_BIWEIGHT: u32 = 1;

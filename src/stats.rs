@@ -4,7 +4,8 @@
 //! - noise: [`two_sided_t`] gives `t_{1-beta/2, i-1}` for the bound `t * sqrt(V / i)`
 //!   ([`noise_bound`]), from [`student_t_quantile`] and its `dof -> inf` limit [`normal_quantile`];
 //! - bias: [`bias_estimate`] `B ~= (R^2 / 2) * k2 * Laplacian(L)`, with the smooth radial
-//!   [`Kernel`]s (weight, second moment `k2`, Laplacian).
+//!   [`Kernel`]s (weight, second moment `k2`, Laplacian);
+//! - sampling tests: [`chi_square_survival`], the p-value of Pearson's chi-square statistic.
 //!
 //! Everything is implemented here from first principles (incomplete beta and gamma functions by
 //! continued fractions, a bracketed Newton root finder): no panics, invalid input gives NaN/None.
@@ -561,10 +562,102 @@ impl Kernel {
     }
 }
 
+/// Chi-square survival function `P(X > x)` for `dof` degrees of freedom: the regularized upper
+/// incomplete gamma function `Q(dof / 2, x / 2)` (Abramowitz & Stegun 26.4.19), the p-value of
+/// Pearson's chi-square statistic `x`. 1 for `x <= 0`; NaN for NaN input or `dof <= 0`.
+pub fn chi_square_survival(x: f64, dof: f64) -> f64 {
+    if x.is_nan() || dof.is_nan() || dof <= 0.0 || dof.is_infinite() {
+        return f64::NAN;
+    }
+    if x == f64::INFINITY {
+        return 0.0;
+    }
+    gamma_pq(0.5 * dof, 0.5 * x).1.clamp(0.0, 1.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::f64::consts::FRAC_1_SQRT_2;
+
+    /// Upper-tail critical values of the chi-square table (6 decimals): the survival function
+    /// gives back the tail probability, rel 2e-6 (the table's rounding).
+    #[test]
+    fn chi_square_survival_table_values() {
+        let table = [
+            (3.841459, 1.0, 0.05),
+            (6.634897, 1.0, 0.01),
+            (10.827566, 1.0, 0.001),
+            (11.070498, 5.0, 0.05),
+            (20.515006, 5.0, 0.001),
+            (18.307038, 10.0, 0.05),
+            (23.209251, 10.0, 0.01),
+            (43.772972, 30.0, 0.05),
+            (124.342113, 100.0, 0.05),
+            (149.449252, 100.0, 0.001),
+        ];
+        for (x, dof, want) in table {
+            let got = chi_square_survival(x, dof);
+            assert!(rel(got, want) < 2e-6, "Q({x}; {dof}) = {got}, table {want}");
+        }
+    }
+
+    /// Even dof = 2k: `Q = e^(-x/2) sum_{i<k} (x/2)^i / i!` (A&S 26.4.21), rel 1e-12, on both
+    /// sides of `x = dof` (series and continued fraction) and deep in the tail.
+    #[test]
+    fn chi_square_survival_even_dof_closed_form() {
+        let closed = |x: f64, k: u32| {
+            let y = 0.5 * x;
+            let (mut term, mut sum) = (1.0, 0.0);
+            for i in 0..k {
+                if i > 0 {
+                    term *= y / i as f64;
+                }
+                sum += term;
+            }
+            (-y).exp() * sum
+        };
+        for (x, k) in [
+            (4.0, 1),
+            (0.5, 2),
+            (7.0, 2),
+            (15.0, 10),
+            (30.0, 10),
+            (80.0, 10),
+        ] {
+            let (got, want) = (chi_square_survival(x, 2.0 * k as f64), closed(x, k));
+            assert!(
+                rel(got, want) < 1e-12,
+                "Q({x}; {}) = {got}, closed form {want}",
+                2 * k
+            );
+        }
+        for (x, k) in [(150.0, 100), (250.0, 100), (400.0, 100)] {
+            let (got, want) = (chi_square_survival(x, 2.0 * k as f64), closed(x, k));
+            assert!(
+                rel(got, want) < 1e-10,
+                "Q({x}; {}) = {got}, closed form {want}",
+                2 * k
+            );
+        }
+    }
+
+    #[test]
+    fn chi_square_survival_edges_and_bad_input() {
+        assert_eq!(chi_square_survival(0.0, 3.0), 1.0);
+        assert_eq!(chi_square_survival(-1.0, 3.0), 1.0);
+        assert_eq!(chi_square_survival(f64::INFINITY, 3.0), 0.0);
+        for (x, dof) in [(f64::NAN, 3.0), (1.0, 0.0), (1.0, -2.0), (1.0, f64::NAN)] {
+            assert!(chi_square_survival(x, dof).is_nan(), "Q({x}; {dof})");
+        }
+        let values: Vec<f64> = (1..50)
+            .map(|i| chi_square_survival(i as f64, 10.0))
+            .collect();
+        assert!(
+            values.windows(2).all(|w| w[1] < w[0]),
+            "not decreasing in x"
+        );
+    }
 
     fn rel(a: f64, b: f64) -> f64 {
         ((a - b) / b).abs()

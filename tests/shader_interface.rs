@@ -1,7 +1,8 @@
 //! The host/shader contract, checked on the SPIR-V that build.rs embeds (CPU only, no GPU).
 //!
 //! `shaders/lib/interface.glsl` + `shaders/lib/bindings.glsl` are the source of truth and
-//! `src/interface.rs` mirrors them. Here naga reflects every module in `sppm::shaders::ALL` and
+//! `src/interface.rs` mirrors them. Here naga reflects every module in `sppm::shaders::ALL` (and the
+//! test-only kernels of `TEST_SHADERS`, which use the same bindings) and
 //! the reflection is compared with the Rust types (`size_of`, `offset_of!`) and constants:
 //! binding numbers, address spaces, block element types, every member's name and offset, array
 //! strides, specialization ids and the entry point. The `#define`s of interface.glsl are also read
@@ -351,6 +352,7 @@ const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
     ("DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
     ("KERNEL", SPEC_KERNEL),
     ("ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
+    ("SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
 ];
 
 /// Every `#define NAME <number>` of interface.glsl and its Rust constant.
@@ -380,6 +382,7 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("SPEC_DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
     ("SPEC_KERNEL", SPEC_KERNEL),
     ("SPEC_ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
+    ("SPEC_SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
     ("KERNEL_BOX", KERNEL_BOX),
     ("KERNEL_BIWEIGHT", KERNEL_BIWEIGHT),
     ("MATERIAL_LAMBERT", MATERIAL_LAMBERT),
@@ -840,12 +843,23 @@ fn fail_on(errors: Vec<String>) {
     );
 }
 
+/// The passes and the test-only kernels of shaders/tests/ (the same bindings and interface).
+fn every_module() -> impl Iterator<Item = &'static (&'static str, &'static [u8])> {
+    sppm::shaders::ALL.iter().chain(sppm::shaders::TEST_SHADERS)
+}
+
 // ---------------------------------------------------------------------------------------------
 // Tests.
 
 #[test]
 fn every_module_parses_and_validates_with_naga() {
     assert!(!sppm::shaders::ALL.is_empty(), "no shaders embedded");
+    assert!(
+        sppm::shaders::TEST_SHADERS
+            .iter()
+            .any(|(n, _)| *n == "sampling_test"),
+        "the sampling harness kernel is not embedded"
+    );
     for (gap, _) in NAGA_SPV_IN_GAPS {
         assert!(
             sppm::shaders::ALL.iter().any(|(n, _)| n == gap),
@@ -853,7 +867,7 @@ fn every_module_parses_and_validates_with_naga() {
         );
     }
     let mut errors = Vec::new();
-    for (name, spv) in sppm::shaders::ALL {
+    for (name, spv) in every_module() {
         let known_gap = NAGA_SPV_IN_GAPS
             .iter()
             .find(|(n, _)| n == name)
@@ -943,7 +957,7 @@ fn resource_bindings_match_rust_layouts() {
 
     let mut errors = Vec::new();
     let mut seen = BTreeSet::new();
-    for (name, spv) in sppm::shaders::ALL {
+    for (name, spv) in every_module() {
         let module = interface_module(name, spv);
         let mut declared = BTreeSet::new();
         for (_, global) in module.global_variables.iter() {
@@ -1113,7 +1127,7 @@ fn bvh_image_holds_triangles_then_nodes() {
 #[test]
 fn entry_point_is_compute_main_with_specialized_workgroup_size() {
     let mut errors = Vec::new();
-    for (name, spv) in sppm::shaders::ALL {
+    for (name, spv) in every_module() {
         let module = interface_module(name, spv);
         match module.entry_points.as_slice() {
             [ep] => {
@@ -1219,7 +1233,7 @@ fn entry_point_is_compute_main_with_specialized_workgroup_size() {
 fn specialization_ids_match_rust_constants() {
     let mut errors = Vec::new();
     let mut seen = BTreeSet::new();
-    for (name, spv) in sppm::shaders::ALL {
+    for (name, spv) in every_module() {
         let module = interface_module(name, spv);
         let mut ids = BTreeMap::new();
         for (handle, o) in module.overrides.iter() {
@@ -1240,8 +1254,9 @@ fn specialization_ids_match_rust_constants() {
                         if u32::from(id) != *rust {
                             errors.push(format!("{name}: {glsl} has constant_id {id}, SPEC_{glsl} = {rust}"));
                         }
-                        // KERNEL picks one of KERNEL_*; every other named constant is a switch.
-                        let expected = if glsl == "KERNEL" { ScalarKind::Uint } else { ScalarKind::Bool };
+                        // KERNEL picks one of KERNEL_*, SAMPLING_ROUTINE a test routine;
+                        // every other named constant is a switch.
+                        let expected = if matches!(glsl, "KERNEL" | "SAMPLING_ROUTINE") { ScalarKind::Uint } else { ScalarKind::Bool };
                         if !matches!(module.types[o.ty].inner, TypeInner::Scalar(s) if s.kind == expected) {
                             errors.push(format!("{name}: {glsl} is {}, expected {expected:?}", type_name(&module, o.ty)));
                         }

@@ -33,6 +33,8 @@
 #define SPEC_DIRECT_PHOTONS     4  // 1: photons carry direct light too (--direct photons)
 #define SPEC_KERNEL             5  // density kernel: KERNEL_BOX or KERNEL_BIWEIGHT
 #define SPEC_ERROR_ESTIMATE     6  // 1: accumulate the error-estimation statistics
+// sampling harness: which routine shaders/tests/sampling_test.comp runs (test shader only)
+#define SPEC_SAMPLING_ROUTINE  16
 
 // ---- enums ----
 #define MATERIAL_LAMBERT    0u

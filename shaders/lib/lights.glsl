@@ -27,4 +27,7 @@ vec3 sample_triangle_light(uint light, vec2 u, out vec3 normal) {
     return l.p0_kind.xyz + b.x * l.e1_area.xyz + b.y * l.e2.xyz;
 }
 
+// pdf_a of sample_triangle_light at a point p of the light's triangle: 1 / area.
+float triangle_light_pdf_a(uint light, vec3 p) { return 1.0 / lights[light].e1_area.w; }
+
 #endif

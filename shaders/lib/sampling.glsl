@@ -24,6 +24,9 @@ vec3 sample_cosine_hemisphere(vec3 n, vec2 u) {
     return normalize(t * (r * cos(phi)) + b * (r * sin(phi)) + n * z);
 }
 
+// pdf_w of sample_cosine_hemisphere: cos(theta) / pi above the surface, 0 below.
+float cosine_hemisphere_pdf(vec3 n, vec3 w) { return max(dot(n, w), 0.0) * INV_PI; }
+
 // Uniform direction on the sphere; pdf_w = 1 / (4 pi).
 vec3 sample_uniform_sphere(vec2 u) {
     float z = 1.0 - 2.0 * u.x;
@@ -32,11 +35,19 @@ vec3 sample_uniform_sphere(vec2 u) {
     return vec3(r * cos(phi), r * sin(phi), z);
 }
 
+float uniform_sphere_pdf() { return 0.25 * INV_PI; }
+
 // Uniform point on a triangle as barycentrics (b1, b2) (Heitz 2019 low-distortion map would
 // also do; the square-root map is exact): pdf_a = 1 / area.
 vec2 sample_triangle_barycentrics(vec2 u) {
     float s = sqrt(u.x);
     return vec2(1.0 - s, u.y * s);
+}
+
+// pdf of sample_triangle_barycentrics with respect to d b1 d b2: 2 on the triangle
+// b1, b2 >= 0, b1 + b2 <= 1 (area 1/2), 0 elsewhere.
+float triangle_barycentrics_pdf(vec2 b) {
+    return (b.x >= 0.0 && b.y >= 0.0 && b.x + b.y <= 1.0) ? 2.0 : 0.0;
 }
 
 // Veach's power heuristic (beta = 2) for two strategies with one sample each, as
