@@ -1,0 +1,918 @@
+//! Chi-square tests of every sampling routine of shaders/lib against its pdf (DESIGN.md §7).
+//!
+//! The kernel shaders/tests/sampling_test.comp runs one routine on the device, chosen by the
+//! specialization constant SAMPLING_ROUTINE: it draws `SAMPLES` samples from a fixed seed, or
+//! evaluates the routine's GLSL pdf at given points. Here the samples are binned (directions by
+//! (cos theta, phi) about +z; 2-D points by cells of the unit square, each split into two
+//! triangles along its anti-diagonal; light indices one bin each), the pdf is integrated over
+//! every bin by a midpoint rule on `QUADRATURE`^2 points (centroids of a sub-triangulation for
+//! the triangles), bins expected to hold fewer than `MIN_EXPECTED` samples are merged, and
+//! Pearson's statistic is compared with the chi-square distribution
+//! (`sppm::stats::chi_square_survival`). A routine fails when p < `SIGNIFICANCE` (1e-3 per test;
+//! the seeds are fixed, so every run draws the same samples and gives the same p), when its pdf
+//! does not integrate to 1 (within `INTEGRAL_TOLERANCE`), or when a sample leaves the domain.
+//! The CPU tests at the end show that the harness passes correct samplers and fails wrong ones.
+//!
+//! Adding a routine `sample_X(params, u)` with its `X_pdf(params, x)`:
+//! 1. shaders/tests/sampling_test.comp: a `ROUTINE_X` number and one case in `draw` and `pdf`;
+//! 2. here: the same number in `Routine`, and a test
+//!    `check_on_device(Routine::X, [params, [0.0; 4]], Domain::Sphere { .. }, Coordinates::Native)`
+//!    (`Domain::UnitSquare` for 2-D points; `Coordinates::Barycentric` when the routine returns
+//!    world points on a triangle).
+
+mod common;
+
+use std::f64::consts::PI;
+
+use ash::vk;
+use bytemuck::Zeroable;
+use glam::Vec3;
+use gpu_allocator::MemoryLocation;
+use sppm::gpu::{ComputePipeline, DescriptorBindings, GpuBuffer, GpuContext};
+use sppm::interface::*;
+use sppm::render::SceneData;
+use sppm::scene::{Camera, ImportStats, Material, MaterialKind, PointLight, Scene, Triangle};
+use sppm::stats::chi_square_survival;
+
+/// p-value below which a routine fails (per test).
+const SIGNIFICANCE: f64 = 1e-3;
+/// Samples per routine.
+const SAMPLES: u32 = 1 << 20;
+/// Bins expected to hold fewer samples are merged (the usual validity rule of Pearson's test).
+const MIN_EXPECTED: f64 = 5.0;
+/// Quadrature points per bin side.
+const QUADRATURE: usize = 8;
+/// How far the integrated pdf may be from 1.
+const INTEGRAL_TOLERANCE: f64 = 1e-3;
+const SEED: u32 = 0x5eed_0001;
+
+// ---- the harness: bins, quadrature, Pearson's test (no device) ----
+
+/// Where the samples of a routine live and how they are binned.
+#[derive(Clone, Copy, Debug)]
+enum Domain {
+    /// Unit directions, `n_cos x n_phi` cells of equal solid angle in (cos theta, phi) about +z.
+    Sphere { n_cos: usize, n_phi: usize },
+    /// Points of [0, 1]^2: `n x n` cells, each split along its anti-diagonal into a lower and an
+    /// upper triangle, so that a support bounded by `x + y = 1` has no bin straddling its edge.
+    UnitSquare { n: usize },
+    /// Indices `0..count`, one bin each (`x` holds the index).
+    Discrete { count: usize },
+}
+
+impl Domain {
+    fn bin_count(&self) -> usize {
+        match *self {
+            Domain::Sphere { n_cos, n_phi } => n_cos * n_phi,
+            Domain::UnitSquare { n } => 2 * n * n,
+            Domain::Discrete { count } => count,
+        }
+    }
+
+    /// The bin of a sample; None when it is not in the domain (not unit length, outside the
+    /// square, not an index).
+    fn bin_of(&self, x: [f32; 4]) -> Option<usize> {
+        match *self {
+            Domain::Sphere { n_cos, n_phi } => {
+                let [a, b, c, _] = x.map(f64::from);
+                let length_error = ((a * a + b * b + c * c).sqrt() - 1.0).abs();
+                if length_error.is_nan() || length_error > 1e-4 {
+                    return None;
+                }
+                let cos = c.clamp(-1.0, 1.0);
+                let phi = b.atan2(a).rem_euclid(2.0 * PI);
+                let i = (((cos + 1.0) * 0.5 * n_cos as f64) as usize).min(n_cos - 1);
+                let j = ((phi / (2.0 * PI) * n_phi as f64) as usize).min(n_phi - 1);
+                Some(i * n_phi + j)
+            }
+            Domain::UnitSquare { n } => {
+                let [a, b] = [f64::from(x[0]), f64::from(x[1])];
+                if !((0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b)) {
+                    return None;
+                }
+                let (fa, fb) = (a * n as f64, b * n as f64);
+                let (i, j) = ((fa as usize).min(n - 1), (fb as usize).min(n - 1));
+                let upper = (fa - i as f64) + (fb - j as f64) >= 1.0;
+                Some(2 * (j * n + i) + upper as usize)
+            }
+            Domain::Discrete { count } => {
+                let index = x[0];
+                (index >= 0.0 && index.fract() == 0.0 && (index as usize) < count)
+                    .then_some(index as usize)
+            }
+        }
+    }
+
+    /// Quadrature points (in domain coordinates) with their bin and weight (the measure of the
+    /// domain they stand for: solid angle, area, or 1 for an index).
+    fn quadrature(&self) -> Vec<([f64; 2], usize, f64)> {
+        let q = QUADRATURE;
+        let mut points = Vec::new();
+        match *self {
+            Domain::Sphere { n_cos, n_phi } => {
+                let (d_cos, d_phi) = (2.0 / n_cos as f64, 2.0 * PI / n_phi as f64);
+                let weight = d_cos * d_phi / (q * q) as f64;
+                for i in 0..n_cos {
+                    for j in 0..n_phi {
+                        for k in 0..q {
+                            for l in 0..q {
+                                let cos = -1.0 + d_cos * (i as f64 + (k as f64 + 0.5) / q as f64);
+                                let phi = d_phi * (j as f64 + (l as f64 + 0.5) / q as f64);
+                                points.push(([cos, phi], i * n_phi + j, weight));
+                            }
+                        }
+                    }
+                }
+            }
+            Domain::UnitSquare { n } => {
+                // Each half cell is cut into q^2 congruent triangles; their centroids are at
+                // (i + 1/3, j + 1/3) / q (upright, i + j < q) and (i + 2/3, j + 2/3) / q
+                // (inverted, i + j < q - 1) in the half cell's own (u, v) coordinates.
+                let h = 1.0 / n as f64;
+                let weight = 0.5 * h * h / (q * q) as f64;
+                let mut local = Vec::new();
+                for i in 0..q {
+                    for j in 0..q - i {
+                        local.push((
+                            (i as f64 + 1.0 / 3.0) / q as f64,
+                            (j as f64 + 1.0 / 3.0) / q as f64,
+                        ));
+                        if i + j + 1 < q {
+                            local.push((
+                                (i as f64 + 2.0 / 3.0) / q as f64,
+                                (j as f64 + 2.0 / 3.0) / q as f64,
+                            ));
+                        }
+                    }
+                }
+                for cj in 0..n {
+                    for ci in 0..n {
+                        let (x0, y0) = (ci as f64 * h, cj as f64 * h);
+                        for &(u, v) in &local {
+                            // lower: (x0, y0) + u (h, 0) + v (0, h); upper: the point reflected
+                            // through the cell centre.
+                            let lower = [x0 + u * h, y0 + v * h];
+                            let upper = [x0 + h - u * h, y0 + h - v * h];
+                            points.push((lower, 2 * (cj * n + ci), weight));
+                            points.push((upper, 2 * (cj * n + ci) + 1, weight));
+                        }
+                    }
+                }
+            }
+            Domain::Discrete { count } => {
+                points.extend((0..count).map(|i| ([i as f64, 0.0], i, 1.0)));
+            }
+        }
+        points
+    }
+
+    /// A quadrature point as the routine's value: a direction, a 2-D point or an index.
+    fn value(&self, point: [f64; 2]) -> [f32; 4] {
+        match self {
+            Domain::Sphere { .. } => {
+                let [cos, phi] = point;
+                let sin = (1.0 - cos * cos).max(0.0).sqrt();
+                [
+                    (sin * phi.cos()) as f32,
+                    (sin * phi.sin()) as f32,
+                    cos as f32,
+                    0.0,
+                ]
+            }
+            Domain::UnitSquare { .. } | Domain::Discrete { .. } => {
+                [point[0] as f32, point[1] as f32, 0.0, 0.0]
+            }
+        }
+    }
+}
+
+/// How a routine's values map to the domain: as they are, or world points of a triangle
+/// `p0 + b1 e1 + b2 e2` binned by their barycentrics (b1, b2) (pdf_a times the Jacobian
+/// `|e1 x e2|` is the density in d b1 d b2).
+#[derive(Clone, Copy, Debug)]
+enum Coordinates {
+    Native,
+    Barycentric { p0: Vec3, e1: Vec3, e2: Vec3 },
+}
+
+impl Coordinates {
+    fn domain_point(&self, x: [f32; 4]) -> [f32; 4] {
+        match *self {
+            Coordinates::Native => x,
+            Coordinates::Barycentric { p0, e1, e2 } => {
+                // Least squares on the triangle's plane (the Gram system of e1, e2).
+                let d = Vec3::new(x[0], x[1], x[2]) - p0;
+                let (a, b, c) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+                let (r1, r2) = (d.dot(e1), d.dot(e2));
+                let det = a * c - b * b;
+                [(c * r1 - b * r2) / det, (a * r2 - b * r1) / det, 0.0, 0.0]
+            }
+        }
+    }
+
+    fn routine_value(&self, x: [f32; 4]) -> [f32; 4] {
+        match *self {
+            Coordinates::Native => x,
+            Coordinates::Barycentric { p0, e1, e2 } => {
+                let p = p0 + e1 * x[0] + e2 * x[1];
+                [p.x, p.y, p.z, 0.0]
+            }
+        }
+    }
+
+    /// The factor from the routine's pdf to the density over the domain at domain point `x`.
+    /// A pdf_a lives on its triangle: outside it (the square's upper corner) the density is 0.
+    fn jacobian(&self, x: [f32; 4]) -> f64 {
+        match *self {
+            Coordinates::Native => 1.0,
+            Coordinates::Barycentric { e1, e2, .. } => {
+                let on_triangle = x[0] >= 0.0 && x[1] >= 0.0 && x[0] + x[1] <= 1.0;
+                if on_triangle {
+                    e1.cross(e2).length() as f64
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+}
+
+#[derive(Debug)]
+struct ChiSquare {
+    statistic: f64,
+    dof: usize,
+    p_value: f64,
+    /// The pdf integrated over the whole domain.
+    integral: f64,
+    /// Samples outside the domain.
+    outside: usize,
+}
+
+impl ChiSquare {
+    fn passes(&self) -> bool {
+        self.outside == 0
+            && (self.integral - 1.0).abs() <= INTEGRAL_TOLERANCE
+            && self.p_value >= SIGNIFICANCE
+    }
+}
+
+/// Pearson's test of `samples` against bin probabilities `probability` (the pdf integrated over
+/// each bin), merging the least likely bins until every merged cell expects `MIN_EXPECTED`.
+fn chi_square(domain: &Domain, samples: &[[f32; 4]], probability: &[f64]) -> ChiSquare {
+    let mut observed = vec![0u64; domain.bin_count()];
+    let mut outside = 0;
+    for s in samples {
+        match domain.bin_of(*s) {
+            Some(bin) => observed[bin] += 1,
+            None => outside += 1,
+        }
+    }
+    let n = samples.len() as f64;
+    let mut order: Vec<usize> = (0..probability.len()).collect();
+    order.sort_by(|a, b| probability[*a].total_cmp(&probability[*b]));
+    let mut cells: Vec<(f64, f64)> = Vec::new(); // (observed, expected)
+    let mut pool = (0.0, 0.0);
+    for bin in order {
+        pool.0 += observed[bin] as f64;
+        pool.1 += n * probability[bin];
+        if pool.1 >= MIN_EXPECTED {
+            cells.push(pool);
+            pool = (0.0, 0.0);
+        }
+    }
+    match cells.last_mut() {
+        Some(last) => {
+            last.0 += pool.0;
+            last.1 += pool.1;
+        }
+        None => cells.push(pool),
+    }
+    let statistic: f64 = cells
+        .iter()
+        .map(|(o, e)| {
+            if *e > 0.0 {
+                (o - e) * (o - e) / e
+            } else if *o > 0.0 {
+                f64::INFINITY
+            } else {
+                0.0
+            }
+        })
+        .sum();
+    let dof = cells.len().saturating_sub(1).max(1);
+    ChiSquare {
+        statistic,
+        dof,
+        p_value: chi_square_survival(statistic, dof as f64),
+        integral: probability.iter().sum(),
+        outside,
+    }
+}
+
+/// The bins' probabilities from the pdf at every quadrature point (`pdf[k]` at point k).
+fn bin_probabilities(
+    domain: &Domain,
+    quadrature: &[([f64; 2], usize, f64)],
+    pdf: &[f64],
+) -> Vec<f64> {
+    let mut probability = vec![0.0; domain.bin_count()];
+    for ((_, bin, weight), p) in quadrature.iter().zip(pdf) {
+        probability[*bin] += weight * p;
+    }
+    probability
+}
+
+// ---- the device side ----
+
+/// Routine numbers of shaders/tests/sampling_test.comp.
+#[derive(Clone, Copy, Debug)]
+enum Routine {
+    CosineHemisphere = 0,
+    UniformSphere = 1,
+    TriangleBarycentrics = 2,
+    TriangleLight = 3,
+    SelectLight = 4,
+    UniformHemisphereAsCosine = 5,
+}
+
+const MODE_SAMPLE: u32 = 0;
+const MODE_PDF: u32 = 1;
+const PARAMS: usize = 2;
+const WORKGROUP: u32 = 64;
+
+/// The kernel's buffers: frame and lights (light routines), parameters + query points in, values
+/// out, bound at the renderer's binding numbers (shaders/lib/bindings.glsl).
+struct Harness<'a> {
+    ctx: &'a GpuContext,
+    bindings: DescriptorBindings,
+    buffers: Vec<GpuBuffer>,
+}
+
+const MAX_VALUES: usize = 1 << 20;
+
+impl<'a> Harness<'a> {
+    fn new(ctx: &'a GpuContext) -> Harness<'a> {
+        let kinds: Vec<vk::DescriptorType> = (0..BINDING_COUNT)
+            .map(|b| match b {
+                BINDING_FRAME => vk::DescriptorType::UNIFORM_BUFFER,
+                BINDING_BVH_TEXELS => vk::DescriptorType::STORAGE_IMAGE,
+                _ => vk::DescriptorType::STORAGE_BUFFER,
+            })
+            .collect();
+        let bindings =
+            DescriptorBindings::new(ctx, &kinds, std::mem::size_of::<PushConstants>() as u32)
+                .expect("descriptor bindings");
+        let lights = test_lights();
+        let mut frame = FrameConstants::zeroed();
+        frame.sizes[1] = lights.len() as u32;
+        let frame_buffer = ctx
+            .create_buffer(
+                "sampling test frame",
+                std::mem::size_of::<FrameConstants>() as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuOnly,
+            )
+            .expect("frame buffer");
+        ctx.upload(&frame_buffer, 0, bytemuck::bytes_of(&frame))
+            .expect("frame upload");
+        let light_buffer = ctx
+            .create_storage_buffer(
+                "sampling test lights",
+                std::mem::size_of_val(&lights[..]) as u64,
+            )
+            .expect("light buffer");
+        ctx.upload(&light_buffer, 0, bytemuck::cast_slice(&lights))
+            .expect("light upload");
+        let input = ctx
+            .create_storage_buffer("sampling test input", ((PARAMS + MAX_VALUES) * 16) as u64)
+            .expect("input buffer");
+        let output = ctx
+            .create_storage_buffer("sampling test output", (MAX_VALUES * 16) as u64)
+            .expect("output buffer");
+        bindings.bind_buffer(
+            ctx,
+            BINDING_FRAME,
+            vk::DescriptorType::UNIFORM_BUFFER,
+            &frame_buffer,
+        );
+        bindings.bind_buffer(
+            ctx,
+            BINDING_LIGHTS,
+            vk::DescriptorType::STORAGE_BUFFER,
+            &light_buffer,
+        );
+        bindings.bind_buffer(
+            ctx,
+            BINDING_ERROR_OUTPUT,
+            vk::DescriptorType::STORAGE_BUFFER,
+            &input,
+        );
+        bindings.bind_buffer(
+            ctx,
+            BINDING_OUTPUT,
+            vk::DescriptorType::STORAGE_BUFFER,
+            &output,
+        );
+        Harness {
+            ctx,
+            bindings,
+            buffers: vec![frame_buffer, light_buffer, input, output],
+        }
+    }
+
+    /// Runs the kernel for `routine` over `count` invocations (samples, or the pdf at `points`).
+    fn run(
+        &self,
+        routine: Routine,
+        mode: u32,
+        params: [[f32; 4]; PARAMS],
+        points: &[[f32; 4]],
+        count: usize,
+    ) -> Vec<[f32; 4]> {
+        assert!(count <= MAX_VALUES && points.len() <= MAX_VALUES);
+        let (input, output) = (&self.buffers[2], &self.buffers[3]);
+        let mut values: Vec<[f32; 4]> = params.to_vec();
+        values.extend_from_slice(points);
+        self.ctx
+            .upload(input, 0, bytemuck::cast_slice(&values))
+            .expect("input upload");
+        let pipeline = ComputePipeline::new(
+            self.ctx,
+            &self.bindings,
+            "sampling_test",
+            sppm::shaders::SAMPLING_TEST,
+            WORKGROUP,
+            &[
+                (SPEC_WORKGROUP_SIZE, WORKGROUP),
+                (SPEC_SAMPLING_ROUTINE, routine as u32),
+            ],
+        )
+        .expect("sampling_test pipeline");
+        let push = PushConstants {
+            iteration: SEED,
+            phase: mode,
+            emitted_lo: count as u32,
+            ..PushConstants::default()
+        };
+        self.ctx
+            .submit_and_wait("sampling_test", |rec| {
+                rec.barrier();
+                rec.dispatch(
+                    &pipeline,
+                    &self.bindings,
+                    bytemuck::bytes_of(&push),
+                    pipeline.groups_for(count as u32),
+                    None,
+                );
+            })
+            .expect("sampling_test dispatch");
+        let bytes = self.ctx.download(output).expect("output download");
+        pipeline.destroy(self.ctx);
+        bytemuck::cast_slice::<u8, [f32; 4]>(&bytes[..count * 16]).to_vec()
+    }
+
+    /// Samples `routine` and tests them against its GLSL pdf over `domain`.
+    fn check(
+        &self,
+        routine: Routine,
+        params: [[f32; 4]; PARAMS],
+        domain: Domain,
+        coordinates: Coordinates,
+    ) -> ChiSquare {
+        let samples: Vec<[f32; 4]> = self
+            .run(routine, MODE_SAMPLE, params, &[], SAMPLES as usize)
+            .into_iter()
+            .map(|s| coordinates.domain_point(s))
+            .collect();
+        let quadrature = domain.quadrature();
+        let values: Vec<[f32; 4]> = quadrature
+            .iter()
+            .map(|(p, _, _)| domain.value(*p))
+            .collect();
+        let points: Vec<[f32; 4]> = values
+            .iter()
+            .map(|v| coordinates.routine_value(*v))
+            .collect();
+        let pdf: Vec<f64> = self
+            .run(routine, MODE_PDF, params, &points, points.len())
+            .iter()
+            .zip(&values)
+            .map(|(p, x)| f64::from(p[0]) * coordinates.jacobian(*x))
+            .collect();
+        chi_square(
+            &domain,
+            &samples,
+            &bin_probabilities(&domain, &quadrature, &pdf),
+        )
+    }
+
+    fn destroy(self) {
+        self.bindings.destroy(self.ctx);
+        for b in self.buffers {
+            self.ctx.destroy_buffer(b);
+        }
+    }
+}
+
+/// Three emissive triangles of different areas and radiances and two point lights, flattened by
+/// the renderer's own `SceneData` (its fixed-point power CDF).
+fn test_lights() -> Vec<GpuLight> {
+    let emitter = |name: &str, le: f32| Material {
+        name: name.into(),
+        kind: MaterialKind::Lambert,
+        base_color: Vec3::splat(0.5),
+        emission: Vec3::splat(le),
+    };
+    let triangle = |p0: Vec3, e1: Vec3, e2: Vec3, material: u32| Triangle {
+        positions: [p0, p0 + e1, p0 + e2],
+        normals: None,
+        material,
+    };
+    let point = |name: &str, x: f32, intensity: Vec3| PointLight {
+        name: name.into(),
+        position: Vec3::new(x, 2.0, 0.0),
+        intensity,
+    };
+    let scene = Scene {
+        source: "sampling-test-lights".into(),
+        triangles: vec![
+            triangle(
+                Vec3::ZERO,
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(0.3, 0.0, 0.8),
+                0,
+            ),
+            triangle(
+                Vec3::new(2.0, 0.0, 0.0),
+                Vec3::new(0.2, 0.1, 0.0),
+                Vec3::new(0.0, 0.1, 0.3),
+                1,
+            ),
+            triangle(
+                Vec3::new(0.0, 1.0, 2.0),
+                Vec3::new(2.0, 0.0, 0.0),
+                Vec3::new(0.0, 0.0, 1.5),
+                2,
+            ),
+        ],
+        materials: vec![emitter("a", 1.0), emitter("b", 20.0), emitter("c", 0.05)],
+        point_lights: vec![
+            point("p", 0.0, Vec3::new(0.3, 0.1, 0.2)),
+            point("q", 1.0, Vec3::splat(2.0)),
+        ],
+        camera: Camera {
+            name: "unused".into(),
+            world_from_camera: glam::Mat4::IDENTITY,
+            yfov: 1.0,
+            aspect_ratio: None,
+        },
+        image_size: None,
+        bounds_min: Vec3::ZERO,
+        bounds_max: Vec3::splat(3.0),
+        stats: ImportStats::default(),
+    };
+    SceneData::new(&scene).expect("scene data").lights
+}
+
+fn check_on_device(
+    routine: Routine,
+    params: [[f32; 4]; PARAMS],
+    domain: Domain,
+    coordinates: Coordinates,
+) -> Option<ChiSquare> {
+    let ctx = common::device()?;
+    let harness = Harness::new(&ctx);
+    let result = harness.check(routine, params, domain, coordinates);
+    harness.destroy();
+    common::assert_no_validation_messages(&ctx);
+    eprintln!("{routine:?}: {result:?}");
+    Some(result)
+}
+
+fn assert_passes(routine: Routine, result: &ChiSquare) {
+    assert!(
+        result.passes(),
+        "{routine:?} fails its chi-square test: {result:?}"
+    );
+}
+
+const SPHERE: Domain = Domain::Sphere {
+    n_cos: 16,
+    n_phi: 32,
+};
+const SQUARE: Domain = Domain::UnitSquare { n: 16 };
+
+fn direction(x: f32, y: f32, z: f32) -> [f32; 4] {
+    let v = Vec3::new(x, y, z).normalize();
+    [v.x, v.y, v.z, 0.0]
+}
+
+#[test]
+fn cosine_hemisphere_about_z_matches_its_pdf() {
+    let params = [direction(0.0, 0.0, 1.0), [0.0; 4]];
+    if let Some(r) = check_on_device(
+        Routine::CosineHemisphere,
+        params,
+        SPHERE,
+        Coordinates::Native,
+    ) {
+        assert_passes(Routine::CosineHemisphere, &r);
+    }
+}
+
+/// A tilted normal exercises the orthonormal basis (make_basis) too.
+#[test]
+fn cosine_hemisphere_about_a_tilted_normal_matches_its_pdf() {
+    for n in [direction(0.3, -0.5, 0.8), direction(-0.6, 0.1, -0.79)] {
+        if let Some(r) = check_on_device(
+            Routine::CosineHemisphere,
+            [n, [0.0; 4]],
+            SPHERE,
+            Coordinates::Native,
+        ) {
+            assert_passes(Routine::CosineHemisphere, &r);
+        }
+    }
+}
+
+#[test]
+fn uniform_sphere_matches_its_pdf() {
+    if let Some(r) = check_on_device(
+        Routine::UniformSphere,
+        [[0.0; 4]; PARAMS],
+        SPHERE,
+        Coordinates::Native,
+    ) {
+        assert_passes(Routine::UniformSphere, &r);
+    }
+}
+
+#[test]
+fn triangle_barycentrics_are_uniform_over_the_triangle() {
+    if let Some(r) = check_on_device(
+        Routine::TriangleBarycentrics,
+        [[0.0; 4]; PARAMS],
+        SQUARE,
+        Coordinates::Native,
+    ) {
+        assert_passes(Routine::TriangleBarycentrics, &r);
+    }
+}
+
+/// Points on an emissive triangle (sample_triangle_light), binned by their barycentrics.
+#[test]
+fn triangle_light_points_match_one_over_area() {
+    let lights = test_lights();
+    let light = lights
+        .iter()
+        .position(|l| l.p0_kind[3].to_bits() == LIGHT_TRIANGLE)
+        .expect("a triangle light");
+    let l = &lights[light];
+    let v = |a: [f32; 4]| Vec3::new(a[0], a[1], a[2]);
+    let coordinates = Coordinates::Barycentric {
+        p0: v(l.p0_kind),
+        e1: v(l.e1_area),
+        e2: v(l.e2),
+    };
+    let params = [[light as f32, 0.0, 0.0, 0.0], [0.0; 4]];
+    if let Some(r) = check_on_device(Routine::TriangleLight, params, SQUARE, coordinates) {
+        assert_passes(Routine::TriangleLight, &r);
+    }
+}
+
+/// select_light against the stated probabilities (GpuLight.selection.y), which must be the
+/// lights' shares of the power (pi A mean(Le), 4 pi mean(I)) and sum to 1.
+#[test]
+fn light_selection_follows_the_stated_power_probabilities() {
+    let lights = test_lights();
+    let mean = |v: [f32; 4]| (f64::from(v[0]) + f64::from(v[1]) + f64::from(v[2])) / 3.0;
+    let powers: Vec<f64> = lights
+        .iter()
+        .map(|l| match l.p0_kind[3].to_bits() {
+            LIGHT_POINT => 4.0 * PI * mean(l.emission),
+            _ => PI * f64::from(l.e1_area[3]) * mean(l.emission),
+        })
+        .collect();
+    let total: f64 = powers.iter().sum();
+    for (l, power) in lights.iter().zip(&powers) {
+        let stated = f64::from(l.selection[1]);
+        assert!(
+            (stated - power / total).abs() <= 1e-6 * (power / total) + 2.0 / 4294967296.0,
+            "stated probability {stated}, power share {}",
+            power / total
+        );
+    }
+    let domain = Domain::Discrete {
+        count: lights.len(),
+    };
+    if let Some(r) = check_on_device(
+        Routine::SelectLight,
+        [[0.0; 4]; PARAMS],
+        domain,
+        Coordinates::Native,
+    ) {
+        assert_passes(Routine::SelectLight, &r);
+    }
+}
+
+/// The harness on the device catches a wrong sampler: uniform hemisphere samples tested
+/// against the cosine pdf.
+#[test]
+fn uniform_hemisphere_fails_against_the_cosine_pdf_on_the_device() {
+    let params = [direction(0.3, -0.5, 0.8), [0.0; 4]];
+    if let Some(r) = check_on_device(
+        Routine::UniformHemisphereAsCosine,
+        params,
+        SPHERE,
+        Coordinates::Native,
+    ) {
+        assert!(
+            !r.passes(),
+            "a uniform hemisphere passed as cosine-weighted: {r:?}"
+        );
+        assert!(r.p_value < 1e-12, "{r:?}");
+    }
+}
+
+// ---- the harness itself, on the CPU ----
+
+/// splitmix64 (Steele, Lea & Flood 2014), as uniform f64 in [0, 1).
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+}
+
+/// Draws `n` samples with `sample(u1, u2)` on the CPU and tests them against `pdf` over `domain`.
+fn check_on_cpu(
+    domain: Domain,
+    n: usize,
+    sample: impl Fn(f64, f64) -> [f32; 4],
+    pdf: impl Fn([f32; 4]) -> f64,
+) -> ChiSquare {
+    let mut rng = SplitMix(7);
+    let samples: Vec<[f32; 4]> = (0..n).map(|_| sample(rng.next(), rng.next())).collect();
+    let quadrature = domain.quadrature();
+    let pdf: Vec<f64> = quadrature
+        .iter()
+        .map(|(p, _, _)| pdf(domain.value(*p)))
+        .collect();
+    chi_square(
+        &domain,
+        &samples,
+        &bin_probabilities(&domain, &quadrature, &pdf),
+    )
+}
+
+fn cpu_cosine_hemisphere(u1: f64, u2: f64) -> [f32; 4] {
+    let (r, phi) = (u1.sqrt(), 2.0 * PI * u2);
+    [
+        (r * phi.cos()) as f32,
+        (r * phi.sin()) as f32,
+        (1.0 - u1).sqrt() as f32,
+        0.0,
+    ]
+}
+
+fn cpu_uniform_hemisphere(u1: f64, u2: f64) -> [f32; 4] {
+    let (z, phi) = (u1, 2.0 * PI * u2);
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    [
+        (r * phi.cos()) as f32,
+        (r * phi.sin()) as f32,
+        z as f32,
+        0.0,
+    ]
+}
+
+fn cosine_pdf(w: [f32; 4]) -> f64 {
+    f64::from(w[2]).max(0.0) / PI
+}
+
+fn triangle_pdf(b: [f32; 4]) -> f64 {
+    if b[0] >= 0.0 && b[1] >= 0.0 && b[0] + b[1] <= 1.0 {
+        2.0
+    } else {
+        0.0
+    }
+}
+
+#[test]
+fn harness_passes_correct_samplers_on_the_cpu() {
+    let r = check_on_cpu(SPHERE, 1 << 18, cpu_cosine_hemisphere, cosine_pdf);
+    assert!(r.passes(), "cosine hemisphere: {r:?}");
+    let sqrt_map = |u1: f64, u2: f64| {
+        let s = u1.sqrt();
+        [(1.0 - s) as f32, (u2 * s) as f32, 0.0, 0.0]
+    };
+    let r = check_on_cpu(SQUARE, 1 << 18, sqrt_map, triangle_pdf);
+    assert!(r.passes(), "triangle: {r:?}");
+    assert!(
+        (r.integral - 1.0).abs() < 1e-12,
+        "the triangle quadrature is exact: {r:?}"
+    );
+}
+
+#[test]
+fn harness_fails_wrong_samplers_on_the_cpu() {
+    // Uniform instead of cosine-weighted.
+    let r = check_on_cpu(SPHERE, 1 << 18, cpu_uniform_hemisphere, cosine_pdf);
+    assert!(
+        !r.passes() && r.p_value < 1e-12,
+        "uniform hemisphere passed as cosine: {r:?}"
+    );
+    // A subtler error: the disk radius r = u1^0.55 instead of sqrt(u1) in Malley's method.
+    let slightly_wrong = |u1: f64, u2: f64| {
+        let r = u1.powf(0.55).min(1.0);
+        let phi = 2.0 * PI * u2;
+        [
+            (r * phi.cos()) as f32,
+            (r * phi.sin()) as f32,
+            (1.0 - r * r).max(0.0).sqrt() as f32,
+            0.0,
+        ]
+    };
+    let r = check_on_cpu(SPHERE, 1 << 18, slightly_wrong, cosine_pdf);
+    assert!(
+        !r.passes() && r.p_value < 1e-12,
+        "a 10% wrong radius exponent passed: {r:?}"
+    );
+    // Triangle samples folded wrongly: uniform over the square.
+    let r = check_on_cpu(
+        SQUARE,
+        1 << 18,
+        |u1, u2| [u1 as f32, u2 as f32, 0.0, 0.0],
+        triangle_pdf,
+    );
+    assert!(!r.passes(), "square samples passed as the triangle: {r:?}");
+    // Samples outside the domain are caught even when the binned ones look right.
+    let r = check_on_cpu(
+        SQUARE,
+        1 << 14,
+        |u1, u2| [u1 as f32 * 1.5, u2 as f32, 0.0, 0.0],
+        triangle_pdf,
+    );
+    assert!(r.outside > 0 && !r.passes(), "{r:?}");
+    // A pdf that does not integrate to 1.
+    let r = check_on_cpu(SPHERE, 1 << 14, cpu_cosine_hemisphere, |w| {
+        1.01 * cosine_pdf(w)
+    });
+    assert!(!r.passes() && (r.integral - 1.01).abs() < 1e-3, "{r:?}");
+}
+
+#[test]
+fn small_bins_are_merged_before_the_test() {
+    // 64 samples spread over 8 bins of probability 1/8 (8 expected each) and a ninth bin of
+    // probability 0, which is merged into a neighbour: 8 cells, 7 degrees of freedom.
+    let domain = Domain::Discrete { count: 9 };
+    let samples: Vec<[f32; 4]> = (0..64).map(|i| [(i % 8) as f32, 0.0, 0.0, 0.0]).collect();
+    let mut probability = vec![0.125; 9];
+    probability[8] = 0.0;
+    let r = chi_square(&domain, &samples, &probability);
+    assert_eq!(r.dof, 7, "{r:?}");
+    assert!(r.statistic.abs() < 1e-12 && r.p_value > 0.999, "{r:?}");
+    // Samples in the zero-probability bin still count in the cell it was merged into.
+    let mut with_stray = samples.clone();
+    with_stray.extend(std::iter::repeat_n([8.0, 0.0, 0.0, 0.0], 64));
+    let r = chi_square(&domain, &with_stray, &probability);
+    assert!(r.p_value < SIGNIFICANCE, "{r:?}");
+}
+
+#[test]
+fn bins_and_quadrature_cover_each_domain_once() {
+    for domain in [SPHERE, SQUARE, Domain::Discrete { count: 5 }] {
+        let quadrature = domain.quadrature();
+        let mut measure = vec![0.0; domain.bin_count()];
+        for (point, bin, weight) in &quadrature {
+            // Every quadrature point lies in the bin it integrates.
+            assert_eq!(
+                domain.bin_of(domain.value(*point)),
+                Some(*bin),
+                "{domain:?} at {point:?}"
+            );
+            measure[*bin] += weight;
+        }
+        let total: f64 = measure.iter().sum();
+        let expected = match domain {
+            Domain::Sphere { .. } => 4.0 * PI,
+            Domain::UnitSquare { .. } => 1.0,
+            Domain::Discrete { count } => count as f64,
+        };
+        assert!(
+            (total - expected).abs() < 1e-9 * expected,
+            "{domain:?}: measure {total}"
+        );
+        // Equal bins by construction.
+        let first = measure[0];
+        assert!(
+            measure.iter().all(|m| (m - first).abs() < 1e-9 * first),
+            "{domain:?}"
+        );
+    }
+}
