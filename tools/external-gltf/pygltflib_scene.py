@@ -1,5 +1,6 @@
 """Writes tests/fixtures/external/pygltflib/scene.gltf (+ scene.bin, ground.png external) with
-pygltflib: the scene of scene_layout.md, node transforms as TRS."""
+pygltflib: the scene of scene_layout.md, node transforms as TRS; and the same scene as
+scene-embedded.gltf, buffer and image as base64 data URIs (pygltflib's own conversion)."""
 
 import shutil
 import struct
@@ -91,6 +92,11 @@ def main():
     (OUT / "scene.bin").write_bytes(blob)
     shutil.copyfile(TEXTURE, OUT / "ground.png")
     gltf.save_json(str(OUT / "scene.gltf"))
+
+    embedded = g.GLTF2().load(str(OUT / "scene.gltf"))
+    embedded.convert_images(g.ImageFormat.DATAURI, path=str(OUT))
+    embedded.convert_buffers(g.BufferFormat.DATAURI)
+    embedded.save_json(str(OUT / "scene-embedded.gltf"))
 
 
 if __name__ == "__main__":
