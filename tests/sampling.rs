@@ -333,6 +333,7 @@ enum Routine {
     TriangleLight = 3,
     SelectLight = 4,
     UniformHemisphereAsCosine = 5,
+    RngNext2 = 6,
 }
 
 const MODE_SAMPLE: u32 = 0;
@@ -656,6 +657,15 @@ fn triangle_barycentrics_are_uniform_over_the_triangle() {
         Coordinates::Native,
     ) {
         assert_passes(Routine::TriangleBarycentrics, &r);
+    }
+}
+
+/// The random numbers every sampler starts from: rng_next2 uniform on the unit square.
+#[test]
+fn rng_pairs_are_uniform_on_the_unit_square() {
+    let params = [[0.0; 4]; PARAMS];
+    if let Some(r) = check_on_device(Routine::RngNext2, params, SQUARE, Coordinates::Native) {
+        assert_passes(Routine::RngNext2, &r);
     }
 }
 

@@ -33,6 +33,7 @@
 #define ROUTINE_SELECT_LIGHT                 4u  // a light index, its selection probability
 #define ROUTINE_UNIFORM_HEMISPHERE_AS_COSINE 5u  // deliberately wrong: uniform hemisphere
                                                  // samples against the cosine pdf
+#define ROUTINE_RNG_NEXT2                    6u  // rng_next2, uniform on [0, 1)^2: pdf 1
 
 layout(constant_id = SPEC_SAMPLING_ROUTINE) const uint SAMPLING_ROUTINE = 0u;
 
@@ -60,6 +61,8 @@ vec4 draw(uint routine, inout uvec4 rng) {
         vec3 w = sample_uniform_sphere(rng_next2(rng));
         return vec4(dot(w, n) < 0.0 ? -w : w, 0.0);
     }
+    case ROUTINE_RNG_NEXT2:
+        return vec4(rng_next2(rng), 0.0, 0.0);
     default:
         return vec4(0.0);
     }
@@ -78,6 +81,8 @@ float pdf(uint routine, vec4 x) {
         return triangle_light_pdf_a(uint(param(0u).x), x.xyz);
     case ROUTINE_SELECT_LIGHT:
         return light_selection_pdf(uint(x.x));
+    case ROUTINE_RNG_NEXT2:
+        return 1.0;
     default:
         return 0.0;
     }
