@@ -16,9 +16,10 @@
 //! Adding a routine `sample_X(params, u)` with its `X_pdf(params, x)`:
 //! 1. shaders/tests/sampling_test.comp: a `ROUTINE_X` number and one case in `draw` and `pdf`;
 //! 2. here: the same number in `Routine`, and a test
-//!    `check_on_device(Routine::X, [params, [0.0; 4]], Domain::Sphere { .. }, Coordinates::Native)`
-//!    (`Domain::UnitSquare` for 2-D points; `Coordinates::Barycentric` when the routine returns
-//!    world points on a triangle).
+//!    `check_on_device(Routine::X, [params, [0.0; 4]], SPHERE, Coordinates::Native)`
+//!    (`Domain::Sphere` with `cos_min` near 1 and the lobe's axis on +z for a narrow lobe, like
+//!    `CAP`; `Domain::UnitSquare` for 2-D points; `Coordinates::Barycentric` when the routine
+//!    returns world points on a triangle).
 
 mod common;
 
@@ -51,8 +52,16 @@ const SEED: u32 = 0x5eed_0001;
 /// Where the samples of a routine live and how they are binned.
 #[derive(Clone, Copy, Debug)]
 enum Domain {
-    /// Unit directions, `n_cos x n_phi` cells of equal solid angle in (cos theta, phi) about +z.
-    Sphere { n_cos: usize, n_phi: usize },
+    /// Unit directions: `n_cos x n_phi` cells of equal solid angle in (cos theta, phi) about +z
+    /// over the cap `cos theta >= cos_min`, and, when `cos_min > -1`, one ring of `n_phi` cells
+    /// for the rest of the sphere. A narrow lobe (a spot cone, a low-roughness GGX lobe) gets
+    /// its bins where its samples are with its axis on +z and `cos_min` near 1; -1 bins the
+    /// whole sphere evenly.
+    Sphere {
+        n_cos: usize,
+        n_phi: usize,
+        cos_min: f64,
+    },
     /// Points of [0, 1]^2: `n x n` cells, each split along its anti-diagonal into a lower and an
     /// upper triangle, so that a support bounded by `x + y = 1` has no bin straddling its edge.
     UnitSquare { n: usize },
@@ -63,7 +72,11 @@ enum Domain {
 impl Domain {
     fn bin_count(&self) -> usize {
         match *self {
-            Domain::Sphere { n_cos, n_phi } => n_cos * n_phi,
+            Domain::Sphere {
+                n_cos,
+                n_phi,
+                cos_min,
+            } => (n_cos + (cos_min > -1.0) as usize) * n_phi,
             Domain::UnitSquare { n } => 2 * n * n,
             Domain::Discrete { count } => count,
         }
@@ -73,7 +86,11 @@ impl Domain {
     /// square, not an index).
     fn bin_of(&self, x: [f32; 4]) -> Option<usize> {
         match *self {
-            Domain::Sphere { n_cos, n_phi } => {
+            Domain::Sphere {
+                n_cos,
+                n_phi,
+                cos_min,
+            } => {
                 let [a, b, c, _] = x.map(f64::from);
                 let length_error = ((a * a + b * b + c * c).sqrt() - 1.0).abs();
                 if length_error.is_nan() || length_error > 1e-4 {
@@ -81,8 +98,12 @@ impl Domain {
                 }
                 let cos = c.clamp(-1.0, 1.0);
                 let phi = b.atan2(a).rem_euclid(2.0 * PI);
-                let i = (((cos + 1.0) * 0.5 * n_cos as f64) as usize).min(n_cos - 1);
                 let j = ((phi / (2.0 * PI) * n_phi as f64) as usize).min(n_phi - 1);
+                if cos < cos_min {
+                    return Some(n_cos * n_phi + j);
+                }
+                let ring = (cos - cos_min) / (1.0 - cos_min) * n_cos as f64;
+                let i = (ring as usize).min(n_cos - 1);
                 Some(i * n_phi + j)
             }
             Domain::UnitSquare { n } => {
@@ -109,16 +130,30 @@ impl Domain {
         let q = QUADRATURE;
         let mut points = Vec::new();
         match *self {
-            Domain::Sphere { n_cos, n_phi } => {
-                let (d_cos, d_phi) = (2.0 / n_cos as f64, 2.0 * PI / n_phi as f64);
-                let weight = d_cos * d_phi / (q * q) as f64;
-                for i in 0..n_cos {
-                    for j in 0..n_phi {
-                        for k in 0..q {
-                            for l in 0..q {
-                                let cos = -1.0 + d_cos * (i as f64 + (k as f64 + 0.5) / q as f64);
-                                let phi = d_phi * (j as f64 + (l as f64 + 0.5) / q as f64);
-                                points.push(([cos, phi], i * n_phi + j, weight));
+            Domain::Sphere {
+                n_cos,
+                n_phi,
+                cos_min,
+            } => {
+                let d_phi = 2.0 * PI / n_phi as f64;
+                // (first bin, cos range, rings, quadrature steps along cos per ring): the cap's
+                // rings, then the rest of the sphere as one ring, integrated as finely.
+                let mut rings = vec![(0, cos_min, 1.0, n_cos, q)];
+                if cos_min > -1.0 {
+                    rings.push((n_cos * n_phi, -1.0, cos_min, 1, q * n_cos));
+                }
+                for (first, lo, hi, n_rings, q_cos) in rings {
+                    let d_cos = (hi - lo) / n_rings as f64;
+                    let weight = d_cos * d_phi / (q_cos * q) as f64;
+                    for i in 0..n_rings {
+                        for j in 0..n_phi {
+                            for k in 0..q_cos {
+                                for l in 0..q {
+                                    let cos =
+                                        lo + d_cos * (i as f64 + (k as f64 + 0.5) / q_cos as f64);
+                                    let phi = d_phi * (j as f64 + (l as f64 + 0.5) / q as f64);
+                                    points.push(([cos, phi], first + i * n_phi + j, weight));
+                                }
                             }
                         }
                     }
@@ -600,6 +635,13 @@ fn assert_passes(routine: Routine, result: &ChiSquare) {
 const SPHERE: Domain = Domain::Sphere {
     n_cos: 16,
     n_phi: 32,
+    cos_min: -1.0,
+};
+/// 16 x 16 cells on the 18-degree cap about +z, one ring beyond.
+const CAP: Domain = Domain::Sphere {
+    n_cos: 16,
+    n_phi: 16,
+    cos_min: 0.95,
 };
 const SQUARE: Domain = Domain::UnitSquare { n: 16 };
 
@@ -876,6 +918,34 @@ fn harness_fails_wrong_samplers_on_the_cpu() {
     assert!(!r.passes() && (r.integral - 1.01).abs() < 1e-3, "{r:?}");
 }
 
+/// A narrow lobe binned on a cap about its axis: the Phong lobe `(e + 1) / (2 pi) cos^e`
+/// (cos theta = u1^(1 / (e + 1))) with e = 200 (99% of it within 10 degrees), and the same
+/// sampler with e = 180 tested against it.
+#[test]
+fn harness_resolves_a_narrow_lobe_on_a_cap() {
+    let lobe = |e: f64| {
+        move |u1: f64, u2: f64| {
+            let cos = u1.powf(1.0 / (e + 1.0));
+            let sin = (1.0 - cos * cos).max(0.0).sqrt();
+            let phi = 2.0 * PI * u2;
+            [
+                (sin * phi.cos()) as f32,
+                (sin * phi.sin()) as f32,
+                cos as f32,
+                0.0,
+            ]
+        }
+    };
+    let pdf = |w: [f32; 4]| 201.0 / (2.0 * PI) * f64::from(w[2]).max(0.0).powf(200.0);
+    let r = check_on_cpu(CAP, 1 << 18, lobe(200.0), pdf);
+    assert!(r.passes(), "Phong 200 on the cap: {r:?}");
+    let r = check_on_cpu(CAP, 1 << 18, lobe(180.0), pdf);
+    assert!(
+        !r.passes() && r.p_value < 1e-12,
+        "Phong 180 passed as 200: {r:?}"
+    );
+}
+
 #[test]
 fn small_bins_are_merged_before_the_test() {
     // 64 samples spread over 8 bins of probability 1/8 (8 expected each) and a ninth bin of
@@ -896,7 +966,7 @@ fn small_bins_are_merged_before_the_test() {
 
 #[test]
 fn bins_and_quadrature_cover_each_domain_once() {
-    for domain in [SPHERE, SQUARE, Domain::Discrete { count: 5 }] {
+    for domain in [SPHERE, CAP, SQUARE, Domain::Discrete { count: 5 }] {
         let quadrature = domain.quadrature();
         let mut measure = vec![0.0; domain.bin_count()];
         for (point, bin, weight) in &quadrature {
@@ -918,10 +988,16 @@ fn bins_and_quadrature_cover_each_domain_once() {
             (total - expected).abs() < 1e-9 * expected,
             "{domain:?}: measure {total}"
         );
-        // Equal bins by construction.
+        // Equal bins by construction (but for the ring beyond a cap).
+        let equal = match domain {
+            Domain::Sphere { n_cos, n_phi, .. } => n_cos * n_phi,
+            _ => domain.bin_count(),
+        };
         let first = measure[0];
         assert!(
-            measure.iter().all(|m| (m - first).abs() < 1e-9 * first),
+            measure[..equal]
+                .iter()
+                .all(|m| (m - first).abs() < 1e-9 * first),
             "{domain:?}"
         );
     }
