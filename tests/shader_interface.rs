@@ -1,9 +1,9 @@
 //! The host/shader contract, checked on the SPIR-V that build.rs embeds (CPU only, no GPU).
 //!
 //! `shaders/lib/interface.glsl` + `shaders/lib/bindings.glsl` are the source of truth and
-//! `src/interface.rs` mirrors them. Here naga reflects every module in `sppm::shaders::ALL` (and the
-//! test-only kernels of `TEST_SHADERS`, which use the same bindings) and
-//! the reflection is compared with the Rust types (`size_of`, `offset_of!`) and constants:
+//! `src/interface.rs` mirrors them. Here naga reflects every module in `sppm::shaders::ALL` (and
+//! the test-only kernels of `TEST_SHADERS`, which use the same bindings) and the reflection is
+//! compared with the Rust types (`size_of`, `offset_of!`) and constants:
 //! binding numbers, address spaces, block element types, every member's name and offset, array
 //! strides, specialization ids and the entry point. The `#define`s of interface.glsl are also read
 //! as text and compared with the Rust constants of the same name.
