@@ -281,6 +281,9 @@ struct ChiSquare {
     integral: f64,
     /// Samples outside the domain.
     outside: usize,
+    /// Samples in bins whose probability is exactly 0 (for a discrete domain: an index that
+    /// must never be drawn).
+    in_zero_bins: u64,
 }
 
 impl ChiSquare {
@@ -341,6 +344,12 @@ fn chi_square(domain: &Domain, samples: &[[f32; 4]], probability: &[f64]) -> Chi
         p_value: chi_square_survival(statistic, dof as f64),
         integral: probability.iter().sum(),
         outside,
+        in_zero_bins: observed
+            .iter()
+            .zip(probability)
+            .filter(|(_, p)| **p == 0.0)
+            .map(|(o, _)| o)
+            .sum(),
     }
 }
 
@@ -594,6 +603,8 @@ fn test_lights() -> Vec<GpuLight> {
         materials: vec![emitter("a", 1.0), emitter("b", 20.0), emitter("c", 0.05)],
         point_lights: vec![
             point("p", 0.0, Vec3::new(0.3, 0.1, 0.2)),
+            // No power, between two lights: an empty interval of the CDF, never selected.
+            point("dark", 2.0, Vec3::ZERO),
             point("q", 1.0, Vec3::splat(2.0)),
         ],
         camera: Camera {
@@ -733,7 +744,8 @@ fn triangle_light_points_match_one_over_area() {
 }
 
 /// select_light against the stated probabilities (GpuLight.selection.y), which must be the
-/// lights' shares of the power (pi A mean(Le), 4 pi mean(I)) and sum to 1.
+/// lights' shares of the power (pi A mean(Le), 4 pi mean(I)) and sum to 1; a light without
+/// power (an empty interval) is never selected.
 #[test]
 fn light_selection_follows_the_stated_power_probabilities() {
     let lights = test_lights();
@@ -764,6 +776,34 @@ fn light_selection_follows_the_stated_power_probabilities() {
         Coordinates::Native,
     ) {
         assert_passes(Routine::SelectLight, &r);
+        assert_eq!(
+            r.in_zero_bins, 0,
+            "a light without power was selected: {r:?}"
+        );
+    }
+}
+
+/// The CDF select_light searches (0.32 fixed point starts in GpuLight.selection.x) splits the
+/// 2^32 values of `u` into intervals whose widths are the stated probabilities (selection.y,
+/// to f32 rounding): so the stated probability is the true one, down to the 2^-32 steps the
+/// chi-square test above cannot resolve.
+#[test]
+fn light_cdf_intervals_are_as_wide_as_the_stated_probabilities() {
+    let lights = test_lights();
+    let starts: Vec<u64> = lights
+        .iter()
+        .map(|l| u64::from(l.selection[0].to_bits()))
+        .collect();
+    assert_eq!(starts[0], 0, "the first interval starts at {}", starts[0]);
+    for (i, l) in lights.iter().enumerate() {
+        let end = starts.get(i + 1).copied().unwrap_or(1 << 32);
+        assert!(end >= starts[i], "light {i}: the CDF decreases");
+        let width = (end - starts[i]) as f64;
+        let stated = f64::from(l.selection[1]) * 4294967296.0;
+        assert!(
+            (stated - width).abs() <= width * f64::from(f32::EPSILON),
+            "light {i}: selected for {width} of the 2^32 values of u, stated {stated}"
+        );
     }
 }
 
