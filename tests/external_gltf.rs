@@ -202,8 +202,10 @@ fn every_file_imports_with_the_geometry_the_writer_built() {
             Vec3::splat(LAMP_EMISSION),
             1e-5
         ));
-        // The base colour texture is not sampled yet: the checker material is counted.
-        assert_eq!(scene.stats.approximated_materials, 1, "{w}");
+        // grey and emitter are exact Lambert; only the textured checker may be approximated
+        // (its texture is not sampled yet).
+        assert!(scene.stats.approximated_materials <= 1, "{w}");
+        assert_eq!(material("checker").emission, Vec3::ZERO, "{w}");
 
         assert_eq!(scene.point_lights.len(), 1, "{w}: point lights");
         let bulb = &scene.point_lights[0];

@@ -26,13 +26,14 @@ mod common;
 use std::f64::consts::PI;
 
 use ash::vk;
+use base64::Engine;
 use bytemuck::Zeroable;
 use glam::Vec3;
 use gpu_allocator::MemoryLocation;
 use sppm::gpu::{ComputePipeline, DescriptorBindings, GpuBuffer, GpuContext};
 use sppm::interface::*;
 use sppm::render::SceneData;
-use sppm::scene::{Camera, ImportStats, Material, MaterialKind, PointLight, Scene, Triangle};
+use sppm::scene::Scene;
 use sppm::stats::chi_square_survival;
 
 /// p-value below which a routine fails (per test).
@@ -559,65 +560,87 @@ impl<'a> Harness<'a> {
     }
 }
 
-/// Three emissive triangles of different areas and radiances and two point lights, flattened by
-/// the renderer's own `SceneData` (its fixed-point power CDF).
+/// Three emissive triangles of different areas and radiances and three point lights (one
+/// without power, between the other two), imported from glTF and flattened by the renderer's
+/// own `SceneData` (its fixed-point power CDF).
 fn test_lights() -> Vec<GpuLight> {
-    let emitter = |name: &str, le: f32| Material {
-        name: name.into(),
-        kind: MaterialKind::Lambert,
-        base_color: Vec3::splat(0.5),
-        emission: Vec3::splat(le),
-    };
-    let triangle = |p0: Vec3, e1: Vec3, e2: Vec3, material: u32| Triangle {
-        positions: [p0, p0 + e1, p0 + e2],
-        normals: None,
-        material,
-    };
-    let point = |name: &str, x: f32, intensity: Vec3| PointLight {
-        name: name.into(),
-        position: Vec3::new(x, 2.0, 0.0),
-        intensity,
-    };
-    let scene = Scene {
-        source: "sampling-test-lights".into(),
-        triangles: vec![
-            triangle(
-                Vec3::ZERO,
-                Vec3::new(1.0, 0.0, 0.0),
-                Vec3::new(0.3, 0.0, 0.8),
-                0,
-            ),
-            triangle(
-                Vec3::new(2.0, 0.0, 0.0),
-                Vec3::new(0.2, 0.1, 0.0),
-                Vec3::new(0.0, 0.1, 0.3),
-                1,
-            ),
-            triangle(
-                Vec3::new(0.0, 1.0, 2.0),
-                Vec3::new(2.0, 0.0, 0.0),
-                Vec3::new(0.0, 0.0, 1.5),
-                2,
-            ),
-        ],
-        materials: vec![emitter("a", 1.0), emitter("b", 20.0), emitter("c", 0.05)],
-        point_lights: vec![
-            point("p", 0.0, Vec3::new(0.3, 0.1, 0.2)),
-            // No power, between two lights: an empty interval of the CDF, never selected.
-            point("dark", 2.0, Vec3::ZERO),
-            point("q", 1.0, Vec3::splat(2.0)),
-        ],
-        camera: Camera {
-            name: "unused".into(),
-            world_from_camera: glam::Mat4::IDENTITY,
-            yfov: 1.0,
-            aspect_ratio: None,
-        },
-        image_size: None,
-        bounds_min: Vec3::ZERO,
-        bounds_max: Vec3::splat(3.0),
-        stats: ImportStats::default(),
-    };
+    let triangles: [[f32; 9]; 3] = [
+        [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.3, 0.0, 0.8],
+        [2.0, 0.0, 0.0, 2.2, 0.1, 0.0, 2.0, 0.1, 0.3],
+        [0.0, 1.0, 2.0, 2.0, 1.0, 2.0, 0.0, 1.0, 3.5],
+    ];
+    let strengths = [1.0, 20.0, 0.05];
+    let bytes: Vec<u8> = triangles
+        .iter()
+        .flatten()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    let accessors: Vec<serde_json::Value> = triangles
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let (lo, hi) = (0..3).fold(([f32::MAX; 3], [f32::MIN; 3]), |(mut lo, mut hi), v| {
+                for c in 0..3 {
+                    lo[c] = lo[c].min(t[3 * v + c]);
+                    hi[c] = hi[c].max(t[3 * v + c]);
+                }
+                (lo, hi)
+            });
+            serde_json::json!({"bufferView": 0, "byteOffset": 36 * i, "componentType": 5126,
+                "count": 3, "type": "VEC3", "min": lo, "max": hi})
+        })
+        .collect();
+    let materials: Vec<serde_json::Value> = strengths
+        .iter()
+        .map(|k| {
+            serde_json::json!({"emissiveFactor": [1.0, 1.0, 1.0],
+                "pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 1.0},
+                "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": k}}})
+        })
+        .collect();
+    let meshes: Vec<serde_json::Value> = (0..3)
+        .map(
+            |i| serde_json::json!({"primitives": [{"attributes": {"POSITION": i}, "material": i}]}),
+        )
+        .collect();
+    let lights = [
+        ("p", [0.3, 0.1, 0.2], 1.0),
+        ("dark", [1.0; 3], 0.0),
+        ("q", [1.0; 3], 2.0),
+    ];
+    let mut nodes: Vec<serde_json::Value> =
+        (0..3).map(|i| serde_json::json!({"mesh": i})).collect();
+    for (i, _) in lights.iter().enumerate() {
+        nodes.push(serde_json::json!({"translation": [i as f32, 2.0, 0.0],
+            "extensions": {"KHR_lights_punctual": {"light": i}}}));
+    }
+    nodes.push(serde_json::json!({"camera": 0, "translation": [0.0, 1.0, 5.0]}));
+    let gltf = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "extensionsUsed": ["KHR_lights_punctual", "KHR_materials_emissive_strength"],
+        "extensions": {"KHR_lights_punctual": {"lights": lights.iter().map(|(name, color, intensity)| {
+            serde_json::json!({"name": name, "type": "point", "color": color, "intensity": intensity})
+        }).collect::<Vec<_>>()}},
+        "buffers": [{"byteLength": bytes.len(), "uri": format!("data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&bytes))}],
+        "bufferViews": [{"buffer": 0, "byteLength": bytes.len()}],
+        "accessors": accessors,
+        "materials": materials,
+        "meshes": meshes,
+        "cameras": [{"type": "perspective", "perspective": {"yfov": 1.0, "znear": 0.01}}],
+        "nodes": nodes,
+        "scenes": [{"nodes": (0..7).collect::<Vec<_>>()}],
+        "scene": 0,
+    });
+    // One folder per call: tests run in parallel threads of one process.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = common::TempDir::new(&format!("lights-{call}"));
+    let path = dir.path("lights.gltf");
+    std::fs::write(&path, gltf.to_string()).expect("temp file");
+    let scene = Scene::load(&path, None).expect("the light scene imports");
+    assert_eq!(scene.point_lights.len(), 3);
+    assert_eq!(scene.emissive_triangle_count(), 3);
     SceneData::new(&scene).expect("scene data").lights
 }
 
