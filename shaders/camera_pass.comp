@@ -12,9 +12,11 @@
 #include "lib/trace.glsl"
 #include "lib/materials.glsl"
 #include "lib/lights.glsl"
+#include "lib/light_sampling.glsl"
 
 // Direct light at a diffuse vertex: one light sample and one BSDF sample combined with the power
-// heuristic (Veach 1997 §9.2; pbrt-v4 SampleLd). Point lights have no BSDF strategy.
+// heuristic (Veach 1997 §9.2; pbrt-v4 SampleLd). Point, spot and directional lights have no BSDF
+// strategy; a BSDF-sampled ray that escapes sees the environment.
 vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint rays) {
     vec3 radiance = vec3(0.0);
     uint light = select_light(rng_next_bits(rng));
@@ -38,6 +40,50 @@ vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint ra
         }
     }
 
+    if (HAS_SPOT_LIGHTS && light_kind(light) == LIGHT_SPOT) {
+        GpuLight l = lights[light];
+        vec3 to_light = l.p0_kind.xyz - origin;
+        float dist_sq = dot(to_light, to_light);
+        vec3 w_i = to_light * inversesqrt(dist_sq);
+        float cos_x = dot(n, w_i);
+        // Falloff at the angle between the cone's axis and the direction to x.
+        float falloff = spot_falloff(-dot(l.e1_area.xyz, w_i), l.e2.x, l.e2.y);
+        if (cos_x > 0.0 && dist_sq > 0.0 && falloff > 0.0) {
+            rays += 1u;
+            if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-5), true, hit)) {
+                // L = I att cos / d^2 (KHR_lights_punctual intensity in cd).
+                radiance += albedo * INV_PI * l.emission.rgb * (falloff * cos_x / (dist_sq * p_select));
+            }
+        }
+    }
+
+    if (HAS_DIRECTIONAL_LIGHTS && light_kind(light) == LIGHT_DIRECTIONAL) {
+        vec3 w_i = -lights[light].p0_kind.xyz;
+        float cos_x = dot(n, w_i);
+        if (cos_x > 0.0) {
+            rays += 1u;
+            if (!trace_ray(origin, w_i, RAY_T_MAX, true, hit)) {
+                // E in lux on a surface facing the light: L = f E cos.
+                radiance += albedo * INV_PI * lights[light].emission.rgb * (cos_x / p_select);
+            }
+        }
+    }
+
+    if (HAS_ENVIRONMENT && light_kind(light) == LIGHT_ENVIRONMENT) {
+        // Light strategy of the environment: a uniform direction on the sphere.
+        vec3 w_i = sample_uniform_sphere(u_light);
+        float cos_x = dot(n, w_i);
+        if (cos_x > 0.0) {
+            float pdf_light_w = p_select * environment_pdf_w();
+            float pdf_bsdf_w = cos_x * INV_PI;
+            rays += 1u;
+            if (!trace_ray(origin, w_i, RAY_T_MAX, true, hit)) {
+                float weight = power_heuristic(pdf_light_w, pdf_bsdf_w);
+                radiance += albedo * INV_PI * frame.environment.rgb * (cos_x * weight / pdf_light_w);
+            }
+        }
+    }
+
     if (HAS_AREA_LIGHTS) {
         if (light_kind(light) == LIGHT_TRIANGLE) {
             vec3 light_n;
@@ -57,10 +103,16 @@ vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint ra
                 }
             }
         }
-        // BSDF strategy: a cosine-sampled direction that happens to hit an emitter's front.
+    }
+    // BSDF strategy: a cosine-sampled direction that hits an emitter's front or escapes to the
+    // environment. (Spec constants copied to locals: see kernel_is_biweight().)
+    bool area_lights = HAS_AREA_LIGHTS;
+    bool environment = HAS_ENVIRONMENT;
+    if (area_lights || environment) {
         vec3 w_i = sample_cosine_hemisphere(n, u_bsdf);
         rays += 1u;
-        if (trace_ray(origin, w_i, RAY_T_MAX, false, hit)) {
+        bool hit_any = trace_ray(origin, w_i, RAY_T_MAX, false, hit);
+        if (HAS_AREA_LIGHTS && hit_any) {
             uint hit_light = triangle_light(hit.triangle);
             vec3 ng = triangle_normal(hit.triangle);
             float cos_y = -dot(normalize(ng), w_i);
@@ -72,6 +124,12 @@ vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint ra
                 // f cos / pdf_w = albedo for a cosine-sampled Lambert direction.
                 radiance += albedo * lights[l].emission.rgb * weight;
             }
+        }
+        if (HAS_ENVIRONMENT && !hit_any) {
+            uint l = floatBitsToUint(frame.environment.w);
+            float pdf_bsdf_w = max(dot(n, w_i), 0.0) * INV_PI;
+            float pdf_light_w = light_selection_pdf(l) * environment_pdf_w();
+            radiance += albedo * frame.environment.rgb * power_heuristic(pdf_bsdf_w, pdf_light_w);
         }
     }
     return radiance;
@@ -111,7 +169,11 @@ void main() {
     for (uint depth = 0u; depth < frame.sizes.w; ++depth) {
         Hit hit;
         rays += 1u;
-        if (!trace_ray(origin, dir, RAY_T_MAX, false, hit)) break;
+        if (!trace_ray(origin, dir, RAY_T_MAX, false, hit)) {
+            // Escaped: the environment seen directly or through specular vertices.
+            if (HAS_ENVIRONMENT) radiance += beta * frame.environment.rgb;
+            break;
+        }
         vec3 x = origin + hit.t * dir;
         path_length += hit.t;
         uint material = triangle_material(hit.triangle);

@@ -15,6 +15,7 @@
 #include "lib/trace.glsl"
 #include "lib/materials.glsl"
 #include "lib/lights.glsl"
+#include "lib/light_sampling.glsl"
 #include "lib/fixed_point.glsl"
 #include "lib/grid.glsl"
 
@@ -56,7 +57,10 @@ void deposit(vec3 x, vec3 w_photon, vec3 flux, float cell_size) {
 }
 
 // Starts photon path `photon`: Phi_p = Le * pi * A / p_select for a cosine-distributed
-// direction from an area light; Phi_p = I * 4 pi / p_select for a point light, uniform direction.
+// direction from an area light; Phi_p = I * 4 pi / p_select for a point light, uniform direction;
+// Phi_p = I att(w) / (pdf_w p_select) for a spot light, w uniform in the outer cone;
+// Phi_p = E pi r^2 / p_select for a directional light and L 4 pi pi r^2 / p_select for the
+// environment (uniform direction), from a disc of the scene's bounding radius r outside it.
 void emit_photon(uint photon, out uvec4 rng, out vec3 origin, out vec3 dir, out vec3 flux) {
     rng = rng_seed(frame.seed.x, push.iteration, photon, STREAM_PHOTON);
     uint light = select_light(rng_next_bits(rng));
@@ -67,6 +71,24 @@ void emit_photon(uint photon, out uvec4 rng, out vec3 origin, out vec3 dir, out 
         origin = lights[light].p0_kind.xyz;
         dir = sample_uniform_sphere(u_dir);
         flux = lights[light].emission.rgb * (4.0 * PI / p_select);
+    } else if (HAS_SPOT_LIGHTS && light_kind(light) == LIGHT_SPOT) {
+        GpuLight l = lights[light];
+        float cos_outer = l.e1_area.w;
+        vec3 local = sample_spot_cone(cos_outer, u_dir);
+        origin = l.p0_kind.xyz;
+        dir = to_world_frame(l.e1_area.xyz, local);
+        float falloff = spot_falloff(local.z, l.e2.x, l.e2.y);
+        flux = l.emission.rgb * (falloff / (spot_cone_pdf(cos_outer) * p_select));
+    } else if (HAS_DIRECTIONAL_LIGHTS && light_kind(light) == LIGHT_DIRECTIONAL) {
+        float r = frame.scene_sphere.w;
+        dir = lights[light].p0_kind.xyz;
+        origin = sample_bounding_disc(frame.scene_sphere.xyz, r, dir, u_pos);
+        flux = lights[light].emission.rgb * (PI * r * r / p_select);
+    } else if (HAS_ENVIRONMENT && light_kind(light) == LIGHT_ENVIRONMENT) {
+        float r = frame.scene_sphere.w;
+        dir = sample_uniform_sphere(u_dir);
+        origin = sample_bounding_disc(frame.scene_sphere.xyz, r, dir, u_pos);
+        flux = lights[light].emission.rgb * (4.0 * PI * PI * r * r / p_select);
     } else {
         vec3 light_n;
         vec3 y = sample_triangle_light(light, u_pos, light_n);

@@ -54,6 +54,10 @@ pub const SPEC_HAS_POINT_LIGHTS: u32 = 3;
 pub const SPEC_DIRECT_PHOTONS: u32 = 4;
 pub const SPEC_KERNEL: u32 = 5;
 pub const SPEC_ERROR_ESTIMATE: u32 = 6;
+// lights
+pub const SPEC_HAS_SPOT_LIGHTS: u32 = 7;
+pub const SPEC_HAS_DIRECTIONAL_LIGHTS: u32 = 8;
+pub const SPEC_HAS_ENVIRONMENT: u32 = 9;
 
 pub const KERNEL_BOX: u32 = 0;
 pub const KERNEL_BIWEIGHT: u32 = 1;
@@ -63,6 +67,10 @@ pub const MATERIAL_MIRROR: u32 = 1;
 pub const MATERIAL_DIELECTRIC: u32 = 2;
 pub const LIGHT_TRIANGLE: u32 = 0;
 pub const LIGHT_POINT: u32 = 1;
+// lights
+pub const LIGHT_SPOT: u32 = 2;
+pub const LIGHT_DIRECTIONAL: u32 = 3;
+pub const LIGHT_ENVIRONMENT: u32 = 4;
 
 /// Elements per workgroup of grid_scan; hash cell counts are multiples of it.
 pub const SCAN_BLOCK: u32 = 256;
@@ -188,6 +196,9 @@ pub struct FrameConstants {
     pub radius: [f32; 4],
     pub flux: [f32; 4],
     pub seed: [u32; 4],
+    // ---- lights ----
+    pub scene_sphere: [f32; 4],
+    pub environment: [f32; 4],
 }
 
 #[repr(C)]

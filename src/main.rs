@@ -503,6 +503,34 @@ fn info(path: &Path, common: &CommonArgs) -> CliResult {
             l.intensity.to_array()
         );
     }
+    println!("spot lights: {}", scene.spot_lights.len());
+    for l in &scene.spot_lights {
+        println!(
+            "  {:?} at {:?} toward {:?}, intensity {:?} cd, cone {:.2}..{:.2} deg",
+            l.name,
+            l.position.to_array(),
+            l.direction.to_array(),
+            l.intensity.to_array(),
+            l.inner_cone_angle.to_degrees(),
+            l.outer_cone_angle.to_degrees()
+        );
+    }
+    println!("directional lights: {}", scene.directional_lights.len());
+    for l in &scene.directional_lights {
+        println!(
+            "  {:?} toward {:?}, illuminance {:?} lux",
+            l.name,
+            l.direction.to_array(),
+            l.illuminance.to_array()
+        );
+    }
+    match &scene.environment {
+        Some(env) => println!(
+            "environment: constant radiance {:?} cd/m^2",
+            env.radiance.to_array()
+        ),
+        None => println!("environment: none"),
+    }
     println!(
         "bounds: {:?} .. {:?}",
         scene.bounds_min.to_array(),

@@ -665,13 +665,17 @@ fn spot_light() {
     gltf["materials"][0]["emissiveFactor"] = json!([0.0, 0.0, 0.0]);
     gltf["nodes"][1]["extensions"] = json!({"KHR_lights_punctual": {"light": 0}});
     gltf["extensions"] = json!({"KHR_lights_punctual": {"lights": [
-        {"name": "lamp_spot", "type": "spot", "spot": {"outerConeAngle": 0.5}}]}});
-    let result = load_test("spot", &gltf);
-    expect_error(
-        result,
-        "lights[0] \"lamp_spot\"",
-        "spot lights are not supported yet",
-    );
+        {"name": "lamp_spot", "type": "spot", "intensity": 2.0, "spot": {"outerConeAngle": 0.5}}]}});
+    // The only light is the spot (the quad is not emissive); it looks down the node's -Z.
+    let scene = load_test("spot", &gltf).expect("a spot light loads");
+    assert_eq!(scene.spot_lights.len(), 1);
+    let light = &scene.spot_lights[0];
+    assert_eq!(light.name, "lamp_spot");
+    assert!(approx(light.position, Vec3::new(0.5, 0.5, 3.0)));
+    assert!(approx(light.direction, Vec3::NEG_Z));
+    assert!(approx(light.intensity, Vec3::splat(2.0)));
+    // KHR_lights_punctual defaults: innerConeAngle 0.
+    assert_eq!((light.inner_cone_angle, light.outer_cone_angle), (0.0, 0.5));
 }
 
 #[test]
@@ -680,12 +684,12 @@ fn directional_light() {
     gltf["nodes"][1]["extensions"] = json!({"KHR_lights_punctual": {"light": 0}});
     gltf["extensions"] =
         json!({"KHR_lights_punctual": {"lights": [{"name": "sun", "type": "directional"}]}});
-    let result = load_test("sun", &gltf);
-    expect_error(
-        result,
-        "lights[0] \"sun\"",
-        "directional lights are not supported yet",
-    );
+    let scene = load_test("sun", &gltf).expect("a directional light loads");
+    assert_eq!(scene.directional_lights.len(), 1);
+    let light = &scene.directional_lights[0];
+    assert_eq!(light.name, "sun");
+    assert!(approx(light.direction, Vec3::NEG_Z));
+    assert!(approx(light.illuminance, Vec3::ONE));
 }
 
 #[test]

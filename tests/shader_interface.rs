@@ -130,6 +130,9 @@ fn expected_resources() -> Vec<Resource> {
                 radius,
                 flux,
                 seed,
+                // lights
+                scene_sphere,
+                environment,
             })),
         ),
         resource(
@@ -351,6 +354,10 @@ const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
     ("DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
     ("KERNEL", SPEC_KERNEL),
     ("ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
+    // lights
+    ("HAS_SPOT_LIGHTS", SPEC_HAS_SPOT_LIGHTS),
+    ("HAS_DIRECTIONAL_LIGHTS", SPEC_HAS_DIRECTIONAL_LIGHTS),
+    ("HAS_ENVIRONMENT", SPEC_HAS_ENVIRONMENT),
 ];
 
 /// Every `#define NAME <number>` of interface.glsl and its Rust constant.
@@ -380,6 +387,9 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("SPEC_DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
     ("SPEC_KERNEL", SPEC_KERNEL),
     ("SPEC_ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
+    ("SPEC_HAS_SPOT_LIGHTS", SPEC_HAS_SPOT_LIGHTS),
+    ("SPEC_HAS_DIRECTIONAL_LIGHTS", SPEC_HAS_DIRECTIONAL_LIGHTS),
+    ("SPEC_HAS_ENVIRONMENT", SPEC_HAS_ENVIRONMENT),
     ("KERNEL_BOX", KERNEL_BOX),
     ("KERNEL_BIWEIGHT", KERNEL_BIWEIGHT),
     ("MATERIAL_LAMBERT", MATERIAL_LAMBERT),
@@ -387,6 +397,9 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("MATERIAL_DIELECTRIC", MATERIAL_DIELECTRIC),
     ("LIGHT_TRIANGLE", LIGHT_TRIANGLE),
     ("LIGHT_POINT", LIGHT_POINT),
+    ("LIGHT_SPOT", LIGHT_SPOT),
+    ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
+    ("LIGHT_ENVIRONMENT", LIGHT_ENVIRONMENT),
     ("SCAN_BLOCK", SCAN_BLOCK),
     ("GRID_MAX_CELLS_PER_POINT", GRID_MAX_CELLS_PER_POINT),
     ("BVH_STACK_SIZE", BVH_STACK_SIZE),

@@ -33,6 +33,10 @@
 #define SPEC_DIRECT_PHOTONS     4  // 1: photons carry direct light too (--direct photons)
 #define SPEC_KERNEL             5  // density kernel: KERNEL_BOX or KERNEL_BIWEIGHT
 #define SPEC_ERROR_ESTIMATE     6  // 1: accumulate the error-estimation statistics
+// lights
+#define SPEC_HAS_SPOT_LIGHTS        7  // KHR_lights_punctual spot lights present
+#define SPEC_HAS_DIRECTIONAL_LIGHTS 8  // KHR_lights_punctual directional lights present
+#define SPEC_HAS_ENVIRONMENT        9  // constant environment (scene extras) present
 
 // ---- enums ----
 #define MATERIAL_LAMBERT    0u
@@ -44,6 +48,10 @@
 
 #define LIGHT_TRIANGLE 0u
 #define LIGHT_POINT    1u
+// lights
+#define LIGHT_SPOT        2u
+#define LIGHT_DIRECTIONAL 3u
+#define LIGHT_ENVIRONMENT 4u
 
 #define SCAN_BLOCK 256u          // elements per workgroup in grid_scan (one per invocation)
 #define GRID_MAX_CELLS_PER_POINT 27u
@@ -74,11 +82,15 @@ struct GpuMaterial {
     vec4 emission_ior;     // rgb: emitted radiance (cd/m^2); a: index of refraction
 };
 
+// Fields by kind: LIGHT_TRIANGLE and LIGHT_POINT as commented; LIGHT_SPOT: p0 the position,
+// e1_area.xyz the unit cone axis, e1_area.w cos(outerConeAngle), e2.xy the falloff's scale and
+// offset, emission the intensity (cd); LIGHT_DIRECTIONAL: p0 the unit direction of travel,
+// emission the illuminance (lux); LIGHT_ENVIRONMENT: emission the radiance (cd/m^2).
 struct GpuLight {
     vec4 p0_kind;      // xyz: triangle vertex 0 or point position; w: LIGHT_* (uintBitsToFloat)
     vec4 e1_area;      // xyz: triangle p1 - p0; w: triangle area (m^2)
     vec4 e2;           // xyz: triangle p2 - p0; w: unused
-    vec4 emission;     // rgb: radiance (cd/m^2) or intensity (cd); w: unused
+    vec4 emission;     // rgb: radiance (cd/m^2), intensity (cd) or illuminance (lux); w: unused
     vec4 selection;    // x: CDF below this light, 0.32 fixed point (uintBitsToFloat);
                        // y: selection probability (that interval's width); zw: unused
 };
@@ -151,6 +163,10 @@ struct FrameConstants {
     vec4 flux;               // x: flux_to_fixed scale; y: fixed_to_flux; z: total light power;
                              // w: k2, the density kernel's second moment (error estimation)
     uvec4 seed;              // x: user seed; yzw: unused
+    // ---- lights ----
+    vec4 scene_sphere;       // xyz: centre of the scene bounds' bounding sphere; w: its radius
+    vec4 environment;        // rgb: constant environment radiance (cd/m^2), 0 without one;
+                             // w: the environment's light index (uintBitsToFloat)
 };
 
 struct PushConstants {

@@ -616,5 +616,8 @@ fn frame_constants(scene: &Scene, settings: &RenderSettings, data: &SceneData) -
             settings.kernel.second_moment() as f32,
         ],
         seed: [settings.seed, 0, 0, 0],
+        // lights
+        scene_sphere: data.scene_sphere,
+        environment: data.environment,
     }
 }

@@ -12,6 +12,9 @@ pub struct RenderPlan {
     pub has_specular: bool,
     pub has_area_lights: bool,
     pub has_point_lights: bool,
+    pub has_spot_lights: bool,
+    pub has_directional_lights: bool,
+    pub has_environment: bool,
     pub direct: DirectLighting,
     pub workgroup_size: u32,
     pub kernel: Kernel,
@@ -39,6 +42,9 @@ impl RenderPlan {
             has_specular: used_materials().any(|m| m.kind != MaterialKind::Lambert),
             has_area_lights: used_materials().any(|m| m.is_emissive()),
             has_point_lights: !scene.point_lights.is_empty(),
+            has_spot_lights: !scene.spot_lights.is_empty(),
+            has_directional_lights: !scene.directional_lights.is_empty(),
+            has_environment: scene.environment.is_some(),
             direct: settings.direct,
             workgroup_size: settings.workgroup_size,
             kernel: settings.kernel,
@@ -63,6 +69,12 @@ impl RenderPlan {
             ),
             (SPEC_KERNEL, kernel),
             (SPEC_ERROR_ESTIMATE, self.error_estimate as u32),
+            (SPEC_HAS_SPOT_LIGHTS, self.has_spot_lights as u32),
+            (
+                SPEC_HAS_DIRECTIONAL_LIGHTS,
+                self.has_directional_lights as u32,
+            ),
+            (SPEC_HAS_ENVIRONMENT, self.has_environment as u32),
         ]
     }
 
@@ -84,6 +96,15 @@ impl RenderPlan {
             format!("specular (mirror/glass) code: {}", on(self.has_specular)),
             format!("area-light sampling: {}", on(self.has_area_lights)),
             format!("point-light sampling: {}", on(self.has_point_lights)),
+            format!("spot-light sampling: {}", on(self.has_spot_lights)),
+            format!(
+                "directional-light sampling: {}",
+                on(self.has_directional_lights)
+            ),
+            format!(
+                "environment (escaped rays, sampling, photons): {}",
+                on(self.has_environment)
+            ),
             format!("direct light: {direct}"),
             format!("density kernel: {:?}", self.kernel),
             format!("error estimation: {error}"),

@@ -21,11 +21,15 @@ pub struct SceneData {
     pub bvh_texels: Vec<[f32; 4]>,
     pub materials: Vec<GpuMaterial>,
     pub lights: Vec<GpuLight>,
-    /// Largest per-channel flux a photon can carry (`Le pi A / p_select` or `I 4 pi / p_select`);
+    /// Largest per-channel flux a photon can carry (`Le pi A / p_select`, `I 4 pi / p_select`, ...);
     /// Russian roulette on max albedo never raises it.
     pub max_photon_flux: f32,
     pub total_power: f32,
     pub bvh_depth: u32,
+    /// `FrameConstants.scene_sphere`: centre and radius of the sphere around the scene bounds.
+    pub scene_sphere: [f32; 4],
+    /// `FrameConstants.environment`: radiance and (as bits) the environment's light index.
+    pub environment: [f32; 4],
 }
 
 fn uint_bits(v: u32) -> f32 {
@@ -64,10 +68,17 @@ impl SceneData {
             })
             .collect();
 
-        // Lights: every emissive triangle (power pi A mean(Le)) and every point light
-        // (power 4 pi mean(I)); photons and NEE pick them in proportion to power.
+        // Lights: every emissive triangle (power pi A mean(Le)), point light (4 pi mean(I)), spot
+        // light (mean(I) times its falloff's solid angle), directional light (pi r^2 mean(E))
+        // and the environment (4 pi pi r^2 mean(L)), r the scene's bounding radius; photons and
+        // NEE pick them in proportion to power. `flux_scales[i]`: a photon of light i carries
+        // at most its peak channel times this over p_select (the fixed-point headroom).
         let mut lights = Vec::new();
         let mut powers = Vec::new();
+        let mut flux_scales = Vec::new();
+        let pi = std::f64::consts::PI;
+        let (sphere_center, sphere_radius) = scene.bounding_sphere();
+        let disc_area = pi * sphere_radius as f64 * sphere_radius as f64;
         let mut triangles = Vec::with_capacity(bvh.triangle_order.len());
         for &index in &bvh.triangle_order {
             let t = &scene.triangles[index as usize];
@@ -86,7 +97,8 @@ impl SceneData {
                     emission: [le.x, le.y, le.z, 0.0],
                     selection: [0.0; 4],
                 });
-                powers.push(std::f64::consts::PI * area as f64 * mean(le) as f64);
+                powers.push(pi * area as f64 * mean(le) as f64);
+                flux_scales.push(pi * area as f64);
             }
             triangles.push(GpuTriangle {
                 p0: [p0.x, p0.y, p0.z, uint_bits(t.material)],
@@ -103,7 +115,49 @@ impl SceneData {
                 emission: [i.x, i.y, i.z, 0.0],
                 selection: [0.0; 4],
             });
-            powers.push(4.0 * std::f64::consts::PI * mean(i) as f64);
+            powers.push(4.0 * pi * mean(i) as f64);
+            flux_scales.push(4.0 * pi);
+        }
+        for light in &scene.spot_lights {
+            let (p, d, i) = (light.position, light.direction, light.intensity);
+            let cos_outer = light.outer_cone_angle.cos();
+            let (scale, offset) = light.falloff_scale_offset();
+            lights.push(GpuLight {
+                p0_kind: [p.x, p.y, p.z, uint_bits(LIGHT_SPOT)],
+                e1_area: [d.x, d.y, d.z, cos_outer],
+                e2: [scale, offset, 0.0, 0.0],
+                emission: [i.x, i.y, i.z, 0.0],
+                selection: [0.0; 4],
+            });
+            powers.push(light.falloff_solid_angle() * mean(i) as f64);
+            // I att / pdf_w with att <= 1 and pdf_w = 1 / (2 pi (1 - cos_outer)).
+            flux_scales.push(2.0 * pi * (1.0 - cos_outer as f64));
+        }
+        for light in &scene.directional_lights {
+            let (d, e) = (light.direction, light.illuminance);
+            lights.push(GpuLight {
+                p0_kind: [d.x, d.y, d.z, uint_bits(LIGHT_DIRECTIONAL)],
+                e1_area: [0.0; 4],
+                e2: [0.0; 4],
+                emission: [e.x, e.y, e.z, 0.0],
+                selection: [0.0; 4],
+            });
+            powers.push(disc_area * mean(e) as f64);
+            flux_scales.push(disc_area);
+        }
+        let mut environment = [0.0; 4];
+        if let Some(env) = &scene.environment {
+            let l = env.radiance;
+            environment = [l.x, l.y, l.z, uint_bits(lights.len() as u32)];
+            lights.push(GpuLight {
+                p0_kind: [0.0, 0.0, 0.0, uint_bits(LIGHT_ENVIRONMENT)],
+                e1_area: [0.0; 4],
+                e2: [0.0; 4],
+                emission: [l.x, l.y, l.z, 0.0],
+                selection: [0.0; 4],
+            });
+            powers.push(4.0 * pi * disc_area * mean(l) as f64);
+            flux_scales.push(4.0 * pi * disc_area);
         }
         let total_power: f64 = powers.iter().sum();
         if lights.is_empty()
@@ -119,7 +173,7 @@ impl SceneData {
         // The CDF in 0.32 fixed point; each light's probability is its interval's exact width.
         let mut below = 0.0f64;
         let mut max_photon_flux = 0.0f32;
-        for (light, power) in lights.iter_mut().zip(&powers) {
+        for ((light, power), flux_scale) in lights.iter_mut().zip(&powers).zip(&flux_scales) {
             let start = ((below / total_power) * 4294967296.0)
                 .round()
                 .min(4294967295.0) as u64;
@@ -129,14 +183,9 @@ impl SceneData {
                 .min(4294967296.0) as u64;
             let p_select = end.saturating_sub(start) as f64 / 4294967296.0;
             light.selection = [uint_bits(start as u32), p_select as f32, 0.0, 0.0];
-            let scale = if light.p0_kind[3].to_bits() == LIGHT_POINT {
-                4.0 * std::f64::consts::PI
-            } else {
-                std::f64::consts::PI * light.e1_area[3] as f64
-            };
             let peak = light.emission[..3].iter().cloned().fold(0.0f32, f32::max) as f64;
             if p_select > 0.0 {
-                max_photon_flux = max_photon_flux.max((peak * scale / p_select) as f32);
+                max_photon_flux = max_photon_flux.max((peak * flux_scale / p_select) as f32);
             }
         }
         let bvh_texels = bvh_image_texels(&triangles, &bvh.nodes);
@@ -149,6 +198,8 @@ impl SceneData {
             max_photon_flux,
             total_power: total_power as f32,
             bvh_depth: bvh.max_depth,
+            scene_sphere: [sphere_center.x, sphere_center.y, sphere_center.z, sphere_radius],
+            environment,
         })
     }
 }

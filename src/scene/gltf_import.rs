@@ -25,7 +25,11 @@ use gltf::khr_lights_punctual::Kind as LightKind;
 use gltf::mesh::{Mode, Semantic};
 use gltf::{Accessor, Document, Gltf};
 
-use super::{Camera, ImportStats, Material, MaterialKind, PointLight, Scene, SceneError, Triangle};
+use super::{
+    Camera, DirectionalLight, Environment, ImportStats, Material, MaterialKind, PointLight, Scene,
+    SceneError, SpotLight, Triangle,
+};
+
 
 /// Extensions whose meaning the renderer implements (DESIGN.md §5); a file may require only these.
 const SUPPORTED_EXTENSIONS: &[&str] = &[
@@ -303,6 +307,13 @@ fn percent_decode(uri: &str) -> Result<String, String> {
     String::from_utf8(out).map_err(|_| "URI is not UTF-8 after %-decoding".into())
 }
 
+/// One KHR_lights_punctual light placed by its node.
+enum Punctual {
+    Point(PointLight),
+    Spot(SpotLight),
+    Directional(DirectionalLight),
+}
+
 /// A node reached from the scene's roots, with its world transform.
 struct PlacedNode<'a> {
     node: gltf::Node<'a>,
@@ -342,6 +353,9 @@ impl Importer<'_> {
 
         let mut triangles = Vec::new();
         let mut point_lights = Vec::new();
+        let mut spot_lights = Vec::new();
+        let mut directional_lights = Vec::new();
+        let environment = self.environment(&gltf_scene)?;
         for PlacedNode {
             node,
             world_from_object,
@@ -374,7 +388,11 @@ impl Importer<'_> {
                 }
             }
             if let Some(light) = node.light() {
-                point_lights.push(self.point_light(node, &light, *world_from_object)?);
+                match self.punctual_light(node, &light, *world_from_object)? {
+                    Punctual::Point(l) => point_lights.push(l),
+                    Punctual::Spot(l) => spot_lights.push(l),
+                    Punctual::Directional(l) => directional_lights.push(l),
+                }
             }
         }
 
@@ -394,18 +412,24 @@ impl Importer<'_> {
                 .get(t.material as usize)
                 .is_some_and(Material::is_emissive)
         });
-        if !has_emitter && point_lights.is_empty() {
+        if !has_emitter
+            && point_lights.is_empty()
+            && spot_lights.is_empty()
+            && directional_lights.is_empty()
+            && environment.is_none()
+        {
             return Err(self.err(
                 scene_element,
                 "the scene has no light: no triangle uses an emissive material and there is no \
-                 point light",
+                 punctual light or environment",
             ));
         }
 
         let points = triangles
             .iter()
             .flat_map(|t| t.positions)
-            .chain(point_lights.iter().map(|l| l.position));
+            .chain(point_lights.iter().map(|l| l.position))
+            .chain(spot_lights.iter().map(|l| l.position));
         let (bounds_min, bounds_max) = points.fold(
             (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
             |(lo, hi), p| (lo.min(p), hi.max(p)),
@@ -416,6 +440,9 @@ impl Importer<'_> {
             triangles,
             materials,
             point_lights,
+            spot_lights,
+            directional_lights,
+            environment,
             camera,
             image_size,
             bounds_min,
@@ -453,6 +480,56 @@ impl Importer<'_> {
                 (Some(w), Some(h)) => return Ok(Some((side("width", w)?, side("height", h)?))),
                 _ => return Err(self.err(element, "needs both width and height")),
             }
+        }
+        Ok(None)
+    }
+
+    /// `{"environment": {"color": [r, g, b]}}` (radiance, cd/m^2) from the scene's extras, else
+    /// the top-level extras. A black environment is no light and is left out.
+    fn environment(&self, scene: &gltf::Scene) -> Result<Option<Environment>, SceneError> {
+        let root = self.document.as_json();
+        let scene_extras = format!("{}.extras", named("scenes", scene.index(), None));
+        let candidates = [(scene_extras.as_str(), scene.extras()), ("extras", &root.extras)];
+        for (element, extras) in candidates {
+            let Some(raw) = extras else { continue };
+            let value: serde_json::Value = serde_json::from_str(raw.get())
+                .map_err(|e| self.err(element, format!("cannot parse: {e}")))?;
+            let Some(environment) = value.get("environment") else {
+                continue;
+            };
+            let element = format!("{element}.environment");
+            let Some(fields) = environment.as_object() else {
+                return Err(self.err(element, format!("must be an object, not {environment}")));
+            };
+            if let Some(key) = fields.keys().find(|k| *k != "color") {
+                let message = if key == "map" || key == "strength" {
+                    "environment maps are not supported yet (only \"color\")".to_string()
+                } else {
+                    format!("unknown key {key:?} (expected \"color\")")
+                };
+                return Err(self.err(element, message));
+            }
+            let Some(color) = fields.get("color") else {
+                return Err(self.err(element, "needs \"color\": [r, g, b]"));
+            };
+            let element = format!("{element}.color");
+            let channels: Option<Vec<f32>> = color.as_array().filter(|a| a.len() == 3).and_then(|a| {
+                a.iter()
+                    .map(|v| v.as_f64().map(|v| v as f32))
+                    .collect::<Option<Vec<f32>>>()
+            });
+            let radiance = match channels {
+                Some(c) if c.iter().all(|v| v.is_finite() && *v >= 0.0) => {
+                    Vec3::new(c[0], c[1], c[2])
+                }
+                _ => {
+                    return Err(self.err(
+                        element,
+                        format!("must be three non-negative finite numbers (radiance, cd/m^2), not {color}"),
+                    ))
+                }
+            };
+            return Ok((radiance.max_element() > 0.0).then_some(Environment { radiance }));
         }
         Ok(None)
     }
@@ -855,28 +932,18 @@ impl Importer<'_> {
         Ok(())
     }
 
-    fn point_light(
+    fn punctual_light(
         &self,
         node: &gltf::Node,
         light: &gltf::khr_lights_punctual::Light,
         world_from_object: Mat4,
-    ) -> Result<PointLight, SceneError> {
-        let element = format!(
-            "{} (on {})",
-            named("KHR_lights_punctual.lights", light.index(), light.name()),
-            named("nodes", node.index(), node.name())
-        );
-        match light.kind() {
-            LightKind::Point => {}
-            LightKind::Spot { .. } => {
-                return Err(self.err(element, "spot lights are not supported yet"))
-            }
-            LightKind::Directional => {
-                return Err(self.err(element, "directional lights are not supported yet"))
-            }
-        }
-        let intensity = Vec3::from(light.color()) * light.intensity();
-        if !intensity.is_finite() || intensity.min_element() < 0.0 {
+    ) -> Result<Punctual, SceneError> {
+        let light_element = named("KHR_lights_punctual.lights", light.index(), light.name());
+        let node_element = named("nodes", node.index(), node.name());
+        let element = format!("{light_element} (on {node_element})");
+        let field = |name: &str| format!("{light_element}.spot.{name} (on {node_element})");
+        let emitted = Vec3::from(light.color()) * light.intensity();
+        if !emitted.is_finite() || emitted.min_element() < 0.0 {
             return Err(self.err(element, "color * intensity is negative or not finite"));
         }
         let name = light
@@ -884,10 +951,59 @@ impl Importer<'_> {
             .or(node.name())
             .map(str::to_string)
             .unwrap_or_else(|| format!("lights[{}]", light.index()));
-        Ok(PointLight {
-            name,
-            position: world_from_object.transform_point3(Vec3::ZERO),
-            intensity,
+        let position = world_from_object.transform_point3(Vec3::ZERO);
+        // Spot and directional lights shine along the node's local -Z.
+        let direction = world_from_object.transform_vector3(Vec3::NEG_Z);
+        let unit_direction = || {
+            let length = direction.length();
+            if length.is_finite() && length > 0.0 {
+                Ok(direction / length)
+            } else {
+                Err(self.err(
+                    element.as_str(),
+                    "the node's transform maps -Z to a zero or non-finite direction",
+                ))
+            }
+        };
+        Ok(match light.kind() {
+            LightKind::Point => Punctual::Point(PointLight {
+                name,
+                position,
+                intensity: emitted,
+            }),
+            LightKind::Spot {
+                inner_cone_angle,
+                outer_cone_angle,
+            } => {
+                let half_pi = std::f32::consts::FRAC_PI_2;
+                if !(outer_cone_angle > 0.0 && outer_cone_angle <= half_pi) {
+                    return Err(self.err(
+                        field("outerConeAngle"),
+                        format!("must be in (0, pi/2] radians, not {outer_cone_angle}"),
+                    ));
+                }
+                if !(inner_cone_angle >= 0.0 && inner_cone_angle <= outer_cone_angle) {
+                    return Err(self.err(
+                        field("innerConeAngle"),
+                        format!(
+                            "must be in [0, outerConeAngle = {outer_cone_angle}] radians, not {inner_cone_angle}"
+                        ),
+                    ));
+                }
+                Punctual::Spot(SpotLight {
+                    name,
+                    position,
+                    direction: unit_direction()?,
+                    intensity: emitted,
+                    inner_cone_angle,
+                    outer_cone_angle,
+                })
+            }
+            LightKind::Directional => Punctual::Directional(DirectionalLight {
+                name,
+                direction: unit_direction()?,
+                illuminance: emitted,
+            }),
         })
     }
 

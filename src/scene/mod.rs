@@ -68,6 +68,68 @@ pub struct PointLight {
     pub intensity: Vec3,
 }
 
+/// KHR_lights_punctual spot light: a point light limited to a cone around `direction` (the
+/// node's local -Z), with the extension's smooth falloff between the inner and outer angles.
+#[derive(Clone, Debug)]
+pub struct SpotLight {
+    pub name: String,
+    pub position: Vec3,
+    /// Unit world-space direction of the cone's axis.
+    pub direction: Vec3,
+    /// `color * intensity` along the axis (inside the inner cone), candela per channel.
+    pub intensity: Vec3,
+    /// Radians, `0 <= inner_cone_angle <= outer_cone_angle <= pi/2`, `outer_cone_angle > 0`.
+    pub inner_cone_angle: f32,
+    pub outer_cone_angle: f32,
+}
+
+impl SpotLight {
+    /// KHR_lights_punctual's recommended falloff as `clamp(cos * scale + offset, 0, 1)^2`:
+    /// `scale = 1 / max(0.001, cos_inner - cos_outer)`, `offset = -cos_outer * scale`.
+    pub fn falloff_scale_offset(&self) -> (f32, f32) {
+        let (cos_inner, cos_outer) = (self.inner_cone_angle.cos(), self.outer_cone_angle.cos());
+        let scale = 1.0 / (cos_inner - cos_outer).max(0.001);
+        (scale, -cos_outer * scale)
+    }
+
+    /// The falloff at `cos_theta` from the axis, in [0, 1].
+    pub fn attenuation(&self, cos_theta: f32) -> f32 {
+        let (scale, offset) = self.falloff_scale_offset();
+        let a = (cos_theta * scale + offset).clamp(0.0, 1.0);
+        a * a
+    }
+
+    /// The integral of the falloff over the sphere (sr), exact: with `c` the cosine from the
+    /// axis, the falloff is `((c - cos_outer) scale)^2` up to `c1 = min(1, cos_outer + 1/scale)`
+    /// and 1 above, so the integral is `2 pi (scale^2 (c1 - cos_outer)^3 / 3 + (1 - c1))`.
+    /// The light's power is `intensity` times this.
+    pub fn falloff_solid_angle(&self) -> f64 {
+        let cos_outer = (self.outer_cone_angle as f64).cos();
+        let cos_inner = (self.inner_cone_angle as f64).cos();
+        let scale = 1.0 / (cos_inner - cos_outer).max(0.001);
+        let c1 = (cos_outer + 1.0 / scale).min(1.0);
+        2.0 * std::f64::consts::PI
+            * (scale * scale * (c1 - cos_outer).powi(3) / 3.0 + (1.0 - c1))
+    }
+}
+
+/// KHR_lights_punctual directional light (a sun): illuminance in lux arriving along `direction`.
+#[derive(Clone, Debug)]
+pub struct DirectionalLight {
+    pub name: String,
+    /// Unit world-space direction the light travels in (the node's local -Z).
+    pub direction: Vec3,
+    /// `color * intensity`, lux per channel, on a surface facing the light.
+    pub illuminance: Vec3,
+}
+
+/// Constant environment from the scene's extras `{"environment": {"color": [r, g, b]}}`:
+/// radiance (cd/m^2) arriving from every direction that escapes the scene.
+#[derive(Clone, Debug)]
+pub struct Environment {
+    pub radiance: Vec3,
+}
+
 /// glTF perspective camera placed by its node; looks down its local -Z with +Y up.
 #[derive(Clone, Debug)]
 pub struct Camera {
@@ -95,10 +157,14 @@ pub struct Scene {
     pub triangles: Vec<Triangle>,
     pub materials: Vec<Material>,
     pub point_lights: Vec<PointLight>,
+    pub spot_lights: Vec<SpotLight>,
+    pub directional_lights: Vec<DirectionalLight>,
+    /// Constant environment radiance, when the scene's extras give a non-black one.
+    pub environment: Option<Environment>,
     pub camera: Camera,
     /// `extras: {"width": W, "height": H}` of the scene, if present.
     pub image_size: Option<(u32, u32)>,
-    /// World-space bounds of all triangles and point lights.
+    /// World-space bounds of all triangles, point and spot lights.
     pub bounds_min: Vec3,
     pub bounds_max: Vec3,
     pub stats: ImportStats,
@@ -142,6 +208,15 @@ impl Scene {
             .iter()
             .filter(|t| self.materials[t.material as usize].is_emissive())
             .count()
+    }
+
+    /// The sphere around the scene bounds (centre, radius): directional and environment photons
+    /// start on a disc of this radius outside it.
+    pub fn bounding_sphere(&self) -> (Vec3, f32) {
+        (
+            0.5 * (self.bounds_min + self.bounds_max),
+            0.5 * self.extent(),
+        )
     }
 
     /// Diagonal of the scene bounds: the length every relative epsilon is scaled by.

@@ -1,0 +1,442 @@
+//! Spot, directional and environment lights: import (CPU) and renders against analytic images
+//! (device tier). Every scene is a 4 x 4 m diffuse plane (albedo 0.5) at y = 0 with one light,
+//! written as glTF into a temp folder. The analytic images are pixel means of the closed-form
+//! radiance over 8 x 8 stratified points per pixel (the renderer's box filter).
+
+mod common;
+
+use base64::Engine;
+use common::*;
+use glam::Vec3;
+use serde_json::{json, Value};
+use sppm::output::Image;
+use sppm::render::{DirectLighting, RenderSettings};
+use sppm::scene::{Scene, SceneError};
+
+const ALBEDO: f32 = 0.5;
+const PLANE_HALF: f32 = 2.0;
+
+// ---------------------------------------------------------------------------------------------
+// scenes
+
+/// Rotation about +X by `angle` as a glTF quaternion [x, y, z, w].
+fn rotation_x(angle: f32) -> [f32; 4] {
+    [(angle / 2.0).sin(), 0.0, 0.0, (angle / 2.0).cos()]
+}
+
+/// A camera node looking down -Y from (0, 2, 0) (local -Z to world -Y).
+fn camera_looking_down() -> Value {
+    json!({"name": "camera", "camera": 0, "translation": [0.0, 2.0, 0.0],
+           "rotation": rotation_x(-std::f32::consts::FRAC_PI_2)})
+}
+
+/// The plane, the camera node and the light nodes, with `extensions`/`extras` merged in.
+fn plane_scene(camera: Value, light_nodes: Vec<Value>, lights: Vec<Value>, extras: Value) -> Value {
+    let h = PLANE_HALF;
+    let positions: [[f32; 3]; 4] = [[-h, 0.0, -h], [h, 0.0, -h], [h, 0.0, h], [-h, 0.0, h]];
+    // Counter-clockwise seen from +Y.
+    let indices: [u32; 6] = [0, 2, 1, 0, 3, 2];
+    let mut bytes: Vec<u8> = positions
+        .iter()
+        .flatten()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    bytes.extend(indices.iter().flat_map(|i| i.to_le_bytes()));
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&bytes)
+    );
+    let mut nodes = vec![json!({"name": "plane", "mesh": 0}), camera];
+    nodes.extend(light_nodes);
+    let node_indices: Vec<usize> = (0..nodes.len()).collect();
+    let mut gltf = json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"name": "lights-test", "nodes": node_indices, "extras": extras}],
+        "nodes": nodes,
+        "cameras": [{"name": "camera", "type": "perspective",
+                     "perspective": {"yfov": 1.0471976, "aspectRatio": 1.0, "znear": 0.001}}],
+        "meshes": [{"name": "plane", "primitives": [
+            {"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}],
+        "materials": [{"name": "diffuse",
+            "pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0],
+                                     "metallicFactor": 0.0, "roughnessFactor": 1.0}}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+             "min": [-h, 0.0, -h], "max": [h, 0.0, h]},
+            {"bufferView": 1, "componentType": 5125, "count": 6, "type": "SCALAR"}
+        ],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 48},
+            {"buffer": 0, "byteOffset": 48, "byteLength": 24}
+        ],
+        "buffers": [{"uri": uri, "byteLength": bytes.len()}]
+    });
+    if !lights.is_empty() {
+        gltf["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+        gltf["extensions"] = json!({"KHR_lights_punctual": {"lights": lights}});
+    }
+    gltf
+}
+
+fn write_and_load(dir: &TempDir, gltf: &Value) -> Result<Scene, SceneError> {
+    let path = dir.path("scene.gltf");
+    std::fs::write(&path, serde_json::to_vec_pretty(gltf).unwrap()).unwrap();
+    Scene::load(&path, None)
+}
+
+const SPOT_POSITION: Vec3 = Vec3::new(0.3, 1.0, 0.2);
+const SPOT_INTENSITY: [f32; 3] = [5.0, 4.0, 3.0];
+const SPOT_INNER: f32 = 0.3;
+const SPOT_OUTER: f32 = 0.5;
+
+/// A spot light 1 m over the plane pointing straight down, its falloff ring in view.
+fn spot_scene() -> Value {
+    let node = json!({"name": "spot", "translation": SPOT_POSITION.to_array(),
+        "rotation": rotation_x(-std::f32::consts::FRAC_PI_2),
+        "extensions": {"KHR_lights_punctual": {"light": 0}}});
+    let light = json!({"name": "spot", "type": "spot", "color": [1.0, 0.8, 0.6], "intensity": 5.0,
+        "spot": {"innerConeAngle": SPOT_INNER, "outerConeAngle": SPOT_OUTER}});
+    plane_scene(camera_looking_down(), vec![node], vec![light], json!({}))
+}
+
+/// The sun's direction of travel: local -Z rotated by -60 degrees about X.
+const SUN_ANGLE: f32 = -std::f32::consts::FRAC_PI_3;
+const SUN_ILLUMINANCE: [f32; 3] = [3.0, 2.7, 2.1];
+
+fn sun_scene() -> Value {
+    let node = json!({"name": "sun", "rotation": rotation_x(SUN_ANGLE),
+        "extensions": {"KHR_lights_punctual": {"light": 0}}});
+    let light = json!({"name": "sun", "type": "directional", "color": [1.0, 0.9, 0.7],
+                       "intensity": 3.0});
+    plane_scene(camera_looking_down(), vec![node], vec![light], json!({}))
+}
+
+const ENVIRONMENT: [f32; 3] = [0.8, 1.0, 1.2];
+const ENV_CAMERA: Vec3 = Vec3::new(0.0, 0.6, 2.5);
+const ENV_CAMERA_PITCH: f32 = -0.2;
+
+/// Only a constant environment; the camera sees the plane and the sky above its far edge.
+fn environment_scene() -> Value {
+    let camera = json!({"name": "camera", "camera": 0, "translation": ENV_CAMERA.to_array(),
+                        "rotation": rotation_x(ENV_CAMERA_PITCH)});
+    plane_scene(
+        camera,
+        vec![],
+        vec![],
+        json!({"environment": {"color": ENVIRONMENT}}),
+    )
+}
+
+// ---------------------------------------------------------------------------------------------
+// analytic images
+
+/// The pixel means of `radiance(ray origin, direction)` over 8 x 8 stratified points per pixel,
+/// with the renderer's pinhole camera (`src/render/mod.rs` frame_constants, camera_pass.comp).
+fn analytic_image(
+    scene: &Scene,
+    width: u32,
+    height: u32,
+    radiance: impl Fn(Vec3, Vec3) -> Vec3,
+) -> Image {
+    let m = scene.camera.world_from_camera;
+    let origin = m.w_axis.truncate();
+    let right = m.x_axis.truncate().normalize();
+    let up = m.y_axis.truncate().normalize();
+    let forward = -m.z_axis.truncate().normalize();
+    let tan_y = (scene.camera.yfov * 0.5).tan();
+    let tan_x = tan_y * width as f32 / height as f32;
+    const SUB: u32 = 8;
+    let mut image = Image::new(width, height);
+    for py in 0..height {
+        for px in 0..width {
+            let mut sum = Vec3::ZERO;
+            for sy in 0..SUB {
+                for sx in 0..SUB {
+                    let fx = (px as f32 + (sx as f32 + 0.5) / SUB as f32) / width as f32;
+                    let fy = (py as f32 + (sy as f32 + 0.5) / SUB as f32) / height as f32;
+                    let (nx, ny) = (2.0 * fx - 1.0, 1.0 - 2.0 * fy);
+                    let dir = (forward + nx * tan_x * right + ny * tan_y * up).normalize();
+                    sum += radiance(origin, dir);
+                }
+            }
+            image.set(px, py, (sum / (SUB * SUB) as f32).to_array());
+        }
+    }
+    image
+}
+
+/// Where the ray meets the plane (inside its 4 x 4 m square), if it does.
+fn plane_hit(origin: Vec3, dir: Vec3) -> Option<Vec3> {
+    if dir.y >= 0.0 {
+        return None;
+    }
+    let x = origin + dir * (-origin.y / dir.y);
+    (x.x.abs() <= PLANE_HALF && x.z.abs() <= PLANE_HALF).then_some(x)
+}
+
+/// KHR_lights_punctual's recommended spot falloff, written out from the extension's text.
+fn spot_falloff(cos_theta: f32) -> f32 {
+    let (cos_inner, cos_outer) = (SPOT_INNER.cos(), SPOT_OUTER.cos());
+    let scale = 1.0 / (cos_inner - cos_outer).max(0.001);
+    let offset = -cos_outer * scale;
+    (cos_theta * scale + offset).clamp(0.0, 1.0).powi(2)
+}
+
+/// L(x) = (a / pi) I att(angle) cos / d^2 under the downward spot.
+fn spot_radiance(origin: Vec3, dir: Vec3) -> Vec3 {
+    let Some(x) = plane_hit(origin, dir) else {
+        return Vec3::ZERO;
+    };
+    let to_light = SPOT_POSITION - x;
+    let d_sq = to_light.length_squared();
+    let w = to_light / d_sq.sqrt();
+    // cos at the plane (normal +Y) and from the spot's axis (-Y) are both w.y.
+    Vec3::from(SPOT_INTENSITY) * (ALBEDO / std::f32::consts::PI * spot_falloff(w.y) * w.y / d_sq)
+}
+
+/// L = (a / pi) E cos(theta) everywhere on the plane.
+fn sun_radiance(origin: Vec3, dir: Vec3) -> Vec3 {
+    let cos_theta = SUN_ANGLE.cos();
+    match plane_hit(origin, dir) {
+        Some(_) => Vec3::from(SUN_ILLUMINANCE) * (ALBEDO / std::f32::consts::PI * cos_theta),
+        None => Vec3::ZERO,
+    }
+}
+
+/// L = a L_env on the plane (it sees the whole upper hemisphere), L_env elsewhere.
+fn environment_radiance(origin: Vec3, dir: Vec3) -> Vec3 {
+    match plane_hit(origin, dir) {
+        Some(_) => Vec3::from(ENVIRONMENT) * ALBEDO,
+        None => Vec3::from(ENVIRONMENT),
+    }
+}
+
+/// (relative RMSE over the pixels the reference lights, the largest value where it is black):
+/// `sqrt(mean((img - ref)^2)) / mean(ref)` over the lit pixels and their channels.
+fn lit_error(image: &Image, reference: &Image) -> (f64, f64) {
+    let (mut sq, mut sum, mut n, mut dark_max) = (0.0f64, 0.0f64, 0usize, 0.0f64);
+    for (p, r) in image.pixels.iter().zip(&reference.pixels) {
+        if r.iter().all(|v| *v == 0.0) {
+            dark_max = p.iter().fold(dark_max, |m, v| m.max(v.abs() as f64));
+            continue;
+        }
+        for (a, b) in p.iter().zip(r) {
+            sq += (*a as f64 - *b as f64).powi(2);
+            sum += *b as f64;
+            n += 1;
+        }
+    }
+    ((sq / n as f64).sqrt() / (sum / n as f64), dark_max)
+}
+
+fn photons_only(settings: RenderSettings) -> RenderSettings {
+    RenderSettings {
+        direct: DirectLighting::Photons,
+        ..settings
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// import
+
+#[test]
+fn spot_directional_and_environment_import_with_their_parameters() {
+    let dir = TempDir::new("import");
+    let spot = write_and_load(&dir, &spot_scene()).expect("spot scene loads");
+    assert_eq!(spot.spot_lights.len(), 1);
+    let l = &spot.spot_lights[0];
+    assert!((l.position - SPOT_POSITION).length() < 1e-6);
+    assert!((l.direction - Vec3::NEG_Y).length() < 1e-6, "{:?}", l.direction);
+    assert!((l.intensity - Vec3::from(SPOT_INTENSITY)).length() < 1e-5);
+    assert_eq!((l.inner_cone_angle, l.outer_cone_angle), (SPOT_INNER, SPOT_OUTER));
+    // The spot's position counts towards the bounds.
+    assert!((spot.bounds_max.y - 1.0).abs() < 1e-6);
+
+    let sun = write_and_load(&dir, &sun_scene()).expect("sun scene loads");
+    assert_eq!(sun.directional_lights.len(), 1);
+    let d = sun.directional_lights[0].direction;
+    let expected = Vec3::new(0.0, SUN_ANGLE.sin(), -SUN_ANGLE.cos());
+    assert!((d - expected).length() < 1e-5, "{d:?} vs {expected:?}");
+    assert!((sun.directional_lights[0].illuminance - Vec3::from(SUN_ILLUMINANCE)).length() < 1e-5);
+
+    // An environment alone is a light.
+    let env = write_and_load(&dir, &environment_scene()).expect("environment scene loads");
+    assert_eq!(
+        env.environment.as_ref().map(|e| e.radiance),
+        Some(Vec3::from(ENVIRONMENT))
+    );
+    assert!(env.point_lights.is_empty() && env.spot_lights.is_empty());
+}
+
+/// The spot's power integral (exact) against a midpoint quadrature of the falloff over the
+/// sphere, for a soft cone, a hard one (inner = outer) and a wide one.
+#[test]
+fn spot_falloff_solid_angle_matches_quadrature() {
+    for (inner, outer) in [(0.3f32, 0.5f32), (0.4, 0.4), (0.0, 1.5707963), (1.2, 1.3)] {
+        let light = sppm::scene::SpotLight {
+            name: String::new(),
+            position: Vec3::ZERO,
+            direction: Vec3::NEG_Z,
+            intensity: Vec3::ONE,
+            inner_cone_angle: inner,
+            outer_cone_angle: outer,
+        };
+        // Integral over cos(theta) in [-1, 1] of 2 pi att, 2e6 midpoints.
+        let n = 2_000_000;
+        let quadrature: f64 = (0..n)
+            .map(|i| {
+                let c = -1.0 + 2.0 * (i as f64 + 0.5) / n as f64;
+                light.attenuation(c as f32) as f64
+            })
+            .sum::<f64>()
+            * 2.0
+            / n as f64
+            * 2.0
+            * std::f64::consts::PI;
+        let exact = light.falloff_solid_angle();
+        assert!(
+            (exact - quadrature).abs() <= 1e-4 * quadrature,
+            "inner {inner} outer {outer}: exact {exact} vs quadrature {quadrature}"
+        );
+    }
+}
+
+fn spot_with(spot: Value) -> Value {
+    let mut gltf = spot_scene();
+    gltf["extensions"]["KHR_lights_punctual"]["lights"][0]["spot"] = spot;
+    gltf
+}
+
+/// Loading must fail naming the file, the element and the problem.
+fn expect_error(result: Result<Scene, SceneError>, element: &str, message: &str) {
+    let e = match result {
+        Ok(_) => panic!("expected an error naming {element:?}"),
+        Err(e) => e,
+    };
+    let text = e.to_string();
+    assert!(text.contains("scene.gltf"), "no file in: {text}");
+    assert!(e.element.contains(element), "{element:?} not in: {text}");
+    assert!(text.contains(message), "{message:?} not in: {text}");
+}
+
+#[test]
+fn bad_spot_angles_are_rejected_naming_the_light() {
+    let dir = TempDir::new("bad-spot");
+    let cases = [
+        (json!({"outerConeAngle": 1.6}), "outerConeAngle", "(0, pi/2]"),
+        (json!({"outerConeAngle": -0.2}), "outerConeAngle", "(0, pi/2]"),
+        (json!({"outerConeAngle": 0.0}), "outerConeAngle", "(0, pi/2]"),
+        (
+            json!({"innerConeAngle": 0.6, "outerConeAngle": 0.5}),
+            "innerConeAngle",
+            "[0, outerConeAngle",
+        ),
+        (
+            json!({"innerConeAngle": -0.1, "outerConeAngle": 0.5}),
+            "innerConeAngle",
+            "[0, outerConeAngle",
+        ),
+    ];
+    for (spot, field, message) in cases {
+        let element =
+            format!("KHR_lights_punctual.lights[0] \"spot\".spot.{field} (on nodes[2] \"spot\")");
+        expect_error(write_and_load(&dir, &spot_with(spot)), &element, message);
+    }
+}
+
+#[test]
+fn bad_environment_extras_are_rejected_naming_the_element() {
+    let dir = TempDir::new("bad-environment");
+    let cases = [
+        (json!({"color": [1.0, -0.5, 1.0]}), "environment.color", "non-negative finite"),
+        (json!({"color": [1.0, 1.0]}), "environment.color", "three"),
+        (json!({"color": "white"}), "environment.color", "three"),
+        (json!({"color": [1.0, null, 1.0]}), "environment.color", "three"),
+        (json!({"colour": [1.0, 1.0, 1.0]}), "environment", "unknown key \"colour\""),
+        (json!({}), "environment", "needs \"color\""),
+        (json!([1.0, 1.0, 1.0]), "environment", "must be an object"),
+        (json!({"map": "sky.exr"}), "environment", "not supported yet"),
+    ];
+    for (environment, element, message) in cases {
+        let mut gltf = environment_scene();
+        gltf["scenes"][0]["extras"]["environment"] = environment;
+        let element = format!("scenes[0].extras.{element}");
+        expect_error(write_and_load(&dir, &gltf), &element, message);
+    }
+    // A number too large for f32 is not finite.
+    let mut gltf = environment_scene();
+    gltf["scenes"][0]["extras"]["environment"] = json!({"color": [1e39, 1.0, 1.0]});
+    expect_error(write_and_load(&dir, &gltf), "scenes[0].extras.environment.color", "finite");
+}
+
+// ---------------------------------------------------------------------------------------------
+// renders
+
+/// Spot over the plane, falloff ring included, by NEE and by photons alone.
+#[test]
+fn spot_light_matches_the_analytic_image() {
+    let Some(ctx) = device() else { return };
+    let dir = TempDir::new("spot-render");
+    let scene = write_and_load(&dir, &spot_scene()).expect("loads");
+    let reference = analytic_image(&scene, 32, 32, spot_radiance);
+
+    let nee = render(&ctx, &scene, settings(32, 32, 10_000), 16);
+    assert_finite(&nee.image);
+    let (rel_rmse, dark_max) = lit_error(&nee.image, &reference);
+    eprintln!("spot NEE: lit relative RMSE {rel_rmse:.4}, darkest-pixel max {dark_max:.2e}");
+    assert!(rel_rmse <= 0.01, "NEE: lit relative RMSE {rel_rmse:.4} > 1%");
+    assert!(dark_max == 0.0, "NEE lights a pixel outside the cone: {dark_max}");
+
+    let photons = render(&ctx, &scene, photons_only(settings(32, 32, 50_000)), 64);
+    assert_finite(&photons.image);
+    let (rel_rmse, dark_max) = lit_error(&photons.image, &reference);
+    eprintln!("spot photons: lit relative RMSE {rel_rmse:.4}, dark max {dark_max:.3}");
+    assert!(rel_rmse <= 0.03, "photons: lit relative RMSE {rel_rmse:.4} > 3%");
+    assert_no_validation_messages(&ctx);
+}
+
+/// Sun over the plane: (a / pi) E cos(theta), by NEE and by photons alone.
+#[test]
+fn directional_light_matches_the_analytic_image() {
+    let Some(ctx) = device() else { return };
+    let dir = TempDir::new("sun-render");
+    let scene = write_and_load(&dir, &sun_scene()).expect("loads");
+    let reference = analytic_image(&scene, 32, 32, sun_radiance);
+
+    let nee = render(&ctx, &scene, settings(32, 32, 10_000), 4);
+    assert_finite(&nee.image);
+    let (rel_rmse, _) = lit_error(&nee.image, &reference);
+    eprintln!("sun NEE: relative RMSE {rel_rmse:.5}");
+    assert!(rel_rmse <= 1e-4, "NEE: relative RMSE {rel_rmse:.5}");
+
+    let photons = render(&ctx, &scene, photons_only(settings(32, 32, 50_000)), 64);
+    assert_finite(&photons.image);
+    let (rel_rmse, _) = lit_error(&photons.image, &reference);
+    eprintln!("sun photons: relative RMSE {rel_rmse:.4}");
+    assert!(rel_rmse <= 0.03, "photons: relative RMSE {rel_rmse:.4} > 3%");
+    assert_no_validation_messages(&ctx);
+}
+
+/// Constant environment alone: the plane at a L_env, the sky at L_env, by NEE (with MIS) and by
+/// photons alone.
+#[test]
+fn constant_environment_matches_the_analytic_image() {
+    let Some(ctx) = device() else { return };
+    let dir = TempDir::new("environment-render");
+    let scene = write_and_load(&dir, &environment_scene()).expect("loads");
+    let reference = analytic_image(&scene, 32, 32, environment_radiance);
+
+    let nee = render(&ctx, &scene, settings(32, 32, 10_000), 16);
+    assert_finite(&nee.image);
+    let (rel_rmse, _) = lit_error(&nee.image, &reference);
+    eprintln!("environment NEE: relative RMSE {rel_rmse:.4}");
+    assert!(rel_rmse <= 0.01, "NEE: relative RMSE {rel_rmse:.4} > 1%");
+
+    let photons = render(&ctx, &scene, photons_only(settings(32, 32, 50_000)), 64);
+    assert_finite(&photons.image);
+    let (rel_rmse, _) = lit_error(&photons.image, &reference);
+    eprintln!("environment photons: relative RMSE {rel_rmse:.4}");
+    assert!(rel_rmse <= 0.03, "photons: relative RMSE {rel_rmse:.4} > 3%");
+    assert_no_validation_messages(&ctx);
+}
