@@ -198,7 +198,12 @@ impl SceneData {
             max_photon_flux,
             total_power: total_power as f32,
             bvh_depth: bvh.max_depth,
-            scene_sphere: [sphere_center.x, sphere_center.y, sphere_center.z, sphere_radius],
+            scene_sphere: [
+                sphere_center.x,
+                sphere_center.y,
+                sphere_center.z,
+                sphere_radius,
+            ],
             environment,
         })
     }

@@ -30,7 +30,6 @@ use super::{
     SceneError, SpotLight, Triangle,
 };
 
-
 /// Extensions whose meaning the renderer implements (DESIGN.md §5); a file may require only these.
 const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_lights_punctual",
@@ -489,7 +488,10 @@ impl Importer<'_> {
     fn environment(&self, scene: &gltf::Scene) -> Result<Option<Environment>, SceneError> {
         let root = self.document.as_json();
         let scene_extras = format!("{}.extras", named("scenes", scene.index(), None));
-        let candidates = [(scene_extras.as_str(), scene.extras()), ("extras", &root.extras)];
+        let candidates = [
+            (scene_extras.as_str(), scene.extras()),
+            ("extras", &root.extras),
+        ];
         for (element, extras) in candidates {
             let Some(raw) = extras else { continue };
             let value: serde_json::Value = serde_json::from_str(raw.get())
@@ -513,21 +515,22 @@ impl Importer<'_> {
                 return Err(self.err(element, "needs \"color\": [r, g, b]"));
             };
             let element = format!("{element}.color");
-            let channels: Option<Vec<f32>> = color.as_array().filter(|a| a.len() == 3).and_then(|a| {
-                a.iter()
-                    .map(|v| v.as_f64().map(|v| v as f32))
-                    .collect::<Option<Vec<f32>>>()
-            });
+            let channels: Option<Vec<f32>> =
+                color.as_array().filter(|a| a.len() == 3).and_then(|a| {
+                    a.iter()
+                        .map(|v| v.as_f64().map(|v| v as f32))
+                        .collect::<Option<Vec<f32>>>()
+                });
             let radiance = match channels {
                 Some(c) if c.iter().all(|v| v.is_finite() && *v >= 0.0) => {
                     Vec3::new(c[0], c[1], c[2])
                 }
-                _ => {
-                    return Err(self.err(
-                        element,
-                        format!("must be three non-negative finite numbers (radiance, cd/m^2), not {color}"),
-                    ))
-                }
+                _ => return Err(self.err(
+                    element,
+                    format!(
+                        "must be three non-negative finite numbers (radiance, cd/m^2), not {color}"
+                    ),
+                )),
             };
             return Ok((radiance.max_element() > 0.0).then_some(Environment { radiance }));
         }

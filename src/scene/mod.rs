@@ -108,8 +108,7 @@ impl SpotLight {
         let cos_inner = (self.inner_cone_angle as f64).cos();
         let scale = 1.0 / (cos_inner - cos_outer).max(0.001);
         let c1 = (cos_outer + 1.0 / scale).min(1.0);
-        2.0 * std::f64::consts::PI
-            * (scale * scale * (c1 - cos_outer).powi(3) / 3.0 + (1.0 - c1))
+        2.0 * std::f64::consts::PI * (scale * scale * (c1 - cos_outer).powi(3) / 3.0 + (1.0 - c1))
     }
 }
 
