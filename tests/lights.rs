@@ -55,7 +55,7 @@ fn plane_scene(camera: Value, light_nodes: Vec<Value>, lights: Vec<Value>, extra
         "scenes": [{"name": "lights-test", "nodes": node_indices, "extras": extras}],
         "nodes": nodes,
         "cameras": [{"name": "camera", "type": "perspective",
-                     "perspective": {"yfov": 1.0471976, "aspectRatio": 1.0, "znear": 0.001}}],
+                     "perspective": {"yfov": std::f32::consts::FRAC_PI_3, "aspectRatio": 1.0, "znear": 0.001}}],
         "meshes": [{"name": "plane", "primitives": [
             {"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}],
         "materials": [{"name": "diffuse",
@@ -281,7 +281,12 @@ fn spot_directional_and_environment_import_with_their_parameters() {
 /// sphere, for a soft cone, a hard one (inner = outer) and a wide one.
 #[test]
 fn spot_falloff_solid_angle_matches_quadrature() {
-    for (inner, outer) in [(0.3f32, 0.5f32), (0.4, 0.4), (0.0, 1.5707963), (1.2, 1.3)] {
+    for (inner, outer) in [
+        (0.3f32, 0.5f32),
+        (0.4, 0.4),
+        (0.0, std::f32::consts::FRAC_PI_2),
+        (1.2, 1.3),
+    ] {
         let light = sppm::scene::SpotLight {
             name: String::new(),
             position: Vec3::ZERO,

@@ -525,12 +525,14 @@ impl Importer<'_> {
                 Some(c) if c.iter().all(|v| v.is_finite() && *v >= 0.0) => {
                     Vec3::new(c[0], c[1], c[2])
                 }
-                _ => return Err(self.err(
-                    element,
-                    format!(
+                _ => {
+                    return Err(self.err(
+                        element,
+                        format!(
                         "must be three non-negative finite numbers (radiance, cd/m^2), not {color}"
                     ),
-                )),
+                    ))
+                }
             };
             return Ok((radiance.max_element() > 0.0).then_some(Environment { radiance }));
         }
