@@ -33,6 +33,9 @@ fn info_describes_the_scene_and_plan_without_a_device() {
         "triangles: 5772",
         "specular (mirror/glass) code: compiled in",
         "point-light sampling: left out",
+        "spot-light sampling: left out",
+        "directional-light sampling: left out",
+        "environment (escaped rays, sampling, photons): left out",
         "image: 256x256",
         "device memory:",
     ] {

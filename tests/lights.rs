@@ -9,8 +9,9 @@ use base64::Engine;
 use common::*;
 use glam::Vec3;
 use serde_json::{json, Value};
+use sppm::interface::{SPEC_HAS_DIRECTIONAL_LIGHTS, SPEC_HAS_ENVIRONMENT, SPEC_HAS_SPOT_LIGHTS};
 use sppm::output::Image;
-use sppm::render::{DirectLighting, RenderSettings};
+use sppm::render::{DirectLighting, RenderPlan, RenderSettings};
 use sppm::scene::{Scene, SceneError};
 
 const ALBEDO: f32 = 0.5;
@@ -275,6 +276,39 @@ fn spot_directional_and_environment_import_with_their_parameters() {
         Some(Vec3::from(ENVIRONMENT))
     );
     assert!(env.point_lights.is_empty() && env.spot_lights.is_empty());
+}
+
+/// Each light kind switches on its own shader variant (DESIGN.md §4), and `sppm info` says so.
+#[test]
+fn render_plan_compiles_in_only_the_light_kinds_present() {
+    let dir = TempDir::new("plan");
+    let settings = RenderSettings::default();
+    let spot = write_and_load(&dir, &spot_scene()).expect("loads");
+    let plan = RenderPlan::new(&spot, &settings);
+    assert!(plan.has_spot_lights && !plan.has_directional_lights && !plan.has_environment);
+    assert!(!plan.has_point_lights && !plan.has_area_lights);
+    let lines = plan.describe();
+    assert!(
+        lines.contains(&"spot-light sampling: compiled in".to_string()),
+        "{lines:?}"
+    );
+    let sun = write_and_load(&dir, &sun_scene()).expect("loads");
+    let plan = RenderPlan::new(&sun, &settings);
+    assert!(plan.has_directional_lights && !plan.has_spot_lights && !plan.has_environment);
+    let env = write_and_load(&dir, &environment_scene()).expect("loads");
+    let plan = RenderPlan::new(&env, &settings);
+    assert!(plan.has_environment && !plan.has_directional_lights && !plan.has_spot_lights);
+    let specialization = plan.specialization();
+    for (id, value) in [
+        (SPEC_HAS_SPOT_LIGHTS, 0),
+        (SPEC_HAS_DIRECTIONAL_LIGHTS, 0),
+        (SPEC_HAS_ENVIRONMENT, 1),
+    ] {
+        assert!(
+            specialization.contains(&(id, value)),
+            "spec {id} != {value}: {specialization:?}"
+        );
+    }
 }
 
 /// The spot's power integral (exact) against a midpoint quadrature of the falloff over the
