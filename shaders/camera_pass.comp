@@ -11,8 +11,8 @@
 #include "lib/sampling.glsl"
 #include "lib/trace.glsl"
 #include "lib/materials.glsl"
-#include "lib/lights.glsl"
 #include "lib/light_sampling.glsl"
+#include "lib/lights.glsl"
 
 // Direct light at a diffuse vertex: one light sample and one BSDF sample combined with the power
 // heuristic (Veach 1997 §9.2; pbrt-v4 SampleLd). Point, spot and directional lights have no BSDF
@@ -69,17 +69,18 @@ vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint ra
         }
     }
 
-    if (HAS_ENVIRONMENT && light_kind(light) == LIGHT_ENVIRONMENT) {
-        // Light strategy of the environment: a uniform direction on the sphere.
-        vec3 w_i = sample_uniform_sphere(u_light);
+    if (has_environment() && light_kind(light) == LIGHT_ENVIRONMENT) {
+        // Light strategy of the environment: uniform directions, or the map's importance sampling.
+        float pdf_env_w;
+        vec3 w_i = sample_environment(u_light, pdf_env_w);
         float cos_x = dot(n, w_i);
-        if (cos_x > 0.0) {
-            float pdf_light_w = p_select * environment_pdf_w();
+        if (cos_x > 0.0 && pdf_env_w > 0.0) {
+            float pdf_light_w = p_select * pdf_env_w;
             float pdf_bsdf_w = cos_x * INV_PI;
             rays += 1u;
             if (!trace_ray(origin, w_i, RAY_T_MAX, true, hit)) {
                 float weight = power_heuristic(pdf_light_w, pdf_bsdf_w);
-                radiance += albedo * INV_PI * frame.environment.rgb * (cos_x * weight / pdf_light_w);
+                radiance += albedo * INV_PI * environment_radiance(w_i) * (cos_x * weight / pdf_light_w);
             }
         }
     }
@@ -107,8 +108,7 @@ vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint ra
     // BSDF strategy: a cosine-sampled direction that hits an emitter's front or escapes to the
     // environment. (Spec constants copied to locals: see kernel_is_biweight().)
     bool area_lights = HAS_AREA_LIGHTS;
-    bool environment = HAS_ENVIRONMENT;
-    if (area_lights || environment) {
+    if (area_lights || has_environment()) {
         vec3 w_i = sample_cosine_hemisphere(n, u_bsdf);
         rays += 1u;
         bool hit_any = trace_ray(origin, w_i, RAY_T_MAX, false, hit);
@@ -125,11 +125,11 @@ vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint ra
                 radiance += albedo * lights[l].emission.rgb * weight;
             }
         }
-        if (HAS_ENVIRONMENT && !hit_any) {
+        if (has_environment() && !hit_any) {
             uint l = floatBitsToUint(frame.environment.w);
             float pdf_bsdf_w = max(dot(n, w_i), 0.0) * INV_PI;
-            float pdf_light_w = light_selection_pdf(l) * environment_pdf_w();
-            radiance += albedo * frame.environment.rgb * power_heuristic(pdf_bsdf_w, pdf_light_w);
+            float pdf_light_w = light_selection_pdf(l) * environment_sample_pdf_w(w_i);
+            radiance += albedo * environment_radiance(w_i) * power_heuristic(pdf_bsdf_w, pdf_light_w);
         }
     }
     return radiance;
@@ -171,7 +171,7 @@ void main() {
         rays += 1u;
         if (!trace_ray(origin, dir, RAY_T_MAX, false, hit)) {
             // Escaped: the environment seen directly or through specular vertices.
-            if (HAS_ENVIRONMENT) radiance += beta * frame.environment.rgb;
+            if (has_environment()) radiance += beta * environment_radiance(dir);
             break;
         }
         vec3 x = origin + hit.t * dir;

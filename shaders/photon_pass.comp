@@ -14,8 +14,8 @@
 #include "lib/sampling.glsl"
 #include "lib/trace.glsl"
 #include "lib/materials.glsl"
-#include "lib/lights.glsl"
 #include "lib/light_sampling.glsl"
+#include "lib/lights.glsl"
 #include "lib/fixed_point.glsl"
 #include "lib/grid.glsl"
 
@@ -59,8 +59,9 @@ void deposit(vec3 x, vec3 w_photon, vec3 flux, float cell_size) {
 // Starts photon path `photon`: Phi_p = Le * pi * A / p_select for a cosine-distributed
 // direction from an area light; Phi_p = I * 4 pi / p_select for a point light, uniform direction;
 // Phi_p = I att(w) / (pdf_w p_select) for a spot light, w uniform in the outer cone;
-// Phi_p = E pi r^2 / p_select for a directional light and L 4 pi pi r^2 / p_select for the
-// environment (uniform direction), from a disc of the scene's bounding radius r outside it.
+// Phi_p = E pi r^2 / p_select for a directional light and L(w) pi r^2 / (pdf_w p_select) for the
+// environment (L 4 pi pi r^2 / p_select when constant), from a disc of the scene's bounding radius
+// r outside it.
 void emit_photon(uint photon, out uvec4 rng, out vec3 origin, out vec3 dir, out vec3 flux) {
     rng = rng_seed(frame.seed.x, push.iteration, photon, STREAM_PHOTON);
     uint light = select_light(rng_next_bits(rng));
@@ -84,11 +85,14 @@ void emit_photon(uint photon, out uvec4 rng, out vec3 origin, out vec3 dir, out 
         dir = lights[light].p0_kind.xyz;
         origin = sample_bounding_disc(frame.scene_sphere.xyz, r, dir, u_pos);
         flux = lights[light].emission.rgb * (PI * r * r / p_select);
-    } else if (HAS_ENVIRONMENT && light_kind(light) == LIGHT_ENVIRONMENT) {
+    } else if (has_environment() && light_kind(light) == LIGHT_ENVIRONMENT) {
+        // Toward the scene from a sky direction w: Phi = L(w) pi r^2 / (pdf_w(w) p_select).
         float r = frame.scene_sphere.w;
-        dir = sample_uniform_sphere(u_dir);
+        float pdf_env_w;
+        vec3 w_sky = sample_environment(u_dir, pdf_env_w);
+        dir = -w_sky;
         origin = sample_bounding_disc(frame.scene_sphere.xyz, r, dir, u_pos);
-        flux = lights[light].emission.rgb * (4.0 * PI * PI * r * r / p_select);
+        flux = pdf_env_w > 0.0 ? environment_radiance(w_sky) * (PI * r * r / (pdf_env_w * p_select)) : vec3(0.0);
     } else {
         vec3 light_n;
         vec3 y = sample_triangle_light(light, u_pos, light_n);

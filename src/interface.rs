@@ -44,7 +44,10 @@ pub const BINDING_COUNTERS: u32 = 13;
 pub const BINDING_OUTPUT: u32 = 14;
 pub const BINDING_ERROR_STATS: u32 = 15;
 pub const BINDING_ERROR_OUTPUT: u32 = 16;
-pub const BINDING_COUNT: u32 = 17;
+// lights
+pub const BINDING_ENVIRONMENT_TEXELS: u32 = 17;
+pub const BINDING_ENVIRONMENT_CDF: u32 = 18;
+pub const BINDING_COUNT: u32 = 19;
 
 // ---- specialization constant ids (SPEC_*) ----
 pub const SPEC_WORKGROUP_SIZE: u32 = 0;
@@ -57,7 +60,7 @@ pub const SPEC_ERROR_ESTIMATE: u32 = 6;
 // lights
 pub const SPEC_HAS_SPOT_LIGHTS: u32 = 7;
 pub const SPEC_HAS_DIRECTIONAL_LIGHTS: u32 = 8;
-pub const SPEC_HAS_ENVIRONMENT: u32 = 9;
+pub const SPEC_ENVIRONMENT: u32 = 9;
 
 pub const KERNEL_BOX: u32 = 0;
 pub const KERNEL_BIWEIGHT: u32 = 1;
@@ -71,6 +74,9 @@ pub const LIGHT_POINT: u32 = 1;
 pub const LIGHT_SPOT: u32 = 2;
 pub const LIGHT_DIRECTIONAL: u32 = 3;
 pub const LIGHT_ENVIRONMENT: u32 = 4;
+pub const ENVIRONMENT_NONE: u32 = 0;
+pub const ENVIRONMENT_CONSTANT: u32 = 1;
+pub const ENVIRONMENT_MAP: u32 = 2;
 
 /// Elements per workgroup of grid_scan; hash cell counts are multiples of it.
 pub const SCAN_BLOCK: u32 = 256;
@@ -199,6 +205,7 @@ pub struct FrameConstants {
     // ---- lights ----
     pub scene_sphere: [f32; 4],
     pub environment: [f32; 4],
+    pub environment_map: [u32; 4],
 }
 
 #[repr(C)]

@@ -9,7 +9,10 @@ use base64::Engine;
 use common::*;
 use glam::Vec3;
 use serde_json::{json, Value};
-use sppm::interface::{SPEC_HAS_DIRECTIONAL_LIGHTS, SPEC_HAS_ENVIRONMENT, SPEC_HAS_SPOT_LIGHTS};
+use sppm::interface::{
+    ENVIRONMENT_CONSTANT, ENVIRONMENT_MAP, SPEC_ENVIRONMENT, SPEC_HAS_DIRECTIONAL_LIGHTS,
+    SPEC_HAS_SPOT_LIGHTS,
+};
 use sppm::output::Image;
 use sppm::render::{DirectLighting, RenderPlan, RenderSettings};
 use sppm::scene::{Scene, SceneError};
@@ -302,7 +305,7 @@ fn render_plan_compiles_in_only_the_light_kinds_present() {
     for (id, value) in [
         (SPEC_HAS_SPOT_LIGHTS, 0),
         (SPEC_HAS_DIRECTIONAL_LIGHTS, 0),
-        (SPEC_HAS_ENVIRONMENT, 1),
+        (SPEC_ENVIRONMENT, ENVIRONMENT_CONSTANT),
     ] {
         assert!(
             specialization.contains(&(id, value)),
@@ -428,9 +431,30 @@ fn bad_environment_extras_are_rejected_naming_the_element() {
         (json!({}), "environment", "needs \"color\""),
         (json!([1.0, 1.0, 1.0]), "environment", "must be an object"),
         (
-            json!({"map": "sky.exr"}),
+            json!({"map": "missing.exr"}),
+            "environment.map",
+            "cannot read the map",
+        ),
+        (
+            json!({"map": "../sky.exr"}),
+            "environment.map",
+            "leaves the scene's folder",
+        ),
+        (json!({"map": 3}), "environment.map", "must be a file name"),
+        (
+            json!({"map": "sky.exr", "strength": -1.0}),
+            "environment.strength",
+            "non-negative finite",
+        ),
+        (
+            json!({"map": "sky.exr", "color": [1.0, 1.0, 1.0]}),
             "environment",
-            "not supported yet",
+            "either \"color\" or \"map\"",
+        ),
+        (
+            json!({"strength": 2.0, "color": [1.0, 1.0, 1.0]}),
+            "environment",
+            "only to a \"map\"",
         ),
     ];
     for (environment, element, message) in cases {
@@ -447,6 +471,163 @@ fn bad_environment_extras_are_rejected_naming_the_element() {
         "scenes[0].extras.environment.color",
         "finite",
     );
+}
+
+// ---------------------------------------------------------------------------------------------
+// environment map
+
+const MAP_WIDTH: u32 = 16;
+const MAP_HEIGHT: u32 = 8;
+const MAP_STRENGTH: f32 = 1.5;
+/// The bright texel (column, row): a small "sun" in the upper hemisphere, off to one side.
+const MAP_SUN: (u32, u32) = (11, 1);
+
+/// A 16 x 8 map: red rising with the column (so a mirrored longitude shows), green with the row,
+/// and one bright texel.
+fn map_texel(column: u32, row: u32) -> [f32; 3] {
+    if (column, row) == MAP_SUN {
+        return [40.0, 36.0, 30.0];
+    }
+    [0.2 + 0.05 * column as f32, 0.3 + 0.04 * row as f32, 0.5]
+}
+
+fn write_map(dir: &TempDir) {
+    let mut image = Image::new(MAP_WIDTH, MAP_HEIGHT);
+    for row in 0..MAP_HEIGHT {
+        for column in 0..MAP_WIDTH {
+            image.set(column, row, map_texel(column, row));
+        }
+    }
+    sppm::output::write_exr(&dir.path("sky.exr"), &image, &[], &[]).expect("map written");
+}
+
+fn map_scene() -> Value {
+    let mut gltf = environment_scene();
+    gltf["scenes"][0]["extras"] =
+        json!({"environment": {"map": "sky.exr", "strength": MAP_STRENGTH}});
+    gltf
+}
+
+/// The map's radiance toward the sky direction `dir`, from the documented convention (v = 0 at
+/// +Y, the map's centre toward -Z, +X a quarter turn right of it).
+fn map_radiance_toward(dir: Vec3) -> Vec3 {
+    let theta = dir.y.clamp(-1.0, 1.0).acos();
+    let phi = dir.x.atan2(-dir.z);
+    let u = (phi + std::f32::consts::PI) / (2.0 * std::f32::consts::PI);
+    let v = theta / std::f32::consts::PI;
+    let column = ((u * MAP_WIDTH as f32) as u32).min(MAP_WIDTH - 1);
+    let row = ((v * MAP_HEIGHT as f32) as u32).min(MAP_HEIGHT - 1);
+    Vec3::from(map_texel(column, row)) * MAP_STRENGTH
+}
+
+/// Irradiance on an upward surface that sees the whole upper hemisphere: per texel row, the
+/// integral of cos(theta) d omega is dphi (sin^2 theta_1 - sin^2 theta_0) / 2.
+fn map_irradiance_upward() -> Vec3 {
+    let pi = std::f64::consts::PI;
+    let mut e = [0.0f64; 3];
+    for row in 0..MAP_HEIGHT / 2 {
+        let t0 = pi * row as f64 / MAP_HEIGHT as f64;
+        let t1 = pi * (row + 1) as f64 / MAP_HEIGHT as f64;
+        let weight = 2.0 * pi / MAP_WIDTH as f64 * (t1.sin().powi(2) - t0.sin().powi(2)) / 2.0;
+        for column in 0..MAP_WIDTH {
+            for (e, l) in e.iter_mut().zip(map_texel(column, row)) {
+                *e += weight * (l * MAP_STRENGTH) as f64;
+            }
+        }
+    }
+    Vec3::new(e[0] as f32, e[1] as f32, e[2] as f32)
+}
+
+fn map_radiance(origin: Vec3, dir: Vec3) -> Vec3 {
+    match plane_hit(origin, dir) {
+        Some(_) => map_irradiance_upward() * (ALBEDO / std::f32::consts::PI),
+        None => map_radiance_toward(dir),
+    }
+}
+
+#[test]
+fn environment_map_imports_and_switches_its_variant() {
+    let dir = TempDir::new("map-import");
+    write_map(&dir);
+    let scene = write_and_load(&dir, &map_scene()).expect("map scene loads");
+    let env = scene.environment.as_ref().expect("environment");
+    assert_eq!(env.radiance, Vec3::splat(MAP_STRENGTH));
+    let map = env.map.as_ref().expect("map");
+    assert_eq!((map.width, map.height), (MAP_WIDTH, MAP_HEIGHT));
+    let sun = (MAP_SUN.1 * MAP_WIDTH + MAP_SUN.0) as usize;
+    assert_eq!(map.texels[sun], map_texel(MAP_SUN.0, MAP_SUN.1));
+    let plan = RenderPlan::new(&scene, &RenderSettings::default());
+    assert!(plan
+        .specialization()
+        .contains(&(SPEC_ENVIRONMENT, ENVIRONMENT_MAP)));
+
+    // A negative texel is refused with its position.
+    let mut image = Image::new(2, 1);
+    image.set(1, 0, [0.5, -1.0, 0.5]);
+    sppm::output::write_exr(&dir.path("sky.exr"), &image, &[], &[]).expect("written");
+    expect_error(
+        write_and_load(&dir, &map_scene()),
+        "scenes[0].extras.environment.map",
+        "pixel (1, 0) is negative",
+    );
+}
+
+/// Environment map alone over the plane: the plane at (a / pi) times its exact irradiance from
+/// the upper rows, the sky pixels at the map's texels (so the orientation is checked), by NEE
+/// with importance sampling and MIS, and by photons alone.
+#[test]
+fn environment_map_matches_the_analytic_image() {
+    let Some(ctx) = device() else { return };
+    let dir = TempDir::new("map-render");
+    write_map(&dir);
+    let scene = write_and_load(&dir, &map_scene()).expect("loads");
+    let reference = analytic_image(&scene, 32, 32, map_radiance);
+
+    // The pixels that see only the plane, and their exact radiance.
+    let plane = analytic_image(&scene, 32, 32, |o, d| match plane_hit(o, d) {
+        Some(_) => Vec3::ONE,
+        None => Vec3::ZERO,
+    });
+    let plane_value = map_irradiance_upward() * (ALBEDO / std::f32::consts::PI);
+    let plane_mean_ratio = |image: &Image| {
+        let (mut sum, mut n) = (Vec3::ZERO, 0);
+        for (p, inside) in image.pixels.iter().zip(&plane.pixels) {
+            if inside[0] == 1.0 {
+                sum += Vec3::from(*p);
+                n += 1;
+            }
+        }
+        sum / (n as f32 * plane_value)
+    };
+
+    let nee = render(&ctx, &scene, settings(32, 32, 2_000), 256);
+    assert_finite(&nee.image);
+    let (rel_rmse, _) = lit_error(&nee.image, &reference);
+    let ratio = plane_mean_ratio(&nee.image);
+    eprintln!("environment map NEE: relative RMSE {rel_rmse:.4}, plane mean / exact {ratio:.4}");
+    // Measured 0.0436 and (0.9986, 0.9980, 0.9984) on lavapipe: one light sample picks the
+    // bright texel about a third of the time, so per-pixel noise stays at a few percent; the
+    // mean over the ~500 plane pixels is the sharp check.
+    assert!(rel_rmse <= 0.06, "NEE: relative RMSE {rel_rmse:.4}");
+    assert!(
+        (ratio - Vec3::ONE).abs().max_element() <= 0.01,
+        "NEE: plane mean / exact = {ratio}"
+    );
+
+    let photons = render(&ctx, &scene, photons_only(settings(32, 32, 100_000)), 128);
+    assert_finite(&photons.image);
+    let (rel_rmse, _) = lit_error(&photons.image, &reference);
+    let ratio = plane_mean_ratio(&photons.image);
+    eprintln!(
+        "environment map photons: relative RMSE {rel_rmse:.4}, plane mean / exact {ratio:.4}"
+    );
+    // Measured 0.0241 and (1.0000, 0.9998, 1.0003) on lavapipe.
+    assert!(rel_rmse <= 0.03, "photons: relative RMSE {rel_rmse:.4}");
+    assert!(
+        (ratio - Vec3::ONE).abs().max_element() <= 0.02,
+        "photons: plane mean / exact = {ratio}"
+    );
+    assert_no_validation_messages(&ctx);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -69,6 +69,7 @@ enum Space {
 enum Plain {
     Uint,
     Vec4,
+    Float,
 }
 
 enum Content {
@@ -133,6 +134,7 @@ fn expected_resources() -> Vec<Resource> {
                 // lights
                 scene_sphere,
                 environment,
+                environment_map,
             })),
         ),
         resource(
@@ -291,6 +293,21 @@ fn expected_resources() -> Vec<Resource> {
             "ErrorOutputBuffer",
             PlainArray(Plain::Vec4),
         ),
+        // lights
+        resource(
+            "BINDING_ENVIRONMENT_TEXELS",
+            Some(BINDING_ENVIRONMENT_TEXELS),
+            Storage,
+            "EnvironmentTexelBuffer",
+            PlainArray(Plain::Vec4),
+        ),
+        resource(
+            "BINDING_ENVIRONMENT_CDF",
+            Some(BINDING_ENVIRONMENT_CDF),
+            Storage,
+            "EnvironmentCdfBuffer",
+            PlainArray(Plain::Float),
+        ),
         resource(
             "push constants",
             None,
@@ -357,7 +374,7 @@ const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
     // lights
     ("HAS_SPOT_LIGHTS", SPEC_HAS_SPOT_LIGHTS),
     ("HAS_DIRECTIONAL_LIGHTS", SPEC_HAS_DIRECTIONAL_LIGHTS),
-    ("HAS_ENVIRONMENT", SPEC_HAS_ENVIRONMENT),
+    ("ENVIRONMENT", SPEC_ENVIRONMENT),
 ];
 
 /// Every `#define NAME <number>` of interface.glsl and its Rust constant.
@@ -379,6 +396,8 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("BINDING_OUTPUT", BINDING_OUTPUT),
     ("BINDING_ERROR_STATS", BINDING_ERROR_STATS),
     ("BINDING_ERROR_OUTPUT", BINDING_ERROR_OUTPUT),
+    ("BINDING_ENVIRONMENT_TEXELS", BINDING_ENVIRONMENT_TEXELS),
+    ("BINDING_ENVIRONMENT_CDF", BINDING_ENVIRONMENT_CDF),
     ("BINDING_COUNT", BINDING_COUNT),
     ("SPEC_WORKGROUP_SIZE", SPEC_WORKGROUP_SIZE),
     ("SPEC_HAS_SPECULAR", SPEC_HAS_SPECULAR),
@@ -389,7 +408,7 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("SPEC_ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
     ("SPEC_HAS_SPOT_LIGHTS", SPEC_HAS_SPOT_LIGHTS),
     ("SPEC_HAS_DIRECTIONAL_LIGHTS", SPEC_HAS_DIRECTIONAL_LIGHTS),
-    ("SPEC_HAS_ENVIRONMENT", SPEC_HAS_ENVIRONMENT),
+    ("SPEC_ENVIRONMENT", SPEC_ENVIRONMENT),
     ("KERNEL_BOX", KERNEL_BOX),
     ("KERNEL_BIWEIGHT", KERNEL_BIWEIGHT),
     ("MATERIAL_LAMBERT", MATERIAL_LAMBERT),
@@ -400,6 +419,9 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("LIGHT_SPOT", LIGHT_SPOT),
     ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
     ("LIGHT_ENVIRONMENT", LIGHT_ENVIRONMENT),
+    ("ENVIRONMENT_NONE", ENVIRONMENT_NONE),
+    ("ENVIRONMENT_CONSTANT", ENVIRONMENT_CONSTANT),
+    ("ENVIRONMENT_MAP", ENVIRONMENT_MAP),
     ("SCAN_BLOCK", SCAN_BLOCK),
     ("GRID_MAX_CELLS_PER_POINT", GRID_MAX_CELLS_PER_POINT),
     ("BVH_STACK_SIZE", BVH_STACK_SIZE),
@@ -698,6 +720,9 @@ fn check_plain(
         Plain::Vec4 => {
             matches!(inner, TypeInner::Vector { size: VectorSize::Quad, scalar } if scalar.kind == ScalarKind::Float && scalar.width == 4)
         }
+        Plain::Float => {
+            matches!(inner, TypeInner::Scalar(s) if s.kind == ScalarKind::Float && s.width == 4)
+        }
     };
     if !ok {
         errors.push(format!(
@@ -712,6 +737,7 @@ impl Plain {
         match self {
             Plain::Uint => "uint",
             Plain::Vec4 => "vec4",
+            Plain::Float => "float",
         }
     }
 
@@ -720,6 +746,7 @@ impl Plain {
         match self {
             Plain::Uint => size_of::<u32>(),
             Plain::Vec4 => size_of::<[f32; 4]>(),
+            Plain::Float => size_of::<f32>(),
         }
     }
 }
@@ -1253,8 +1280,8 @@ fn specialization_ids_match_rust_constants() {
                         if u32::from(id) != *rust {
                             errors.push(format!("{name}: {glsl} has constant_id {id}, SPEC_{glsl} = {rust}"));
                         }
-                        // KERNEL picks one of KERNEL_*; every other named constant is a switch.
-                        let expected = if glsl == "KERNEL" { ScalarKind::Uint } else { ScalarKind::Bool };
+                        // KERNEL and ENVIRONMENT pick one of KERNEL_* / ENVIRONMENT_*; every other named constant is a switch.
+                        let expected = if glsl == "KERNEL" || glsl == "ENVIRONMENT" { ScalarKind::Uint } else { ScalarKind::Bool };
                         if !matches!(module.types[o.ty].inner, TypeInner::Scalar(s) if s.kind == expected) {
                             errors.push(format!("{name}: {glsl} is {}, expected {expected:?}", type_name(&module, o.ty)));
                         }

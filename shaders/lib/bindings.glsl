@@ -22,6 +22,8 @@ layout(set = 0, binding = BINDING_COUNTERS, std430) buffer CounterBuffer { Count
 layout(set = 0, binding = BINDING_OUTPUT, std430) buffer OutputBuffer { vec4 output_pixels[]; };
 layout(set = 0, binding = BINDING_ERROR_STATS, std430) buffer ErrorStatsBuffer { ErrorStats error_stats[]; };
 layout(set = 0, binding = BINDING_ERROR_OUTPUT, std430) buffer ErrorOutputBuffer { vec4 error_pixels[]; };
+layout(set = 0, binding = BINDING_ENVIRONMENT_TEXELS, std430) readonly buffer EnvironmentTexelBuffer { vec4 environment_texels[]; };
+layout(set = 0, binding = BINDING_ENVIRONMENT_CDF, std430) readonly buffer EnvironmentCdfBuffer { float environment_cdf[]; };
 
 layout(push_constant, std430) uniform PushBlock { PushConstants push; };
 
@@ -33,13 +35,23 @@ layout(constant_id = SPEC_KERNEL) const uint KERNEL = KERNEL_BOX;
 layout(constant_id = SPEC_ERROR_ESTIMATE) const bool ERROR_ESTIMATE = false;
 layout(constant_id = SPEC_HAS_SPOT_LIGHTS) const bool HAS_SPOT_LIGHTS = true;
 layout(constant_id = SPEC_HAS_DIRECTIONAL_LIGHTS) const bool HAS_DIRECTIONAL_LIGHTS = true;
-layout(constant_id = SPEC_HAS_ENVIRONMENT) const bool HAS_ENVIRONMENT = true;
+layout(constant_id = SPEC_ENVIRONMENT) const uint ENVIRONMENT = ENVIRONMENT_CONSTANT;
 
 // Through a local so glslang emits a plain comparison, not an OpSpecConstantOp (which naga's
 // SPIR-V reader cannot take); the driver folds it when it specializes the pipeline.
 bool kernel_is_biweight() {
     uint kernel = KERNEL;
     return kernel == KERNEL_BIWEIGHT;
+}
+
+// The environment's kind, through locals like kernel_is_biweight().
+bool has_environment() {
+    uint environment = ENVIRONMENT;
+    return environment != ENVIRONMENT_NONE;
+}
+bool environment_is_map() {
+    uint environment = ENVIRONMENT;
+    return environment == ENVIRONMENT_MAP;
 }
 
 layout(local_size_x_id = SPEC_WORKGROUP_SIZE) in;

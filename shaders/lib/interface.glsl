@@ -23,7 +23,12 @@
 #define BINDING_OUTPUT         14  // vec4[pixel]: resolved radiance (rgb), radius (a)
 #define BINDING_ERROR_STATS    15  // ErrorStats[pixel] (only with error estimation)
 #define BINDING_ERROR_OUTPUT   16  // vec4[pixel]: bias, noise bound, error bound, unused
-#define BINDING_COUNT          17
+// lights
+#define BINDING_ENVIRONMENT_TEXELS 17  // vec4[width * height] of the environment map: rgb radiance
+                                       // (times strength), a: pdf over the unit square (u, v)
+#define BINDING_ENVIRONMENT_CDF    18  // float[height * width + height]: each row's CDF over its
+                                       // columns, then the marginal CDF over rows (inclusive)
+#define BINDING_COUNT          19
 
 // ---- specialization constants (DESIGN.md §4: only what the scene needs) ----
 #define SPEC_WORKGROUP_SIZE     0  // local_size_x
@@ -36,7 +41,7 @@
 // lights
 #define SPEC_HAS_SPOT_LIGHTS        7  // KHR_lights_punctual spot lights present
 #define SPEC_HAS_DIRECTIONAL_LIGHTS 8  // KHR_lights_punctual directional lights present
-#define SPEC_HAS_ENVIRONMENT        9  // constant environment (scene extras) present
+#define SPEC_ENVIRONMENT            9  // ENVIRONMENT_NONE, _CONSTANT or _MAP (scene extras)
 
 // ---- enums ----
 #define MATERIAL_LAMBERT    0u
@@ -52,6 +57,10 @@
 #define LIGHT_SPOT        2u
 #define LIGHT_DIRECTIONAL 3u
 #define LIGHT_ENVIRONMENT 4u
+
+#define ENVIRONMENT_NONE     0u
+#define ENVIRONMENT_CONSTANT 1u
+#define ENVIRONMENT_MAP      2u
 
 #define SCAN_BLOCK 256u          // elements per workgroup in grid_scan (one per invocation)
 #define GRID_MAX_CELLS_PER_POINT 27u
@@ -167,6 +176,7 @@ struct FrameConstants {
     vec4 scene_sphere;       // xyz: centre of the scene bounds' bounding sphere; w: its radius
     vec4 environment;        // rgb: constant environment radiance (cd/m^2), 0 without one;
                              // w: the environment's light index (uintBitsToFloat)
+    uvec4 environment_map;   // x: map width; y: map height (0 without a map); zw: unused
 };
 
 struct PushConstants {

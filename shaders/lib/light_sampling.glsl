@@ -55,4 +55,28 @@ float environment_pdf_w() {
     return 1.0 / (4.0 * PI);
 }
 
+// Equirectangular map (src/scene/mod.rs EnvironmentMap): (u, v) in the unit square, v = 0 at
+// +Y, to the direction (sin theta sin phi, cos theta, -sin theta cos phi) with theta = pi v and
+// phi = 2 pi u - pi (the centre of the map is the horizon toward -Z).
+vec3 equirect_direction(vec2 uv) {
+    float theta = PI * uv.y;
+    float phi = 2.0 * PI * uv.x - PI;
+    float sin_theta = sin(theta);
+    return vec3(sin_theta * sin(phi), cos(theta), -sin_theta * cos(phi));
+}
+
+// The inverse of equirect_direction for a unit direction.
+vec2 equirect_uv(vec3 dir) {
+    float theta = acos(clamp(dir.y, -1.0, 1.0));
+    float phi = atan(dir.x, -dir.z);
+    return vec2((phi + PI) * (0.5 * INV_PI), theta * INV_PI);
+}
+
+// Solid-angle pdf of a direction from its pdf over the map's unit square:
+// d omega = 2 pi^2 sin(theta) du dv (pbrt-v4 ImageInfiniteLight, equirectangular form).
+float equirect_pdf_w(float pdf_uv, vec3 dir) {
+    float sin_theta = sqrt(max(0.0, 1.0 - dir.y * dir.y));
+    return sin_theta > 0.0 ? pdf_uv / (2.0 * PI * PI * sin_theta) : 0.0;
+}
+
 #endif

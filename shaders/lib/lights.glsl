@@ -1,4 +1,5 @@
-// Light selection by power and light sampling. Requires bindings.glsl, sampling.glsl.
+// Light selection by power and light sampling. Requires bindings.glsl, sampling.glsl,
+// light_sampling.glsl.
 #ifndef LIGHTS_GLSL
 #define LIGHTS_GLSL
 
@@ -25,6 +26,67 @@ vec3 sample_triangle_light(uint light, vec2 u, out vec3 normal) {
     vec2 b = sample_triangle_barycentrics(u);
     normal = normalize(cross(l.e1_area.xyz, l.e2.xyz));
     return l.p0_kind.xyz + b.x * l.e1_area.xyz + b.y * l.e2.xyz;
+}
+
+// ---- environment (requires light_sampling.glsl) ----
+
+// The map texel holding unit direction `dir`.
+uint environment_texel(vec3 dir) {
+    uvec2 size = frame.environment_map.xy;
+    vec2 uv = equirect_uv(dir);
+    uvec2 texel = min(uvec2(uv * vec2(size)), size - 1u);
+    return texel.y * size.x + texel.x;
+}
+
+// Radiance arriving from unit direction `dir` (toward the sky): the constant colour, or the
+// map's texel (piecewise constant, as its pdf).
+vec3 environment_radiance(vec3 dir) {
+    if (environment_is_map()) return environment_texels[environment_texel(dir)].rgb;
+    return frame.environment.rgb;
+}
+
+// Solid-angle pdf with which sample_environment picks `dir`.
+float environment_sample_pdf_w(vec3 dir) {
+    if (environment_is_map()) return equirect_pdf_w(environment_texels[environment_texel(dir)].a, dir);
+    return environment_pdf_w();
+}
+
+// First index in [first, first + count) whose inclusive CDF value exceeds u (the last if none):
+// zero-probability entries are never chosen.
+uint environment_cdf_search(uint first, uint count, float u) {
+    uint lo = 0u;
+    uint hi = count - 1u;
+    while (lo < hi) {
+        uint mid = (lo + hi) >> 1u;
+        if (environment_cdf[first + mid] > u) hi = mid; else lo = mid + 1u;
+    }
+    return lo;
+}
+
+// A direction toward the sky: uniform for the constant environment; for a map a texel by
+// luminance * sin(theta) (the marginal CDF over rows, then the row's CDF over columns; pbrt-v4
+// PiecewiseConstant2D), uniform inside it. Returns the direction and its solid-angle pdf.
+vec3 sample_environment(vec2 u, out float pdf_w) {
+    if (!environment_is_map()) {
+        pdf_w = environment_pdf_w();
+        return sample_uniform_sphere(u);
+    }
+    uint width = frame.environment_map.x;
+    uint height = frame.environment_map.y;
+    uint marginal = width * height;
+    uint row = environment_cdf_search(marginal, height, u.x);
+    float row_lo = row > 0u ? environment_cdf[marginal + row - 1u] : 0.0;
+    float row_hi = environment_cdf[marginal + row];
+    float dv = clamp((u.x - row_lo) / max(row_hi - row_lo, 1e-30), 0.0, 1.0);
+    uint first = row * width;
+    uint column = environment_cdf_search(first, width, u.y);
+    float col_lo = column > 0u ? environment_cdf[first + column - 1u] : 0.0;
+    float col_hi = environment_cdf[first + column];
+    float du = clamp((u.y - col_lo) / max(col_hi - col_lo, 1e-30), 0.0, 1.0);
+    vec2 uv = vec2((float(column) + du) / float(width), (float(row) + dv) / float(height));
+    vec3 dir = equirect_direction(uv);
+    pdf_w = equirect_pdf_w(environment_texels[first + column].a, dir);
+    return dir;
 }
 
 #endif

@@ -619,5 +619,6 @@ fn frame_constants(scene: &Scene, settings: &RenderSettings, data: &SceneData) -
         // lights
         scene_sphere: data.scene_sphere,
         environment: data.environment,
+        environment_map: data.environment_map,
     }
 }

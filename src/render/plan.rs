@@ -15,6 +15,8 @@ pub struct RenderPlan {
     pub has_spot_lights: bool,
     pub has_directional_lights: bool,
     pub has_environment: bool,
+    /// The environment is an importance-sampled map (not a constant colour).
+    pub has_environment_map: bool,
     pub direct: DirectLighting,
     pub workgroup_size: u32,
     pub kernel: Kernel,
@@ -45,6 +47,7 @@ impl RenderPlan {
             has_spot_lights: !scene.spot_lights.is_empty(),
             has_directional_lights: !scene.directional_lights.is_empty(),
             has_environment: scene.environment.is_some(),
+            has_environment_map: scene.environment.as_ref().is_some_and(|e| e.map.is_some()),
             direct: settings.direct,
             workgroup_size: settings.workgroup_size,
             kernel: settings.kernel,
@@ -74,7 +77,14 @@ impl RenderPlan {
                 SPEC_HAS_DIRECTIONAL_LIGHTS,
                 self.has_directional_lights as u32,
             ),
-            (SPEC_HAS_ENVIRONMENT, self.has_environment as u32),
+            (
+                SPEC_ENVIRONMENT,
+                match (self.has_environment, self.has_environment_map) {
+                    (false, _) => ENVIRONMENT_NONE,
+                    (true, false) => ENVIRONMENT_CONSTANT,
+                    (true, true) => ENVIRONMENT_MAP,
+                },
+            ),
         ]
     }
 
@@ -103,7 +113,11 @@ impl RenderPlan {
             ),
             format!(
                 "environment (escaped rays, sampling, photons): {}",
-                on(self.has_environment)
+                match (self.has_environment, self.has_environment_map) {
+                    (false, _) => "left out",
+                    (true, false) => "compiled in (constant)",
+                    (true, true) => "compiled in (map, importance sampled)",
+                }
             ),
             format!("direct light: {direct}"),
             format!("density kernel: {:?}", self.kernel),

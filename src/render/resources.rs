@@ -30,6 +30,11 @@ pub struct SceneData {
     pub scene_sphere: [f32; 4],
     /// `FrameConstants.environment`: radiance and (as bits) the environment's light index.
     pub environment: [f32; 4],
+    /// `FrameConstants.environment_map`: width and height of the map (0 without one).
+    pub environment_map: [u32; 4],
+    /// `BINDING_ENVIRONMENT_TEXELS` and `BINDING_ENVIRONMENT_CDF` (empty without a map).
+    pub environment_texels: Vec<[f32; 4]>,
+    pub environment_cdf: Vec<f32>,
 }
 
 fn uint_bits(v: u32) -> f32 {
@@ -146,6 +151,9 @@ impl SceneData {
             flux_scales.push(disc_area);
         }
         let mut environment = [0.0; 4];
+        let mut environment_map = [0; 4];
+        let mut environment_texels = Vec::new();
+        let mut environment_cdf = Vec::new();
         if let Some(env) = &scene.environment {
             let l = env.radiance;
             environment = [l.x, l.y, l.z, uint_bits(lights.len() as u32)];
@@ -156,8 +164,24 @@ impl SceneData {
                 emission: [l.x, l.y, l.z, 0.0],
                 selection: [0.0; 4],
             });
-            powers.push(4.0 * pi * disc_area * mean(l) as f64);
-            flux_scales.push(4.0 * pi * disc_area);
+            match &env.map {
+                None => {
+                    powers.push(4.0 * pi * disc_area * mean(l) as f64);
+                    flux_scales.push(4.0 * pi * disc_area);
+                }
+                Some(map) => {
+                    let d = EnvironmentDistribution::new(map, l);
+                    powers.push(disc_area * d.mean_radiance_integral);
+                    // The texels carry the radiance: the flux bound is per unit emission.
+                    flux_scales.push(disc_area * d.max_radiance_over_pdf);
+                    if let Some(light) = lights.last_mut() {
+                        light.emission = [1.0, 1.0, 1.0, 0.0];
+                    }
+                    environment_map = [map.width, map.height, 0, 0];
+                    environment_texels = d.texels;
+                    environment_cdf = d.cdf;
+                }
+            }
         }
         let total_power: f64 = powers.iter().sum();
         if lights.is_empty()
@@ -205,7 +229,109 @@ impl SceneData {
                 sphere_radius,
             ],
             environment,
+            environment_map,
+            environment_texels,
+            environment_cdf,
         })
+    }
+}
+
+/// Importance sampling of an equirectangular environment map by luminance * sin(theta)
+/// (pbrt-v4 ImageInfiniteLight's piecewise-constant 2D distribution, in the map's own layout).
+struct EnvironmentDistribution {
+    /// rgb: radiance times strength; a: pdf over the unit square, `w_ij W H / sum(w)`.
+    texels: Vec<[f32; 4]>,
+    /// Each row's inclusive CDF over its columns, then the inclusive marginal CDF over rows.
+    cdf: Vec<f32>,
+    /// Integral over the sphere of the channel mean of the radiance (texel solid angles exact).
+    mean_radiance_integral: f64,
+    /// Bound on max-channel(L(w)) / pdf_w(w) over the map: the photon flux headroom.
+    max_radiance_over_pdf: f64,
+}
+
+impl EnvironmentDistribution {
+    fn new(map: &crate::scene::EnvironmentMap, strength: Vec3) -> EnvironmentDistribution {
+        let pi = std::f64::consts::PI;
+        let (w, h) = (map.width as usize, map.height as usize);
+        let theta = |row: f64| pi * row / h as f64;
+        let mut texels = Vec::with_capacity(w * h);
+        let mut weights = Vec::with_capacity(w * h);
+        let mut mean_radiance_integral = 0.0;
+        for (row, texel_row) in map.texels.chunks(w).enumerate() {
+            let (t0, t1) = (theta(row as f64), theta(row as f64 + 1.0));
+            let sin_centre = theta(row as f64 + 0.5).sin();
+            let solid_angle = 2.0 * pi / w as f64 * (t0.cos() - t1.cos());
+            for t in texel_row {
+                let l = Vec3::from(*t) * strength;
+                texels.push([l.x, l.y, l.z, 0.0]);
+                // Rec. 709 luminance.
+                let luminance = 0.2126 * l.x as f64 + 0.7152 * l.y as f64 + 0.0722 * l.z as f64;
+                weights.push(luminance * sin_centre);
+                mean_radiance_integral += mean(l) as f64 * solid_angle;
+            }
+        }
+        let total: f64 = weights.iter().sum();
+        let mut cdf = Vec::with_capacity(w * h + h);
+        let mut row_sums = Vec::with_capacity(h);
+        for row in weights.chunks(w) {
+            let sum: f64 = row.iter().sum();
+            let mut below = 0.0;
+            for (i, weight) in row.iter().enumerate() {
+                below += weight;
+                // A row without weight is never chosen; its CDF is uniform to stay well formed.
+                cdf.push(if sum > 0.0 {
+                    (below / sum) as f32
+                } else {
+                    (i + 1) as f32 / w as f32
+                });
+            }
+            if let Some(last) = cdf.last_mut() {
+                *last = 1.0;
+            }
+            row_sums.push(sum);
+        }
+        let mut below = 0.0;
+        for sum in &row_sums {
+            below += sum;
+            cdf.push(if total > 0.0 {
+                (below / total) as f32
+            } else {
+                0.0
+            });
+        }
+        if total > 0.0 {
+            if let Some(last) = cdf.last_mut() {
+                *last = 1.0;
+            }
+        }
+        // pdf_w = pdf_uv / (2 pi^2 sin(theta)); inside a texel sin(theta) is at most its value at
+        // the edge nearer the equator (1 if the texel spans it).
+        let mut max_radiance_over_pdf = 0.0f64;
+        for (i, (texel, weight)) in texels.iter_mut().zip(&weights).enumerate() {
+            let pdf_uv = if total > 0.0 {
+                weight * (w * h) as f64 / total
+            } else {
+                0.0
+            };
+            texel[3] = pdf_uv as f32;
+            if pdf_uv > 0.0 {
+                let row = (i / w) as f64;
+                let sin_max = if (theta(row)..=theta(row + 1.0)).contains(&(pi / 2.0)) {
+                    1.0
+                } else {
+                    theta(row).sin().max(theta(row + 1.0).sin())
+                };
+                let peak = texel[..3].iter().cloned().fold(0.0f32, f32::max) as f64;
+                max_radiance_over_pdf =
+                    max_radiance_over_pdf.max(peak * 2.0 * pi * pi * sin_max / pdf_uv);
+            }
+        }
+        EnvironmentDistribution {
+            texels,
+            cdf,
+            mean_radiance_integral,
+            max_radiance_over_pdf,
+        }
     }
 }
 
@@ -374,6 +500,17 @@ pub fn buffer_plan(
                 16
             },
         ),
+        // Only an environment map needs these (16 bytes otherwise).
+        (
+            BINDING_ENVIRONMENT_TEXELS,
+            "environment map",
+            bytes(scene.environment_texels.len().max(1) as u64, 16),
+        ),
+        (
+            BINDING_ENVIRONMENT_CDF,
+            "environment map CDF",
+            bytes(scene.environment_cdf.len().max(4) as u64, 4),
+        ),
     ]
 }
 
@@ -442,6 +579,18 @@ pub fn create_buffers(
             0,
             bytemuck::cast_slice(&scene.lights),
         )?;
+        if !scene.environment_texels.is_empty() {
+            ctx.upload(
+                buffers.get(BINDING_ENVIRONMENT_TEXELS),
+                0,
+                bytemuck::cast_slice(&scene.environment_texels),
+            )?;
+            ctx.upload(
+                buffers.get(BINDING_ENVIRONMENT_CDF),
+                0,
+                bytemuck::cast_slice(&scene.environment_cdf),
+            )?;
+        }
         // Per-pixel state starts at zero: R^2 = 0 marks "not yet initialised".
         ctx.submit_and_wait("clearing per-pixel state", |rec| {
             for b in [

@@ -26,8 +26,8 @@ use gltf::mesh::{Mode, Semantic};
 use gltf::{Accessor, Document, Gltf};
 
 use super::{
-    Camera, DirectionalLight, Environment, ImportStats, Material, MaterialKind, PointLight, Scene,
-    SceneError, SpotLight, Triangle,
+    Camera, DirectionalLight, Environment, EnvironmentMap, ImportStats, Material, MaterialKind,
+    PointLight, Scene, SceneError, SpotLight, Triangle,
 };
 
 /// Extensions whose meaning the renderer implements (DESIGN.md §5); a file may require only these.
@@ -503,16 +503,33 @@ impl Importer<'_> {
             let Some(fields) = environment.as_object() else {
                 return Err(self.err(element, format!("must be an object, not {environment}")));
             };
-            if let Some(key) = fields.keys().find(|k| *k != "color") {
-                let message = if key == "map" || key == "strength" {
-                    "environment maps are not supported yet (only \"color\")".to_string()
-                } else {
-                    format!("unknown key {key:?} (expected \"color\")")
-                };
-                return Err(self.err(element, message));
+            if let Some(key) = fields
+                .keys()
+                .find(|k| !["color", "map", "strength"].contains(&k.as_str()))
+            {
+                return Err(self.err(
+                    element,
+                    format!(
+                        "unknown key {key:?} (expected \"color\", or \"map\" and \"strength\")"
+                    ),
+                ));
+            }
+            if let Some(map) = fields.get("map") {
+                if fields.contains_key("color") {
+                    return Err(self.err(element, "give either \"color\" or \"map\", not both"));
+                }
+                return self
+                    .environment_map(&element, map, fields.get("strength"))
+                    .map(Some);
+            }
+            if fields.contains_key("strength") {
+                return Err(self.err(element, "\"strength\" applies only to a \"map\""));
             }
             let Some(color) = fields.get("color") else {
-                return Err(self.err(element, "needs \"color\": [r, g, b]"));
+                return Err(self.err(
+                    element,
+                    "needs \"color\": [r, g, b] or \"map\": \"file.exr\"",
+                ));
             };
             let element = format!("{element}.color");
             let channels: Option<Vec<f32>> =
@@ -534,9 +551,78 @@ impl Importer<'_> {
                     ))
                 }
             };
-            return Ok((radiance.max_element() > 0.0).then_some(Environment { radiance }));
+            return Ok((radiance.max_element() > 0.0).then_some(Environment {
+                radiance,
+                map: None,
+            }));
         }
         Ok(None)
+    }
+
+    /// `"map": "file.exr"` (relative to the scene's folder, inside it) and `"strength"` (a
+    /// non-negative finite number, default 1) of the environment extras at `element`.
+    fn environment_map(
+        &self,
+        element: &str,
+        map: &serde_json::Value,
+        strength: Option<&serde_json::Value>,
+    ) -> Result<Environment, SceneError> {
+        let strength = match strength {
+            None => 1.0,
+            Some(v) => v
+                .as_f64()
+                .map(|s| s as f32)
+                .filter(|s| s.is_finite() && *s >= 0.0)
+                .ok_or_else(|| {
+                    self.err(
+                        format!("{element}.strength"),
+                        format!("must be a non-negative finite number, not {v}"),
+                    )
+                })?,
+        };
+        let map_element = format!("{element}.map");
+        let uri = map.as_str().ok_or_else(|| {
+            self.err(
+                &map_element,
+                format!("must be a file name (string), not {map}"),
+            )
+        })?;
+        let relative = relative_path(uri).map_err(|m| self.err(&map_element, m))?;
+        let path = self.file.parent().unwrap_or(Path::new(".")).join(relative);
+        let image = crate::output::read_exr(&path)
+            .map_err(|e| self.err(&map_element, format!("cannot read the map: {e}")))?;
+        let side = crate::scene::MAX_ENVIRONMENT_MAP_SIDE;
+        if image.width > side || image.height > side || image.width == 0 || image.height == 0 {
+            return Err(self.err(
+                &map_element,
+                format!(
+                    "is {}x{}; each side must be in 1..={side}",
+                    image.width, image.height
+                ),
+            ));
+        }
+        if let Some(i) = image
+            .pixels
+            .iter()
+            .position(|p| p.iter().any(|v| !v.is_finite() || *v < 0.0))
+        {
+            let (x, y) = (i as u32 % image.width, i as u32 / image.width);
+            return Err(self.err(
+                &map_element,
+                format!(
+                    "pixel ({x}, {y}) is negative or not finite: {:?}",
+                    image.pixels[i]
+                ),
+            ));
+        }
+        Ok(Environment {
+            radiance: Vec3::splat(strength),
+            map: Some(EnvironmentMap {
+                width: image.width,
+                height: image.height,
+                texels: image.pixels,
+            }),
+        })
     }
 
     /// Depth-first, pre-order walk of the scene's node trees, composing world transforms.

@@ -14,6 +14,9 @@ use glam::{Mat4, Vec3};
 
 pub use error::SceneError;
 
+/// Largest side of an environment map accepted at import.
+pub const MAX_ENVIRONMENT_MAP_SIDE: u32 = 8192;
+
 /// How a surface scatters light. Values outside the three special cases of DESIGN.md §5 are
 /// approximated by Lambert until the glTF reference BRDF lands (`approximated_materials` counts them).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -122,11 +125,26 @@ pub struct DirectionalLight {
     pub illuminance: Vec3,
 }
 
-/// Constant environment from the scene's extras `{"environment": {"color": [r, g, b]}}`:
-/// radiance (cd/m^2) arriving from every direction that escapes the scene.
+/// Environment from the scene's extras: `{"environment": {"color": [r, g, b]}}`, radiance
+/// (cd/m^2) arriving from every direction that escapes the scene, or
+/// `{"environment": {"map": "sky.exr", "strength": s}}`, an equirectangular EXR map.
 #[derive(Clone, Debug)]
 pub struct Environment {
+    /// The constant radiance; with a map, `strength` in every channel (the map's multiplier).
     pub radiance: Vec3,
+    pub map: Option<EnvironmentMap>,
+}
+
+/// Equirectangular (latitude-longitude) radiance map, +Y up: row `v` (0 at the top) holds
+/// `theta = pi (v + 0.5) / height` from +Y, column `u` holds `phi = 2 pi (u + 0.5) / width - pi`,
+/// direction `(sin theta sin phi, cos theta, -sin theta cos phi)`: the image's centre is the
+/// horizon toward -Z, +X a quarter to its right.
+#[derive(Clone, Debug)]
+pub struct EnvironmentMap {
+    pub width: u32,
+    pub height: u32,
+    /// Linear RGB radiance row by row, not yet scaled by `strength`.
+    pub texels: Vec<[f32; 3]>,
 }
 
 /// glTF perspective camera placed by its node; looks down its local -Z with +Y up.
