@@ -621,3 +621,78 @@ pub fn create_buffers(
     }
     Ok(render_buffers)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::EnvironmentMap;
+
+    fn map(width: u32, height: u32, texel: impl Fn(u32, u32) -> [f32; 3]) -> EnvironmentMap {
+        let texels = (0..height)
+            .flat_map(|row| (0..width).map(move |column| (column, row)))
+            .map(|(column, row)| texel(column, row))
+            .collect();
+        EnvironmentMap {
+            width,
+            height,
+            texels,
+        }
+    }
+
+    /// The pdf over the unit square integrates to 1, the CDFs rise to 1, and a constant map
+    /// integrates to 4 pi L over the sphere.
+    #[test]
+    fn environment_distribution_is_normalised() {
+        let m = map(8, 5, |c, r| [0.1 * c as f32, 0.2, 0.05 * r as f32]);
+        let d = EnvironmentDistribution::new(&m, Vec3::splat(2.0));
+        let integral: f64 = d.texels.iter().map(|t| t[3] as f64).sum::<f64>() / 40.0;
+        assert!(
+            (integral - 1.0).abs() < 1e-5,
+            "pdf integrates to {integral}"
+        );
+        for row in d.cdf[..40].chunks(8).chain([&d.cdf[40..]]) {
+            assert!(row.windows(2).all(|w| w[0] <= w[1]), "{row:?}");
+            assert_eq!(row.last(), Some(&1.0));
+        }
+        let constant = EnvironmentDistribution::new(&map(6, 4, |_, _| [0.5; 3]), Vec3::ONE);
+        let expected = 4.0 * std::f64::consts::PI * 0.5;
+        assert!((constant.mean_radiance_integral - expected).abs() < 1e-6 * expected);
+    }
+
+    /// The photon-flux bound holds for every direction: L / pdf_w, with pdf_w = pdf_uv /
+    /// (2 pi^2 sin(theta)), never exceeds it (checked on a fine grid of theta in every row).
+    #[test]
+    fn environment_flux_bound_covers_every_direction() {
+        let m = map(4, 6, |c, r| {
+            if (c, r) == (1, 0) {
+                [30.0, 0.1, 0.1]
+            } else {
+                [0.2, 0.3 + 0.1 * r as f32, 0.1 * c as f32]
+            }
+        });
+        let d = EnvironmentDistribution::new(&m, Vec3::ONE);
+        let pi = std::f64::consts::PI;
+        let mut worst = 0.0f64;
+        for (i, t) in d.texels.iter().enumerate() {
+            let row = (i / 4) as f64;
+            for k in 0..=100 {
+                let theta = pi * (row + k as f64 / 100.0) / 6.0;
+                let pdf_w = t[3] as f64 / (2.0 * pi * pi * theta.sin());
+                let peak = t[..3].iter().cloned().fold(0.0f32, f32::max) as f64;
+                if pdf_w > 0.0 && pdf_w.is_finite() {
+                    worst = worst.max(peak / pdf_w);
+                }
+            }
+        }
+        assert!(
+            worst <= d.max_radiance_over_pdf * (1.0 + 1e-6),
+            "{worst} > bound {}",
+            d.max_radiance_over_pdf
+        );
+        assert!(
+            worst >= 0.9 * d.max_radiance_over_pdf,
+            "bound {} is loose",
+            d.max_radiance_over_pdf
+        );
+    }
+}
