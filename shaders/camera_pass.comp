@@ -19,8 +19,8 @@
 // strategy; a BSDF-sampled ray that escapes sees the environment.
 vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint rays) {
     vec3 radiance = vec3(0.0);
-    uint light = select_light(rng_next_bits(rng));
-    float p_select = light_selection_pdf(light);
+    uint light = select_light_for_nee(rng_next_bits(rng));
+    float p_select = light_nee_selection_pdf(light);
     vec2 u_light = rng_next2(rng);
     vec2 u_bsdf = rng_next2(rng);
     vec3 origin = offset_ray_origin(x, n, n);
@@ -119,7 +119,7 @@ vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint ra
             if (hit_light != 0u && cos_y > 0.0) {
                 uint l = hit_light - 1u;
                 float pdf_bsdf_w = max(dot(n, w_i), 0.0) * INV_PI;
-                float pdf_light_w = light_selection_pdf(l) * hit.t * hit.t / (cos_y * lights[l].e1_area.w);
+                float pdf_light_w = light_nee_selection_pdf(l) * hit.t * hit.t / (cos_y * lights[l].e1_area.w);
                 float weight = power_heuristic(pdf_bsdf_w, pdf_light_w);
                 // f cos / pdf_w = albedo for a cosine-sampled Lambert direction.
                 radiance += albedo * lights[l].emission.rgb * weight;
@@ -128,7 +128,7 @@ vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint ra
         if (has_environment() && !hit_any) {
             uint l = floatBitsToUint(frame.environment.w);
             float pdf_bsdf_w = max(dot(n, w_i), 0.0) * INV_PI;
-            float pdf_light_w = light_selection_pdf(l) * environment_sample_pdf_w(w_i);
+            float pdf_light_w = light_nee_selection_pdf(l) * environment_sample_pdf_w(w_i);
             radiance += albedo * environment_radiance(w_i) * power_heuristic(pdf_bsdf_w, pdf_light_w);
         }
     }

@@ -723,3 +723,25 @@ fn constant_environment_matches_the_analytic_image() {
     );
     assert_no_validation_messages(&ctx);
 }
+
+/// A spot under a constant sky, whose bounding-disc "power" is ~80 times the spot's: NEE's light
+/// selection (half power, half uniform) must still give the spot enough samples. Looking down,
+/// the plane shows the spot's image plus a L_env.
+#[test]
+fn spot_under_a_sky_matches_the_analytic_image_with_nee() {
+    let Some(ctx) = device() else { return };
+    let dir = TempDir::new("spot-sky-render");
+    let mut gltf = spot_scene();
+    gltf["scenes"][0]["extras"] = json!({"environment": {"color": ENVIRONMENT}});
+    let scene = write_and_load(&dir, &gltf).expect("loads");
+    let reference = analytic_image(&scene, 32, 32, |o, d| {
+        spot_radiance(o, d) + environment_radiance(o, d)
+    });
+    let nee = render(&ctx, &scene, settings(32, 32, 2_000), 512);
+    assert_finite(&nee.image);
+    let (rel_rmse, _) = lit_error(&nee.image, &reference);
+    eprintln!("spot under a sky, NEE: relative RMSE {rel_rmse:.4}");
+    // Measured 0.0275 on lavapipe (0.152 when NEE picked lights by power alone).
+    assert!(rel_rmse <= 0.04, "NEE: relative RMSE {rel_rmse:.4}");
+    assert_no_validation_messages(&ctx);
+}

@@ -101,7 +101,8 @@ struct GpuLight {
     vec4 e2;           // xyz: triangle p2 - p0; w: unused
     vec4 emission;     // rgb: radiance (cd/m^2), intensity (cd) or illuminance (lux); w: unused
     vec4 selection;    // x: CDF below this light, 0.32 fixed point (uintBitsToFloat);
-                       // y: selection probability (that interval's width); zw: unused
+                       // y: selection probability (that interval's width), both by power
+                       // (photons); zw: the same for NEE (half power, half uniform)
 };
 
 struct VisiblePoint {

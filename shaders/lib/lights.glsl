@@ -16,8 +16,20 @@ uint select_light(uint u) {
     return lo;
 }
 
+// The same over the NEE CDF (selection.zw: half power, half uniform).
+uint select_light_for_nee(uint u) {
+    uint lo = 0u;
+    uint hi = frame.sizes.y - 1u;
+    while (lo < hi) {
+        uint mid = (lo + hi + 1u) >> 1u;
+        if (floatBitsToUint(lights[mid].selection.z) <= u) lo = mid; else hi = mid - 1u;
+    }
+    return lo;
+}
+
 uint light_kind(uint light) { return floatBitsToUint(lights[light].p0_kind.w); }
 float light_selection_pdf(uint light) { return lights[light].selection.y; }
+float light_nee_selection_pdf(uint light) { return lights[light].selection.w; }
 
 // Uniform point on an emissive triangle: pdf_a = 1 / area. Returns the point; `normal` is the
 // unit emitting (counter-clockwise) normal.

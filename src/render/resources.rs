@@ -194,19 +194,25 @@ impl SceneData {
                 scene.source.display()
             )));
         }
-        // The CDF in 0.32 fixed point; each light's probability is its interval's exact width.
-        let mut below = 0.0f64;
+        // Photons pick lights by power. NEE picks them by half power, half uniformly (a
+        // defensive mixture, Hesterberg 1995): power alone starves a lamp of NEE samples next to
+        // a sun or sky, whose "power" grows with the scene's bounding disc (pi r^2).
+        let light_count = lights.len() as f64;
+        let nee_weights: Vec<f64> = powers
+            .iter()
+            .map(|p| 0.5 * p / total_power + 0.5 / light_count)
+            .collect();
+        let photon_cdf = fixed_point_cdf(&powers);
+        let nee_cdf = fixed_point_cdf(&nee_weights);
         let mut max_photon_flux = 0.0f32;
-        for ((light, power), flux_scale) in lights.iter_mut().zip(&powers).zip(&flux_scales) {
-            let start = ((below / total_power) * 4294967296.0)
-                .round()
-                .min(4294967295.0) as u64;
-            below += power;
-            let end = ((below / total_power) * 4294967296.0)
-                .round()
-                .min(4294967296.0) as u64;
-            let p_select = end.saturating_sub(start) as f64 / 4294967296.0;
-            light.selection = [uint_bits(start as u32), p_select as f32, 0.0, 0.0];
+        for (i, (light, flux_scale)) in lights.iter_mut().zip(&flux_scales).enumerate() {
+            let ((start, p_select), (nee_start, nee_p)) = (photon_cdf[i], nee_cdf[i]);
+            light.selection = [
+                uint_bits(start),
+                p_select as f32,
+                uint_bits(nee_start),
+                nee_p as f32,
+            ];
             let peak = light.emission[..3].iter().cloned().fold(0.0f32, f32::max) as f64;
             if p_select > 0.0 {
                 max_photon_flux = max_photon_flux.max((peak * flux_scale / p_select) as f32);
@@ -234,6 +240,26 @@ impl SceneData {
             environment_cdf,
         })
     }
+}
+
+/// A CDF over `weights` in 0.32 fixed point: per entry (start, probability), the probability
+/// being exactly the width of the entry's interval, so a pdf used in weights and flux is the
+/// probability with which 32 random bits pick the entry.
+fn fixed_point_cdf(weights: &[f64]) -> Vec<(u32, f64)> {
+    let total: f64 = weights.iter().sum();
+    let mut below = 0.0f64;
+    weights
+        .iter()
+        .map(|w| {
+            let start = ((below / total) * 4294967296.0).round().min(4294967295.0) as u64;
+            below += w;
+            let end = ((below / total) * 4294967296.0).round().min(4294967296.0) as u64;
+            (
+                start as u32,
+                end.saturating_sub(start) as f64 / 4294967296.0,
+            )
+        })
+        .collect()
 }
 
 /// Importance sampling of an equirectangular environment map by luminance * sin(theta)
