@@ -11,6 +11,10 @@
 //! - triangles with zero or non-finite world-space area are skipped and counted;
 //! - the first perspective camera in traversal order is used; orthographic cameras are rejected;
 //! - image size comes from the scene's `extras`, else the file's top-level or `asset` extras.
+//! - spot and directional lights shine along the node's local -Z; spot angles must satisfy
+//!   `0 <= inner <= outer <= pi/2`, `outer > 0`;
+//! - the environment (`extras.environment`: `color`, or `map` + `strength`) comes from the scene's
+//!   extras, else the file's top-level extras; a black constant environment is left out.
 
 use std::collections::HashSet;
 use std::fs;
