@@ -11,14 +11,16 @@
 #include "lib/sampling.glsl"
 #include "lib/trace.glsl"
 #include "lib/materials.glsl"
+#include "lib/light_sampling.glsl"
 #include "lib/lights.glsl"
 
 // Direct light at a diffuse vertex: one light sample and one BSDF sample combined with the power
-// heuristic (Veach 1997 §9.2; pbrt-v4 SampleLd). Point lights have no BSDF strategy.
+// heuristic (Veach 1997 §9.2; pbrt-v4 SampleLd). Point, spot and directional lights have no BSDF
+// strategy; a BSDF-sampled ray that escapes sees the environment.
 vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 albedo, inout uvec4 rng, inout uint rays) {
     vec3 radiance = vec3(0.0);
-    uint light = select_light(rng_next_bits(rng));
-    float p_select = light_selection_pdf(light);
+    uint light = select_light_for_nee(rng_next_bits(rng));
+    float p_select = light_nee_selection_pdf(light);
     vec2 u_light = rng_next2(rng);
     vec2 u_bsdf = rng_next2(rng);
     vec3 origin = offset_ray_origin(x, scale, n, n);
@@ -34,6 +36,51 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 albedo, inout uvec4 rng, 
             if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-5), true, hit)) {
                 // L = I cos / d^2 (KHR_lights_punctual intensity in cd).
                 radiance += albedo * INV_PI * lights[light].emission.rgb * cos_x / (dist_sq * p_select);
+            }
+        }
+    }
+
+    if (HAS_SPOT_LIGHTS && light_kind(light) == LIGHT_SPOT) {
+        GpuLight l = lights[light];
+        vec3 to_light = l.p0_kind.xyz - origin;
+        float dist_sq = dot(to_light, to_light);
+        vec3 w_i = to_light * inversesqrt(dist_sq);
+        float cos_x = dot(n, w_i);
+        // Falloff at the angle between the cone's axis and the direction to x.
+        float falloff = spot_falloff(-dot(l.e1_area.xyz, w_i), l.e2.x, l.e2.y);
+        if (cos_x > 0.0 && dist_sq > 0.0 && falloff > 0.0) {
+            rays += 1u;
+            if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-5), true, hit)) {
+                // L = I att cos / d^2 (KHR_lights_punctual intensity in cd).
+                radiance += albedo * INV_PI * l.emission.rgb * (falloff * cos_x / (dist_sq * p_select));
+            }
+        }
+    }
+
+    if (HAS_DIRECTIONAL_LIGHTS && light_kind(light) == LIGHT_DIRECTIONAL) {
+        vec3 w_i = -lights[light].p0_kind.xyz;
+        float cos_x = dot(n, w_i);
+        if (cos_x > 0.0) {
+            rays += 1u;
+            if (!trace_ray(origin, w_i, RAY_T_MAX, true, hit)) {
+                // E in lux on a surface facing the light: L = f E cos.
+                radiance += albedo * INV_PI * lights[light].emission.rgb * (cos_x / p_select);
+            }
+        }
+    }
+
+    if (has_environment() && light_kind(light) == LIGHT_ENVIRONMENT) {
+        // Light strategy of the environment: uniform directions, or the map's importance sampling.
+        float pdf_env_w;
+        vec3 w_i = sample_environment(u_light, pdf_env_w);
+        float cos_x = dot(n, w_i);
+        if (cos_x > 0.0 && pdf_env_w > 0.0) {
+            float pdf_light_w = p_select * pdf_env_w;
+            float pdf_bsdf_w = cos_x * INV_PI;
+            rays += 1u;
+            if (!trace_ray(origin, w_i, RAY_T_MAX, true, hit)) {
+                float weight = power_heuristic(pdf_light_w, pdf_bsdf_w);
+                radiance += albedo * INV_PI * environment_radiance(w_i) * (cos_x * weight / pdf_light_w);
             }
         }
     }
@@ -57,21 +104,32 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 albedo, inout uvec4 rng, 
                 }
             }
         }
-        // BSDF strategy: a cosine-sampled direction that happens to hit an emitter's front.
+    }
+    // BSDF strategy: a cosine-sampled direction that hits an emitter's front or escapes to the
+    // environment. (Spec constants copied to locals: see kernel_is_biweight().)
+    bool area_lights = HAS_AREA_LIGHTS;
+    if (area_lights || has_environment()) {
         vec3 w_i = sample_cosine_hemisphere(n, u_bsdf);
         rays += 1u;
-        if (trace_ray(origin, w_i, RAY_T_MAX, false, hit)) {
+        bool hit_any = trace_ray(origin, w_i, RAY_T_MAX, false, hit);
+        if (HAS_AREA_LIGHTS && hit_any) {
             uint hit_light = triangle_light(hit.triangle);
             vec3 ng = triangle_normal(hit.triangle);
             float cos_y = -dot(normalize(ng), w_i);
             if (hit_light != 0u && cos_y > 0.0) {
                 uint l = hit_light - 1u;
                 float pdf_bsdf_w = max(dot(n, w_i), 0.0) * INV_PI;
-                float pdf_light_w = light_selection_pdf(l) * hit.t * hit.t / (cos_y * lights[l].e1_area.w);
+                float pdf_light_w = light_nee_selection_pdf(l) * hit.t * hit.t / (cos_y * lights[l].e1_area.w);
                 float weight = power_heuristic(pdf_bsdf_w, pdf_light_w);
                 // f cos / pdf_w = albedo for a cosine-sampled Lambert direction.
                 radiance += albedo * lights[l].emission.rgb * weight;
             }
+        }
+        if (has_environment() && !hit_any) {
+            uint l = floatBitsToUint(frame.environment.w);
+            float pdf_bsdf_w = max(dot(n, w_i), 0.0) * INV_PI;
+            float pdf_light_w = light_nee_selection_pdf(l) * environment_sample_pdf_w(w_i);
+            radiance += albedo * environment_radiance(w_i) * power_heuristic(pdf_bsdf_w, pdf_light_w);
         }
     }
     return radiance;
@@ -112,7 +170,11 @@ void main() {
     for (; depth < frame.sizes.w; ++depth) {
         Hit hit;
         rays += 1u;
-        if (!trace_ray(origin, dir, RAY_T_MAX, false, hit)) break;
+        if (!trace_ray(origin, dir, RAY_T_MAX, false, hit)) {
+            // Escaped: the environment seen directly or through specular vertices.
+            if (has_environment()) radiance += beta * environment_radiance(dir);
+            break;
+        }
         vec3 x = hit_position(hit);
         path_length += hit.t;
         uint material = triangle_material(hit.triangle);

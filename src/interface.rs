@@ -44,7 +44,10 @@ pub const BINDING_COUNTERS: u32 = 13;
 pub const BINDING_OUTPUT: u32 = 14;
 pub const BINDING_ERROR_STATS: u32 = 15;
 pub const BINDING_ERROR_OUTPUT: u32 = 16;
-pub const BINDING_COUNT: u32 = 17;
+// lights
+pub const BINDING_ENVIRONMENT_TEXELS: u32 = 17;
+pub const BINDING_ENVIRONMENT_CDF: u32 = 18;
+pub const BINDING_COUNT: u32 = 19;
 
 // ---- specialization constant ids (SPEC_*) ----
 pub const SPEC_WORKGROUP_SIZE: u32 = 0;
@@ -54,6 +57,10 @@ pub const SPEC_HAS_POINT_LIGHTS: u32 = 3;
 pub const SPEC_DIRECT_PHOTONS: u32 = 4;
 pub const SPEC_KERNEL: u32 = 5;
 pub const SPEC_ERROR_ESTIMATE: u32 = 6;
+// lights
+pub const SPEC_HAS_SPOT_LIGHTS: u32 = 7;
+pub const SPEC_HAS_DIRECTIONAL_LIGHTS: u32 = 8;
+pub const SPEC_ENVIRONMENT: u32 = 9;
 // sampling harness: the routine of shaders/tests/sampling_test.comp (test shader only)
 pub const SPEC_SAMPLING_ROUTINE: u32 = 16;
 
@@ -65,6 +72,13 @@ pub const MATERIAL_MIRROR: u32 = 1;
 pub const MATERIAL_DIELECTRIC: u32 = 2;
 pub const LIGHT_TRIANGLE: u32 = 0;
 pub const LIGHT_POINT: u32 = 1;
+// lights
+pub const LIGHT_SPOT: u32 = 2;
+pub const LIGHT_DIRECTIONAL: u32 = 3;
+pub const LIGHT_ENVIRONMENT: u32 = 4;
+pub const ENVIRONMENT_NONE: u32 = 0;
+pub const ENVIRONMENT_CONSTANT: u32 = 1;
+pub const ENVIRONMENT_MAP: u32 = 2;
 
 /// Elements per workgroup of grid_scan; hash cell counts are multiples of it.
 pub const SCAN_BLOCK: u32 = 256;
@@ -198,6 +212,10 @@ pub struct FrameConstants {
     pub radius: [f32; 4],
     pub flux: [f32; 4],
     pub seed: [u32; 4],
+    // ---- lights ----
+    pub scene_sphere: [f32; 4],
+    pub environment: [f32; 4],
+    pub environment_map: [u32; 4],
 }
 
 #[repr(C)]

@@ -70,6 +70,7 @@ enum Space {
 enum Plain {
     Uint,
     Vec4,
+    Float,
 }
 
 enum Content {
@@ -131,6 +132,10 @@ fn expected_resources() -> Vec<Resource> {
                 radius,
                 flux,
                 seed,
+                // lights
+                scene_sphere,
+                environment,
+                environment_map,
             })),
         ),
         resource(
@@ -297,6 +302,21 @@ fn expected_resources() -> Vec<Resource> {
             "ErrorOutputBuffer",
             PlainArray(Plain::Vec4),
         ),
+        // lights
+        resource(
+            "BINDING_ENVIRONMENT_TEXELS",
+            Some(BINDING_ENVIRONMENT_TEXELS),
+            Storage,
+            "EnvironmentTexelBuffer",
+            PlainArray(Plain::Vec4),
+        ),
+        resource(
+            "BINDING_ENVIRONMENT_CDF",
+            Some(BINDING_ENVIRONMENT_CDF),
+            Storage,
+            "EnvironmentCdfBuffer",
+            PlainArray(Plain::Float),
+        ),
         resource(
             "push constants",
             None,
@@ -360,6 +380,10 @@ const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
     ("DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
     ("KERNEL", SPEC_KERNEL),
     ("ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
+    // lights
+    ("HAS_SPOT_LIGHTS", SPEC_HAS_SPOT_LIGHTS),
+    ("HAS_DIRECTIONAL_LIGHTS", SPEC_HAS_DIRECTIONAL_LIGHTS),
+    ("ENVIRONMENT", SPEC_ENVIRONMENT),
     ("SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
 ];
 
@@ -382,6 +406,8 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("BINDING_OUTPUT", BINDING_OUTPUT),
     ("BINDING_ERROR_STATS", BINDING_ERROR_STATS),
     ("BINDING_ERROR_OUTPUT", BINDING_ERROR_OUTPUT),
+    ("BINDING_ENVIRONMENT_TEXELS", BINDING_ENVIRONMENT_TEXELS),
+    ("BINDING_ENVIRONMENT_CDF", BINDING_ENVIRONMENT_CDF),
     ("BINDING_COUNT", BINDING_COUNT),
     ("SPEC_WORKGROUP_SIZE", SPEC_WORKGROUP_SIZE),
     ("SPEC_HAS_SPECULAR", SPEC_HAS_SPECULAR),
@@ -390,6 +416,9 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("SPEC_DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
     ("SPEC_KERNEL", SPEC_KERNEL),
     ("SPEC_ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
+    ("SPEC_HAS_SPOT_LIGHTS", SPEC_HAS_SPOT_LIGHTS),
+    ("SPEC_HAS_DIRECTIONAL_LIGHTS", SPEC_HAS_DIRECTIONAL_LIGHTS),
+    ("SPEC_ENVIRONMENT", SPEC_ENVIRONMENT),
     ("SPEC_SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
     ("KERNEL_BOX", KERNEL_BOX),
     ("KERNEL_BIWEIGHT", KERNEL_BIWEIGHT),
@@ -398,6 +427,12 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("MATERIAL_DIELECTRIC", MATERIAL_DIELECTRIC),
     ("LIGHT_TRIANGLE", LIGHT_TRIANGLE),
     ("LIGHT_POINT", LIGHT_POINT),
+    ("LIGHT_SPOT", LIGHT_SPOT),
+    ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
+    ("LIGHT_ENVIRONMENT", LIGHT_ENVIRONMENT),
+    ("ENVIRONMENT_NONE", ENVIRONMENT_NONE),
+    ("ENVIRONMENT_CONSTANT", ENVIRONMENT_CONSTANT),
+    ("ENVIRONMENT_MAP", ENVIRONMENT_MAP),
     ("SCAN_BLOCK", SCAN_BLOCK),
     ("GRID_MAX_CELLS_PER_POINT", GRID_MAX_CELLS_PER_POINT),
     ("BVH_STACK_SIZE", BVH_STACK_SIZE),
@@ -696,6 +731,9 @@ fn check_plain(
         Plain::Vec4 => {
             matches!(inner, TypeInner::Vector { size: VectorSize::Quad, scalar } if scalar.kind == ScalarKind::Float && scalar.width == 4)
         }
+        Plain::Float => {
+            matches!(inner, TypeInner::Scalar(s) if s.kind == ScalarKind::Float && s.width == 4)
+        }
     };
     if !ok {
         errors.push(format!(
@@ -710,6 +748,7 @@ impl Plain {
         match self {
             Plain::Uint => "uint",
             Plain::Vec4 => "vec4",
+            Plain::Float => "float",
         }
     }
 
@@ -718,6 +757,7 @@ impl Plain {
         match self {
             Plain::Uint => size_of::<u32>(),
             Plain::Vec4 => size_of::<[f32; 4]>(),
+            Plain::Float => size_of::<f32>(),
         }
     }
 }
@@ -1262,9 +1302,9 @@ fn specialization_ids_match_rust_constants() {
                         if u32::from(id) != *rust {
                             errors.push(format!("{name}: {glsl} has constant_id {id}, SPEC_{glsl} = {rust}"));
                         }
-                        // KERNEL picks one of KERNEL_*, SAMPLING_ROUTINE a test routine;
-                        // every other named constant is a switch.
-                        let expected = if matches!(glsl, "KERNEL" | "SAMPLING_ROUTINE") { ScalarKind::Uint } else { ScalarKind::Bool };
+                        // KERNEL and ENVIRONMENT pick one of KERNEL_* / ENVIRONMENT_*,
+                        // SAMPLING_ROUTINE a test routine; every other named constant is a switch.
+                        let expected = if matches!(glsl, "KERNEL" | "ENVIRONMENT" | "SAMPLING_ROUTINE") { ScalarKind::Uint } else { ScalarKind::Bool };
                         if !matches!(module.types[o.ty].inner, TypeInner::Scalar(s) if s.kind == expected) {
                             errors.push(format!("{name}: {glsl} is {}, expected {expected:?}", type_name(&module, o.ty)));
                         }

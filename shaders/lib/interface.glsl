@@ -23,7 +23,12 @@
 #define BINDING_OUTPUT         14  // vec4[pixel]: resolved radiance (rgb), radius (a)
 #define BINDING_ERROR_STATS    15  // ErrorStats[pixel] (only with error estimation)
 #define BINDING_ERROR_OUTPUT   16  // vec4[pixel]: bias, noise bound, error bound, unused
-#define BINDING_COUNT          17
+// lights
+#define BINDING_ENVIRONMENT_TEXELS 17  // vec4[width * height] of the environment map: rgb radiance
+                                       // (times strength), a: pdf over the unit square (u, v)
+#define BINDING_ENVIRONMENT_CDF    18  // float[height * width + height]: each row's CDF over its
+                                       // columns, then the marginal CDF over rows (inclusive)
+#define BINDING_COUNT          19
 
 // ---- specialization constants (DESIGN.md §4: only what the scene needs) ----
 #define SPEC_WORKGROUP_SIZE     0  // local_size_x
@@ -33,6 +38,10 @@
 #define SPEC_DIRECT_PHOTONS     4  // 1: photons carry direct light too (--direct photons)
 #define SPEC_KERNEL             5  // density kernel: KERNEL_BOX or KERNEL_BIWEIGHT
 #define SPEC_ERROR_ESTIMATE     6  // 1: accumulate the error-estimation statistics
+// lights
+#define SPEC_HAS_SPOT_LIGHTS        7  // KHR_lights_punctual spot lights present
+#define SPEC_HAS_DIRECTIONAL_LIGHTS 8  // KHR_lights_punctual directional lights present
+#define SPEC_ENVIRONMENT            9  // ENVIRONMENT_NONE, _CONSTANT or _MAP (scene extras)
 // sampling harness: which routine shaders/tests/sampling_test.comp runs (test shader only)
 #define SPEC_SAMPLING_ROUTINE  16
 
@@ -46,6 +55,14 @@
 
 #define LIGHT_TRIANGLE 0u
 #define LIGHT_POINT    1u
+// lights
+#define LIGHT_SPOT        2u
+#define LIGHT_DIRECTIONAL 3u
+#define LIGHT_ENVIRONMENT 4u
+
+#define ENVIRONMENT_NONE     0u
+#define ENVIRONMENT_CONSTANT 1u
+#define ENVIRONMENT_MAP      2u
 
 #define SCAN_BLOCK 256u          // elements per workgroup in grid_scan (one per invocation)
 #define GRID_MAX_CELLS_PER_POINT 27u
@@ -76,13 +93,18 @@ struct GpuMaterial {
     vec4 emission_ior;     // rgb: emitted radiance (cd/m^2); a: index of refraction
 };
 
+// Fields by kind: LIGHT_TRIANGLE and LIGHT_POINT as commented; LIGHT_SPOT: p0 the position,
+// e1_area.xyz the unit cone axis, e1_area.w cos(outerConeAngle), e2.xy the falloff's scale and
+// offset, emission the intensity (cd); LIGHT_DIRECTIONAL: p0 the unit direction of travel,
+// emission the illuminance (lux); LIGHT_ENVIRONMENT: emission the radiance (cd/m^2).
 struct GpuLight {
     vec4 p0_kind;      // xyz: triangle vertex 0 or point position; w: LIGHT_* (uintBitsToFloat)
     vec4 e1_area;      // xyz: triangle p1 - p0; w: triangle area (m^2)
     vec4 e2;           // xyz: triangle p2 - p0; w: unused
-    vec4 emission;     // rgb: radiance (cd/m^2) or intensity (cd); w: unused
+    vec4 emission;     // rgb: radiance (cd/m^2), intensity (cd) or illuminance (lux); w: unused
     vec4 selection;    // x: CDF below this light, 0.32 fixed point (uintBitsToFloat);
-                       // y: selection probability (that interval's width); zw: unused
+                       // y: selection probability (that interval's width), both by power
+                       // (photons); zw: the same for NEE (half power, half uniform)
 };
 
 struct VisiblePoint {
@@ -167,6 +189,11 @@ struct FrameConstants {
     vec4 flux;               // x: flux_to_fixed scale; y: fixed_to_flux; z: total light power;
                              // w: k2, the density kernel's second moment (error estimation)
     uvec4 seed;              // x: user seed; yzw: unused
+    // ---- lights ----
+    vec4 scene_sphere;       // xyz: centre of the scene bounds' bounding sphere; w: its radius
+    vec4 environment;        // rgb: constant environment radiance (cd/m^2), 0 without one;
+                             // w: the environment's light index (uintBitsToFloat)
+    uvec4 environment_map;   // x: map width; y: map height (0 without a map); zw: unused
 };
 
 struct PushConstants {

@@ -17,6 +17,7 @@
 #include "lib/bindings.glsl"
 #include "lib/rng.glsl"
 #include "lib/sampling.glsl"
+#include "lib/light_sampling.glsl"
 #include "lib/lights.glsl"
 
 #define SAMPLING_MODE_SAMPLE 0u

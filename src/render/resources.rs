@@ -21,11 +21,20 @@ pub struct SceneData {
     pub bvh_texels: Vec<[f32; 4]>,
     pub materials: Vec<GpuMaterial>,
     pub lights: Vec<GpuLight>,
-    /// Largest per-channel flux a photon can carry (`Le pi A / p_select` or `I 4 pi / p_select`);
+    /// Largest per-channel flux a photon can carry (`Le pi A / p_select`, `I 4 pi / p_select`, ...);
     /// Russian roulette on max albedo never raises it.
     pub max_photon_flux: f32,
     pub total_power: f32,
     pub bvh_depth: u32,
+    /// `FrameConstants.scene_sphere`: centre and radius of the sphere around the scene bounds.
+    pub scene_sphere: [f32; 4],
+    /// `FrameConstants.environment`: radiance and (as bits) the environment's light index.
+    pub environment: [f32; 4],
+    /// `FrameConstants.environment_map`: width and height of the map (0 without one).
+    pub environment_map: [u32; 4],
+    /// `BINDING_ENVIRONMENT_TEXELS` and `BINDING_ENVIRONMENT_CDF` (empty without a map).
+    pub environment_texels: Vec<[f32; 4]>,
+    pub environment_cdf: Vec<f32>,
 }
 
 fn uint_bits(v: u32) -> f32 {
@@ -64,10 +73,17 @@ impl SceneData {
             })
             .collect();
 
-        // Lights: every emissive triangle (power pi A mean(Le)) and every point light
-        // (power 4 pi mean(I)); photons and NEE pick them in proportion to power.
+        // Lights: every emissive triangle (power pi A mean(Le)), point light (4 pi mean(I)), spot
+        // light (mean(I) times its falloff's solid angle), directional light (pi r^2 mean(E))
+        // and the environment (4 pi pi r^2 mean(L)), r the scene's bounding radius; photons and
+        // NEE pick them in proportion to power. `flux_scales[i]`: a photon of light i carries
+        // at most its peak channel times this over p_select (the fixed-point headroom).
         let mut lights = Vec::new();
         let mut powers = Vec::new();
+        let mut flux_scales = Vec::new();
+        let pi = std::f64::consts::PI;
+        let (sphere_center, sphere_radius) = scene.bounding_sphere();
+        let disc_area = pi * sphere_radius as f64 * sphere_radius as f64;
         let mut triangles = Vec::with_capacity(bvh.triangle_order.len());
         for &index in &bvh.triangle_order {
             let t = &scene.triangles[index as usize];
@@ -86,7 +102,8 @@ impl SceneData {
                     emission: [le.x, le.y, le.z, 0.0],
                     selection: [0.0; 4],
                 });
-                powers.push(std::f64::consts::PI * area as f64 * mean(le) as f64);
+                powers.push(pi * area as f64 * mean(le) as f64);
+                flux_scales.push(pi * area as f64);
             }
             triangles.push(GpuTriangle {
                 p0: [p0.x, p0.y, p0.z, uint_bits(t.material)],
@@ -103,7 +120,68 @@ impl SceneData {
                 emission: [i.x, i.y, i.z, 0.0],
                 selection: [0.0; 4],
             });
-            powers.push(4.0 * std::f64::consts::PI * mean(i) as f64);
+            powers.push(4.0 * pi * mean(i) as f64);
+            flux_scales.push(4.0 * pi);
+        }
+        for light in &scene.spot_lights {
+            let (p, d, i) = (light.position, light.direction, light.intensity);
+            let cos_outer = light.outer_cone_angle.cos();
+            let (scale, offset) = light.falloff_scale_offset();
+            lights.push(GpuLight {
+                p0_kind: [p.x, p.y, p.z, uint_bits(LIGHT_SPOT)],
+                e1_area: [d.x, d.y, d.z, cos_outer],
+                e2: [scale, offset, 0.0, 0.0],
+                emission: [i.x, i.y, i.z, 0.0],
+                selection: [0.0; 4],
+            });
+            powers.push(light.falloff_solid_angle() * mean(i) as f64);
+            // I att / pdf_w with att <= 1 and pdf_w = 1 / (2 pi (1 - cos_outer)).
+            flux_scales.push(2.0 * pi * (1.0 - cos_outer as f64));
+        }
+        for light in &scene.directional_lights {
+            let (d, e) = (light.direction, light.illuminance);
+            lights.push(GpuLight {
+                p0_kind: [d.x, d.y, d.z, uint_bits(LIGHT_DIRECTIONAL)],
+                e1_area: [0.0; 4],
+                e2: [0.0; 4],
+                emission: [e.x, e.y, e.z, 0.0],
+                selection: [0.0; 4],
+            });
+            powers.push(disc_area * mean(e) as f64);
+            flux_scales.push(disc_area);
+        }
+        let mut environment = [0.0; 4];
+        let mut environment_map = [0; 4];
+        let mut environment_texels = Vec::new();
+        let mut environment_cdf = Vec::new();
+        if let Some(env) = &scene.environment {
+            let l = env.radiance;
+            environment = [l.x, l.y, l.z, uint_bits(lights.len() as u32)];
+            lights.push(GpuLight {
+                p0_kind: [0.0, 0.0, 0.0, uint_bits(LIGHT_ENVIRONMENT)],
+                e1_area: [0.0; 4],
+                e2: [0.0; 4],
+                emission: [l.x, l.y, l.z, 0.0],
+                selection: [0.0; 4],
+            });
+            match &env.map {
+                None => {
+                    powers.push(4.0 * pi * disc_area * mean(l) as f64);
+                    flux_scales.push(4.0 * pi * disc_area);
+                }
+                Some(map) => {
+                    let d = EnvironmentDistribution::new(map, l);
+                    powers.push(disc_area * d.mean_radiance_integral);
+                    // The texels carry the radiance: the flux bound is per unit emission.
+                    flux_scales.push(disc_area * d.max_radiance_over_pdf);
+                    if let Some(light) = lights.last_mut() {
+                        light.emission = [1.0, 1.0, 1.0, 0.0];
+                    }
+                    environment_map = [map.width, map.height, 0, 0];
+                    environment_texels = d.texels;
+                    environment_cdf = d.cdf;
+                }
+            }
         }
         let total_power: f64 = powers.iter().sum();
         if lights.is_empty()
@@ -116,27 +194,28 @@ impl SceneData {
                 scene.source.display()
             )));
         }
-        // The CDF in 0.32 fixed point; each light's probability is its interval's exact width.
-        let mut below = 0.0f64;
+        // Photons pick lights by power. NEE picks them by half power, half uniformly (a
+        // defensive mixture, Hesterberg 1995): power alone starves a lamp of NEE samples next to
+        // a sun or sky, whose "power" grows with the scene's bounding disc (pi r^2).
+        let light_count = lights.len() as f64;
+        let nee_weights: Vec<f64> = powers
+            .iter()
+            .map(|p| 0.5 * p / total_power + 0.5 / light_count)
+            .collect();
+        let photon_cdf = fixed_point_cdf(&powers);
+        let nee_cdf = fixed_point_cdf(&nee_weights);
         let mut max_photon_flux = 0.0f32;
-        for (light, power) in lights.iter_mut().zip(&powers) {
-            let start = ((below / total_power) * 4294967296.0)
-                .round()
-                .min(4294967295.0) as u64;
-            below += power;
-            let end = ((below / total_power) * 4294967296.0)
-                .round()
-                .min(4294967296.0) as u64;
-            let p_select = end.saturating_sub(start) as f64 / 4294967296.0;
-            light.selection = [uint_bits(start as u32), p_select as f32, 0.0, 0.0];
-            let scale = if light.p0_kind[3].to_bits() == LIGHT_POINT {
-                4.0 * std::f64::consts::PI
-            } else {
-                std::f64::consts::PI * light.e1_area[3] as f64
-            };
+        for (i, (light, flux_scale)) in lights.iter_mut().zip(&flux_scales).enumerate() {
+            let ((start, p_select), (nee_start, nee_p)) = (photon_cdf[i], nee_cdf[i]);
+            light.selection = [
+                uint_bits(start),
+                p_select as f32,
+                uint_bits(nee_start),
+                nee_p as f32,
+            ];
             let peak = light.emission[..3].iter().cloned().fold(0.0f32, f32::max) as f64;
             if p_select > 0.0 {
-                max_photon_flux = max_photon_flux.max((peak * scale / p_select) as f32);
+                max_photon_flux = max_photon_flux.max((peak * flux_scale / p_select) as f32);
             }
         }
         let bvh_texels = bvh_image_texels(&triangles, &bvh.nodes);
@@ -149,7 +228,136 @@ impl SceneData {
             max_photon_flux,
             total_power: total_power as f32,
             bvh_depth: bvh.max_depth,
+            scene_sphere: [
+                sphere_center.x,
+                sphere_center.y,
+                sphere_center.z,
+                sphere_radius,
+            ],
+            environment,
+            environment_map,
+            environment_texels,
+            environment_cdf,
         })
+    }
+}
+
+/// A CDF over `weights` in 0.32 fixed point: per entry (start, probability), the probability
+/// being exactly the width of the entry's interval, so a pdf used in weights and flux is the
+/// probability with which 32 random bits pick the entry.
+fn fixed_point_cdf(weights: &[f64]) -> Vec<(u32, f64)> {
+    let total: f64 = weights.iter().sum();
+    let mut below = 0.0f64;
+    weights
+        .iter()
+        .map(|w| {
+            let start = ((below / total) * 4294967296.0).round().min(4294967295.0) as u64;
+            below += w;
+            let end = ((below / total) * 4294967296.0).round().min(4294967296.0) as u64;
+            (
+                start as u32,
+                end.saturating_sub(start) as f64 / 4294967296.0,
+            )
+        })
+        .collect()
+}
+
+/// Importance sampling of an equirectangular environment map by luminance * sin(theta)
+/// (pbrt-v4 ImageInfiniteLight's piecewise-constant 2D distribution, in the map's own layout).
+struct EnvironmentDistribution {
+    /// rgb: radiance times strength; a: pdf over the unit square, `w_ij W H / sum(w)`.
+    texels: Vec<[f32; 4]>,
+    /// Each row's inclusive CDF over its columns, then the inclusive marginal CDF over rows.
+    cdf: Vec<f32>,
+    /// Integral over the sphere of the channel mean of the radiance (texel solid angles exact).
+    mean_radiance_integral: f64,
+    /// Bound on max-channel(L(w)) / pdf_w(w) over the map: the photon flux headroom.
+    max_radiance_over_pdf: f64,
+}
+
+impl EnvironmentDistribution {
+    fn new(map: &crate::scene::EnvironmentMap, strength: Vec3) -> EnvironmentDistribution {
+        let pi = std::f64::consts::PI;
+        let (w, h) = (map.width as usize, map.height as usize);
+        let theta = |row: f64| pi * row / h as f64;
+        let mut texels = Vec::with_capacity(w * h);
+        let mut weights = Vec::with_capacity(w * h);
+        let mut mean_radiance_integral = 0.0;
+        for (row, texel_row) in map.texels.chunks(w).enumerate() {
+            let (t0, t1) = (theta(row as f64), theta(row as f64 + 1.0));
+            let sin_centre = theta(row as f64 + 0.5).sin();
+            let solid_angle = 2.0 * pi / w as f64 * (t0.cos() - t1.cos());
+            for t in texel_row {
+                let l = Vec3::from(*t) * strength;
+                texels.push([l.x, l.y, l.z, 0.0]);
+                // Rec. 709 luminance.
+                let luminance = 0.2126 * l.x as f64 + 0.7152 * l.y as f64 + 0.0722 * l.z as f64;
+                weights.push(luminance * sin_centre);
+                mean_radiance_integral += mean(l) as f64 * solid_angle;
+            }
+        }
+        let total: f64 = weights.iter().sum();
+        let mut cdf = Vec::with_capacity(w * h + h);
+        let mut row_sums = Vec::with_capacity(h);
+        for row in weights.chunks(w) {
+            let sum: f64 = row.iter().sum();
+            let mut below = 0.0;
+            for (i, weight) in row.iter().enumerate() {
+                below += weight;
+                // A row without weight is never chosen; its CDF is uniform to stay well formed.
+                cdf.push(if sum > 0.0 {
+                    (below / sum) as f32
+                } else {
+                    (i + 1) as f32 / w as f32
+                });
+            }
+            if let Some(last) = cdf.last_mut() {
+                *last = 1.0;
+            }
+            row_sums.push(sum);
+        }
+        let mut below = 0.0;
+        for sum in &row_sums {
+            below += sum;
+            cdf.push(if total > 0.0 {
+                (below / total) as f32
+            } else {
+                0.0
+            });
+        }
+        if total > 0.0 {
+            if let Some(last) = cdf.last_mut() {
+                *last = 1.0;
+            }
+        }
+        // pdf_w = pdf_uv / (2 pi^2 sin(theta)); inside a texel sin(theta) is at most its value at
+        // the edge nearer the equator (1 if the texel spans it).
+        let mut max_radiance_over_pdf = 0.0f64;
+        for (i, (texel, weight)) in texels.iter_mut().zip(&weights).enumerate() {
+            let pdf_uv = if total > 0.0 {
+                weight * (w * h) as f64 / total
+            } else {
+                0.0
+            };
+            texel[3] = pdf_uv as f32;
+            if pdf_uv > 0.0 {
+                let row = (i / w) as f64;
+                let sin_max = if (theta(row)..=theta(row + 1.0)).contains(&(pi / 2.0)) {
+                    1.0
+                } else {
+                    theta(row).sin().max(theta(row + 1.0).sin())
+                };
+                let peak = texel[..3].iter().cloned().fold(0.0f32, f32::max) as f64;
+                max_radiance_over_pdf =
+                    max_radiance_over_pdf.max(peak * 2.0 * pi * pi * sin_max / pdf_uv);
+            }
+        }
+        EnvironmentDistribution {
+            texels,
+            cdf,
+            mean_radiance_integral,
+            max_radiance_over_pdf,
+        }
     }
 }
 
@@ -318,6 +526,17 @@ pub fn buffer_plan(
                 16
             },
         ),
+        // Only an environment map needs these (16 bytes otherwise).
+        (
+            BINDING_ENVIRONMENT_TEXELS,
+            "environment map",
+            bytes(scene.environment_texels.len().max(1) as u64, 16),
+        ),
+        (
+            BINDING_ENVIRONMENT_CDF,
+            "environment map CDF",
+            bytes(scene.environment_cdf.len().max(4) as u64, 4),
+        ),
     ]
 }
 
@@ -386,6 +605,18 @@ pub fn create_buffers(
             0,
             bytemuck::cast_slice(&scene.lights),
         )?;
+        if !scene.environment_texels.is_empty() {
+            ctx.upload(
+                buffers.get(BINDING_ENVIRONMENT_TEXELS),
+                0,
+                bytemuck::cast_slice(&scene.environment_texels),
+            )?;
+            ctx.upload(
+                buffers.get(BINDING_ENVIRONMENT_CDF),
+                0,
+                bytemuck::cast_slice(&scene.environment_cdf),
+            )?;
+        }
         // Per-pixel state starts at zero: R^2 = 0 marks "not yet initialised".
         ctx.submit_and_wait("clearing per-pixel state", |rec| {
             for b in [
@@ -415,4 +646,79 @@ pub fn create_buffers(
         }
     }
     Ok(render_buffers)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::EnvironmentMap;
+
+    fn map(width: u32, height: u32, texel: impl Fn(u32, u32) -> [f32; 3]) -> EnvironmentMap {
+        let texels = (0..height)
+            .flat_map(|row| (0..width).map(move |column| (column, row)))
+            .map(|(column, row)| texel(column, row))
+            .collect();
+        EnvironmentMap {
+            width,
+            height,
+            texels,
+        }
+    }
+
+    /// The pdf over the unit square integrates to 1, the CDFs rise to 1, and a constant map
+    /// integrates to 4 pi L over the sphere.
+    #[test]
+    fn environment_distribution_is_normalised() {
+        let m = map(8, 5, |c, r| [0.1 * c as f32, 0.2, 0.05 * r as f32]);
+        let d = EnvironmentDistribution::new(&m, Vec3::splat(2.0));
+        let integral: f64 = d.texels.iter().map(|t| t[3] as f64).sum::<f64>() / 40.0;
+        assert!(
+            (integral - 1.0).abs() < 1e-5,
+            "pdf integrates to {integral}"
+        );
+        for row in d.cdf[..40].chunks(8).chain([&d.cdf[40..]]) {
+            assert!(row.windows(2).all(|w| w[0] <= w[1]), "{row:?}");
+            assert_eq!(row.last(), Some(&1.0));
+        }
+        let constant = EnvironmentDistribution::new(&map(6, 4, |_, _| [0.5; 3]), Vec3::ONE);
+        let expected = 4.0 * std::f64::consts::PI * 0.5;
+        assert!((constant.mean_radiance_integral - expected).abs() < 1e-6 * expected);
+    }
+
+    /// The photon-flux bound holds for every direction: L / pdf_w, with pdf_w = pdf_uv /
+    /// (2 pi^2 sin(theta)), never exceeds it (checked on a fine grid of theta in every row).
+    #[test]
+    fn environment_flux_bound_covers_every_direction() {
+        let m = map(4, 6, |c, r| {
+            if (c, r) == (1, 0) {
+                [30.0, 0.1, 0.1]
+            } else {
+                [0.2, 0.3 + 0.1 * r as f32, 0.1 * c as f32]
+            }
+        });
+        let d = EnvironmentDistribution::new(&m, Vec3::ONE);
+        let pi = std::f64::consts::PI;
+        let mut worst = 0.0f64;
+        for (i, t) in d.texels.iter().enumerate() {
+            let row = (i / 4) as f64;
+            for k in 0..=100 {
+                let theta = pi * (row + k as f64 / 100.0) / 6.0;
+                let pdf_w = t[3] as f64 / (2.0 * pi * pi * theta.sin());
+                let peak = t[..3].iter().cloned().fold(0.0f32, f32::max) as f64;
+                if pdf_w > 0.0 && pdf_w.is_finite() {
+                    worst = worst.max(peak / pdf_w);
+                }
+            }
+        }
+        assert!(
+            worst <= d.max_radiance_over_pdf * (1.0 + 1e-6),
+            "{worst} > bound {}",
+            d.max_radiance_over_pdf
+        );
+        assert!(
+            worst >= 0.9 * d.max_radiance_over_pdf,
+            "bound {} is loose",
+            d.max_radiance_over_pdf
+        );
+    }
 }
