@@ -194,13 +194,18 @@ impl SceneData {
                 scene.source.display()
             )));
         }
-        // Photons pick lights by power. NEE picks them by half power, half uniformly (a
-        // defensive mixture, Hesterberg 1995): power alone starves a lamp of NEE samples next to
-        // a sun or sky, whose "power" grows with the scene's bounding disc (pi r^2).
+        // Photons pick lights by power. With a sun or sky NEE picks them by half power, half
+        // uniformly (a defensive mixture, Hesterberg 1995): power alone starves a lamp of NEE
+        // samples next to a sun or sky, whose "power" grows with the scene's bounding disc
+        // (pi r^2). Without one, power is the better guide (a weak light gets few samples).
+        let infinite_lights = !scene.directional_lights.is_empty() || scene.environment.is_some();
         let light_count = lights.len() as f64;
         let nee_weights: Vec<f64> = powers
             .iter()
-            .map(|p| 0.5 * p / total_power + 0.5 / light_count)
+            .map(|p| match infinite_lights {
+                true => 0.5 * p / total_power + 0.5 / light_count,
+                false => *p,
+            })
             .collect();
         let photon_cdf = fixed_point_cdf(&powers);
         let nee_cdf = fixed_point_cdf(&nee_weights);
