@@ -12,6 +12,7 @@
 #include "lib/trace.glsl"
 #include "lib/materials.glsl"
 #include "lib/lights.glsl"
+#include "lib/camera.glsl"
 
 // Direct light at a diffuse vertex: one light sample and one BSDF sample combined with the power
 // heuristic (Veach 1997 §9.2; pbrt-v4 SampleLd). Point lights have no BSDF strategy.
@@ -83,7 +84,7 @@ void main() {
     uint width = frame.image.x;
     uvec4 rng = rng_seed(frame.seed.x, push.iteration, pixel, STREAM_CAMERA);
 
-    // Pinhole ray through a jittered point of the pixel (box filter). Across iterations the
+    // Camera ray through a jittered point of the pixel (box filter). Across iterations the
     // points follow the R2 sequence (Roberts 2018) with a per-pixel random rotation
     // (Cranley-Patterson), so each pixel's area is stratified: edges converge far faster
     // than with independent jitter, and the estimate stays unbiased. (The error estimate's
@@ -96,8 +97,11 @@ void main() {
     vec2 jitter = fract(rotation + vec2(r2 >> 8u) * (1.0 / 16777216.0));
     vec2 film = (vec2(pixel % width, pixel / width) + jitter) / vec2(frame.image.xy);
     vec2 ndc = vec2(2.0 * film.x - 1.0, 1.0 - 2.0 * film.y);
-    vec3 origin = frame.camera_origin.xyz;
-    vec3 dir = normalize(frame.camera_forward.xyz + ndc.x * frame.camera_right.xyz + ndc.y * frame.camera_up.xyz);
+    // The lens point: its own rotation from the same per-pixel stream (lib/camera.glsl).
+    vec2 lens_u = HAS_LENS ? lens_sample(push.iteration, rng_next2(pixel_rng)) : vec2(0.5);
+    vec3 origin;
+    vec3 dir;
+    camera_ray(ndc, lens_u, origin, dir);
 
     vec3 beta = vec3(1.0);
     vec3 radiance = vec3(0.0);
@@ -142,6 +146,8 @@ void main() {
 
     if (vp.position_valid.w > 0.0) {
         // Initial radius from the pixel footprint at the visible point (DESIGN.md §2), unless fixed.
+        // Through a lens the path starts on the lens disc: its length differs from the pinhole's
+        // by at most the aperture radius, so the footprint stays that of one pixel's cone.
         float radius_sq = pixel_stats[pixel].tau_radius_sq.a;
         if (radius_sq == 0.0) {
             float r0 = frame.radius.x > 0.0 ? frame.radius.x : frame.radius.y * frame.radius.w * path_length;

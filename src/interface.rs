@@ -54,6 +54,8 @@ pub const SPEC_HAS_POINT_LIGHTS: u32 = 3;
 pub const SPEC_DIRECT_PHOTONS: u32 = 4;
 pub const SPEC_KERNEL: u32 = 5;
 pub const SPEC_ERROR_ESTIMATE: u32 = 6;
+/// camera: a thin lens is present (aperture_radius > 0).
+pub const SPEC_HAS_LENS: u32 = 12;
 
 pub const KERNEL_BOX: u32 = 0;
 pub const KERNEL_BIWEIGHT: u32 = 1;
@@ -188,6 +190,11 @@ pub struct FrameConstants {
     pub radius: [f32; 4],
     pub flux: [f32; 4],
     pub seed: [u32; 4],
+    // camera: lens and time
+    /// xyz: camera right (unit) * aperture radius (m); w: focus distance (m).
+    pub lens_right_focus: [f32; 4],
+    /// xyz: camera up (unit) * aperture radius (m); w: this iteration's shutter time (s).
+    pub lens_up_time: [f32; 4],
 }
 
 #[repr(C)]

@@ -130,6 +130,8 @@ fn expected_resources() -> Vec<Resource> {
                 radius,
                 flux,
                 seed,
+                lens_right_focus,
+                lens_up_time,
             })),
         ),
         resource(
@@ -351,6 +353,7 @@ const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
     ("DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
     ("KERNEL", SPEC_KERNEL),
     ("ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
+    ("HAS_LENS", SPEC_HAS_LENS),
 ];
 
 /// Every `#define NAME <number>` of interface.glsl and its Rust constant.
@@ -380,6 +383,7 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("SPEC_DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
     ("SPEC_KERNEL", SPEC_KERNEL),
     ("SPEC_ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
+    ("SPEC_HAS_LENS", SPEC_HAS_LENS),
     ("KERNEL_BOX", KERNEL_BOX),
     ("KERNEL_BIWEIGHT", KERNEL_BIWEIGHT),
     ("MATERIAL_LAMBERT", MATERIAL_LAMBERT),

@@ -33,6 +33,7 @@
 #define SPEC_DIRECT_PHOTONS     4  // 1: photons carry direct light too (--direct photons)
 #define SPEC_KERNEL             5  // density kernel: KERNEL_BOX or KERNEL_BIWEIGHT
 #define SPEC_ERROR_ESTIMATE     6  // 1: accumulate the error-estimation statistics
+#define SPEC_HAS_LENS          12  // camera: thin lens (aperture_radius > 0) present
 
 // ---- enums ----
 #define MATERIAL_LAMBERT    0u
@@ -151,6 +152,10 @@ struct FrameConstants {
     vec4 flux;               // x: flux_to_fixed scale; y: fixed_to_flux; z: total light power;
                              // w: k2, the density kernel's second moment (error estimation)
     uvec4 seed;              // x: user seed; yzw: unused
+    // camera: lens and time
+    vec4 lens_right_focus;   // xyz: camera right (unit) * aperture radius (m); w: focus distance (m)
+    vec4 lens_up_time;       // xyz: camera up (unit) * aperture radius (m); w: this iteration's
+                             // shutter time (s; the host has posed the scene at it)
 };
 
 struct PushConstants {

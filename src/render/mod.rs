@@ -14,6 +14,7 @@ mod photon_pass;
 pub mod plan;
 mod resolve;
 mod resources;
+mod scene_motion;
 pub mod update_math;
 mod update_stats;
 
@@ -271,6 +272,9 @@ pub struct Renderer<'a> {
     pub stats: RenderStats,
     /// Iterations recorded into one submission (adapted to about 0.25 s of work).
     batch: u32,
+    /// A scene with motion, re-posed before every iteration (then one iteration per submission);
+    /// None for a static scene.
+    moving_scene: Option<Scene>,
 }
 
 /// Dispatches per iteration: camera, grid count, 3 scan phases, scatter, photons, update.
@@ -287,7 +291,8 @@ impl<'a> Renderer<'a> {
         check_dispatch_limits(ctx, &settings)?;
         let plan = RenderPlan::new(scene, &settings);
         let data = SceneData::new(scene)?;
-        let frame = frame_constants(scene, &settings, &data);
+        let start_time = scene.motion.as_ref().map_or(0.0, |m| m.shutter[0]);
+        let frame = frame_constants(scene, &settings, &data, start_time);
         let bindings = DescriptorBindings::new(
             ctx,
             &resources::descriptor_kinds(),
@@ -311,6 +316,7 @@ impl<'a> Renderer<'a> {
             timer: None,
             stats: RenderStats::default(),
             batch: 1,
+            moving_scene: scene.motion.is_some().then(|| scene.clone()),
         };
         // From here on Drop releases whatever was created.
         renderer.buffers = Some(resources::create_buffers(
@@ -386,8 +392,13 @@ impl<'a> Renderer<'a> {
     /// Runs `count` iterations in one submission and waits for them.
     fn run_batch(&mut self, count: u32) -> Result<(), RenderError> {
         let first = self.stats.iterations;
-        let mut timer = self.timer.take();
         let start = Instant::now();
+        if self.moving_scene.is_some() {
+            // One iteration per submission: the scene is posed at its time before it.
+            debug_assert_eq!(count, 1);
+            self.pose_for_iteration(first)?;
+        }
+        let mut timer = self.timer.take();
         let result = self.ctx.submit_and_wait("sppm iterations", |rec| {
             if let Some(t) = timer.as_mut() {
                 t.reset(rec);
@@ -448,7 +459,11 @@ impl<'a> Renderer<'a> {
             if remaining == Some(0) || time.is_some_and(|t| self.stats.elapsed >= t) {
                 return Ok(());
             }
-            let mut count = self.batch;
+            let mut count = if self.moving_scene.is_some() {
+                1
+            } else {
+                self.batch
+            };
             if let Some(r) = remaining {
                 count = count.min(r);
             }
@@ -538,7 +553,7 @@ pub fn memory_plan(
 ) -> Result<(BufferSizes, u32), RenderError> {
     settings.validate()?;
     let data = SceneData::new(scene)?;
-    let frame = frame_constants(scene, settings, &data);
+    let frame = frame_constants(scene, settings, &data, 0.0);
     let plan = resources::buffer_plan(&data, &frame, &RenderPlan::new(scene, settings))
         .into_iter()
         .map(|(_, name, bytes)| (name, bytes))
@@ -579,7 +594,13 @@ pub fn hash_cells(pixel_count: u32) -> u32 {
     pixel_count.next_power_of_two().max(SCAN_BLOCK)
 }
 
-fn frame_constants(scene: &Scene, settings: &RenderSettings, data: &SceneData) -> FrameConstants {
+/// The frame constants of `scene` as posed at shutter time `time` (0 without motion).
+fn frame_constants(
+    scene: &Scene,
+    settings: &RenderSettings,
+    data: &SceneData,
+    time: f32,
+) -> FrameConstants {
     let m = scene.camera.world_from_camera;
     let origin = m.w_axis.truncate();
     let right = m.x_axis.truncate().normalize_or_zero();
@@ -590,6 +611,10 @@ fn frame_constants(scene: &Scene, settings: &RenderSettings, data: &SceneData) -
     let pixels = settings.width * settings.height;
     let v4 = |v: Vec3, w: f32| [v.x, v.y, v.z, w];
     let scale = flux_to_fixed_scale(data.max_photon_flux);
+    let (aperture, focus) = scene
+        .camera
+        .lens
+        .map_or((0.0, 1.0), |l| (l.aperture_radius, l.focus_distance));
     FrameConstants {
         camera_origin: v4(origin, 0.0),
         camera_right: v4(right * tan_x, 0.0),
@@ -616,5 +641,7 @@ fn frame_constants(scene: &Scene, settings: &RenderSettings, data: &SceneData) -
             settings.kernel.second_moment() as f32,
         ],
         seed: [settings.seed, 0, 0, 0],
+        lens_right_focus: v4(right * aperture, focus),
+        lens_up_time: v4(up * aperture, time),
     }
 }

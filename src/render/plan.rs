@@ -2,7 +2,7 @@
 //! (specialization constants) and which buffers exist. `sppm info` prints this plan.
 
 use crate::interface::*;
-use crate::scene::{MaterialKind, Scene};
+use crate::scene::{MaterialKind, Scene, ThinLens};
 use crate::stats::Kernel;
 
 use super::{DirectLighting, RenderSettings};
@@ -17,6 +17,13 @@ pub struct RenderPlan {
     pub kernel: Kernel,
     /// Error-estimation statistics kept (their buffers are allocated only then).
     pub error_estimate: bool,
+    /// camera: thin lens of the camera (lens sampling compiled in only then).
+    pub lens: Option<ThinLens>,
+    /// camera: the shutter [t0, t1] and the names of the animated nodes, when the scene moves
+    /// (re-posed on the host every iteration, one iteration per submission).
+    pub motion: Option<([f32; 2], Vec<String>)>,
+    /// camera: animated nodes left at their static transform (no shutter in the scene).
+    pub unused_animated_nodes: usize,
 }
 
 impl RenderPlan {
@@ -43,6 +50,12 @@ impl RenderPlan {
             workgroup_size: settings.workgroup_size,
             kernel: settings.kernel,
             error_estimate: settings.error_estimate,
+            lens: scene.camera.lens,
+            motion: scene.motion.as_ref().map(|m| {
+                let names = m.animated_nodes().map(|n| n.name.clone()).collect();
+                (m.shutter, names)
+            }),
+            unused_animated_nodes: scene.stats.unused_animated_nodes,
         }
     }
 
@@ -63,6 +76,7 @@ impl RenderPlan {
             ),
             (SPEC_KERNEL, kernel),
             (SPEC_ERROR_ESTIMATE, self.error_estimate as u32),
+            (SPEC_HAS_LENS, self.lens.is_some() as u32),
         ]
     }
 
@@ -80,7 +94,27 @@ impl RenderPlan {
         } else {
             "off"
         };
+        let lens = match self.lens {
+            Some(l) => format!(
+                "thin lens, aperture radius {} m, focus distance {} m: lens sampling compiled in",
+                l.aperture_radius, l.focus_distance
+            ),
+            None => "pinhole: lens sampling left out".into(),
+        };
+        let motion = match (&self.motion, self.unused_animated_nodes) {
+            (Some(([t0, t1], names)), _) => format!(
+                "motion blur over the shutter [{t0}, {t1}] s, {} animated node(s) ({}):                  scene re-posed and BVH rebuilt every iteration, one iteration per submission",
+                names.len(),
+                names.join(", ")
+            ),
+            (None, 0) => "no motion".into(),
+            (None, n) => format!(
+                "no motion: {n} animated node(s) left at their static transform (the scene has                  no extras.shutter)"
+            ),
+        };
         vec![
+            format!("camera: {lens}"),
+            format!("camera: {motion}"),
             format!("specular (mirror/glass) code: {}", on(self.has_specular)),
             format!("area-light sampling: {}", on(self.has_area_lights)),
             format!("point-light sampling: {}", on(self.has_point_lights)),

@@ -140,7 +140,7 @@ impl SceneData {
             }
         }
         let bvh_texels = bvh_image_texels(&triangles, &bvh.nodes);
-        Ok(SceneData {
+        let mut data = SceneData {
             triangles,
             nodes: bvh.nodes,
             bvh_texels,
@@ -149,8 +149,38 @@ impl SceneData {
             max_photon_flux,
             total_power: total_power as f32,
             bvh_depth: bvh.max_depth,
-        })
+        };
+        if scene.motion.is_some() {
+            data.pad_bvh_image(scene)?;
+        }
+        Ok(data)
     }
+
+    /// A scene with motion is re-posed every iteration, and the rebuilt tree's node count varies:
+    /// its BVH image is sized once for the most nodes a binary tree over its triangles can have.
+    /// `scene` names the file in errors.
+    pub fn pad_bvh_image(&mut self, scene: &Scene) -> Result<(), RenderError> {
+        let capacity = bvh_texel_capacity(self.triangles.len());
+        if self.bvh_texels.len() > capacity {
+            return Err(RenderError::Scene(format!(
+                "{}: the BVH has {} nodes for {} triangles, more than a binary tree can have",
+                scene.source.display(),
+                self.nodes.len(),
+                self.triangles.len()
+            )));
+        }
+        self.bvh_texels.resize(capacity, [0.0; 4]);
+        Ok(())
+    }
+}
+
+/// Texels of the BVH image for `triangles` triangles and the most inner nodes a binary tree with
+/// at most that many leaves has (`triangles - 1`, and one node for a single leaf), in whole rows.
+pub fn bvh_texel_capacity(triangles: usize) -> usize {
+    let nodes = triangles.saturating_sub(1).max(1);
+    let texels = triangles * BVH_TRIANGLE_TEXELS as usize + nodes * BVH_NODE_TEXELS as usize;
+    let width = BVH_TEXELS_WIDTH as usize;
+    texels.div_ceil(width).max(1) * width
 }
 
 fn mean(v: Vec3) -> f32 {

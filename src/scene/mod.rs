@@ -7,12 +7,14 @@
 pub mod bvh;
 mod error;
 mod gltf_import;
+pub mod motion;
 
 use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3};
 
 pub use error::SceneError;
+pub use motion::{Motion, ThinLens};
 
 /// How a surface scatters light. Values outside the three special cases of DESIGN.md §5 are
 /// approximated by Lambert until the glTF reference BRDF lands (`approximated_materials` counts them).
@@ -77,6 +79,8 @@ pub struct Camera {
     /// Vertical field of view in radians.
     pub yfov: f32,
     pub aspect_ratio: Option<f32>,
+    /// Depth of field from the camera node's `extras`; None: a pinhole.
+    pub lens: Option<ThinLens>,
 }
 
 /// Counts gathered while importing, shown by `sppm info`.
@@ -87,6 +91,10 @@ pub struct ImportStats {
     /// Materials whose metallic/roughness values fall outside the supported cases and are
     /// rendered as Lambert for now.
     pub approximated_materials: usize,
+    /// Nodes of the scene that glTF animations move but that stay at their static transform,
+    /// because the scene gives no `extras.shutter` (or a zero-length one: then the scene is posed
+    /// once at that instant and this counts 0).
+    pub unused_animated_nodes: usize,
 }
 
 #[derive(Clone, Debug)]
@@ -98,10 +106,14 @@ pub struct Scene {
     pub camera: Camera,
     /// `extras: {"width": W, "height": H}` of the scene, if present.
     pub image_size: Option<(u32, u32)>,
-    /// World-space bounds of all triangles and point lights.
+    /// World-space bounds of all triangles and point lights (with motion: over the shutter).
     pub bounds_min: Vec3,
     pub bounds_max: Vec3,
     pub stats: ImportStats,
+    /// Animated nodes over a shutter of positive length (motion blur); None: a static scene.
+    /// `triangles`, `point_lights` and `camera` are then posed at the shutter's start, and
+    /// [`Scene::at_time`] re-poses them.
+    pub motion: Option<Motion>,
 }
 
 impl Scene {
