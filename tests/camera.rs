@@ -506,12 +506,15 @@ fn nested_rotation_and_scale_animation_poses_and_renders_finite() {
 // ---------------------------------------------------------------------------------------------
 // bad input
 
+/// An animation of the quad's node: (path, keyframe times, flat values, interpolation).
+type Animation<'a> = (&'a str, &'a [f32], &'a [f32], &'a str);
+
 /// A small scene with one emissive quad, a camera node with `camera_extras`, `scene_extras`, and
 /// the given animation of the quad's node.
 fn scene_with(
     camera_extras: Option<Value>,
     scene_extras: Option<Value>,
-    animation: Option<(&str, &[f32], &[f32], &str)>,
+    animation: Option<Animation>,
 ) -> Value {
     let mut g = Gltf::default();
     let mesh = g.quad(
@@ -599,7 +602,7 @@ fn bad_shutters_are_rejected_naming_the_scene_extras() {
             "closes at 1 before it opens at 2",
         ),
     ];
-    let translation: (&str, &[f32], &[f32], &str) = (
+    let translation: Animation = (
         "translation",
         &[0.0, 1.0],
         &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
@@ -644,7 +647,7 @@ fn bad_shutters_are_rejected_naming_the_scene_extras() {
 fn bad_animation_samplers_are_rejected_naming_the_sampler() {
     let dir = TempDir::new("bad-sampler");
     let shutter = Some(json!({"shutter": [0.0, 1.0]}));
-    let cases: [((&str, &[f32], &[f32], &str), &str); 4] = [
+    let cases: [(Animation, &str); 4] = [
         (
             (
                 "translation",
@@ -687,7 +690,7 @@ fn bad_animation_samplers_are_rejected_naming_the_sampler() {
 fn the_plan_describes_the_camera_effects() {
     let dir = TempDir::new("plan");
     let lens = json!({"aperture_radius": 0.05, "focus_distance": 2.5});
-    let translation: (&str, &[f32], &[f32], &str) = (
+    let translation: Animation = (
         "translation",
         &[0.0, 1.0],
         &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
@@ -731,4 +734,38 @@ fn the_plan_describes_the_camera_effects() {
         "{lines}"
     );
     assert!(plan.specialization().contains(&(SPEC_HAS_LENS, 0)));
+}
+
+/// Shutter times and lens points come from (seed, iteration): the same seed gives the same bits,
+/// another seed another image.
+#[test]
+fn motion_and_lens_renders_are_deterministic() {
+    let Some(ctx) = device() else { return };
+    let dir = TempDir::new("determinism");
+    let lens = json!({"aperture_radius": 0.1, "focus_distance": 0.5});
+    let translation: Animation = (
+        "translation",
+        &[0.0, 1.0],
+        &[0.0, 0.0, 0.0, 0.5, 0.0, 0.0],
+        "LINEAR",
+    );
+    let gltf = scene_with(
+        Some(lens),
+        Some(json!({"shutter": [0.0, 1.0]})),
+        Some(translation),
+    );
+    let scene = Scene::load(&write(&dir, "both.gltf", &gltf), None).expect("loads");
+    let run = |seed: u32| {
+        let settings = RenderSettings {
+            seed,
+            ..settings_for(16, 16)
+        };
+        render(&ctx, &scene, settings, 6).image
+    };
+    let (a, b, c) = (run(3), run(3), run(4));
+    assert_finite(&a);
+    assert!(a.mean_all() > 0.0, "the emitter is seen");
+    assert_eq!(a.pixels, b.pixels, "same seed, different bits");
+    assert_ne!(a.pixels, c.pixels, "another seed, the same image");
+    assert_no_validation_messages(&ctx);
 }

@@ -103,13 +103,15 @@ impl RenderPlan {
         };
         let motion = match (&self.motion, self.unused_animated_nodes) {
             (Some(([t0, t1], names)), _) => format!(
-                "motion blur over the shutter [{t0}, {t1}] s, {} animated node(s) ({}):                  scene re-posed and BVH rebuilt every iteration, one iteration per submission",
+                "motion blur over the shutter [{t0}, {t1}] s, {} animated node(s) ({}): \
+                 scene re-posed and BVH rebuilt every iteration, one iteration per submission",
                 names.len(),
                 names.join(", ")
             ),
             (None, 0) => "no motion".into(),
             (None, n) => format!(
-                "no motion: {n} animated node(s) left at their static transform (the scene has                  no extras.shutter)"
+                "no motion: {n} animated node(s) left at their static transform (the scene has \
+                 no extras.shutter)"
             ),
         };
         vec![

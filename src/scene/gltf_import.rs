@@ -704,7 +704,8 @@ impl Importer<'_> {
             return Err(self.err(
                 output_element,
                 format!(
-                    "has {} values for {keyframes} keyframe times (input accessor {});                      LINEAR and STEP need one value per time",
+                    "has {} values for {keyframes} keyframe times (input accessor {}); \
+                     LINEAR and STEP need one value per time",
                     output.count(),
                     sampler.input().index()
                 ),
