@@ -412,8 +412,8 @@ fn translating_emitter_matches_the_analytic_smear() {
     assert_no_validation_messages(&ctx);
 }
 
-/// A rotating parent (LINEAR slerp) with a STEP-scaled child carrying the mesh and a translating
-/// camera: posed as the glTF node chain says, and rendered finite.
+/// A rotating parent (LINEAR slerp) with a STEP-scaled child carrying the mesh, a point light
+/// child and a translating camera: posed as the glTF node chain says, and rendered finite.
 #[test]
 fn nested_rotation_and_scale_animation_poses_and_renders_finite() {
     let dir = TempDir::new("motion-nested");
@@ -431,8 +431,13 @@ fn nested_rotation_and_scale_animation_poses_and_renders_finite() {
         json!({"name": "child", "mesh": mesh, "translation": [1.0, 0.0, 0.0]}),
         false,
     );
+    let bulb = g.node(
+        json!({"name": "bulb", "translation": [1.0, 1.0, 0.0],
+               "extensions": {"KHR_lights_punctual": {"light": 0}}}),
+        false,
+    );
     let parent = g.node(
-        json!({"name": "parent", "children": [child], "translation": [0.0, 0.0, -3.0]}),
+        json!({"name": "parent", "children": [child, bulb], "translation": [0.0, 0.0, -3.0]}),
         true,
     );
     let camera = g.camera(None);
@@ -459,7 +464,11 @@ fn nested_rotation_and_scale_animation_poses_and_renders_finite() {
         "LINEAR",
     );
     g.scene_extras = Some(json!({"shutter": [0.0, 1.0]}));
-    let path = write(&dir, "nested.gltf", &g.to_json(yfov()));
+    let mut gltf = g.to_json(yfov());
+    gltf["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+    gltf["extensions"] =
+        json!({"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 1.0}]}});
+    let path = write(&dir, "nested.gltf", &gltf);
     let scene = Scene::load(&path, None).expect("nested animation loads");
     assert_eq!(
         scene.motion.as_ref().map(|m| m.animated_nodes().count()),
@@ -481,6 +490,12 @@ fn nested_rotation_and_scale_animation_poses_and_renders_finite() {
     assert!(
         (corner - expected).length() < 1e-5,
         "vertex {corner}, expected {expected}"
+    );
+    let light = posed.point_lights[0].position;
+    let expected = Vec3::new(0.0, 0.0, -3.0) + rotation * Vec3::new(1.0, 1.0, 0.0);
+    assert!(
+        (light - expected).length() < 1e-5,
+        "point light {light}, expected {expected}"
     );
     let eye = posed.camera.world_from_camera.w_axis.truncate();
     assert!(
