@@ -1,0 +1,402 @@
+//! Camera effects in the glTF import (DESIGN.md §5): the thin lens from the camera node's
+//! extras, the shutter from the scene's extras, and the animation channels of the scene's nodes
+//! (translation, rotation, scale; LINEAR with slerp for rotations, STEP; CUBICSPLINE rejected).
+//! Every sampler is checked (accessor types and bounds, finite increasing times, one value per
+//! time) before it is read. All channels of all animations play together.
+
+use glam::{Quat, Vec3};
+use gltf::accessor::{DataType, Dimensions};
+
+use super::{named, Importer, PlacedNode};
+use crate::scene::motion::{Channel, Interpolation, Motion, MotionNode, ObjectTriangle};
+use crate::scene::{Scene, SceneError, ThinLens};
+
+/// What the import gathered for re-posing: each triangle's node and object-space vertices, each
+/// point light's node and the camera's node (indices into the traversal's list).
+pub(super) struct MotionSources {
+    pub triangles: Vec<ObjectTriangle>,
+    pub point_light_nodes: Vec<u32>,
+    pub camera_node: u32,
+}
+
+/// One animation channel's values, by the property it animates.
+enum SamplerOutputs {
+    Translation(Vec<Vec3>),
+    Rotation(Vec<Quat>),
+    Scale(Vec<Vec3>),
+}
+
+impl Importer<'_> {
+    /// The finished scene: with a shutter of positive length and animated nodes above a mesh,
+    /// light or the camera, posed at the shutter's start with [`Motion`] kept and the bounds taken
+    /// over the shutter; with a zero-length shutter, posed once at that instant; without a
+    /// shutter, at the static transforms (the animated nodes counted).
+    pub(super) fn with_motion(
+        &self,
+        gltf_scene: &gltf::Scene,
+        mut scene: Scene,
+        placed: &[PlacedNode],
+        sources: MotionSources,
+        scene_element: &str,
+    ) -> Result<Scene, SceneError> {
+        let shutter = self.shutter(gltf_scene)?;
+        let nodes = self.motion_nodes(placed)?;
+        // Animated nodes that move something: a mesh, a light or the camera at or below them.
+        let carries = |p: &PlacedNode| {
+            p.node.mesh().is_some() || p.node.light().is_some() || p.node.camera().is_some()
+        };
+        let mut moving = false;
+        for (index, p) in placed.iter().enumerate() {
+            let mut ancestor = Some(index).filter(|_| carries(p));
+            while let Some(a) = ancestor {
+                moving |= nodes.get(a).is_some_and(MotionNode::is_animated);
+                ancestor = nodes.get(a).and_then(|n| n.parent);
+            }
+        }
+        let animated = nodes.iter().filter(|n| n.is_animated()).count();
+
+        match shutter {
+            Some([t0, t1]) if moving => {
+                let motion = Motion {
+                    shutter: [t0, t1],
+                    nodes,
+                    triangles: sources.triangles,
+                    point_light_nodes: sources.point_light_nodes,
+                    camera_node: sources.camera_node,
+                };
+                let times = motion.bounding_times();
+                scene.motion = Some(motion);
+                // Posed at the shutter's start; the bounds cover the whole shutter.
+                let mut posed = scene.at_time(t0);
+                let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+                for t in times {
+                    let (a, b) = scene.at_time(t).posed_bounds();
+                    (lo, hi) = (lo.min(a), hi.max(b));
+                }
+                if !(lo.is_finite() && hi.is_finite()) {
+                    return Err(self.err(
+                        format!("{scene_element} animations"),
+                        "the animated scene leaves finite space within the shutter",
+                    ));
+                }
+                (posed.bounds_min, posed.bounds_max) = (lo, hi);
+                if t1 > t0 {
+                    posed.motion = scene.motion.take();
+                }
+                scene = posed;
+            }
+            _ => {
+                scene.stats.unused_animated_nodes = if moving { animated } else { 0 };
+                (scene.bounds_min, scene.bounds_max) = scene.posed_bounds();
+            }
+        }
+        Ok(scene)
+    }
+
+    /// `{"shutter": [t0, t1]}` from the scene's extras (else the top-level or `asset` extras):
+    /// two finite numbers, t0 <= t1 (equal: the scene is posed at that instant).
+    pub(super) fn shutter(&self, scene: &gltf::Scene) -> Result<Option<[f32; 2]>, SceneError> {
+        let root = self.document.as_json();
+        let scene_extras = format!("{}.extras", named("scenes", scene.index(), None));
+        let candidates = [
+            (scene_extras.as_str(), scene.extras()),
+            ("extras", &root.extras),
+            ("asset.extras", &root.asset.extras),
+        ];
+        for (element, extras) in candidates {
+            let Some(raw) = extras else { continue };
+            let value: serde_json::Value = serde_json::from_str(raw.get())
+                .map_err(|e| self.err(element, format!("cannot parse: {e}")))?;
+            let Some(shutter) = value.get("shutter") else {
+                continue;
+            };
+            let element = format!("{element}.shutter");
+            let times: Option<Vec<f32>> = shutter.as_array().and_then(|a| {
+                a.iter()
+                    .map(|v| v.as_f64().map(|t| t as f32).filter(|t| t.is_finite()))
+                    .collect()
+            });
+            return match times.as_deref() {
+                Some(&[t0, t1]) if t0 <= t1 => Ok(Some([t0, t1])),
+                Some(&[t0, t1]) => Err(self.err(
+                    element,
+                    format!("the shutter closes at {t1} before it opens at {t0}"),
+                )),
+                _ => Err(self.err(
+                    element,
+                    format!("must be [t0, t1], two finite numbers with t0 <= t1, not {shutter}"),
+                )),
+            };
+        }
+        Ok(None)
+    }
+
+    /// Every placed node with its static transform and the animation channels that target it.
+    pub(super) fn motion_nodes(
+        &self,
+        placed: &[PlacedNode],
+    ) -> Result<Vec<MotionNode>, SceneError> {
+        let mut nodes = Vec::with_capacity(placed.len());
+        let mut by_gltf_index = std::collections::HashMap::new();
+        for (index, p) in placed.iter().enumerate() {
+            let name = named("nodes", p.node.index(), p.node.name());
+            by_gltf_index.insert(p.node.index(), index);
+            let (matrix, translation, rotation, scale) = match p.node.transform() {
+                gltf::scene::Transform::Matrix { .. } => (
+                    Some(self.local_transform(&p.node, &name)?),
+                    Vec3::ZERO,
+                    Quat::IDENTITY,
+                    Vec3::ONE,
+                ),
+                gltf::scene::Transform::Decomposed {
+                    translation,
+                    rotation,
+                    scale,
+                } => {
+                    // local_transform has checked the quaternion.
+                    self.local_transform(&p.node, &name)?;
+                    let rotation = Quat::from_array(rotation);
+                    (
+                        None,
+                        Vec3::from(translation),
+                        rotation / rotation.length(),
+                        Vec3::from(scale),
+                    )
+                }
+            };
+            nodes.push(MotionNode {
+                name,
+                parent: p.parent,
+                matrix,
+                translation,
+                rotation,
+                scale,
+                translation_channel: None,
+                rotation_channel: None,
+                scale_channel: None,
+            });
+        }
+        for animation in self.document.animations() {
+            let animation_name = named("animations", animation.index(), animation.name());
+            for channel in animation.channels() {
+                let element = format!("{animation_name} channels[{}]", channel.index());
+                let target = channel.target();
+                // Channels on nodes outside the scene move nothing that is rendered.
+                let Some(&index) = by_gltf_index.get(&target.node().index()) else {
+                    continue;
+                };
+                let property = target.property();
+                if property == gltf::animation::Property::MorphTargetWeights {
+                    continue; // morph targets are ignored (rest pose)
+                }
+                let node = &mut nodes[index];
+                if node.matrix.is_some() {
+                    return Err(self.err(
+                        &element,
+                        format!(
+                            "animates {}, which has a matrix (glTF animates only TRS nodes)",
+                            node.name
+                        ),
+                    ));
+                }
+                let (times, interpolation) = self.sampler_times(&channel, &element)?;
+                let outputs = self.sampler_outputs(&channel, &element, property, times.len())?;
+                let duplicate = match outputs {
+                    SamplerOutputs::Translation(values) => node
+                        .translation_channel
+                        .replace(Channel {
+                            times,
+                            values,
+                            interpolation,
+                        })
+                        .is_some(),
+                    SamplerOutputs::Rotation(values) => node
+                        .rotation_channel
+                        .replace(Channel {
+                            times,
+                            values,
+                            interpolation,
+                        })
+                        .is_some(),
+                    SamplerOutputs::Scale(values) => node
+                        .scale_channel
+                        .replace(Channel {
+                            times,
+                            values,
+                            interpolation,
+                        })
+                        .is_some(),
+                };
+                if duplicate {
+                    return Err(self.err(
+                        element,
+                        format!(
+                            "{} {property:?} is animated by more than one channel",
+                            node.name
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(nodes)
+    }
+
+    /// A channel's keyframe times (finite, strictly increasing) and interpolation.
+    fn sampler_times(
+        &self,
+        channel: &gltf::animation::Channel,
+        element: &str,
+    ) -> Result<(Vec<f32>, Interpolation), SceneError> {
+        let sampler = channel.sampler();
+        let sampler_element = format!("{element} sampler {}", sampler.index());
+        let interpolation = match sampler.interpolation() {
+            gltf::animation::Interpolation::Linear => Interpolation::Linear,
+            gltf::animation::Interpolation::Step => Interpolation::Step,
+            gltf::animation::Interpolation::CubicSpline => {
+                return Err(self.err(
+                    sampler_element,
+                    "CUBICSPLINE interpolation is not supported (use LINEAR or STEP)",
+                ))
+            }
+        };
+        let input = sampler.input();
+        let input_element = format!("{sampler_element} input accessor {}", input.index());
+        self.check_accessor(&input, &input_element, &[DataType::F32], Dimensions::Scalar)?;
+        let times: Vec<f32> = channel
+            .reader(|b| self.buffers.get(b.index()).map(Vec::as_slice))
+            .read_inputs()
+            .ok_or_else(|| self.err(&input_element, "cannot be read"))?
+            .collect();
+        if let Some(i) = times.iter().position(|t| !t.is_finite()) {
+            return Err(self.err(input_element, format!("keyframe time {i} is not finite")));
+        }
+        if let Some(i) = times.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(self.err(
+                input_element,
+                format!(
+                    "keyframe times must increase: time {} is {} after {}",
+                    i + 1,
+                    times[i + 1],
+                    times[i]
+                ),
+            ));
+        }
+        Ok((times, interpolation))
+    }
+
+    /// A channel's output values, one per keyframe time.
+    fn sampler_outputs(
+        &self,
+        channel: &gltf::animation::Channel,
+        element: &str,
+        property: gltf::animation::Property,
+        keyframes: usize,
+    ) -> Result<SamplerOutputs, SceneError> {
+        use gltf::animation::util::ReadOutputs;
+        use gltf::animation::Property;
+        let sampler = channel.sampler();
+        let output = sampler.output();
+        let output_element = format!(
+            "{element} sampler {} output accessor {}",
+            sampler.index(),
+            output.index()
+        );
+        let dimensions = if property == Property::Rotation {
+            Dimensions::Vec4
+        } else {
+            Dimensions::Vec3
+        };
+        self.check_accessor(&output, &output_element, &[DataType::F32], dimensions)?;
+        if output.count() != keyframes {
+            return Err(self.err(
+                output_element,
+                format!(
+                    "has {} values for {keyframes} keyframe times (input accessor {}); \
+                     LINEAR and STEP need one value per time",
+                    output.count(),
+                    sampler.input().index()
+                ),
+            ));
+        }
+        let reader = channel.reader(|b| self.buffers.get(b.index()).map(Vec::as_slice));
+        let cannot = || self.err(&output_element, "cannot be read");
+        let finite = |values: &[Vec3]| match values.iter().position(|v| !v.is_finite()) {
+            Some(i) => Err(self.err(&output_element, format!("value {i} is not finite"))),
+            None => Ok(()),
+        };
+        match reader.read_outputs().ok_or_else(cannot)? {
+            ReadOutputs::Translations(values) => {
+                let values: Vec<Vec3> = values.map(Vec3::from).collect();
+                finite(&values)?;
+                Ok(SamplerOutputs::Translation(values))
+            }
+            ReadOutputs::Scales(values) => {
+                let values: Vec<Vec3> = values.map(Vec3::from).collect();
+                finite(&values)?;
+                Ok(SamplerOutputs::Scale(values))
+            }
+            ReadOutputs::Rotations(values) => {
+                let mut rotations = Vec::with_capacity(keyframes);
+                for (i, q) in values.into_f32().enumerate() {
+                    let q = Quat::from_array(q);
+                    let length = q.length();
+                    if !(length.is_finite() && length > 0.0) {
+                        return Err(self.err(
+                            &output_element,
+                            format!("rotation {i} is not a valid quaternion"),
+                        ));
+                    }
+                    rotations.push(q / length);
+                }
+                Ok(SamplerOutputs::Rotation(rotations))
+            }
+            ReadOutputs::MorphTargetWeights(_) => Err(cannot()),
+        }
+    }
+
+    /// `aperture_radius` and `focus_distance` (metres) from the camera node's extras: finite,
+    /// aperture >= 0, focus > 0 (needed when the aperture is open). No aperture, or 0: a pinhole.
+    pub(super) fn thin_lens(&self, node: &gltf::Node) -> Result<Option<ThinLens>, SceneError> {
+        let element = format!("{}.extras", named("nodes", node.index(), node.name()));
+        let Some(raw) = node.extras() else {
+            return Ok(None);
+        };
+        let value: serde_json::Value = serde_json::from_str(raw.get())
+            .map_err(|e| self.err(&element, format!("cannot parse: {e}")))?;
+        let number = |key: &str| -> Result<Option<f32>, SceneError> {
+            match value.get(key) {
+                None => Ok(None),
+                Some(v) => v
+                    .as_f64()
+                    .map(|x| x as f32)
+                    .filter(|x| x.is_finite())
+                    .map(Some)
+                    .ok_or_else(|| {
+                        self.err(&element, format!("{key} must be a finite number, not {v}"))
+                    }),
+            }
+        };
+        let aperture = number("aperture_radius")?;
+        let focus = number("focus_distance")?;
+        if let Some(a) = aperture.filter(|a| *a < 0.0) {
+            return Err(self.err(
+                &element,
+                format!("aperture_radius {a} must be >= 0 (metres)"),
+            ));
+        }
+        if let Some(f) = focus.filter(|f| *f <= 0.0) {
+            return Err(self.err(&element, format!("focus_distance {f} must be > 0 (metres)")));
+        }
+        match (aperture.filter(|a| *a > 0.0), focus) {
+            (None, _) => Ok(None),
+            (Some(aperture_radius), Some(focus_distance)) => Ok(Some(ThinLens {
+                aperture_radius,
+                focus_distance,
+            })),
+            (Some(_), None) => Err(self.err(
+                element,
+                "aperture_radius > 0 needs a focus_distance (metres)",
+            )),
+        }
+    }
+}
