@@ -784,3 +784,132 @@ fn motion_and_lens_renders_are_deterministic() {
     assert_ne!(a.pixels, c.pixels, "another seed, the same image");
     assert_no_validation_messages(&ctx);
 }
+
+// ---------------------------------------------------------------------------------------------
+// sample sequences
+
+/// Real root > 1 of x^(d+1) = x + 1 (Roberts 2018: phi_1 the golden ratio, phi_2 the plastic
+/// number).
+fn generalised_golden_ratio(d: i32) -> f64 {
+    (0..200).fold(2.0f64, |x, _| (1.0 + x).powf(1.0 / (d + 1) as f64))
+}
+
+/// Warnock's closed form of the L2 star discrepancy of points in [0,1)^d.
+fn l2_star_discrepancy(points: &[Vec<f64>]) -> f64 {
+    let (n, d) = (points.len() as f64, points[0].len() as i32);
+    let single: f64 = points
+        .iter()
+        .map(|p| p.iter().map(|x| (1.0 - x * x) / 2.0).product::<f64>())
+        .sum();
+    let mut pairs = 0.0;
+    for a in points {
+        for b in points {
+            pairs += a
+                .iter()
+                .zip(b)
+                .map(|(x, y)| 1.0 - x.max(*y))
+                .product::<f64>();
+        }
+    }
+    (3f64.powi(-d) - 2.0 * single / n + pairs / (n * n)).sqrt()
+}
+
+/// The lens steps in lib/camera.glsl are 2^32 phi_4^-3 and 2^32 phi_4^-4, and the (film, lens)
+/// points they make with the film's R2 steps are better spread in 4-D than the plain R4
+/// sequence, an independent lens point, or the R2 steps reused for the lens.
+#[test]
+fn lens_samples_are_stratified_jointly_with_the_pixel_jitter() {
+    let phi_2 = generalised_golden_ratio(2);
+    let phi_4 = generalised_golden_ratio(4);
+    let fixed = |a: f64| (a.fract() * 4294967296.0).round() as u64;
+    let shader = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/shaders/lib/camera.glsl"
+    ))
+    .expect("camera.glsl");
+    let steps = format!(
+        "uvec2({}u, {}u)",
+        fixed(phi_4.powi(-3)),
+        fixed(phi_4.powi(-4))
+    );
+    assert!(shader.contains(&steps), "camera.glsl has no {steps}");
+
+    let n = 256;
+    let rotation = [0.31, 0.72, 0.13, 0.58];
+    let rotated = |p: [f64; 4]| -> Vec<f64> {
+        p.iter()
+            .zip(rotation)
+            .map(|(x, r)| (x + r).fract())
+            .collect()
+    };
+    let kronecker = |alpha: [f64; 4]| -> Vec<Vec<f64>> {
+        (0..n)
+            .map(|i| rotated(alpha.map(|a| i as f64 * a)))
+            .collect()
+    };
+    let film = [phi_2.powi(-1), phi_2.powi(-2)];
+    let ours = l2_star_discrepancy(&kronecker([
+        film[0],
+        film[1],
+        phi_4.powi(-3),
+        phi_4.powi(-4),
+    ]));
+    let r4 = l2_star_discrepancy(&kronecker([1, 2, 3, 4].map(|k| phi_4.powi(-k))));
+    let reused = l2_star_discrepancy(&kronecker([film[0], film[1], film[0], film[1]]));
+    // An independent lens point (a fixed LCG, so the test is deterministic).
+    let mut state = 12345u64;
+    let mut uniform = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let independent: Vec<Vec<f64>> = (0..n)
+        .map(|i| rotated([i as f64 * film[0], i as f64 * film[1], uniform(), uniform()]))
+        .collect();
+    let independent = l2_star_discrepancy(&independent);
+    eprintln!(
+        "4-D L2 star discrepancy of {n} points: R2 + R4[3,4] {ours:.5}, R4 {r4:.5}, \
+         independent lens {independent:.5}, R2 reused {reused:.5}"
+    );
+    assert!(ours < r4 && ours < independent && ours < reused);
+}
+
+/// Shutter times follow the R1 sequence: in [t0, t1], and every prefix is stratified (star
+/// discrepancy of 64 times below 0.04; independent uniform times give about 0.1).
+#[test]
+fn shutter_times_are_stratified_over_iterations() {
+    let dir = TempDir::new("times");
+    let translation: Animation = (
+        "translation",
+        &[0.0, 1.0],
+        &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+        "LINEAR",
+    );
+    let gltf = scene_with(
+        None,
+        Some(json!({"shutter": [2.0, 3.0]})),
+        Some(translation),
+    );
+    let scene = Scene::load(&write(&dir, "times.gltf", &gltf), None).expect("loads");
+    let motion = scene.motion.as_ref().expect("moves");
+    for seed in [0, 1, 99] {
+        let mut times: Vec<f64> = (0..64)
+            .map(|i| motion.time_of_iteration(seed, i) as f64 - 2.0)
+            .collect();
+        assert!(times.iter().all(|t| (0.0..=1.0).contains(t)), "{times:?}");
+        times.sort_by(f64::total_cmp);
+        let n = times.len() as f64;
+        let star = times
+            .iter()
+            .enumerate()
+            .map(|(i, t)| ((i + 1) as f64 / n - t).max(t - i as f64 / n))
+            .fold(0.0, f64::max);
+        assert!(star < 0.04, "seed {seed}: star discrepancy {star}");
+    }
+    assert_ne!(
+        motion.time_of_iteration(0, 0),
+        motion.time_of_iteration(1, 0),
+        "the offset depends on the seed"
+    );
+}

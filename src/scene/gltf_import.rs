@@ -819,6 +819,8 @@ impl Importer<'_> {
         // Normals through the cofactor matrix; a mirroring transform flips the vertex order back.
         let (normal_matrix, flip) = normal_matrix(world_from_object);
         let object_vertex = |k: usize| positions.get(k).copied().unwrap_or(Vec3::NAN);
+        // Object-space copies only where something may move (a static file pays nothing).
+        let keep_object = self.document.animations().len() > 0;
 
         for (triangle_index, corner) in indices.chunks_exact(3).enumerate() {
             let &[i0, i1, i2] = corner else { continue };
@@ -858,6 +860,9 @@ impl Importer<'_> {
                 normals: shading_normals,
                 material,
             });
+            if !keep_object {
+                continue;
+            }
             object_triangles.push(ObjectTriangle {
                 node,
                 positions: [i0, i1, i2].map(|k| object_vertex(k as usize)),
