@@ -63,6 +63,8 @@ pub const SPEC_HAS_DIRECTIONAL_LIGHTS: u32 = 8;
 pub const SPEC_ENVIRONMENT: u32 = 9;
 // sampling harness: the routine of shaders/tests/sampling_test.comp (test shader only)
 pub const SPEC_SAMPLING_ROUTINE: u32 = 16;
+/// camera: a thin lens is present (aperture_radius > 0).
+pub const SPEC_HAS_LENS: u32 = 12;
 
 pub const KERNEL_BOX: u32 = 0;
 pub const KERNEL_BIWEIGHT: u32 = 1;
@@ -216,6 +218,11 @@ pub struct FrameConstants {
     pub scene_sphere: [f32; 4],
     pub environment: [f32; 4],
     pub environment_map: [u32; 4],
+    // camera: lens and time
+    /// xyz: camera right (unit) * aperture radius (m); w: focus distance (m).
+    pub lens_right_focus: [f32; 4],
+    /// xyz: camera up (unit) * aperture radius (m); w: this iteration's shutter time (s).
+    pub lens_up_time: [f32; 4],
 }
 
 #[repr(C)]

@@ -136,6 +136,8 @@ fn expected_resources() -> Vec<Resource> {
                 scene_sphere,
                 environment,
                 environment_map,
+                lens_right_focus,
+                lens_up_time,
             })),
         ),
         resource(
@@ -385,6 +387,7 @@ const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
     ("HAS_DIRECTIONAL_LIGHTS", SPEC_HAS_DIRECTIONAL_LIGHTS),
     ("ENVIRONMENT", SPEC_ENVIRONMENT),
     ("SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
+    ("HAS_LENS", SPEC_HAS_LENS),
 ];
 
 /// Every `#define NAME <number>` of interface.glsl and its Rust constant.
@@ -420,6 +423,7 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("SPEC_HAS_DIRECTIONAL_LIGHTS", SPEC_HAS_DIRECTIONAL_LIGHTS),
     ("SPEC_ENVIRONMENT", SPEC_ENVIRONMENT),
     ("SPEC_SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
+    ("SPEC_HAS_LENS", SPEC_HAS_LENS),
     ("KERNEL_BOX", KERNEL_BOX),
     ("KERNEL_BIWEIGHT", KERNEL_BIWEIGHT),
     ("MATERIAL_LAMBERT", MATERIAL_LAMBERT),

@@ -36,6 +36,7 @@ layout(constant_id = SPEC_ERROR_ESTIMATE) const bool ERROR_ESTIMATE = false;
 layout(constant_id = SPEC_HAS_SPOT_LIGHTS) const bool HAS_SPOT_LIGHTS = true;
 layout(constant_id = SPEC_HAS_DIRECTIONAL_LIGHTS) const bool HAS_DIRECTIONAL_LIGHTS = true;
 layout(constant_id = SPEC_ENVIRONMENT) const uint ENVIRONMENT = ENVIRONMENT_CONSTANT;
+layout(constant_id = SPEC_HAS_LENS) const bool HAS_LENS = false;
 
 // Through a local so glslang emits a plain comparison, not an OpSpecConstantOp (which naga's
 // SPIR-V reader cannot take); the driver folds it when it specializes the pipeline.

@@ -44,6 +44,7 @@
 #define SPEC_ENVIRONMENT            9  // ENVIRONMENT_NONE, _CONSTANT or _MAP (scene extras)
 // sampling harness: which routine shaders/tests/sampling_test.comp runs (test shader only)
 #define SPEC_SAMPLING_ROUTINE  16
+#define SPEC_HAS_LENS          12  // camera: thin lens (aperture_radius > 0) present
 
 // ---- enums ----
 #define MATERIAL_LAMBERT    0u
@@ -194,6 +195,10 @@ struct FrameConstants {
     vec4 environment;        // rgb: constant environment radiance (cd/m^2), 0 without one;
                              // w: the environment's light index (uintBitsToFloat)
     uvec4 environment_map;   // x: map width; y: map height (0 without a map); zw: unused
+    // camera: lens and time
+    vec4 lens_right_focus;   // xyz: camera right (unit) * aperture radius (m); w: focus distance (m)
+    vec4 lens_up_time;       // xyz: camera up (unit) * aperture radius (m); w: this iteration's
+                             // shutter time (s; the host has posed the scene at it)
 };
 
 struct PushConstants {

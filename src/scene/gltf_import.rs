@@ -8,6 +8,7 @@
 //! Choices made here:
 //! - only `Triangles` primitives; any other mode is an error naming the primitive;
 //! - sparse accessors are rejected; skins and morph targets are ignored (rest pose);
+//! - the lens, the shutter and node animations are read in `camera_effects.rs`;
 //! - triangles with zero or non-finite world-space area are skipped and counted;
 //! - the first perspective camera in traversal order is used; orthographic cameras are rejected;
 //! - image size comes from the scene's `extras`, else the file's top-level or `asset` extras.
@@ -21,7 +22,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use base64::Engine;
-use glam::{Mat3, Mat4, Quat, Vec3};
+use glam::{Mat4, Quat, Vec3};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::buffer::Source;
 use gltf::json;
@@ -29,6 +30,11 @@ use gltf::khr_lights_punctual::Kind as LightKind;
 use gltf::mesh::{Mode, Semantic};
 use gltf::{Accessor, Document, Gltf};
 
+mod camera_effects;
+
+use camera_effects::MotionSources;
+
+use super::motion::{normal_matrix, ObjectTriangle};
 use super::{
     Camera, DirectionalLight, Environment, EnvironmentMap, ImportStats, Material, MaterialKind,
     PointLight, Scene, SceneError, SpotLight, Triangle,
@@ -321,6 +327,8 @@ enum Punctual {
 struct PlacedNode<'a> {
     node: gltf::Node<'a>,
     world_from_object: Mat4,
+    /// Index of the parent in the traversal's list; None for a root of the scene.
+    parent: Option<usize>,
 }
 
 struct Importer<'a> {
@@ -359,10 +367,18 @@ impl Importer<'_> {
         let mut spot_lights = Vec::new();
         let mut directional_lights = Vec::new();
         let environment = self.environment(&gltf_scene)?;
-        for PlacedNode {
-            node,
-            world_from_object,
-        } in &placed
+        // What re-posing needs (motion.rs): each triangle's node and object-space vertices, and
+        // each point light's node.
+        let mut object_triangles = Vec::new();
+        let mut point_light_nodes = Vec::new();
+        for (
+            node_index,
+            PlacedNode {
+                node,
+                world_from_object,
+                ..
+            },
+        ) in placed.iter().enumerate()
         {
             if let Some(mesh) = node.mesh() {
                 for primitive in mesh.primitives() {
@@ -383,23 +399,26 @@ impl Importer<'_> {
                     self.primitive(
                         &mesh,
                         &primitive,
-                        *world_from_object,
+                        (*world_from_object, node_index as u32),
                         material,
-                        &mut triangles,
+                        (&mut triangles, &mut object_triangles),
                         &mut stats,
                     )?;
                 }
             }
             if let Some(light) = node.light() {
                 match self.punctual_light(node, &light, *world_from_object)? {
-                    Punctual::Point(l) => point_lights.push(l),
+                    Punctual::Point(l) => {
+                        point_lights.push(l);
+                        point_light_nodes.push(node_index as u32);
+                    }
                     Punctual::Spot(l) => spot_lights.push(l),
                     Punctual::Directional(l) => directional_lights.push(l),
                 }
             }
         }
 
-        let camera = self.camera(&placed, camera_name, &scene_element)?;
+        let (camera, camera_node) = self.camera(&placed, camera_name, &scene_element)?;
 
         if triangles.is_empty() {
             let skipped = stats.degenerate_triangles_skipped;
@@ -428,17 +447,7 @@ impl Importer<'_> {
             ));
         }
 
-        let points = triangles
-            .iter()
-            .flat_map(|t| t.positions)
-            .chain(point_lights.iter().map(|l| l.position))
-            .chain(spot_lights.iter().map(|l| l.position));
-        let (bounds_min, bounds_max) = points.fold(
-            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-            |(lo, hi), p| (lo.min(p), hi.max(p)),
-        );
-
-        Ok(Scene {
+        let scene = Scene {
             source: self.file.to_path_buf(),
             triangles,
             materials,
@@ -448,10 +457,17 @@ impl Importer<'_> {
             environment,
             camera,
             image_size,
-            bounds_min,
-            bounds_max,
+            bounds_min: Vec3::ZERO,
+            bounds_max: Vec3::ZERO,
             stats,
-        })
+            motion: None,
+        };
+        let sources = MotionSources {
+            triangles: object_triangles,
+            point_light_nodes,
+            camera_node: camera_node as u32,
+        };
+        self.with_motion(&gltf_scene, scene, &placed, sources, &scene_element)
     }
 
     /// `{"width": W, "height": H}` from the scene's extras, else the top-level or `asset` extras.
@@ -633,10 +649,10 @@ impl Importer<'_> {
     fn traverse<'d>(&self, scene: &gltf::Scene<'d>) -> Result<Vec<PlacedNode<'d>>, SceneError> {
         let mut placed = Vec::new();
         let mut seen = HashSet::new();
-        let mut stack: Vec<(gltf::Node<'d>, Mat4)> =
-            scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
+        let mut stack: Vec<(gltf::Node<'d>, Mat4, Option<usize>)> =
+            scene.nodes().map(|n| (n, Mat4::IDENTITY, None)).collect();
         stack.reverse();
-        while let Some((node, parent)) = stack.pop() {
+        while let Some((node, parent, parent_index)) = stack.pop() {
             let element = named("nodes", node.index(), node.name());
             if !seen.insert(node.index()) {
                 return Err(self.err(
@@ -649,13 +665,15 @@ impl Importer<'_> {
                 return Err(self.err(element, "world transform is not finite"));
             }
             let first_child = stack.len();
-            stack.extend(node.children().map(|c| (c, world_from_object)));
+            let index = placed.len();
+            stack.extend(node.children().map(|c| (c, world_from_object, Some(index))));
             if let Some(children) = stack.get_mut(first_child..) {
                 children.reverse();
             }
             placed.push(PlacedNode {
                 node,
                 world_from_object,
+                parent: parent_index,
             });
         }
         Ok(placed)
@@ -834,9 +852,9 @@ impl Importer<'_> {
         &self,
         mesh: &gltf::Mesh,
         primitive: &gltf::Primitive,
-        world_from_object: Mat4,
+        (world_from_object, node): (Mat4, u32),
         material: u32,
-        triangles: &mut Vec<Triangle>,
+        (triangles, object_triangles): (&mut Vec<Triangle>, &mut Vec<ObjectTriangle>),
         stats: &mut ImportStats,
     ) -> Result<(), SceneError> {
         let element = format!(
@@ -971,19 +989,11 @@ impl Importer<'_> {
             }
         };
 
-        // Normals go through the inverse transpose; its columns, scaled by det, are the cofactors,
-        // which stay finite for nearly singular transforms. A mirroring transform (det < 0) turns
-        // counter-clockwise into clockwise, so the vertex order is flipped back.
-        let linear = Mat3::from_mat4(world_from_object);
-        let det = linear.determinant();
-        let flip = det < 0.0;
-        let sign = if flip { -1.0 } else { 1.0 };
-        let normal_matrix = sign
-            * Mat3::from_cols(
-                linear.y_axis.cross(linear.z_axis),
-                linear.z_axis.cross(linear.x_axis),
-                linear.x_axis.cross(linear.y_axis),
-            );
+        // Normals through the cofactor matrix; a mirroring transform flips the vertex order back.
+        let (normal_matrix, flip) = normal_matrix(world_from_object);
+        let object_vertex = |k: usize| positions.get(k).copied().unwrap_or(Vec3::NAN);
+        // Object-space copies only where something may move (a static file pays nothing).
+        let keep_object = self.document.animations().len() > 0;
 
         for (triangle_index, corner) in indices.chunks_exact(3).enumerate() {
             let &[i0, i1, i2] = corner else { continue };
@@ -1022,6 +1032,16 @@ impl Importer<'_> {
                 positions,
                 normals: shading_normals,
                 material,
+            });
+            if !keep_object {
+                continue;
+            }
+            object_triangles.push(ObjectTriangle {
+                node,
+                positions: [i0, i1, i2].map(|k| object_vertex(k as usize)),
+                normals: normals.as_ref().map(|(n, _)| {
+                    [i0, i1, i2].map(|k| n.get(k as usize).copied().unwrap_or(Vec3::ZERO))
+                }),
             });
         }
         Ok(())
@@ -1102,13 +1122,14 @@ impl Importer<'_> {
         })
     }
 
-    /// The camera named `camera_name` (camera or node name), else the first perspective camera.
+    /// The camera named `camera_name` (camera or node name), else the first perspective camera,
+    /// and the index of its node in `placed`.
     fn camera(
         &self,
         placed: &[PlacedNode],
         camera_name: Option<&str>,
         scene_element: &str,
-    ) -> Result<Camera, SceneError> {
+    ) -> Result<(Camera, usize), SceneError> {
         let root = self.document.as_json();
         // (node, its world transform, camera index, camera JSON)
         let cameras: Vec<_> = placed
@@ -1156,6 +1177,7 @@ impl Importer<'_> {
             return Err(self.err(format!("{scene_element} camera"), message));
         };
 
+        let all_placed = placed;
         let (placed, index, camera_json) = chosen;
         let element = describe(chosen);
         if !is_perspective(camera_json) {
@@ -1182,18 +1204,27 @@ impl Importer<'_> {
             .clone()
             .or_else(|| placed.node.name().map(str::to_string))
             .unwrap_or_else(|| format!("cameras[{index}]"));
-        Ok(Camera {
-            name,
-            world_from_camera,
-            yfov,
-            aspect_ratio,
-        })
+        let lens = self.thin_lens(&placed.node)?;
+        let node_index = all_placed
+            .iter()
+            .position(|p| p.node.index() == placed.node.index())
+            .unwrap_or(0);
+        Ok((
+            Camera {
+                name,
+                world_from_camera,
+                yfov,
+                aspect_ratio,
+                lens,
+            },
+            node_index,
+        ))
     }
 }
 
 /// The transform with scale removed: the view direction (-Z) and up (+Y) are kept, +X is
 /// rebuilt so the frame is right-handed (Gram-Schmidt from Z).
-fn rigid(m: Mat4) -> Option<Mat4> {
+pub(super) fn rigid(m: Mat4) -> Option<Mat4> {
     let z = m.z_axis.truncate().try_normalize()?;
     let y_raw = m.y_axis.truncate();
     let y = (y_raw - z * z.dot(y_raw)).try_normalize()?;
