@@ -1,10 +1,13 @@
 #version 460
-// camera_pass: one camera path per pixel (SPPM, Hachisuka & Jensen 2009 §4: new jittered sample
-// each iteration) through specular vertices to the first diffuse vertex, the visible point.
+// camera_pass: one camera path per hit point (SPPM, Hachisuka & Jensen 2009 §4: one per pixel,
+// a new jittered sample each iteration; PPM, Hachisuka et al. 2008 §3: run once, K fixed hit
+// points per pixel at the first K samples of the same sequence) through specular vertices to
+// the first diffuse vertex, the visible point.
 // Reads: frame, triangles, bvh_texels, materials, lights, pixel_stats (R^2).
-// Writes: visible_points, direct_accum (emission seen + NEE), pixel_stats (initial R^2),
+// Writes: visible_points, direct_accum (emission seen + NEE; PPM: visible_points.emitted only,
+//         direct_pass adds L_direct every iteration), pixel_stats (initial R^2),
 //         counters.max_radius_bits and camera_rays.
-// Dispatch: one invocation per pixel, ceil(pixel_count / workgroup) x 1 x 1.
+// Dispatch: one invocation per hit point, ceil(hit_points / workgroup) x 1 x 1.
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"
 #include "lib/rng.glsl"
@@ -12,76 +15,17 @@
 #include "lib/trace.glsl"
 #include "lib/materials.glsl"
 #include "lib/lights.glsl"
-
-// Direct light at a diffuse vertex: one light sample and one BSDF sample combined with the power
-// heuristic (Veach 1997 §9.2; pbrt-v4 SampleLd). Point lights have no BSDF strategy.
-vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint rays) {
-    vec3 radiance = vec3(0.0);
-    uint light = select_light(rng_next_bits(rng));
-    float p_select = light_selection_pdf(light);
-    vec2 u_light = rng_next2(rng);
-    vec2 u_bsdf = rng_next2(rng);
-    vec3 origin = offset_ray_origin(x, n, n);
-    Hit hit;
-
-    if (HAS_POINT_LIGHTS && light_kind(light) == LIGHT_POINT) {
-        vec3 to_light = lights[light].p0_kind.xyz - origin;
-        float dist_sq = dot(to_light, to_light);
-        vec3 w_i = to_light * inversesqrt(dist_sq);
-        float cos_x = dot(n, w_i);
-        if (cos_x > 0.0 && dist_sq > 0.0) {
-            rays += 1u;
-            if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-5), true, hit)) {
-                // L = I cos / d^2 (KHR_lights_punctual intensity in cd).
-                radiance += albedo * INV_PI * lights[light].emission.rgb * cos_x / (dist_sq * p_select);
-            }
-        }
-    }
-
-    if (HAS_AREA_LIGHTS) {
-        if (light_kind(light) == LIGHT_TRIANGLE) {
-            vec3 light_n;
-            vec3 y = sample_triangle_light(light, u_light, light_n);
-            vec3 to_light = y - origin;
-            float dist_sq = dot(to_light, to_light);
-            vec3 w_i = to_light * inversesqrt(dist_sq);
-            float cos_x = dot(n, w_i);
-            float cos_y = -dot(light_n, w_i);
-            if (cos_x > 0.0 && cos_y > 0.0) {
-                float pdf_light_w = p_select * dist_sq / (cos_y * lights[light].e1_area.w);
-                float pdf_bsdf_w = cos_x * INV_PI;
-                rays += 1u;
-                if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-4), true, hit)) {
-                    float weight = power_heuristic(pdf_light_w, pdf_bsdf_w);
-                    radiance += albedo * INV_PI * lights[light].emission.rgb * cos_x * weight / pdf_light_w;
-                }
-            }
-        }
-        // BSDF strategy: a cosine-sampled direction that happens to hit an emitter's front.
-        vec3 w_i = sample_cosine_hemisphere(n, u_bsdf);
-        rays += 1u;
-        if (trace_ray(origin, w_i, RAY_T_MAX, false, hit)) {
-            uint hit_light = triangle_light(hit.triangle);
-            vec3 ng = triangle_normal(hit.triangle);
-            float cos_y = -dot(normalize(ng), w_i);
-            if (hit_light != 0u && cos_y > 0.0) {
-                uint l = hit_light - 1u;
-                float pdf_bsdf_w = max(dot(n, w_i), 0.0) * INV_PI;
-                float pdf_light_w = light_selection_pdf(l) * hit.t * hit.t / (cos_y * lights[l].e1_area.w);
-                float weight = power_heuristic(pdf_bsdf_w, pdf_light_w);
-                // f cos / pdf_w = albedo for a cosine-sampled Lambert direction.
-                radiance += albedo * lights[l].emission.rgb * weight;
-            }
-        }
-    }
-    return radiance;
-}
+#include "lib/direct_light.glsl"
 
 void main() {
-    uint pixel = gl_GlobalInvocationID.x;
-    if (pixel >= frame.image.z) return;
+    uint point = gl_GlobalInvocationID.x;
+    if (point >= frame.hit_points.x) return;
+    uint hit_points_per_pixel = frame.hit_points.y;
+    uint pixel = point / hit_points_per_pixel;
+    // SPPM: sample `iteration` of the pixel; PPM: its K fixed hit points are samples 0 .. K-1.
+    uint sample_index = FIXED_HIT_POINTS ? point % hit_points_per_pixel : push.iteration;
     uint width = frame.image.x;
-    uvec4 rng = rng_seed(frame.seed.x, push.iteration, pixel, STREAM_CAMERA);
+    uvec4 rng = rng_seed(frame.seed.x, sample_index, pixel, STREAM_CAMERA);
 
     // Pinhole ray through a jittered point of the pixel (box filter). Across iterations the
     // points follow the R2 sequence (Roberts 2018) with a per-pixel random rotation
@@ -92,7 +36,7 @@ void main() {
     uvec4 pixel_rng = rng_seed(frame.seed.x, 0u, pixel, STREAM_JITTER);
     vec2 rotation = rng_next2(pixel_rng);
     // Step (1/phi_2, 1/phi_2^2) in 0.32 fixed point: exact modulo 1 for any iteration count.
-    uvec2 r2 = push.iteration * uvec2(3242174890u, 2447445414u);
+    uvec2 r2 = sample_index * uvec2(3242174890u, 2447445414u);
     vec2 jitter = fract(rotation + vec2(r2 >> 8u) * (1.0 / 16777216.0));
     vec2 film = (vec2(pixel % width, pixel / width) + jitter) / vec2(frame.image.xy);
     vec2 ndc = vec2(2.0 * film.x - 1.0, 1.0 - 2.0 * film.y);
@@ -107,6 +51,7 @@ void main() {
     vp.position_valid = vec4(0.0);
     vp.normal_material = vec4(0.0);
     vp.beta = vec4(0.0);
+    vp.emitted = vec4(0.0);
 
     for (uint depth = 0u; depth < frame.sizes.w; ++depth) {
         Hit hit;
@@ -129,6 +74,8 @@ void main() {
             vp.beta = vec4(beta, 0.0);
             if (DIRECT_PHOTONS) {
                 // photons carry direct light too
+            } else if (FIXED_HIT_POINTS) {
+                // PPM: direct_pass estimates it at the fixed hit point every iteration
             } else {
                 radiance += beta * estimate_direct(x, n, material_base_color(material), rng, rays);
             }
@@ -138,29 +85,24 @@ void main() {
         origin = offset_ray_origin(x, ng, dir);
         if (max_component(beta) <= 0.0) break;
     }
-    visible_points[pixel] = vp;
+    if (FIXED_HIT_POINTS) vp.emitted = vec4(all_finite(radiance) ? radiance : vec3(0.0), 0.0);
+    visible_points[point] = vp;
 
     if (vp.position_valid.w > 0.0) {
         // Initial radius from the pixel footprint at the visible point (DESIGN.md §2), unless fixed.
-        float radius_sq = pixel_stats[pixel].tau_radius_sq.a;
+        float radius_sq = pixel_stats[point].tau_radius_sq.a;
         if (radius_sq == 0.0) {
             float r0 = frame.radius.x > 0.0 ? frame.radius.x : frame.radius.y * frame.radius.w * path_length;
             radius_sq = max(r0 * r0, 1e-30);
-            pixel_stats[pixel].tau_radius_sq.a = radius_sq;
+            pixel_stats[point].tau_radius_sq.a = radius_sq;
         }
         atomicMax(counters.max_radius_bits, floatBitsToUint(sqrt(radius_sq)));
     }
 
-    // L_direct summed with Kahan compensation (long runs add 1e5+ iterations). A non-finite
-    // sample would poison the sum forever; it is dropped (and cannot arise from valid input).
-    if (!all_finite(radiance)) radiance = vec3(0.0);
-    DirectAccum acc = direct_accum[pixel];
-    precise vec3 y = radiance - acc.compensation.rgb;
-    precise vec3 t = acc.sum.rgb + y;
-    precise vec3 c = (t - acc.sum.rgb) - y;
-    acc.compensation.rgb = c;
-    acc.sum.rgb = t;
-    acc.last = vec4(radiance, 0.0);
-    direct_accum[pixel] = acc;
+    if (FIXED_HIT_POINTS) {
+        // PPM: direct_pass adds emission + NEE every iteration
+    } else {
+        accumulate_direct(point, radiance);
+    }
     atomicAdd(counters.camera_rays, rays);
 }

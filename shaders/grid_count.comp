@@ -3,18 +3,18 @@
 // distinct bucket its radius sphere overlaps (cell edge R_max, lib/grid.glsl).
 // Reads: frame, visible_points, pixel_stats (R^2), counters.max_radius_bits.
 // Writes: grid_count (zeroed by the host before), counters.grid_entries.
-// Dispatch: one invocation per pixel.
+// Dispatch: one invocation per hit point.
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"
 #include "lib/grid.glsl"
 
 void main() {
-    uint pixel = gl_GlobalInvocationID.x;
-    if (pixel >= frame.image.z) return;
-    if (visible_points[pixel].position_valid.w == 0.0) return;
-    float radius = sqrt(pixel_stats[pixel].tau_radius_sq.a);
+    uint point = gl_GlobalInvocationID.x;
+    if (point >= frame.hit_points.x) return;
+    if (visible_points[point].position_valid.w == 0.0) return;
+    float radius = sqrt(pixel_stats[point].tau_radius_sq.a);
     uint buckets[GRID_MAX_CELLS_PER_POINT];
-    uint count = grid_buckets(visible_points[pixel].position_valid.xyz, radius, grid_cell_size(), buckets);
+    uint count = grid_buckets(visible_points[point].position_valid.xyz, radius, grid_cell_size(), buckets);
     for (uint i = 0u; i < count; ++i) atomicAdd(grid_count[buckets[i]], 1u);
     atomicAdd(counters.grid_entries, count);
 }

@@ -4,20 +4,20 @@
 // holds grid_entries[grid_end[b] - grid_count[b] .. grid_end[b]].
 // Reads: frame, visible_points, pixel_stats (R^2), counters.max_radius_bits, grid_count.
 // Writes: grid_end, grid_entries.
-// Dispatch: one invocation per pixel.
+// Dispatch: one invocation per hit point.
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"
 #include "lib/grid.glsl"
 
 void main() {
-    uint pixel = gl_GlobalInvocationID.x;
-    if (pixel >= frame.image.z) return;
-    if (visible_points[pixel].position_valid.w == 0.0) return;
-    float radius = sqrt(pixel_stats[pixel].tau_radius_sq.a);
+    uint point = gl_GlobalInvocationID.x;
+    if (point >= frame.hit_points.x) return;
+    if (visible_points[point].position_valid.w == 0.0) return;
+    float radius = sqrt(pixel_stats[point].tau_radius_sq.a);
     uint buckets[GRID_MAX_CELLS_PER_POINT];
-    uint count = grid_buckets(visible_points[pixel].position_valid.xyz, radius, grid_cell_size(), buckets);
+    uint count = grid_buckets(visible_points[point].position_valid.xyz, radius, grid_cell_size(), buckets);
     for (uint i = 0u; i < count; ++i) {
         uint slot = atomicAdd(grid_end[buckets[i]], 1u);
-        grid_entries[slot] = pixel;
+        grid_entries[slot] = point;
     }
 }

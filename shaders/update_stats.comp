@@ -1,36 +1,37 @@
 #version 460
-// update_stats: the progressive per-pixel update after a photon pass (Hachisuka et al. 2008,
+// update_stats: the progressive per-hit-point update after a photon pass (Hachisuka et al. 2008,
 // eq. 6-7, in the integer form of DESIGN.md §2 with N = alpha * C):
 //   R'^2 = R^2 * alpha (C + M) / (alpha C + M),  tau' = (tau + Phi) * R'^2 / R^2,  C' = C + M.
 // The shrink (1 - alpha) M / (alpha C + M) = 1 - R'^2/R^2 is applied as v - v * shrink: it stays
 // accurate for huge C where 1 - shrink would round to a multiple of 2^-24 (long runs; CPU
-// mirror in src/render/update_math.rs). Pixels with M = 0 are left unchanged.
+// mirror in src/render/update_math.rs). Hit points with M = 0 are left unchanged (in SPPM and
+// PM the hit points are the pixels; in PPM the K fixed hit points of each pixel).
 // With error estimation (Hachisuka, Jarosz & Jensen 2010) it also accumulates the pass's
 // Laplacian-weighted sum Lap_i (photon_pass.comp) like tau, and adds the per-pass estimate
 // L_i = L_direct,i + Phi_i / (N_p pi R_i^2) and the per-pass bias estimate
 // B_i = (R_i^2 / 2) k2 Lap_i / (N_p pi R_i^4) to Welford's running mean and M2 of each.
 // Reads: frame, pass_accum, direct_accum.last. Writes: pixel_stats, error_stats; zeroes
 // pass_accum for the next pass.
-// Dispatch: one invocation per pixel.
+// Dispatch: one invocation per hit point.
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"
 #include "lib/sampling.glsl"
 #include "lib/fixed_point.glsl"
 
 void main() {
-    uint pixel = gl_GlobalInvocationID.x;
-    if (pixel >= frame.image.z) return;
-    PassAccum acc = pass_accum[pixel];
+    uint point = gl_GlobalInvocationID.x;
+    if (point >= frame.hit_points.x) return;
+    PassAccum acc = pass_accum[point];
     uint m = acc.photon_count;
     float fixed_to_flux = frame.flux.y;
     vec3 phi = vec3(from_fixed64(acc.phi_r_lo, acc.phi_r_hi, fixed_to_flux),
                     from_fixed64(acc.phi_g_lo, acc.phi_g_hi, fixed_to_flux),
                     from_fixed64(acc.phi_b_lo, acc.phi_b_hi, fixed_to_flux));
-    PixelStats stats = pixel_stats[pixel];
+    PixelStats stats = pixel_stats[point];
 
     if (ERROR_ESTIMATE) {
         float radius_sq = stats.tau_radius_sq.a;
-        vec3 estimate = direct_accum[pixel].last.rgb;
+        vec3 estimate = direct_accum[point].last.rgb;
         float bias = 0.0;
         if (radius_sq > 0.0) {
             float photons = float(frame.sizes.z);
@@ -39,15 +40,15 @@ void main() {
                             from_fixed64_signed(acc.lap_g_lo, acc.lap_g_hi, fixed_to_flux),
                             from_fixed64_signed(acc.lap_b_lo, acc.lap_b_hi, fixed_to_flux));
             bias = 0.5 * frame.flux.w * mean_component(lap) / (photons * PI * radius_sq);
-            error_stats[pixel].laplacian.rgb += lap;  // scaled with tau below
+            error_stats[point].laplacian.rgb += lap;  // scaled with tau below
         }
-        vec4 w = error_stats[pixel].welford;
+        vec4 w = error_stats[point].welford;
         float n = float(push.iteration + 1u);
         vec2 x = vec2(mean_component(estimate), bias);
         vec2 delta = x - w.xz;
         w.xz += delta / n;
         w.yw += delta * (x - w.xz);
-        error_stats[pixel].welford = w;
+        error_stats[point].welford = w;
     }
     if (m == 0u) return;
 
@@ -60,11 +61,11 @@ void main() {
     uint lo = stats.photon_count.x + m;
     stats.photon_count.y += lo < m ? 1u : 0u;
     stats.photon_count.x = lo;
-    pixel_stats[pixel] = stats;
+    pixel_stats[point] = stats;
     if (ERROR_ESTIMATE) {
-        vec3 lap = error_stats[pixel].laplacian.rgb;
-        error_stats[pixel].laplacian.rgb = lap - lap * shrink;
+        vec3 lap = error_stats[point].laplacian.rgb;
+        error_stats[point].laplacian.rgb = lap - lap * shrink;
     }
 
-    pass_accum[pixel] = PassAccum(0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
+    pass_accum[point] = PassAccum(0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
 }

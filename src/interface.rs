@@ -54,6 +54,8 @@ pub const SPEC_HAS_POINT_LIGHTS: u32 = 3;
 pub const SPEC_DIRECT_PHOTONS: u32 = 4;
 pub const SPEC_KERNEL: u32 = 5;
 pub const SPEC_ERROR_ESTIMATE: u32 = 6;
+// modes
+pub const SPEC_FIXED_HIT_POINTS: u32 = 14;
 
 pub const KERNEL_BOX: u32 = 0;
 pub const KERNEL_BIWEIGHT: u32 = 1;
@@ -121,6 +123,7 @@ pub struct VisiblePoint {
     pub position_valid: [f32; 4],
     pub normal_material: [f32; 4],
     pub beta: [f32; 4],
+    pub emitted: [f32; 4],
 }
 
 #[repr(C)]
@@ -188,6 +191,9 @@ pub struct FrameConstants {
     pub radius: [f32; 4],
     pub flux: [f32; 4],
     pub seed: [u32; 4],
+    // modes
+    /// x: hit point count (pixels * K); y: hit points per pixel K (1 in SPPM and PM).
+    pub hit_points: [u32; 4],
 }
 
 #[repr(C)]

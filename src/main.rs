@@ -13,8 +13,10 @@ use sppm::output::{
     compare, plot_reports, read_exr, read_reference, write_exr, write_png, Image, LogSchedule,
     PlotMetric, Report, ReportSample,
 };
+use sppm::render::plan::{feature_spec_ids, scene_features, spec_constant_names};
 use sppm::render::{
-    memory_plan, DirectLighting, RenderError, RenderOutput, RenderPlan, RenderSettings, Renderer,
+    memory_plan, DirectLighting, Mode, RenderError, RenderOutput, RenderPlan, RenderSettings,
+    Renderer,
 };
 use sppm::scene::Scene;
 use sppm::stats::Kernel;
@@ -37,6 +39,9 @@ enum Command {
     /// Print what the scene holds and the render plan chosen for it.
     Info {
         scene: PathBuf,
+        /// Plan for a render that estimates its error (as render --error).
+        #[arg(long)]
+        error: bool,
         #[command(flatten)]
         common: CommonArgs,
     },
@@ -70,6 +75,26 @@ enum DirectArg {
     Nee,
     /// Photons carry all light.
     Photons,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ModeArg {
+    /// Stochastic progressive photon mapping: camera paths re-traced every iteration.
+    Sppm,
+    /// Progressive photon mapping: fixed hit points from one camera pass.
+    Ppm,
+    /// Classic photon mapping: alpha = 1, the radius never shrinks (the biased baseline).
+    Pm,
+}
+
+impl ModeArg {
+    fn mode(self) -> Mode {
+        match self {
+            ModeArg::Sppm => Mode::Sppm,
+            ModeArg::Ppm => Mode::Ppm,
+            ModeArg::Pm => Mode::Pm,
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -124,6 +149,12 @@ struct CommonArgs {
     /// Invocations per workgroup of the per-pixel and per-photon passes (power of two).
     #[arg(long, default_value_t = 64)]
     workgroup_size: u32,
+    /// Algorithm: sppm (default), ppm (fixed hit points) or pm (alpha 1, biased baseline).
+    #[arg(long, value_enum, default_value_t = ModeArg::Sppm)]
+    mode: ModeArg,
+    /// PPM: fixed hit points per pixel, stratified in the pixel (antialiasing).
+    #[arg(long, default_value_t = 4)]
+    hit_points_per_pixel: u32,
 }
 
 #[derive(Args)]
@@ -192,6 +223,22 @@ struct BenchArgs {
     /// Vulkan device: index or name substring.
     #[arg(long)]
     device: Option<String>,
+    /// Algorithm measured.
+    #[arg(long, value_enum, default_value_t = ModeArg::Sppm)]
+    mode: ModeArg,
+    /// PPM: fixed hit points per pixel.
+    #[arg(long, default_value_t = 4)]
+    hit_points_per_pixel: u32,
+    /// Keep the error-estimation statistics.
+    #[arg(long)]
+    error: bool,
+    /// Also time the variant with every SPEC_HAS_* feature switch on, interleaved with the
+    /// specialized one, and print the ratio of their median times per iteration.
+    #[arg(long)]
+    all_features: bool,
+    /// With --all-features: timed runs of --iterations each, per variant.
+    #[arg(long, default_value_t = 5)]
+    runs: u32,
 }
 
 fn settings_from(common: &CommonArgs, scene: &Scene) -> RenderSettings {
@@ -214,6 +261,8 @@ fn settings_from(common: &CommonArgs, scene: &Scene) -> RenderSettings {
             KernelArg::Biweight => Kernel::Biweight,
         },
         confidence: common.confidence,
+        mode: common.mode.mode(),
+        hit_points_per_pixel: common.hit_points_per_pixel,
         ..RenderSettings::default()
     }
 }
@@ -269,7 +318,9 @@ fn save(args: &RenderArgs, ctx: &GpuContext, renderer: &Renderer, out: &RenderOu
         ("photons", st.photons_emitted.to_string()),
         ("photonsPerIteration", s.photons_per_iteration.to_string()),
         ("seed", s.seed.to_string()),
-        ("alpha", s.alpha.to_string()),
+        ("alpha", s.effective_alpha().to_string()),
+        ("mode", format!("{:?}", s.mode).to_lowercase()),
+        ("hitPointsPerPixel", s.hit_points_per_pixel().to_string()),
         ("kernel", format!("{:?}", s.kernel)),
         ("confidence", s.confidence.to_string()),
         ("device", ctx.info.name.clone()),
@@ -430,7 +481,14 @@ fn render(args: &RenderArgs) -> CliResult {
             scene: args.scene.display().to_string(),
             device: ctx.info.name.clone(),
             settings: vec![
-                ("alpha".into(), renderer.settings.alpha.to_string()),
+                (
+                    "alpha".into(),
+                    renderer.settings.effective_alpha().to_string(),
+                ),
+                (
+                    "mode".into(),
+                    format!("{:?}", renderer.settings.mode).to_lowercase(),
+                ),
                 (
                     "photonsPerIteration".into(),
                     renderer.settings.photons_per_iteration.to_string(),
@@ -470,9 +528,12 @@ fn render(args: &RenderArgs) -> CliResult {
     Ok(())
 }
 
-fn info(path: &Path, common: &CommonArgs) -> CliResult {
+fn info(path: &Path, error: bool, common: &CommonArgs) -> CliResult {
     let scene = Scene::load(path, common.camera.as_deref())?;
-    let settings = settings_from(common, &scene);
+    let settings = RenderSettings {
+        error_estimate: error,
+        ..settings_from(common, &scene)
+    };
     println!("scene: {}", path.display());
     println!(
         "triangles: {} ({} emissive; {} degenerate skipped at load)",
@@ -514,12 +575,26 @@ fn info(path: &Path, common: &CommonArgs) -> CliResult {
         scene.camera.world_from_camera.w_axis.truncate().to_array(),
         scene.camera.yfov.to_degrees()
     );
-    println!("image: {}x{}", settings.width, settings.height);
-    println!("plan:");
-    for line in RenderPlan::new(&scene, &settings).describe() {
+    println!("features:");
+    for line in scene_features(&scene) {
         println!("  {line}");
     }
-    println!("  passes per iteration: camera_pass, grid_count, grid_scan x3, grid_scatter, photon_pass, update_stats");
+    println!("image: {}x{}", settings.width, settings.height);
+    println!(
+        "hit points: {} ({} per pixel), photons per iteration: {}",
+        settings.hit_point_count(),
+        settings.hit_points_per_pixel(),
+        settings.photons_per_iteration
+    );
+    let plan = RenderPlan::new(&scene, &settings);
+    println!("plan:");
+    for line in plan.describe() {
+        println!("  {line}");
+    }
+    println!("  passes:");
+    for (pass, when) in plan.passes() {
+        println!("    {pass}: {when}");
+    }
     let (buffers, bvh_depth) = memory_plan(&scene, &settings)?;
     println!("  bvh depth: {bvh_depth}");
     let total: u64 = buffers.iter().map(|(_, b)| b).sum();
@@ -574,8 +649,15 @@ fn bench(args: &BenchArgs) -> CliResult {
             width: args.size,
             height: args.size,
             photons_per_iteration: args.photons,
+            mode: args.mode.mode(),
+            hit_points_per_pixel: args.hit_points_per_pixel,
+            error_estimate: args.error,
             ..RenderSettings::default()
         };
+        if args.all_features {
+            bench_all_features(&ctx, path, &scene, settings, args)?;
+            continue;
+        }
         let mut renderer = Renderer::new(&ctx, &scene, settings)?;
         renderer.render(Some(1), None, |_| Ok(false))?; // warm-up: pipeline compilation, first touch
         let warm = renderer.stats.clone();
@@ -637,6 +719,90 @@ fn bench(args: &BenchArgs) -> CliResult {
     Ok(())
 }
 
+/// Time per iteration of the specialized variant against the one with every `SPEC_HAS_*`
+/// feature switch on (DESIGN.md §4): `runs` timed runs of `iterations` each per variant,
+/// interleaved so that drifts in machine load hit both alike; medians compared.
+fn bench_all_features(
+    ctx: &GpuContext,
+    path: &str,
+    scene: &Scene,
+    settings: RenderSettings,
+    args: &BenchArgs,
+) -> CliResult {
+    let specialized = RenderPlan::new(scene, &settings).specialization();
+    let all = RenderSettings {
+        all_features: true,
+        ..settings.clone()
+    };
+    let names = spec_constant_names();
+    let name = |id: u32| {
+        names
+            .iter()
+            .find(|(_, i)| *i == id)
+            .map_or("?", |(n, _)| *n)
+    };
+    let forced: Vec<String> = RenderPlan::new(scene, &all)
+        .specialization()
+        .iter()
+        .zip(&specialized)
+        .filter(|(a, s)| a != s)
+        .map(|((id, value), (_, was))| format!("{} {was} -> {value}", name(*id)))
+        .collect();
+    let features: Vec<&str> = feature_spec_ids().into_iter().map(name).collect();
+    println!(
+        "\n{path}: {}x{}, {:?}, {} photon paths, error estimation {}; {} runs x {} iterations per variant, interleaved",
+        args.size,
+        args.size,
+        settings.mode,
+        args.photons,
+        if args.error { "on" } else { "off" },
+        args.runs,
+        args.iterations
+    );
+    println!(
+        "  feature switches: {}; forced on: {}",
+        features.join(", "),
+        if forced.is_empty() {
+            "none (the scene needs them all)".to_string()
+        } else {
+            forced.join(", ")
+        }
+    );
+    let mut variants = [
+        (
+            "specialized",
+            Renderer::new(ctx, scene, settings)?,
+            Vec::new(),
+        ),
+        ("all features", Renderer::new(ctx, scene, all)?, Vec::new()),
+    ];
+    for (_, renderer, _) in variants.iter_mut() {
+        renderer.render(Some(1), None, |_| Ok(false))?; // warm-up
+    }
+    for run in 0..args.runs.max(1) {
+        // Alternate which variant goes first, so neither always follows the other.
+        let order = if run % 2 == 0 { [0, 1] } else { [1, 0] };
+        for i in order {
+            let (_, renderer, times) = &mut variants[i];
+            let target = renderer.stats.iterations + args.iterations;
+            let start = Instant::now();
+            renderer.render(Some(target), None, |_| Ok(false))?;
+            times.push(start.elapsed().as_secs_f64() * 1e3 / args.iterations as f64);
+        }
+    }
+    let mut medians = Vec::new();
+    for (name, _, times) in variants.iter_mut() {
+        let m = median(times);
+        println!("  {name:<13} {m:9.2} ms per iteration (median; runs {times:.1?})");
+        medians.push(m);
+    }
+    println!(
+        "  specialized / all features: {:.3} (time per iteration)",
+        medians[0] / medians[1].max(1e-12)
+    );
+    Ok(())
+}
+
 fn plot(paths: &[PathBuf], output: &Path, metric: MetricArg) -> CliResult {
     if paths.is_empty() {
         return Err("give at least one report".into());
@@ -675,7 +841,11 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Render(args) => render(args),
-        Command::Info { scene, common } => info(scene, common),
+        Command::Info {
+            scene,
+            error,
+            common,
+        } => info(scene, *error, common),
         Command::Devices => devices(),
         Command::Bench(args) => bench(args),
         Command::Compare { image, reference } => compare_images(image, reference),

@@ -130,6 +130,7 @@ fn expected_resources() -> Vec<Resource> {
                 radius,
                 flux,
                 seed,
+                hit_points,
             })),
         ),
         resource(
@@ -179,7 +180,8 @@ fn expected_resources() -> Vec<Resource> {
             StructArray(layout!(VisiblePoint {
                 position_valid,
                 normal_material,
-                beta
+                beta,
+                emitted
             })),
         ),
         resource(
@@ -351,6 +353,7 @@ const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
     ("DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
     ("KERNEL", SPEC_KERNEL),
     ("ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
+    ("FIXED_HIT_POINTS", SPEC_FIXED_HIT_POINTS),
 ];
 
 /// Every `#define NAME <number>` of interface.glsl and its Rust constant.
@@ -380,6 +383,7 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("SPEC_DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
     ("SPEC_KERNEL", SPEC_KERNEL),
     ("SPEC_ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
+    ("SPEC_FIXED_HIT_POINTS", SPEC_FIXED_HIT_POINTS),
     ("KERNEL_BOX", KERNEL_BOX),
     ("KERNEL_BIWEIGHT", KERNEL_BIWEIGHT),
     ("MATERIAL_LAMBERT", MATERIAL_LAMBERT),

@@ -31,6 +31,7 @@ layout(constant_id = SPEC_HAS_POINT_LIGHTS) const bool HAS_POINT_LIGHTS = true;
 layout(constant_id = SPEC_DIRECT_PHOTONS) const bool DIRECT_PHOTONS = false;
 layout(constant_id = SPEC_KERNEL) const uint KERNEL = KERNEL_BOX;
 layout(constant_id = SPEC_ERROR_ESTIMATE) const bool ERROR_ESTIMATE = false;
+layout(constant_id = SPEC_FIXED_HIT_POINTS) const bool FIXED_HIT_POINTS = false;
 
 // Through a local so glslang emits a plain comparison, not an OpSpecConstantOp (which naga's
 // SPIR-V reader cannot take); the driver folds it when it specializes the pipeline.

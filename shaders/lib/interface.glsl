@@ -11,17 +11,17 @@
 #define BINDING_BVH_TEXELS      2  // rgba32f image2D: GpuTriangle[] in BVH order, then BvhNode[]
 #define BINDING_MATERIALS       3  // GpuMaterial[]
 #define BINDING_LIGHTS          4  // GpuLight[], with the power CDF for light selection
-#define BINDING_VISIBLE_POINTS  5  // VisiblePoint[pixel], rewritten by every camera pass
-#define BINDING_PIXEL_STATS     6  // PixelStats[pixel]: N (as photon count C), R^2, tau
-#define BINDING_PASS_ACCUM      7  // PassAccum[pixel]: M and Phi of the current photon pass
-#define BINDING_DIRECT_ACCUM    8  // DirectAccum[pixel]: compensated sum of L_direct
+#define BINDING_VISIBLE_POINTS  5  // VisiblePoint[hit point], rewritten by every camera pass (PPM: once)
+#define BINDING_PIXEL_STATS     6  // PixelStats[hit point]: N (as photon count C), R^2, tau
+#define BINDING_PASS_ACCUM      7  // PassAccum[hit point]: M and Phi of the current photon pass
+#define BINDING_DIRECT_ACCUM    8  // DirectAccum[hit point]: compensated sum of L_direct
 #define BINDING_GRID_COUNT      9  // uint[hash_size]: visible points per hash cell
 #define BINDING_GRID_END       10  // uint[hash_size]: exclusive scan, then cell end after scatter
-#define BINDING_GRID_ENTRIES   11  // uint[GRID_MAX_CELLS_PER_POINT * pixel_count]: pixels by bucket
+#define BINDING_GRID_ENTRIES   11  // uint[GRID_MAX_CELLS_PER_POINT * hit points]: hit points by bucket
 #define BINDING_SCAN_BLOCKS    12  // uint[hash_size / SCAN_BLOCK]: per-block sums of the scan
 #define BINDING_COUNTERS       13  // Counters: max radius, ray counts
 #define BINDING_OUTPUT         14  // vec4[pixel]: resolved radiance (rgb), radius (a)
-#define BINDING_ERROR_STATS    15  // ErrorStats[pixel] (only with error estimation)
+#define BINDING_ERROR_STATS    15  // ErrorStats[hit point] (only with error estimation)
 #define BINDING_ERROR_OUTPUT   16  // vec4[pixel]: bias, noise bound, error bound, unused
 #define BINDING_COUNT          17
 
@@ -33,6 +33,8 @@
 #define SPEC_DIRECT_PHOTONS     4  // 1: photons carry direct light too (--direct photons)
 #define SPEC_KERNEL             5  // density kernel: KERNEL_BOX or KERNEL_BIWEIGHT
 #define SPEC_ERROR_ESTIMATE     6  // 1: accumulate the error-estimation statistics
+// modes (--mode): hit points are pixels in SPPM and PM, K per pixel in PPM
+#define SPEC_FIXED_HIT_POINTS  14  // 1: PPM, the camera pass runs once; direct_pass re-estimates L_direct
 
 // ---- enums ----
 #define MATERIAL_LAMBERT    0u
@@ -87,6 +89,7 @@ struct VisiblePoint {
     vec4 position_valid;   // xyz: world position; w: 1 when the camera path found a diffuse vertex
     vec4 normal_material;  // xyz: geometric normal on the side of w_o; w: material (uintBitsToFloat)
     vec4 beta;             // rgb: camera path throughput up to this vertex
+    vec4 emitted;          // rgb: emission seen on the camera path (PPM only: direct_pass re-adds it)
 };
 
 struct PixelStats {
@@ -151,6 +154,9 @@ struct FrameConstants {
     vec4 flux;               // x: flux_to_fixed scale; y: fixed_to_flux; z: total light power;
                              // w: k2, the density kernel's second moment (error estimation)
     uvec4 seed;              // x: user seed; yzw: unused
+    // modes: hit points are the unit of the statistics (SPPM, PM: one per pixel, its index the
+    // pixel's; PPM: K per pixel, hit point p belongs to pixel p / K).
+    uvec4 hit_points;        // x: hit point count (pixels * K); y: hit points per pixel K; zw: unused
 };
 
 struct PushConstants {

@@ -8,6 +8,7 @@
 #define STREAM_CAMERA 0x3c6ef372u
 #define STREAM_PHOTON 0xa54ff53au
 #define STREAM_JITTER 0x510e527fu
+#define STREAM_DIRECT 0x1f83d9abu  // direct_pass (PPM): NEE at the fixed hit points
 
 uvec4 pcg4d(uvec4 v) {
     v = v * 1664525u + 1013904223u;

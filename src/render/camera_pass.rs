@@ -13,6 +13,6 @@ impl Renderer<'_> {
         push: &PushConstants,
         timer: Option<&mut PassTimer>,
     ) {
-        self.dispatch_per_pixel(rec, &self.pipelines.camera_pass, push, timer);
+        self.dispatch_per_hit_point(rec, &self.pipelines.camera_pass, push, timer);
     }
 }

@@ -13,7 +13,7 @@ impl Renderer<'_> {
         iteration: u32,
         timer: &mut Option<PassTimer>,
     ) {
-        let pixels = self.frame.image[2];
+        let points = self.frame.hit_points[0];
         let cells = self.frame.image[3];
         let bindings = &self.bindings;
         let count = &self.pipelines.grid_count;
@@ -21,7 +21,7 @@ impl Renderer<'_> {
             count,
             bindings,
             bytemuck::bytes_of(&self.push(iteration, 0)),
-            count.groups_for(pixels),
+            count.groups_for(points),
             timer.as_mut(),
         );
         rec.barrier();
@@ -41,7 +41,7 @@ impl Renderer<'_> {
             scatter,
             bindings,
             bytemuck::bytes_of(&self.push(iteration, 0)),
-            scatter.groups_for(pixels),
+            scatter.groups_for(points),
             timer.as_mut(),
         );
         rec.barrier();

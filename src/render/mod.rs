@@ -7,8 +7,13 @@
 //! 4. `update_stats`: the per-pixel N/R/tau update;
 //!
 //! and `resolve` turns the statistics into radiance whenever an image is wanted.
+//!
+//! The statistics live per hit point (`Mode`): one per pixel, re-traced every iteration, in
+//! SPPM and PM; K per pixel, traced once, in PPM, where `direct_pass` re-estimates L_direct at
+//! the fixed hit points every iteration instead of step 1.
 
 mod camera_pass;
+mod direct_pass;
 mod grid_build;
 mod photon_pass;
 pub mod plan;
@@ -52,6 +57,20 @@ pub enum DirectLighting {
     Photons,
 }
 
+/// Which progressive photon mapping (DESIGN.md §2); all three write radiance in the same units.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// Stochastic PPM (Hachisuka & Jensen 2009): camera paths re-traced every iteration, the
+    /// statistics per pixel; converges to the pixel's average radiance.
+    Sppm,
+    /// PPM (Hachisuka, Ogaki & Jensen 2008): K fixed hit points per pixel from one camera pass,
+    /// the statistics per hit point; converges to the mean radiance of those K points.
+    Ppm,
+    /// Classic photon mapping as the baseline: SPPM with alpha = 1, the radius never shrinks and
+    /// the mean of fixed-radius passes keeps its bias.
+    Pm,
+}
+
 #[derive(Clone, Debug)]
 pub struct RenderSettings {
     pub width: u32,
@@ -72,6 +91,11 @@ pub struct RenderSettings {
     pub error_estimate: bool,
     /// Confidence 1 - beta of the noise bound.
     pub confidence: f64,
+    pub mode: Mode,
+    /// PPM's fixed hit points per pixel (stratified in the pixel); SPPM and PM use one.
+    pub hit_points_per_pixel: u32,
+    /// Benchmarking only: every `SPEC_HAS_*` feature switch on, whatever the scene needs.
+    pub all_features: bool,
 }
 
 impl Default for RenderSettings {
@@ -90,11 +114,38 @@ impl Default for RenderSettings {
             kernel: Kernel::Box,
             error_estimate: false,
             confidence: 0.9,
+            mode: Mode::Sppm,
+            hit_points_per_pixel: 4,
+            all_features: false,
         }
     }
 }
 
+/// Largest `--hit-points-per-pixel`.
+pub const MAX_HIT_POINTS_PER_PIXEL: u32 = 64;
+
 impl RenderSettings {
+    /// K, the hit points of one pixel: `hit_points_per_pixel` in PPM, 1 otherwise.
+    pub fn hit_points_per_pixel(&self) -> u32 {
+        match self.mode {
+            Mode::Ppm => self.hit_points_per_pixel,
+            Mode::Sppm | Mode::Pm => 1,
+        }
+    }
+
+    /// Hit points in all: pixels * K (each one's statistics, grid entries, ...).
+    pub fn hit_point_count(&self) -> u64 {
+        self.width as u64 * self.height as u64 * self.hit_points_per_pixel() as u64
+    }
+
+    /// The alpha the update uses: 1 in PM (the radius never shrinks), else `alpha`.
+    pub fn effective_alpha(&self) -> f32 {
+        match self.mode {
+            Mode::Pm => 1.0,
+            Mode::Sppm | Mode::Ppm => self.alpha,
+        }
+    }
+
     fn validate(&self) -> Result<(), RenderError> {
         let bad = |m: String| Err(RenderError::Settings(m));
         if self.width == 0 || self.height == 0 || self.width > 16384 || self.height > 16384 {
@@ -132,6 +183,25 @@ impl RenderSettings {
                 self.confidence
             ));
         }
+        if self.mode == Mode::Ppm
+            && !(1..=MAX_HIT_POINTS_PER_PIXEL).contains(&self.hit_points_per_pixel)
+        {
+            return bad(format!(
+                "--hit-points-per-pixel {} must be within 1..={MAX_HIT_POINTS_PER_PIXEL}",
+                self.hit_points_per_pixel
+            ));
+        }
+        // Hit point indices and grid entries (GRID_MAX_CELLS_PER_POINT each) are 32-bit.
+        let max_points = u32::MAX as u64 / GRID_MAX_CELLS_PER_POINT as u64;
+        if self.hit_point_count() > max_points {
+            return bad(format!(
+                "{}x{} pixels x {} hit points = {} hit points, more than the {max_points} the 32-bit grid indices hold; render a smaller image or use fewer --hit-points-per-pixel",
+                self.width,
+                self.height,
+                self.hit_points_per_pixel(),
+                self.hit_point_count()
+            ));
+        }
         if !self.workgroup_size.is_power_of_two() || !(8..=1024).contains(&self.workgroup_size) {
             return bad(format!(
                 "workgroup size {} must be a power of two in 8..=1024",
@@ -147,6 +217,7 @@ type PassSource<'a> = (&'static str, &'a [u8], u32, &'a [(u32, u32)]);
 
 struct Pipelines {
     camera_pass: ComputePipeline,
+    direct_pass: ComputePipeline,
     grid_count: ComputePipeline,
     grid_scan: ComputePipeline,
     grid_scatter: ComputePipeline,
@@ -165,8 +236,9 @@ impl Pipelines {
         let mut scan_spec = spec.clone();
         scan_spec[0] = (SPEC_WORKGROUP_SIZE, SCAN_BLOCK);
         let wg = plan.workgroup_size;
-        let passes: [PassSource; 7] = [
+        let passes: [PassSource; 8] = [
             ("camera_pass", shaders::CAMERA_PASS, wg, &spec),
+            ("direct_pass", shaders::DIRECT_PASS, wg, &spec),
             ("grid_count", shaders::GRID_COUNT, wg, &spec),
             ("grid_scan", shaders::GRID_SCAN, SCAN_BLOCK, &scan_spec),
             ("grid_scatter", shaders::GRID_SCATTER, wg, &spec),
@@ -186,10 +258,11 @@ impl Pipelines {
                 }
             }
         }
-        let [camera_pass, grid_count, grid_scan, grid_scatter, photon_pass, update_stats, resolve]: [ComputePipeline; 7] =
+        let [camera_pass, direct_pass, grid_count, grid_scan, grid_scatter, photon_pass, update_stats, resolve]: [ComputePipeline; 8] =
             built.try_into().map_err(|_| GpuError::Other("pipeline list out of step with Pipelines".into()))?;
         Ok(Pipelines {
             camera_pass,
+            direct_pass,
             grid_count,
             grid_scan,
             grid_scatter,
@@ -207,6 +280,7 @@ impl Pipelines {
             &self.grid_scatter,
             &self.grid_scan,
             &self.grid_count,
+            &self.direct_pass,
             &self.camera_pass,
         ] {
             p.destroy(ctx);
@@ -273,8 +347,9 @@ pub struct Renderer<'a> {
     batch: u32,
 }
 
-/// Dispatches per iteration: camera, grid count, 3 scan phases, scatter, photons, update.
-const DISPATCHES_PER_ITERATION: u32 = 8;
+/// Dispatches per iteration: camera, grid count, 3 scan phases, scatter, photons, update (PPM:
+/// direct instead of camera, and camera once more in the first iteration).
+const DISPATCHES_PER_ITERATION: u32 = 9;
 const MAX_BATCH: u32 = 64;
 
 impl<'a> Renderer<'a> {
@@ -352,7 +427,29 @@ impl<'a> Renderer<'a> {
         push: &PushConstants,
         timer: Option<&mut PassTimer>,
     ) {
-        let groups = pipeline.groups_for(self.frame.image[2]);
+        self.dispatch_over(rec, pipeline, push, self.frame.image[2], timer);
+    }
+
+    /// Dispatches `pipeline` with one invocation per hit point (per pixel in SPPM and PM).
+    fn dispatch_per_hit_point(
+        &self,
+        rec: &mut Recorder,
+        pipeline: &ComputePipeline,
+        push: &PushConstants,
+        timer: Option<&mut PassTimer>,
+    ) {
+        self.dispatch_over(rec, pipeline, push, self.frame.hit_points[0], timer);
+    }
+
+    fn dispatch_over(
+        &self,
+        rec: &mut Recorder,
+        pipeline: &ComputePipeline,
+        push: &PushConstants,
+        invocations: u32,
+        timer: Option<&mut PassTimer>,
+    ) {
+        let groups = pipeline.groups_for(invocations);
         rec.dispatch(
             pipeline,
             &self.bindings,
@@ -362,7 +459,8 @@ impl<'a> Renderer<'a> {
         );
     }
 
-    /// One SPPM iteration, top to bottom.
+    /// One iteration, top to bottom (PPM: the camera pass only in the first, then L_direct
+    /// re-estimated at its fixed hit points).
     fn record_iteration(&self, rec: &mut Recorder, iteration: u32, timer: &mut Option<PassTimer>) {
         let push = self.push(iteration, 0);
         let counters = self.buffers().get(BINDING_COUNTERS);
@@ -374,7 +472,15 @@ impl<'a> Renderer<'a> {
             0,
         );
         rec.barrier();
-        self.camera_pass(rec, &push, timer.as_mut());
+        if self.settings.mode == Mode::Ppm {
+            if iteration == 0 {
+                self.camera_pass(rec, &push, timer.as_mut());
+                rec.barrier();
+            }
+            self.direct_pass(rec, &push, timer.as_mut());
+        } else {
+            self.camera_pass(rec, &push, timer.as_mut());
+        }
         rec.barrier();
         self.grid_build(rec, iteration, timer);
         self.photon_pass(rec, &push, timer.as_mut());
@@ -480,12 +586,18 @@ impl<'a> Renderer<'a> {
         }
         let radius = pixels.iter().map(|p| p[3]).collect();
         let stats_raw = self.ctx.download(self.buffers().get(BINDING_PIXEL_STATS))?;
-        let stats: &[PixelStats] = bytemuck::cast_slice(
-            &stats_raw[..(w * h) as usize * std::mem::size_of::<PixelStats>()],
-        );
+        let points = self.frame.hit_points[0] as usize;
+        let stats: &[PixelStats] =
+            bytemuck::cast_slice(&stats_raw[..points * std::mem::size_of::<PixelStats>()]);
+        // C of a pixel: the photons found by its hit points.
         let photon_count = stats
-            .iter()
-            .map(|s| s.photon_count[0] as u64 | (s.photon_count[1] as u64) << 32)
+            .chunks(self.frame.hit_points[1] as usize)
+            .map(|pixel| {
+                pixel
+                    .iter()
+                    .map(|s| s.photon_count[0] as u64 | (s.photon_count[1] as u64) << 32)
+                    .sum()
+            })
             .collect();
         let error = if self.settings.error_estimate {
             let raw = self
@@ -549,15 +661,15 @@ pub fn memory_plan(
 /// Every dispatch must fit maxComputeWorkGroupCount[0] (65535 on many devices).
 fn check_dispatch_limits(ctx: &GpuContext, settings: &RenderSettings) -> Result<(), RenderError> {
     let limit = ctx.limits.max_compute_work_group_count[0] as u64;
-    let pixels = settings.width as u64 * settings.height as u64;
+    let points = settings.hit_point_count();
     let groups = [
         (
-            "per-pixel passes",
-            pixels.div_ceil(settings.workgroup_size as u64),
+            "per-hit-point passes",
+            points.div_ceil(settings.workgroup_size as u64),
         ),
         (
             "grid_scan",
-            hash_cells(pixels as u32) as u64 / SCAN_BLOCK as u64,
+            hash_cells(points as u32) as u64 / SCAN_BLOCK as u64,
         ),
         (
             "photon_pass",
@@ -567,16 +679,16 @@ fn check_dispatch_limits(ctx: &GpuContext, settings: &RenderSettings) -> Result<
     ];
     match groups.iter().find(|(_, g)| *g > limit) {
         Some((pass, g)) => Err(RenderError::Settings(format!(
-            "{}x{} pixels need {g} workgroups in {pass}, more than the device's maxComputeWorkGroupCount of {limit}; render a smaller image or raise --workgroup-size",
+            "{}x{} pixels ({points} hit points) need {g} workgroups in {pass}, more than the device's maxComputeWorkGroupCount of {limit}; render a smaller image, raise --workgroup-size or use fewer --hit-points-per-pixel",
             settings.width, settings.height
         ))),
         None => Ok(()),
     }
 }
 
-/// Number of hash-grid buckets: the pixel count rounded up to a power of two (>= SCAN_BLOCK).
-pub fn hash_cells(pixel_count: u32) -> u32 {
-    pixel_count.next_power_of_two().max(SCAN_BLOCK)
+/// Number of hash-grid buckets: the hit point count rounded up to a power of two (>= SCAN_BLOCK).
+pub fn hash_cells(hit_points: u32) -> u32 {
+    hit_points.next_power_of_two().max(SCAN_BLOCK)
 }
 
 fn frame_constants(scene: &Scene, settings: &RenderSettings, data: &SceneData) -> FrameConstants {
@@ -588,6 +700,7 @@ fn frame_constants(scene: &Scene, settings: &RenderSettings, data: &SceneData) -
     let tan_y = (scene.camera.yfov * 0.5).tan();
     let tan_x = tan_y * settings.width as f32 / settings.height as f32;
     let pixels = settings.width * settings.height;
+    let points = settings.hit_point_count() as u32;
     let v4 = |v: Vec3, w: f32| [v.x, v.y, v.z, w];
     let scale = flux_to_fixed_scale(data.max_photon_flux);
     FrameConstants {
@@ -595,7 +708,7 @@ fn frame_constants(scene: &Scene, settings: &RenderSettings, data: &SceneData) -
         camera_right: v4(right * tan_x, 0.0),
         camera_up: v4(up * tan_y, 0.0),
         camera_forward: v4(forward, 0.0),
-        image: [settings.width, settings.height, pixels, hash_cells(pixels)],
+        image: [settings.width, settings.height, pixels, hash_cells(points)],
         sizes: [
             data.triangles.len() as u32,
             data.lights.len() as u32,
@@ -606,7 +719,7 @@ fn frame_constants(scene: &Scene, settings: &RenderSettings, data: &SceneData) -
         radius: [
             settings.initial_radius.unwrap_or(0.0),
             settings.radius_pixels,
-            settings.alpha,
+            settings.effective_alpha(),
             2.0 * tan_y / settings.height as f32,
         ],
         flux: [
@@ -616,5 +729,6 @@ fn frame_constants(scene: &Scene, settings: &RenderSettings, data: &SceneData) -
             settings.kernel.second_moment() as f32,
         ],
         seed: [settings.seed, 0, 0, 0],
+        hit_points: [points, settings.hit_points_per_pixel(), 0, 0],
     }
 }

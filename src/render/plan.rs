@@ -1,11 +1,44 @@
 //! What a scene needs (DESIGN.md §4): the features found at load decide the shader variants
-//! (specialization constants) and which buffers exist. `sppm info` prints this plan.
+//! (specialization constants), the passes that run and which buffers exist. `sppm info` prints
+//! this plan.
 
 use crate::interface::*;
 use crate::scene::{MaterialKind, Scene};
 use crate::stats::Kernel;
 
-use super::{DirectLighting, RenderSettings};
+use super::{DirectLighting, Mode, RenderSettings};
+
+/// interface.glsl, read for the names of the specialization constants.
+const INTERFACE_GLSL: &str = include_str!("../../shaders/lib/interface.glsl");
+
+/// Every `#define SPEC_<NAME> <id>` of interface.glsl as (`SPEC_<NAME>`, id), in file order:
+/// read from the header itself, so a constant added there is listed (and, if it is a
+/// `SPEC_HAS_*` feature switch, forced on by `all_features`) without further code.
+pub fn spec_constant_names() -> Vec<(&'static str, u32)> {
+    INTERFACE_GLSL
+        .lines()
+        .filter_map(|line| {
+            let code = line
+                .trim_start()
+                .strip_prefix("#define")?
+                .split("//")
+                .next()?;
+            let mut parts = code.split_whitespace();
+            let name = parts.next().filter(|n| n.starts_with("SPEC_"))?;
+            let id = parts.next()?.trim_end_matches('u').parse().ok()?;
+            Some((name, id))
+        })
+        .collect()
+}
+
+/// The ids of the `SPEC_HAS_*` feature switches (scene features whose code can be left out).
+pub fn feature_spec_ids() -> Vec<u32> {
+    spec_constant_names()
+        .into_iter()
+        .filter(|(name, _)| name.starts_with("SPEC_HAS_"))
+        .map(|(_, id)| id)
+        .collect()
+}
 
 #[derive(Clone, Debug)]
 pub struct RenderPlan {
@@ -17,6 +50,11 @@ pub struct RenderPlan {
     pub kernel: Kernel,
     /// Error-estimation statistics kept (their buffers are allocated only then).
     pub error_estimate: bool,
+    pub mode: Mode,
+    /// K hit points per pixel (1 unless PPM).
+    pub hit_points_per_pixel: u32,
+    /// Every `SPEC_HAS_*` switch forced on (`sppm bench --all-features`).
+    pub all_features: bool,
 }
 
 impl RenderPlan {
@@ -43,6 +81,9 @@ impl RenderPlan {
             workgroup_size: settings.workgroup_size,
             kernel: settings.kernel,
             error_estimate: settings.error_estimate,
+            mode: settings.mode,
+            hit_points_per_pixel: settings.hit_points_per_pixel(),
+            all_features: settings.all_features,
         }
     }
 
@@ -52,7 +93,7 @@ impl RenderPlan {
             Kernel::Box => KERNEL_BOX,
             Kernel::Biweight => KERNEL_BIWEIGHT,
         };
-        vec![
+        let mut spec = vec![
             (SPEC_WORKGROUP_SIZE, self.workgroup_size),
             (SPEC_HAS_SPECULAR, self.has_specular as u32),
             (SPEC_HAS_AREA_LIGHTS, self.has_area_lights as u32),
@@ -63,7 +104,51 @@ impl RenderPlan {
             ),
             (SPEC_KERNEL, kernel),
             (SPEC_ERROR_ESTIMATE, self.error_estimate as u32),
-        ]
+            (SPEC_FIXED_HIT_POINTS, (self.mode == Mode::Ppm) as u32),
+        ];
+        if self.all_features {
+            let features = feature_spec_ids();
+            for (id, value) in &mut spec {
+                if features.contains(id) {
+                    *value = 1;
+                }
+            }
+        }
+        spec
+    }
+
+    /// The passes that run and how often, for `sppm info`.
+    pub fn passes(&self) -> Vec<(&'static str, String)> {
+        let k = self.hit_points_per_pixel;
+        let per_iteration = "every iteration".to_string();
+        let mut passes = match self.mode {
+            Mode::Ppm => vec![
+                (
+                    "camera_pass",
+                    format!("once (first iteration), {k} fixed hit points per pixel"),
+                ),
+                (
+                    "direct_pass",
+                    format!("every iteration, L_direct at the {k} hit points per pixel"),
+                ),
+            ],
+            Mode::Sppm | Mode::Pm => vec![(
+                "camera_pass",
+                "every iteration, one new sample per pixel".to_string(),
+            )],
+        };
+        passes.extend([
+            ("grid_count", per_iteration.clone()),
+            ("grid_scan", "every iteration, 3 phases".to_string()),
+            ("grid_scatter", per_iteration.clone()),
+            ("photon_pass", per_iteration.clone()),
+            ("update_stats", per_iteration),
+            (
+                "resolve",
+                "per image written (and per error check)".to_string(),
+            ),
+        ]);
+        passes
     }
 
     /// One line per decision, for `sppm info`.
@@ -80,7 +165,18 @@ impl RenderPlan {
         } else {
             "off"
         };
-        vec![
+        let mode = match self.mode {
+            Mode::Sppm => {
+                "sppm (stochastic progressive photon mapping, statistics per pixel)".to_string()
+            }
+            Mode::Ppm => format!(
+                "ppm (progressive photon mapping, {} fixed hit points per pixel)",
+                self.hit_points_per_pixel
+            ),
+            Mode::Pm => "pm (photon mapping, alpha = 1: the radius never shrinks)".to_string(),
+        };
+        let mut lines = vec![
+            format!("mode: {mode}"),
             format!("specular (mirror/glass) code: {}", on(self.has_specular)),
             format!("area-light sampling: {}", on(self.has_area_lights)),
             format!("point-light sampling: {}", on(self.has_point_lights)),
@@ -88,6 +184,65 @@ impl RenderPlan {
             format!("density kernel: {:?}", self.kernel),
             format!("error estimation: {error}"),
             format!("workgroup size: {}", self.workgroup_size),
-        ]
+        ];
+        if self.all_features {
+            lines.push("all features forced on (benchmark)".to_string());
+        }
+        lines.push("shader variants (specialization constants):".to_string());
+        let names = spec_constant_names();
+        for (id, value) in self.specialization() {
+            let name = names
+                .iter()
+                .find(|(_, i)| *i == id)
+                .map_or("?", |(n, _)| *n);
+            lines.push(format!("  {name} ({id}) = {value}"));
+        }
+        lines
     }
+}
+
+/// The features the scene uses, for `sppm info` (DESIGN.md §4): material kinds, light kinds,
+/// camera effects, textures, motion.
+pub fn scene_features(scene: &Scene) -> Vec<String> {
+    let mut used = vec![0usize; scene.materials.len()];
+    for t in &scene.triangles {
+        if let Some(u) = used.get_mut(t.material as usize) {
+            *u += 1;
+        }
+    }
+    let mut kinds: Vec<(&str, usize)> = Vec::new();
+    for (m, &count) in scene.materials.iter().zip(&used) {
+        if count == 0 {
+            continue;
+        }
+        let kind = match m.kind {
+            MaterialKind::Lambert => "lambert",
+            MaterialKind::Mirror => "mirror",
+            MaterialKind::Dielectric { .. } => "dielectric",
+        };
+        match kinds.iter_mut().find(|(k, _)| *k == kind) {
+            Some((_, n)) => *n += 1,
+            None => kinds.push((kind, 1)),
+        }
+    }
+    let materials = kinds
+        .iter()
+        .map(|(k, n)| format!("{k} x{n}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut lights = Vec::new();
+    let emissive = scene.emissive_triangle_count();
+    if emissive > 0 {
+        lights.push(format!("area (emissive triangles) x{emissive}"));
+    }
+    if !scene.point_lights.is_empty() {
+        lights.push(format!("point x{}", scene.point_lights.len()));
+    }
+    vec![
+        format!("material kinds in use: {materials}"),
+        format!("light kinds: {}", lights.join(", ")),
+        "camera effects: none (pinhole)".to_string(),
+        "textures: none".to_string(),
+        "motion: none (static scene)".to_string(),
+    ]
 }

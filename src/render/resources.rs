@@ -226,6 +226,8 @@ pub fn buffer_plan(
     plan: &RenderPlan,
 ) -> Vec<(u32, &'static str, u64)> {
     let pixels = frame.image[2] as u64;
+    // The statistics are per hit point: one per pixel, K per pixel in PPM.
+    let points = frame.hit_points[0] as u64;
     let cells = frame.image[3] as u64;
     let bytes = |count: u64, size: usize| count * size as u64;
     vec![
@@ -263,29 +265,29 @@ pub fn buffer_plan(
         (
             BINDING_VISIBLE_POINTS,
             "visible points",
-            bytes(pixels, std::mem::size_of::<VisiblePoint>()),
+            bytes(points, std::mem::size_of::<VisiblePoint>()),
         ),
         (
             BINDING_PIXEL_STATS,
             "pixel statistics",
-            bytes(pixels, std::mem::size_of::<PixelStats>()),
+            bytes(points, std::mem::size_of::<PixelStats>()),
         ),
         (
             BINDING_PASS_ACCUM,
             "pass accumulators",
-            bytes(pixels, std::mem::size_of::<PassAccum>()),
+            bytes(points, std::mem::size_of::<PassAccum>()),
         ),
         (
             BINDING_DIRECT_ACCUM,
             "direct light sums",
-            bytes(pixels, std::mem::size_of::<DirectAccum>()),
+            bytes(points, std::mem::size_of::<DirectAccum>()),
         ),
         (BINDING_GRID_COUNT, "grid cell counts", bytes(cells, 4)),
         (BINDING_GRID_END, "grid cell ends", bytes(cells, 4)),
         (
             BINDING_GRID_ENTRIES,
             "grid entries",
-            bytes(pixels * GRID_MAX_CELLS_PER_POINT as u64, 4),
+            bytes(points * GRID_MAX_CELLS_PER_POINT as u64, 4),
         ),
         (
             BINDING_SCAN_BLOCKS,
@@ -304,7 +306,7 @@ pub fn buffer_plan(
             BINDING_ERROR_STATS,
             "error statistics",
             if plan.error_estimate {
-                bytes(pixels, std::mem::size_of::<ErrorStats>())
+                bytes(points, std::mem::size_of::<ErrorStats>())
             } else {
                 16
             },
@@ -336,7 +338,7 @@ pub fn create_buffers(
         .find(|(b, _, size)| *b != BINDING_FRAME && *b != BINDING_BVH_TEXELS && *size > max_range)
     {
         return Err(GpuError::Other(format!(
-            "buffer {name:?} needs {size} bytes, more than the device's maxStorageBufferRange of {max_range}; render a smaller image"
+            "buffer {name:?} needs {size} bytes ({} hit points), more than the device's maxStorageBufferRange of {max_range}; render a smaller image or use fewer --hit-points-per-pixel", frame.hit_points[0]
         )));
     }
     let bvh_rows = (scene.bvh_texels.len() / BVH_TEXELS_WIDTH as usize) as u32;

@@ -1,0 +1,38 @@
+#version 460
+// direct_pass (PPM only): the camera pass ran once, so L_direct at the fixed hit points is
+// re-estimated every iteration with new light samples at the same points (converging to the
+// hit point's direct light as the photon part converges to its indirect light): the emission
+// the camera path saw (constant, stored by camera_pass) plus one NEE sample with MIS. It also
+// reports the largest radius, which camera_pass does in SPPM, for the grid's cell size.
+// Reads: frame, triangles, bvh_texels, materials, lights, visible_points, pixel_stats (R^2).
+// Writes: direct_accum, counters.max_radius_bits and camera_rays.
+// Dispatch: one invocation per hit point.
+#extension GL_GOOGLE_include_directive : require
+#include "lib/bindings.glsl"
+#include "lib/rng.glsl"
+#include "lib/sampling.glsl"
+#include "lib/trace.glsl"
+#include "lib/materials.glsl"
+#include "lib/lights.glsl"
+#include "lib/direct_light.glsl"
+
+void main() {
+    uint point = gl_GlobalInvocationID.x;
+    if (point >= frame.hit_points.x) return;
+    VisiblePoint vp = visible_points[point];
+    vec3 radiance = vp.emitted.rgb;
+    uint rays = 0u;
+    if (vp.position_valid.w > 0.0) {
+        if (DIRECT_PHOTONS) {
+            // photons carry direct light too
+        } else {
+            uvec4 rng = rng_seed(frame.seed.x, push.iteration, point, STREAM_DIRECT);
+            uint material = floatBitsToUint(vp.normal_material.w);
+            vec3 albedo = material_base_color(material);
+            radiance += vp.beta.rgb * estimate_direct(vp.position_valid.xyz, vp.normal_material.xyz, albedo, rng, rays);
+        }
+        atomicMax(counters.max_radius_bits, floatBitsToUint(sqrt(pixel_stats[point].tau_radius_sq.a)));
+    }
+    accumulate_direct(point, radiance);
+    atomicAdd(counters.camera_rays, rays);
+}

@@ -1,0 +1,86 @@
+// Direct light at a camera vertex, shared by camera_pass (SPPM, PM) and direct_pass (PPM, at
+// the fixed hit points). Requires bindings.glsl, rng.glsl, sampling.glsl, trace.glsl,
+// materials.glsl, lights.glsl.
+#ifndef DIRECT_LIGHT_GLSL
+#define DIRECT_LIGHT_GLSL
+
+// Direct light at a diffuse vertex: one light sample and one BSDF sample combined with the power
+// heuristic (Veach 1997 §9.2; pbrt-v4 SampleLd). Point lights have no BSDF strategy.
+vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint rays) {
+    vec3 radiance = vec3(0.0);
+    uint light = select_light(rng_next_bits(rng));
+    float p_select = light_selection_pdf(light);
+    vec2 u_light = rng_next2(rng);
+    vec2 u_bsdf = rng_next2(rng);
+    vec3 origin = offset_ray_origin(x, n, n);
+    Hit hit;
+
+    if (HAS_POINT_LIGHTS && light_kind(light) == LIGHT_POINT) {
+        vec3 to_light = lights[light].p0_kind.xyz - origin;
+        float dist_sq = dot(to_light, to_light);
+        vec3 w_i = to_light * inversesqrt(dist_sq);
+        float cos_x = dot(n, w_i);
+        if (cos_x > 0.0 && dist_sq > 0.0) {
+            rays += 1u;
+            if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-5), true, hit)) {
+                // L = I cos / d^2 (KHR_lights_punctual intensity in cd).
+                radiance += albedo * INV_PI * lights[light].emission.rgb * cos_x / (dist_sq * p_select);
+            }
+        }
+    }
+
+    if (HAS_AREA_LIGHTS) {
+        if (light_kind(light) == LIGHT_TRIANGLE) {
+            vec3 light_n;
+            vec3 y = sample_triangle_light(light, u_light, light_n);
+            vec3 to_light = y - origin;
+            float dist_sq = dot(to_light, to_light);
+            vec3 w_i = to_light * inversesqrt(dist_sq);
+            float cos_x = dot(n, w_i);
+            float cos_y = -dot(light_n, w_i);
+            if (cos_x > 0.0 && cos_y > 0.0) {
+                float pdf_light_w = p_select * dist_sq / (cos_y * lights[light].e1_area.w);
+                float pdf_bsdf_w = cos_x * INV_PI;
+                rays += 1u;
+                if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-4), true, hit)) {
+                    float weight = power_heuristic(pdf_light_w, pdf_bsdf_w);
+                    radiance += albedo * INV_PI * lights[light].emission.rgb * cos_x * weight / pdf_light_w;
+                }
+            }
+        }
+        // BSDF strategy: a cosine-sampled direction that happens to hit an emitter's front.
+        vec3 w_i = sample_cosine_hemisphere(n, u_bsdf);
+        rays += 1u;
+        if (trace_ray(origin, w_i, RAY_T_MAX, false, hit)) {
+            uint hit_light = triangle_light(hit.triangle);
+            vec3 ng = triangle_normal(hit.triangle);
+            float cos_y = -dot(normalize(ng), w_i);
+            if (hit_light != 0u && cos_y > 0.0) {
+                uint l = hit_light - 1u;
+                float pdf_bsdf_w = max(dot(n, w_i), 0.0) * INV_PI;
+                float pdf_light_w = light_selection_pdf(l) * hit.t * hit.t / (cos_y * lights[l].e1_area.w);
+                float weight = power_heuristic(pdf_bsdf_w, pdf_light_w);
+                // f cos / pdf_w = albedo for a cosine-sampled Lambert direction.
+                radiance += albedo * lights[l].emission.rgb * weight;
+            }
+        }
+    }
+    return radiance;
+}
+
+// Adds this iteration's L_direct sample of hit point `point` to its sum, with Kahan
+// compensation (long runs add 1e5+ iterations). A non-finite sample would poison the sum
+// forever; it is dropped (and cannot arise from valid input).
+void accumulate_direct(uint point, vec3 radiance) {
+    if (!all_finite(radiance)) radiance = vec3(0.0);
+    DirectAccum acc = direct_accum[point];
+    precise vec3 y = radiance - acc.compensation.rgb;
+    precise vec3 t = acc.sum.rgb + y;
+    precise vec3 c = (t - acc.sum.rgb) - y;
+    acc.compensation.rgb = c;
+    acc.sum.rgb = t;
+    acc.last = vec4(radiance, 0.0);
+    direct_accum[point] = acc;
+}
+
+#endif

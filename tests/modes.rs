@@ -1,0 +1,338 @@
+//! The three modes (DESIGN.md §2) on scenes/cornell against its Mitsuba reference: PPM and SPPM
+//! converge to the same image, PM (alpha = 1) keeps its bias while SPPM loses it; the update
+//! math of PM; the errors for too many hit points; `sppm info` prints each mode's plan.
+
+mod common;
+
+use std::process::Command;
+
+use sppm::gpu::GpuContext;
+use sppm::output::Image;
+use sppm::render::update_math::{update, PixelState};
+use sppm::render::{memory_plan, DirectLighting, Mode, RenderSettings, Renderer};
+
+const SIZE: u32 = 32;
+
+/// The image after `few` and after `many` iterations of one render of cornell.
+fn images_at(ctx: &GpuContext, settings: RenderSettings, few: u32, many: u32) -> (Image, Image) {
+    let scene = common::load("cornell");
+    let mut renderer = Renderer::new(ctx, &scene, settings).expect("renderer");
+    renderer
+        .render(Some(few), None, |_| Ok(false))
+        .expect("render");
+    let first = renderer.resolve().expect("resolve").image;
+    renderer
+        .render(Some(many), None, |_| Ok(false))
+        .expect("render");
+    let second = renderer.resolve().expect("resolve").image;
+    common::assert_finite(&first);
+    common::assert_finite(&second);
+    (first, second)
+}
+
+/// Pixels away from the light's silhouette: no pixel of the 3x3 neighbourhood sees the emitter
+/// (reference above 1 cd/m^2; the lit walls stay below 0.5). Where the emitter's edge crosses a
+/// pixel, PPM's K fixed hit points sample its coverage with the same K points for ever
+/// (aliasing, not noise: 0 or 1/K of 17 cd/m^2 where the pixel average is 2), so there PPM
+/// converges to another value than the pixel average by design (Hachisuka et al. 2008 §3).
+fn away_from_the_light(reference: &Image) -> Vec<bool> {
+    let (w, h) = (reference.width as i64, reference.height as i64);
+    let bright = |x: i64, y: i64| {
+        x >= 0 && y >= 0 && x < w && y < h && reference.pixels[(y * w + x) as usize][0] > 1.0
+    };
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            !(-1..=1).any(|dy| (-1..=1).any(|dx| bright(x + dx, y + dy)))
+        })
+        .collect()
+}
+
+/// Relative RMSE of `image` against `target` over the kept pixels (RGB), over the target's mean.
+fn rel_rmse(image: &Image, target: &Image, keep: &[bool]) -> f64 {
+    let (mut sum_sq, mut sum_target, mut n) = (0.0f64, 0.0f64, 0usize);
+    for ((a, b), _) in image
+        .pixels
+        .iter()
+        .zip(&target.pixels)
+        .zip(keep)
+        .filter(|(_, k)| **k)
+    {
+        for c in 0..3 {
+            let d = f64::from(a[c]) - f64::from(b[c]);
+            sum_sq += d * d;
+            sum_target += f64::from(b[c]);
+            n += 1;
+        }
+    }
+    (sum_sq / n as f64).sqrt() / (sum_target / n as f64)
+}
+
+#[test]
+fn ppm_and_sppm_converge_to_the_same_image() {
+    let Some(ctx) = common::device() else { return };
+    let reference = common::reference("cornell", "reference.exr", SIZE, SIZE);
+    let keep = away_from_the_light(&reference);
+    assert!(
+        keep.iter().filter(|k| **k).count() > 900,
+        "the mask keeps most pixels"
+    );
+    let base = common::settings(SIZE, SIZE, 25_000);
+    let (sppm_8, sppm_32) = images_at(&ctx, base.clone(), 8, 32);
+    // 16 hit points per pixel: their aliasing at object edges (0.17 relative RMSE against
+    // SPPM with 4) stays below the noise of 64 iterations.
+    let ppm = RenderSettings {
+        mode: Mode::Ppm,
+        hit_points_per_pixel: 16,
+        ..base
+    };
+    let (ppm_8, ppm_32) = images_at(&ctx, ppm, 8, 32);
+    let e = |a: &Image, b: &Image| rel_rmse(a, b, &keep);
+    let sppm_ref = (e(&sppm_8, &reference), e(&sppm_32, &reference));
+    let ppm_ref = (e(&ppm_8, &reference), e(&ppm_32, &reference));
+    let between = (e(&ppm_8, &sppm_8), e(&ppm_32, &sppm_32));
+    eprintln!("relative RMSE 8 -> 32 iterations: SPPM vs reference {sppm_ref:?}, PPM vs reference {ppm_ref:?}, PPM vs SPPM {between:?}");
+    // Measured (lavapipe): SPPM 0.122 -> 0.063, PPM 0.061 -> 0.051, PPM vs SPPM 0.110 -> 0.057;
+    // image means PPM / SPPM 1.001.
+    assert!(
+        sppm_ref.1 < 0.7 * sppm_ref.0,
+        "SPPM does not converge: {sppm_ref:?}"
+    );
+    assert!(
+        ppm_ref.1 < 0.9 * ppm_ref.0,
+        "PPM does not converge: {ppm_ref:?}"
+    );
+    assert!(
+        ppm_ref.1 < 0.1,
+        "PPM is far from the reference: {ppm_ref:?}"
+    );
+    assert!(
+        between.1 < 0.8 * between.0,
+        "PPM and SPPM do not approach each other: {between:?}"
+    );
+    // Same units: the image means agree.
+    let mean = |image: &Image| {
+        let kept = image.pixels.iter().zip(&keep).filter(|(_, k)| **k);
+        kept.map(|(p, _)| f64::from(p[0] + p[1] + p[2]))
+            .sum::<f64>()
+    };
+    let ratio = mean(&ppm_32) / mean(&sppm_32);
+    eprintln!("PPM / SPPM mean {ratio}");
+    assert!((ratio - 1.0).abs() < 0.02, "PPM / SPPM image mean {ratio}");
+    common::assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn pm_keeps_its_bias_while_sppm_loses_it() {
+    let Some(ctx) = common::device() else { return };
+    let reference = common::reference("cornell", "reference.exr", SIZE, SIZE);
+    let keep = away_from_the_light(&reference);
+    // Photons carry all light, so the radius's bias is in every pixel (with NEE it would be in
+    // the indirect part only, under the direct light's noise). Same initial radius for both.
+    let base = RenderSettings {
+        direct: DirectLighting::Photons,
+        ..common::settings(SIZE, SIZE, 25_000)
+    };
+    let (sppm_8, sppm_32) = images_at(&ctx, base.clone(), 8, 32);
+    let pm = RenderSettings {
+        mode: Mode::Pm,
+        ..base
+    };
+    let (pm_8, pm_32) = images_at(&ctx, pm, 8, 32);
+    let e = |a: &Image| rel_rmse(a, &reference, &keep);
+    let (sppm, pm) = ((e(&sppm_8), e(&sppm_32)), (e(&pm_8), e(&pm_32)));
+    eprintln!("relative RMSE vs reference 8 -> 32 iterations: SPPM {sppm:?}, PM {pm:?}");
+    // Measured (lavapipe): SPPM 0.221 -> 0.170, PM 0.270 -> 0.267.
+    assert!(
+        sppm.1 < 0.85 * sppm.0,
+        "SPPM's error does not fall: {sppm:?}"
+    );
+    assert!(
+        pm.1 > 0.95 * pm.0,
+        "PM's error fell as if it had no bias: {pm:?}"
+    );
+    assert!(
+        pm.1 > 1.3 * sppm.1,
+        "PM is not left behind by SPPM: {pm:?} vs {sppm:?}"
+    );
+    common::assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn pm_update_leaves_the_radius_unchanged_and_sums_the_flux() {
+    // alpha = 1 (what --mode pm uses): R'^2 = R^2 (C + M) / (C + M) = R^2 for every pass, so
+    // tau is the plain sum of Phi and L = tau / (N_e pi R^2) the mean of fixed-radius passes.
+    let mut state = PixelState {
+        count: 0,
+        radius_sq: 0.0123,
+        tau: [0.0; 3],
+    };
+    let mut flux_sum = [0.0f32; 3];
+    for pass in 1..=1000u32 {
+        let m = (pass * 7919) % 13 + 1; // found photons vary from pass to pass
+        let phi = [0.01 * m as f32, 0.02, 0.5 / m as f32];
+        state = update(state, 1.0, m, phi);
+        for c in 0..3 {
+            flux_sum[c] += phi[c];
+        }
+        assert_eq!(state.radius_sq, 0.0123, "pass {pass} changed R^2");
+    }
+    assert_eq!(
+        state.tau, flux_sum,
+        "tau is not the plain sum of the passes' flux"
+    );
+    let shrinking = update(state, 2.0 / 3.0, 10, [1.0; 3]);
+    assert!(
+        shrinking.radius_sq < state.radius_sq,
+        "alpha < 1 must shrink R"
+    );
+}
+
+#[test]
+fn hit_points_per_pixel_out_of_range_or_too_many_are_rejected() {
+    let scene = common::load("cornell");
+    for k in [0, 65] {
+        let settings = RenderSettings {
+            mode: Mode::Ppm,
+            hit_points_per_pixel: k,
+            ..common::settings(SIZE, SIZE, 1000)
+        };
+        let err = memory_plan(&scene, &settings)
+            .expect_err("K out of range")
+            .to_string();
+        assert!(err.contains("--hit-points-per-pixel"), "{err}");
+    }
+    // 16384^2 pixels x 64 hit points overflow the 32-bit grid indices.
+    let settings = RenderSettings {
+        mode: Mode::Ppm,
+        hit_points_per_pixel: 64,
+        ..common::settings(16384, 16384, 1000)
+    };
+    let err = memory_plan(&scene, &settings)
+        .expect_err("too many")
+        .to_string();
+    assert!(
+        err.contains("hit points") && err.contains("32-bit"),
+        "{err}"
+    );
+    // SPPM ignores K: one hit point per pixel.
+    let sppm = RenderSettings {
+        hit_points_per_pixel: 0,
+        ..common::settings(SIZE, SIZE, 1000)
+    };
+    assert!(memory_plan(&scene, &sppm).is_ok());
+}
+
+#[test]
+fn buffers_beyond_the_storage_buffer_range_fail_with_a_clear_error() {
+    let Some(ctx) = common::device() else { return };
+    // 1000 x 1000 x 4 hit points: 432 MB of grid entries (27 per hit point), still within the
+    // dispatch limits of 65535 groups of 64.
+    let settings = RenderSettings {
+        mode: Mode::Ppm,
+        hit_points_per_pixel: 4,
+        ..common::settings(1000, 1000, 1000)
+    };
+    let needed = 4_000_000u64 * 27 * 4;
+    if needed <= ctx.limits.max_storage_buffer_range as u64 {
+        eprintln!("the device holds {needed} bytes in one storage buffer; nothing to check");
+        return;
+    }
+    let scene = common::load("cornell");
+    let err = match Renderer::new(&ctx, &scene, settings) {
+        Ok(_) => panic!("a {needed}-byte buffer was accepted"),
+        Err(e) => e.to_string(),
+    };
+    for part in [
+        "bytes (4000000 hit points)",
+        "maxStorageBufferRange",
+        "--hit-points-per-pixel",
+    ] {
+        assert!(err.contains(part), "{err:?} lacks {part:?}");
+    }
+    common::assert_no_validation_messages(&ctx);
+}
+
+fn info(args: &[&str]) -> String {
+    let scene = common::scene_path("cornell").join("scene.gltf");
+    let out = Command::new(env!("CARGO_BIN_EXE_sppm"))
+        .arg("info")
+        .arg(&scene)
+        .args(args)
+        .output()
+        .expect("sppm runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn assert_lines(text: &str, expected: &[&str], absent: &[&str]) {
+    for line in expected {
+        assert!(text.contains(line), "`sppm info` lacks {line:?}:\n{text}");
+    }
+    for line in absent {
+        assert!(!text.contains(line), "`sppm info` has {line:?}:\n{text}");
+    }
+}
+
+#[test]
+fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
+    let size = ["--width", "32", "--height", "32", "--photons", "1000"];
+    let sppm = info(&size);
+    assert_lines(
+        &sppm,
+        &[
+            "material kinds in use: lambert",
+            "light kinds: area (emissive triangles) x2",
+            "camera effects: none",
+            "mode: sppm",
+            "SPEC_HAS_SPECULAR (1) = 0",
+            "SPEC_HAS_AREA_LIGHTS (2) = 1",
+            "SPEC_HAS_POINT_LIGHTS (3) = 0",
+            "SPEC_ERROR_ESTIMATE (6) = 0",
+            "SPEC_FIXED_HIT_POINTS (14) = 0",
+            "camera_pass: every iteration",
+            "hit points: 1024 (1 per pixel)",
+            // 1024 hit points x 64 bytes; grid entries 27 x 4 bytes each; error statistics
+            // not allocated (16 bytes: a binding must point at some buffer).
+            "visible points: 65536 bytes",
+            "grid entries: 110592 bytes",
+            "error statistics: 16 bytes",
+        ],
+        &["direct_pass"],
+    );
+    let ppm = info(
+        &[
+            &size[..],
+            &["--mode", "ppm", "--hit-points-per-pixel", "4", "--error"],
+        ]
+        .concat(),
+    );
+    assert_lines(
+        &ppm,
+        &[
+            "mode: ppm (progressive photon mapping, 4 fixed hit points per pixel)",
+            "SPEC_FIXED_HIT_POINTS (14) = 1",
+            "SPEC_ERROR_ESTIMATE (6) = 1",
+            "camera_pass: once",
+            "direct_pass: every iteration",
+            "hit points: 4096 (4 per pixel)",
+            "visible points: 262144 bytes",
+            "pixel statistics: 131072 bytes",
+            "grid entries: 442368 bytes",
+            "error statistics: 131072 bytes",
+            // Per pixel, whatever the mode.
+            "resolved image: 16384 bytes",
+        ],
+        &[],
+    );
+    let pm = info(&[&size[..], &["--mode", "pm"]].concat());
+    assert_lines(
+        &pm,
+        &["mode: pm", "alpha = 1", "hit points: 1024 (1 per pixel)"],
+        &["direct_pass"],
+    );
+}
