@@ -159,6 +159,56 @@ fn pm_keeps_its_bias_while_sppm_loses_it() {
 }
 
 #[test]
+fn ppm_traces_the_camera_once_and_repeats_itself_bit_for_bit() {
+    let Some(ctx) = common::device() else { return };
+    let scene = common::load("cornell");
+    let settings = RenderSettings {
+        mode: Mode::Ppm,
+        ..common::settings(16, 16, 2000)
+    };
+    let run = || {
+        let mut renderer = Renderer::new(&ctx, &scene, settings.clone()).expect("renderer");
+        renderer
+            .render(Some(3), None, |_| Ok(false))
+            .expect("render");
+        let passes = |label: &str| {
+            let found = renderer.stats.pass_ms.iter().find(|(l, _)| *l == label);
+            found.map(|(_, v)| v.len())
+        };
+        let counts = (
+            passes("camera_pass"),
+            passes("direct_pass"),
+            passes("photon_pass"),
+        );
+        (renderer.resolve().expect("resolve"), counts)
+    };
+    let (first, counts) = run();
+    if counts.2.is_some() {
+        // Timestamps recorded: one camera pass, a direct pass per iteration.
+        assert_eq!(
+            counts,
+            (Some(1), Some(3), Some(3)),
+            "(camera, direct, photon) passes"
+        );
+    }
+    assert!(
+        first.photon_count.iter().any(|c| *c > 0),
+        "no photons found"
+    );
+    let (second, _) = run();
+    let bits = |o: &sppm::render::RenderOutput| {
+        o.image
+            .pixels
+            .iter()
+            .flatten()
+            .map(|v| v.to_bits())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&first), bits(&second), "same seed, other bits");
+    common::assert_no_validation_messages(&ctx);
+}
+
+#[test]
 fn pm_update_leaves_the_radius_unchanged_and_sums_the_flux() {
     // alpha = 1 (what --mode pm uses): R'^2 = R^2 (C + M) / (C + M) = R^2 for every pass, so
     // tau is the plain sum of Phi and L = tau / (N_e pi R^2) the mean of fixed-radius passes.
