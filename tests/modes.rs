@@ -7,9 +7,11 @@ mod common;
 use std::process::Command;
 
 use sppm::gpu::GpuContext;
+use sppm::interface::*;
 use sppm::output::Image;
+use sppm::render::plan::{feature_spec_ids, spec_constant_names};
 use sppm::render::update_math::{update, PixelState};
-use sppm::render::{memory_plan, DirectLighting, Mode, RenderSettings, Renderer};
+use sppm::render::{memory_plan, DirectLighting, Mode, RenderPlan, RenderSettings, Renderer};
 
 const SIZE: u32 = 32;
 
@@ -235,6 +237,48 @@ fn pm_update_leaves_the_radius_unchanged_and_sums_the_flux() {
     assert!(
         shrinking.radius_sq < state.radius_sq,
         "alpha < 1 must shrink R"
+    );
+}
+
+#[test]
+fn all_features_turns_on_every_has_switch_of_interface_glsl_and_nothing_else() {
+    let names = spec_constant_names();
+    for (name, id) in [
+        ("SPEC_HAS_SPECULAR", SPEC_HAS_SPECULAR),
+        ("SPEC_ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
+        ("SPEC_FIXED_HIT_POINTS", SPEC_FIXED_HIT_POINTS),
+    ] {
+        assert!(
+            names.contains(&(name, id)),
+            "{name} = {id} not read from interface.glsl: {names:?}"
+        );
+    }
+    let switches = feature_spec_ids();
+    assert!(switches.contains(&SPEC_HAS_POINT_LIGHTS) && !switches.contains(&SPEC_KERNEL));
+    let scene = common::load("cornell"); // diffuse, area lights only
+    let settings = common::settings(SIZE, SIZE, 1000);
+    let specialized = RenderPlan::new(&scene, &settings).specialization();
+    let all = RenderPlan::new(
+        &scene,
+        &RenderSettings {
+            all_features: true,
+            ..settings
+        },
+    )
+    .specialization();
+    let mut forced = 0;
+    for ((id, value), (same_id, was)) in all.iter().zip(&specialized) {
+        assert_eq!(id, same_id);
+        if switches.contains(id) {
+            assert_eq!(*value, 1, "feature switch {id} left at {value}");
+            forced += (*was == 0) as u32;
+        } else {
+            assert_eq!(value, was, "{id} is no feature switch but changed");
+        }
+    }
+    assert_eq!(
+        forced, 2,
+        "cornell needs no specular and no point-light code"
     );
 }
 

@@ -6,7 +6,8 @@ use crate::interface::PushConstants;
 use super::Renderer;
 
 impl Renderer<'_> {
-    /// One camera path per pixel to its visible point; emission seen and NEE into L_direct.
+    /// One camera path per hit point to its visible point; emission seen and NEE into L_direct
+    /// (PPM: once, the emission kept in the visible point for direct_pass).
     pub(super) fn camera_pass(
         &self,
         rec: &mut Recorder,
