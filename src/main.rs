@@ -116,9 +116,9 @@ struct CommonArgs {
     /// Photon paths emitted per iteration.
     #[arg(long, default_value_t = 1 << 18)]
     photons: u32,
-    /// Radius reduction parameter alpha in (0, 1].
-    #[arg(long, default_value_t = 2.0 / 3.0)]
-    alpha: f32,
+    /// Radius reduction parameter alpha in (0, 1] [default: 2/3; --mode pm: 1].
+    #[arg(long)]
+    alpha: Option<f32>,
     /// Initial radius in scene units (default: 2 pixel footprints at the visible point).
     #[arg(long)]
     radius: Option<f32>,
@@ -152,9 +152,9 @@ struct CommonArgs {
     /// Algorithm: sppm (default), ppm (fixed hit points) or pm (alpha 1, biased baseline).
     #[arg(long, value_enum, default_value_t = ModeArg::Sppm)]
     mode: ModeArg,
-    /// PPM: fixed hit points per pixel, stratified in the pixel (antialiasing).
-    #[arg(long, default_value_t = 4)]
-    hit_points_per_pixel: u32,
+    /// PPM: fixed hit points per pixel, stratified in the pixel (antialiasing) [default: 4].
+    #[arg(long)]
+    hit_points_per_pixel: Option<u32>,
 }
 
 #[derive(Args)]
@@ -241,13 +241,28 @@ struct BenchArgs {
     runs: u32,
 }
 
-fn settings_from(common: &CommonArgs, scene: &Scene) -> RenderSettings {
+fn settings_from(
+    common: &CommonArgs,
+    scene: &Scene,
+) -> Result<RenderSettings, Box<dyn std::error::Error>> {
+    let mode = common.mode.mode();
+    // Options that the mode would ignore are refused rather than silently dropped.
+    match (mode, common.alpha) {
+        (Mode::Pm, Some(alpha)) if alpha != 1.0 => {
+            return Err(format!("--alpha {alpha} contradicts --mode pm (alpha 1)").into())
+        }
+        _ => {}
+    }
+    if mode != Mode::Ppm && common.hit_points_per_pixel.is_some() {
+        return Err("--hit-points-per-pixel applies to --mode ppm only".into());
+    }
+    let defaults = RenderSettings::default();
     let (width, height) = scene.image_size(common.width, common.height);
-    RenderSettings {
+    Ok(RenderSettings {
         width,
         height,
         photons_per_iteration: common.photons,
-        alpha: common.alpha,
+        alpha: common.alpha.unwrap_or(defaults.alpha),
         initial_radius: common.radius,
         seed: common.seed,
         max_depth: common.max_depth,
@@ -261,10 +276,12 @@ fn settings_from(common: &CommonArgs, scene: &Scene) -> RenderSettings {
             KernelArg::Biweight => Kernel::Biweight,
         },
         confidence: common.confidence,
-        mode: common.mode.mode(),
-        hit_points_per_pixel: common.hit_points_per_pixel,
-        ..RenderSettings::default()
-    }
+        mode,
+        hit_points_per_pixel: common
+            .hit_points_per_pixel
+            .unwrap_or(defaults.hit_points_per_pixel),
+        ..defaults
+    })
 }
 
 type CliResult = Result<(), Box<dyn std::error::Error>>;
@@ -393,7 +410,7 @@ fn render(args: &RenderArgs) -> CliResult {
         return Err("--bounded-png needs --threshold or --target-error".into());
     }
     let scene = Scene::load(&args.scene, args.common.camera.as_deref())?;
-    let mut settings = settings_from(&args.common, &scene);
+    let mut settings = settings_from(&args.common, &scene)?;
     settings.error_estimate = args.error
         || args.target_error.is_some()
         || args.report.is_some()
@@ -532,7 +549,7 @@ fn info(path: &Path, error: bool, common: &CommonArgs) -> CliResult {
     let scene = Scene::load(path, common.camera.as_deref())?;
     let settings = RenderSettings {
         error_estimate: error,
-        ..settings_from(common, &scene)
+        ..settings_from(common, &scene)?
     };
     println!("scene: {}", path.display());
     println!(

@@ -430,3 +430,30 @@ fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
         &["direct_pass"],
     );
 }
+
+#[test]
+fn options_a_mode_would_ignore_are_refused() {
+    let scene = common::scene_path("cornell").join("scene.gltf");
+    for (args, message) in [
+        (
+            &["--mode", "pm", "--alpha", "0.5"][..],
+            "--alpha 0.5 contradicts --mode pm",
+        ),
+        (
+            &["--hit-points-per-pixel", "2"][..],
+            "--hit-points-per-pixel applies to --mode ppm only",
+        ),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_sppm"))
+            .arg("info")
+            .arg(&scene)
+            .args(args)
+            .output()
+            .expect("sppm runs");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && stderr.contains(message),
+            "{args:?}: {stderr}"
+        );
+    }
+}
