@@ -65,6 +65,8 @@ pub const SPEC_ENVIRONMENT: u32 = 9;
 pub const SPEC_SAMPLING_ROUTINE: u32 = 16;
 /// camera: a thin lens is present (aperture_radius > 0).
 pub const SPEC_HAS_LENS: u32 = 12;
+// modes
+pub const SPEC_FIXED_HIT_POINTS: u32 = 14;
 
 pub const KERNEL_BOX: u32 = 0;
 pub const KERNEL_BIWEIGHT: u32 = 1;
@@ -139,6 +141,7 @@ pub struct VisiblePoint {
     pub position_valid: [f32; 4],
     pub normal_material: [f32; 4],
     pub beta: [f32; 4],
+    pub emitted: [f32; 4],
 }
 
 #[repr(C)]
@@ -223,6 +226,9 @@ pub struct FrameConstants {
     pub lens_right_focus: [f32; 4],
     /// xyz: camera up (unit) * aperture radius (m); w: this iteration's shutter time (s).
     pub lens_up_time: [f32; 4],
+    // modes
+    /// x: hit point count (pixels * K); y: hit points per pixel K (1 in SPPM and PM).
+    pub hit_points: [u32; 4],
 }
 
 #[repr(C)]

@@ -138,6 +138,7 @@ fn expected_resources() -> Vec<Resource> {
                 environment_map,
                 lens_right_focus,
                 lens_up_time,
+                hit_points,
             })),
         ),
         resource(
@@ -187,7 +188,8 @@ fn expected_resources() -> Vec<Resource> {
             StructArray(layout!(VisiblePoint {
                 position_valid,
                 normal_material,
-                beta
+                beta,
+                emitted
             })),
         ),
         resource(
@@ -388,6 +390,7 @@ const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
     ("ENVIRONMENT", SPEC_ENVIRONMENT),
     ("SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
     ("HAS_LENS", SPEC_HAS_LENS),
+    ("FIXED_HIT_POINTS", SPEC_FIXED_HIT_POINTS),
 ];
 
 /// Every `#define NAME <number>` of interface.glsl and its Rust constant.
@@ -424,6 +427,7 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("SPEC_ENVIRONMENT", SPEC_ENVIRONMENT),
     ("SPEC_SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
     ("SPEC_HAS_LENS", SPEC_HAS_LENS),
+    ("SPEC_FIXED_HIT_POINTS", SPEC_FIXED_HIT_POINTS),
     ("KERNEL_BOX", KERNEL_BOX),
     ("KERNEL_BIWEIGHT", KERNEL_BIWEIGHT),
     ("MATERIAL_LAMBERT", MATERIAL_LAMBERT),

@@ -37,6 +37,7 @@ layout(constant_id = SPEC_HAS_SPOT_LIGHTS) const bool HAS_SPOT_LIGHTS = true;
 layout(constant_id = SPEC_HAS_DIRECTIONAL_LIGHTS) const bool HAS_DIRECTIONAL_LIGHTS = true;
 layout(constant_id = SPEC_ENVIRONMENT) const uint ENVIRONMENT = ENVIRONMENT_CONSTANT;
 layout(constant_id = SPEC_HAS_LENS) const bool HAS_LENS = false;
+layout(constant_id = SPEC_FIXED_HIT_POINTS) const bool FIXED_HIT_POINTS = false;
 
 // Through a local so glslang emits a plain comparison, not an OpSpecConstantOp (which naga's
 // SPIR-V reader cannot take); the driver folds it when it specializes the pipeline.
