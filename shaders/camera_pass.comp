@@ -1,7 +1,10 @@
 #version 460
 // camera_pass: one camera path per pixel (SPPM, Hachisuka & Jensen 2009 §4: new jittered sample
-// each iteration) through specular vertices to the first diffuse vertex, the visible point.
-// Reads: frame, triangles, bvh_texels, materials, lights, pixel_stats (R^2).
+// each iteration) through specular and near-specular vertices to the first vertex rough
+// enough for density estimation, the visible point (Lambert or glTF BRDF with GGX alpha >=
+// CAMERA_SPECULAR_ALPHA): it keeps w_o and the textured material for f_r at deposit time.
+// Reads: frame, triangles, bvh_texels, materials, lights, pixel_stats (R^2), triangle_uvs and
+//        atlas_texels (textures).
 // Writes: visible_points, direct_accum (emission seen + NEE), pixel_stats (initial R^2),
 //         counters.max_radius_bits and camera_rays.
 // Dispatch: one invocation per pixel, ceil(pixel_count / workgroup) x 1 x 1.
@@ -10,17 +13,22 @@
 #include "lib/rng.glsl"
 #include "lib/sampling.glsl"
 #include "lib/trace.glsl"
+#include "lib/ggx.glsl"
+#include "lib/textures.glsl"
 #include "lib/materials.glsl"
 #include "lib/lights.glsl"
 
-// Direct light at a diffuse vertex: one light sample and one BSDF sample combined with the power
-// heuristic (Veach 1997 §9.2; pbrt-v4 SampleLd). Point lights have no BSDF strategy.
-vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint rays) {
+// Direct light at a reflecting vertex (Lambert or the glTF BRDF; `n` faces w_o): one light
+// sample and one BSDF sample combined with the power heuristic (Veach 1997 §9.2; pbrt-v4
+// SampleLd), both weighted by the real BSDF value and pdf. Point lights have no BSDF strategy.
+vec3 estimate_direct(vec3 x, vec3 n, vec3 w_o, Surface s, inout uvec4 rng, inout uint rays) {
     vec3 radiance = vec3(0.0);
     uint light = select_light(rng_next_bits(rng));
     float p_select = light_selection_pdf(light);
     vec2 u_light = rng_next2(rng);
     vec2 u_bsdf = rng_next2(rng);
+    bool glossy = HAS_GLOSSY && s.kind == MATERIAL_METALLIC_ROUGHNESS;
+    float u_lobe = glossy ? rng_next(rng) : 0.0;
     vec3 origin = offset_ray_origin(x, n, n);
     Hit hit;
 
@@ -32,8 +40,9 @@ vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint ra
         if (cos_x > 0.0 && dist_sq > 0.0) {
             rays += 1u;
             if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-5), true, hit)) {
-                // L = I cos / d^2 (KHR_lights_punctual intensity in cd).
-                radiance += albedo * INV_PI * lights[light].emission.rgb * cos_x / (dist_sq * p_select);
+                // L = f I cos / d^2 (KHR_lights_punctual intensity in cd).
+                vec3 f = reflection_f(s.kind, s, n, w_o, w_i);
+                radiance += f * lights[light].emission.rgb * cos_x / (dist_sq * p_select);
             }
         }
     }
@@ -49,28 +58,48 @@ vec3 estimate_direct(vec3 x, vec3 n, vec3 albedo, inout uvec4 rng, inout uint ra
             float cos_y = -dot(light_n, w_i);
             if (cos_x > 0.0 && cos_y > 0.0) {
                 float pdf_light_w = p_select * dist_sq / (cos_y * lights[light].e1_area.w);
-                float pdf_bsdf_w = cos_x * INV_PI;
+                float pdf_bsdf_w = reflection_pdf(s.kind, s, n, w_o, w_i);
                 rays += 1u;
                 if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-4), true, hit)) {
                     float weight = power_heuristic(pdf_light_w, pdf_bsdf_w);
-                    radiance += albedo * INV_PI * lights[light].emission.rgb * cos_x * weight / pdf_light_w;
+                    vec3 f = reflection_f(s.kind, s, n, w_o, w_i);
+                    radiance += f * lights[light].emission.rgb * cos_x * weight / pdf_light_w;
                 }
             }
         }
-        // BSDF strategy: a cosine-sampled direction that happens to hit an emitter's front.
-        vec3 w_i = sample_cosine_hemisphere(n, u_bsdf);
-        rays += 1u;
-        if (trace_ray(origin, w_i, RAY_T_MAX, false, hit)) {
-            uint hit_light = triangle_light(hit.triangle);
-            vec3 ng = triangle_normal(hit.triangle);
-            float cos_y = -dot(normalize(ng), w_i);
-            if (hit_light != 0u && cos_y > 0.0) {
-                uint l = hit_light - 1u;
-                float pdf_bsdf_w = max(dot(n, w_i), 0.0) * INV_PI;
-                float pdf_light_w = light_selection_pdf(l) * hit.t * hit.t / (cos_y * lights[l].e1_area.w);
-                float weight = power_heuristic(pdf_bsdf_w, pdf_light_w);
-                // f cos / pdf_w = albedo for a cosine-sampled Lambert direction.
-                radiance += albedo * lights[l].emission.rgb * weight;
+        // BSDF strategy: a BSDF-sampled direction that happens to hit an emitter's front.
+        vec3 w_i;
+        vec3 f_cos_over_pdf;
+        float pdf_bsdf_w;
+        bool sampled = true;
+        if (glossy) {
+            vec3 t, b;
+            make_basis(n, t, b);
+            vec3 w_o_local = to_local(w_o, t, b, n);
+            vec3 w_i_local;
+            sampled = gltf_brdf_sample(s, w_o_local, vec3(u_bsdf, u_lobe), w_i_local);
+            pdf_bsdf_w = sampled ? gltf_brdf_pdf(s, w_o_local, w_i_local) : 0.0;
+            sampled = sampled && pdf_bsdf_w > 0.0;
+            f_cos_over_pdf = sampled ? gltf_brdf_f(s, w_o_local, w_i_local) * (w_i_local.z / pdf_bsdf_w) : vec3(0.0);
+            w_i = normalize(from_local(w_i_local, t, b, n));
+        } else {
+            // f cos / pdf_w = albedo for a cosine-sampled Lambert direction.
+            w_i = sample_cosine_hemisphere(n, u_bsdf);
+            pdf_bsdf_w = max(dot(n, w_i), 0.0) * INV_PI;
+            f_cos_over_pdf = s.base_color;
+        }
+        if (sampled) {
+            rays += 1u;
+            if (trace_ray(origin, w_i, RAY_T_MAX, false, hit)) {
+                uint hit_light = triangle_light(hit.triangle);
+                vec3 ng = triangle_normal(hit.triangle);
+                float cos_y = -dot(normalize(ng), w_i);
+                if (hit_light != 0u && cos_y > 0.0) {
+                    uint l = hit_light - 1u;
+                    float pdf_light_w = light_selection_pdf(l) * hit.t * hit.t / (cos_y * lights[l].e1_area.w);
+                    float weight = power_heuristic(pdf_bsdf_w, pdf_light_w);
+                    radiance += f_cos_over_pdf * lights[l].emission.rgb * weight;
+                }
             }
         }
     }
@@ -107,7 +136,12 @@ void main() {
     vp.position_valid = vec4(0.0);
     vp.normal_material = vec4(0.0);
     vp.beta = vec4(0.0);
+    vp.w_o_alpha = vec4(0.0);
+    vp.base_color_metallic = vec4(0.0);
 
+    // Set after NEE at a near-specular glTF-BRDF vertex, whose estimate already covers the
+    // emission the next hit could see (both MIS strategies): that emission is not added again.
+    bool direct_done = false;
     for (uint depth = 0u; depth < frame.sizes.w; ++depth) {
         Hit hit;
         rays += 1u;
@@ -117,24 +151,48 @@ void main() {
         uint material = triangle_material(hit.triangle);
         vec3 ng = normalize(triangle_normal(hit.triangle));
         vec3 w_o = -dir;
+        Surface s = surface_at(material, hit.triangle, hit.barycentrics);
 
         // Emission seen directly or through specular vertices (one-sided, CCW normal).
-        if (HAS_AREA_LIGHTS && dot(ng, w_o) > 0.0) radiance += beta * material_emission(material);
+        if (HAS_AREA_LIGHTS && dot(ng, w_o) > 0.0 && !direct_done) radiance += beta * s.emission;
+        direct_done = false;
 
-        uint kind = material_kind(material);
-        if (!(HAS_SPECULAR && kind != MATERIAL_LAMBERT)) {
-            vec3 n = dot(ng, w_o) >= 0.0 ? ng : -ng;
+        uint kind = s.kind;
+        bool specular = HAS_SPECULAR && (kind == MATERIAL_MIRROR || kind == MATERIAL_DIELECTRIC);
+        // Rough glass and near-specular glTF-BRDF vertices are sampled, not stored
+        // (CAMERA_SPECULAR_ALPHA in materials.glsl).
+        bool glossy_pass = HAS_GLOSSY && (kind == MATERIAL_ROUGH_DIELECTRIC
+            || (kind == MATERIAL_METALLIC_ROUGHNESS && s.alpha < CAMERA_SPECULAR_ALPHA));
+        vec3 n = dot(ng, w_o) >= 0.0 ? ng : -ng;
+        if (!specular && !glossy_pass) {
             vp.position_valid = vec4(x, 1.0);
             vp.normal_material = vec4(n, uintBitsToFloat(material));
             vp.beta = vec4(beta, 0.0);
+            vp.w_o_alpha = vec4(w_o, s.alpha);
+            vp.base_color_metallic = vec4(s.base_color, s.metallic);
             if (DIRECT_PHOTONS) {
                 // photons carry direct light too
             } else {
-                radiance += beta * estimate_direct(x, n, material_base_color(material), rng, rays);
+                radiance += beta * estimate_direct(x, n, w_o, s, rng, rays);
             }
             break;
         }
-        dir = scatter_specular(material, ng, dir, rng_next(rng), true, beta);
+        if (specular) {
+            dir = scatter_specular(material, ng, dir, rng_next(rng), true, beta);
+        } else {
+            if (kind == MATERIAL_METALLIC_ROUGHNESS) {
+                if (DIRECT_PHOTONS) {
+                    // photons carry direct light (camera paths see emitters only by hitting them)
+                } else {
+                    radiance += beta * estimate_direct(x, n, w_o, s, rng, rays);
+                    direct_done = true;
+                }
+            }
+            vec3 u = vec3(rng_next2(rng), rng_next(rng));
+            vec3 scattered;
+            if (!scatter_glossy(s, ng, dir, u, true, beta, scattered)) break;
+            dir = scattered;
+        }
         origin = offset_ray_origin(x, ng, dir);
         if (max_component(beta) <= 0.0) break;
     }

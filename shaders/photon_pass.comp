@@ -1,9 +1,10 @@
 #version 460
 // photon_pass: emit one photon path per invocation from a light chosen by power, trace it with
-// Russian roulette, and at every diffuse hit deposit it into the pass statistics of the visible
-// points within their radius (SPPM, Hachisuka & Jensen 2009 §4; the per-pass M and Phi of
+// Russian roulette, and at every non-specular hit (Lambert or glTF BRDF) deposit it into the
+// pass statistics of the visible points within their radius (SPPM, Hachisuka & Jensen 2009 §4; the per-pass M and Phi of
 // Hachisuka et al. 2008 eq. 5-6). Depth-0 hits are skipped when NEE handles direct light.
 // Reads: frame, triangles, bvh_texels, materials, lights, visible_points, pixel_stats (R^2),
+//        triangle_uvs and atlas_texels (textures),
 //        grid_count, grid_end, grid_entries, counters.max_radius_bits.
 // Writes: pass_accum (atomic M and fixed-point Phi), counters.photon_rays.
 // Dispatch: photon_invocations (src/render/photon_pass.rs) invocations, each tracing every
@@ -13,6 +14,8 @@
 #include "lib/rng.glsl"
 #include "lib/sampling.glsl"
 #include "lib/trace.glsl"
+#include "lib/ggx.glsl"
+#include "lib/textures.glsl"
 #include "lib/materials.glsl"
 #include "lib/lights.glsl"
 #include "lib/fixed_point.glsl"
@@ -34,7 +37,12 @@ void deposit(vec3 x, vec3 w_photon, vec3 flux, float cell_size) {
         float dist_sq = dot(d, d);
         if (dist_sq > radius_sq) continue;
         uint material = floatBitsToUint(vp.normal_material.w);
-        vec3 f = lambert_f(material_base_color(material), vp.normal_material.xyz, w_photon);
+        Surface s;
+        s.kind = material_kind(material);
+        s.base_color = vp.base_color_metallic.rgb;
+        s.metallic = vp.base_color_metallic.a;
+        s.alpha = vp.w_o_alpha.w;
+        vec3 f = reflection_f(s.kind, s, vp.normal_material.xyz, vp.w_o_alpha.xyz, w_photon);
         vec3 phi = vp.beta.rgb * f * flux * frame.flux.x;
         if (max_component(phi) <= 0.0) continue;
         float t_sq = dist_sq / radius_sq;
@@ -89,6 +97,7 @@ void main() {
     vec3 origin;
     vec3 dir;
     vec3 flux;
+    vec3 emitted_flux = vec3(0.0);
     uint depth = 0u;
     bool alive = false;
     uint rays = 0u;
@@ -96,6 +105,7 @@ void main() {
         if (!alive) {
             if (next_photon >= frame.sizes.z) break;
             emit_photon(next_photon, rng, origin, dir, flux);
+            emitted_flux = flux;
             next_photon += stride;
             depth = 0u;
             alive = true;
@@ -109,25 +119,61 @@ void main() {
         vec3 x = origin + hit.t * dir;
         uint material = triangle_material(hit.triangle);
         vec3 ng = normalize(triangle_normal(hit.triangle));
-        uint kind = material_kind(material);
-        if (!(HAS_SPECULAR && kind != MATERIAL_LAMBERT)) {
+        Surface s = surface_at(material, hit.triangle, hit.barycentrics);
+        uint kind = s.kind;
+        bool specular = HAS_SPECULAR && (kind == MATERIAL_MIRROR || kind == MATERIAL_DIELECTRIC);
+        bool rough_glass = HAS_GLOSSY && kind == MATERIAL_ROUGH_DIELECTRIC;
+        if (!specular && !rough_glass) {
             if (any_visible_point && (DIRECT_PHOTONS || depth > 0u)) deposit(x, -dir, flux, cell_size);
-            // Russian roulette with survival q = max albedo keeps every channel's flux <= its
-            // emitted value (the fixed-point headroom relies on this).
-            vec3 albedo = material_base_color(material);
-            float q = min(1.0, max_component(albedo));
-            if (rng_next(rng) >= q) {
-                alive = false;
-                continue;
-            }
-            flux *= albedo / q;
             vec3 n = dot(ng, dir) < 0.0 ? ng : -ng;
-            dir = sample_cosine_hemisphere(n, rng_next2(rng));
+            if (!(HAS_GLOSSY && kind == MATERIAL_METALLIC_ROUGHNESS)) {
+                // Russian roulette with survival q = max albedo keeps every channel's flux <= its
+                // emitted value (the fixed-point headroom relies on this).
+                vec3 albedo = s.base_color;
+                float q = min(1.0, max_component(albedo));
+                if (rng_next(rng) >= q) {
+                    alive = false;
+                    continue;
+                }
+                flux *= albedo / q;
+                dir = sample_cosine_hemisphere(n, rng_next2(rng));
+            } else {
+                // glTF BRDF: BSDF sampling, then Russian roulette on the sample's weight
+                // w = f cos / pdf with survival q = min(1, max w): flux * w / q keeps every channel
+                // at or below its value before the bounce whenever max w <= 1, which holds for
+                // the metal lobe (w = F G2 / G1) and the diffuse lobe. The dielectric-base mixture
+                // can exceed 1 at grazing half vectors (at most 10x, gltf_specular_probability);
+                // there the flux is capped at its emitted value, keeping the invariant.
+                vec3 throughput = vec3(1.0);
+                vec3 u = vec3(rng_next2(rng), rng_next(rng));
+                vec3 scattered;
+                bool ok = scatter_glossy(s, ng, dir, u, false, throughput, scattered);
+                float q = ok ? min(1.0, max_component(throughput)) : 0.0;
+                if (!(q > 0.0) || rng_next(rng) >= q) {
+                    alive = false;
+                    continue;
+                }
+                flux = min(flux * (throughput / q), emitted_flux);
+                dir = scattered;
+            }
             origin = offset_ray_origin(x, n, n);
-        } else {
+        } else if (specular) {
             vec3 throughput = vec3(1.0);
             dir = scatter_specular(material, ng, dir, rng_next(rng), false, throughput);
             flux *= throughput;
+            origin = offset_ray_origin(x, ng, dir);
+        } else {
+            // Rough glass: f |cos| / pdf = G2 / G1 <= 1 times the tint, so no roulette is needed
+            // for the headroom (like smooth glass, the depth limit ends the path).
+            vec3 throughput = vec3(1.0);
+            vec3 u = vec3(rng_next2(rng), rng_next(rng));
+            vec3 scattered;
+            if (!scatter_glossy(s, ng, dir, u, false, throughput, scattered)) {
+                alive = false;
+                continue;
+            }
+            flux *= throughput;
+            dir = scattered;
             origin = offset_ray_origin(x, ng, dir);
         }
         depth += 1u;

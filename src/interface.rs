@@ -44,7 +44,14 @@ pub const BINDING_COUNTERS: u32 = 13;
 pub const BINDING_OUTPUT: u32 = 14;
 pub const BINDING_ERROR_STATS: u32 = 15;
 pub const BINDING_ERROR_OUTPUT: u32 = 16;
-pub const BINDING_COUNT: u32 = 17;
+// 17, 18: reserved for the lights work (not in this branch).
+// ---- materials ----
+pub const BINDING_TEXCOORDS: u32 = 19;
+pub const BINDING_TEXTURE_ATLAS: u32 = 20;
+pub const BINDING_COUNT: u32 = 21;
+/// Binding numbers below BINDING_COUNT that no buffer of this branch uses (reserved for work
+/// merged separately); the descriptor set gives them a 16-byte placeholder buffer.
+pub const RESERVED_BINDINGS: &[u32] = &[17, 18];
 
 // ---- specialization constant ids (SPEC_*) ----
 pub const SPEC_WORKGROUP_SIZE: u32 = 0;
@@ -54,6 +61,9 @@ pub const SPEC_HAS_POINT_LIGHTS: u32 = 3;
 pub const SPEC_DIRECT_PHOTONS: u32 = 4;
 pub const SPEC_KERNEL: u32 = 5;
 pub const SPEC_ERROR_ESTIMATE: u32 = 6;
+// ---- materials ----
+pub const SPEC_HAS_GLOSSY: u32 = 10;
+pub const SPEC_HAS_TEXTURES: u32 = 11;
 
 pub const KERNEL_BOX: u32 = 0;
 pub const KERNEL_BIWEIGHT: u32 = 1;
@@ -61,6 +71,12 @@ pub const KERNEL_BIWEIGHT: u32 = 1;
 pub const MATERIAL_LAMBERT: u32 = 0;
 pub const MATERIAL_MIRROR: u32 = 1;
 pub const MATERIAL_DIELECTRIC: u32 = 2;
+pub const MATERIAL_METALLIC_ROUGHNESS: u32 = 3;
+pub const MATERIAL_ROUGH_DIELECTRIC: u32 = 4;
+pub const TEXTURE_WRAP_REPEAT: u32 = 0;
+pub const TEXTURE_WRAP_CLAMP: u32 = 1;
+pub const TEXTURE_WRAP_MIRROR: u32 = 2;
+pub const TEXTURE_SRGB_BIT: u32 = 65536;
 pub const LIGHT_TRIANGLE: u32 = 0;
 pub const LIGHT_POINT: u32 = 1;
 
@@ -103,6 +119,21 @@ pub struct GpuTriangle {
 pub struct GpuMaterial {
     pub base_color_kind: [f32; 4],
     pub emission_ior: [f32; 4],
+    // ---- materials ----
+    /// x: perceptual roughness; y: metallic.
+    pub roughness_metallic: [f32; 4],
+    /// Atlas textures: (first texel, width, height, wrap_srgb bits); width 0: none.
+    pub base_color_texture: [u32; 4],
+    pub metallic_roughness_texture: [u32; 4],
+    pub emissive_texture: [u32; 4],
+}
+
+/// TEXCOORD_0 of a triangle's corners, BVH order (GLSL `GpuTriangleUv`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuTriangleUv {
+    pub uv0_uv1: [f32; 4],
+    pub uv2: [f32; 4],
 }
 
 #[repr(C)]
@@ -121,6 +152,9 @@ pub struct VisiblePoint {
     pub position_valid: [f32; 4],
     pub normal_material: [f32; 4],
     pub beta: [f32; 4],
+    // ---- materials ----
+    pub w_o_alpha: [f32; 4],
+    pub base_color_metallic: [f32; 4],
 }
 
 #[repr(C)]

@@ -481,7 +481,7 @@ fn info(path: &Path, common: &CommonArgs) -> CliResult {
         scene.stats.degenerate_triangles_skipped
     );
     println!(
-        "materials: {} ({} approximated as Lambert)",
+        "materials: {} ({} approximated: partial, metallic or textured transmission, TEXCOORD sets > 0)",
         scene.materials.len(),
         scene.stats.approximated_materials
     );

@@ -413,11 +413,17 @@ fn primitive_without_material_gets_the_default_material() {
     let scene = load_test("default-material", &gltf).unwrap();
     let material = &scene.materials[scene.triangles[0].material as usize];
     assert_eq!(material.name, "default");
-    assert_eq!(material.kind, MaterialKind::Lambert);
+    // The default material (metallic 1, roughness 1) is the glTF reference BRDF, exactly.
+    assert_eq!(
+        material.kind,
+        MaterialKind::MetallicRoughness {
+            metallic: 1.0,
+            roughness: 1.0
+        }
+    );
     assert_eq!(material.base_color, Vec3::ONE);
     assert!(!material.is_emissive());
-    // The default material (metallic 1, roughness 1) is an approximation.
-    assert_eq!(scene.stats.approximated_materials, 1);
+    assert_eq!(scene.stats.approximated_materials, 0);
     assert_eq!(scene.point_lights[0].intensity, Vec3::splat(2.0));
 }
 
@@ -1017,6 +1023,7 @@ fn bvh_of_one_and_zero_triangles() {
     let triangle = Triangle {
         positions: [Vec3::ZERO, Vec3::X, Vec3::Y],
         normals: None,
+        texcoords: None,
         material: 0,
     };
     let one = bvh::build(&[triangle]);
@@ -1052,6 +1059,7 @@ fn bvh_of_many_small_triangles_is_valid() {
                 triangles.push(Triangle {
                     positions: [quad[a], quad[b], quad[c]],
                     normals: None,
+                    texcoords: None,
                     material: 0,
                 });
             }

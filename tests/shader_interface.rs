@@ -155,7 +155,11 @@ fn expected_resources() -> Vec<Resource> {
             "MaterialBuffer",
             StructArray(layout!(GpuMaterial {
                 base_color_kind,
-                emission_ior
+                emission_ior,
+                roughness_metallic,
+                base_color_texture,
+                metallic_roughness_texture,
+                emissive_texture
             })),
         ),
         resource(
@@ -179,7 +183,9 @@ fn expected_resources() -> Vec<Resource> {
             StructArray(layout!(VisiblePoint {
                 position_valid,
                 normal_material,
-                beta
+                beta,
+                w_o_alpha,
+                base_color_metallic
             })),
         ),
         resource(
@@ -288,6 +294,21 @@ fn expected_resources() -> Vec<Resource> {
             "ErrorOutputBuffer",
             PlainArray(Plain::Vec4),
         ),
+        // ---- materials ----
+        resource(
+            "BINDING_TEXCOORDS",
+            Some(BINDING_TEXCOORDS),
+            Storage,
+            "TexcoordBuffer",
+            StructArray(layout!(GpuTriangleUv { uv0_uv1, uv2 })),
+        ),
+        resource(
+            "BINDING_TEXTURE_ATLAS",
+            Some(BINDING_TEXTURE_ATLAS),
+            Storage,
+            "TextureAtlasBuffer",
+            PlainArray(Plain::Uint),
+        ),
         resource(
             "push constants",
             None,
@@ -351,6 +372,8 @@ const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
     ("DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
     ("KERNEL", SPEC_KERNEL),
     ("ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
+    ("HAS_GLOSSY", SPEC_HAS_GLOSSY),
+    ("HAS_TEXTURES", SPEC_HAS_TEXTURES),
 ];
 
 /// Every `#define NAME <number>` of interface.glsl and its Rust constant.
@@ -372,6 +395,8 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("BINDING_OUTPUT", BINDING_OUTPUT),
     ("BINDING_ERROR_STATS", BINDING_ERROR_STATS),
     ("BINDING_ERROR_OUTPUT", BINDING_ERROR_OUTPUT),
+    ("BINDING_TEXCOORDS", BINDING_TEXCOORDS),
+    ("BINDING_TEXTURE_ATLAS", BINDING_TEXTURE_ATLAS),
     ("BINDING_COUNT", BINDING_COUNT),
     ("SPEC_WORKGROUP_SIZE", SPEC_WORKGROUP_SIZE),
     ("SPEC_HAS_SPECULAR", SPEC_HAS_SPECULAR),
@@ -380,11 +405,19 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("SPEC_DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
     ("SPEC_KERNEL", SPEC_KERNEL),
     ("SPEC_ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
+    ("SPEC_HAS_GLOSSY", SPEC_HAS_GLOSSY),
+    ("SPEC_HAS_TEXTURES", SPEC_HAS_TEXTURES),
     ("KERNEL_BOX", KERNEL_BOX),
     ("KERNEL_BIWEIGHT", KERNEL_BIWEIGHT),
     ("MATERIAL_LAMBERT", MATERIAL_LAMBERT),
     ("MATERIAL_MIRROR", MATERIAL_MIRROR),
     ("MATERIAL_DIELECTRIC", MATERIAL_DIELECTRIC),
+    ("MATERIAL_METALLIC_ROUGHNESS", MATERIAL_METALLIC_ROUGHNESS),
+    ("MATERIAL_ROUGH_DIELECTRIC", MATERIAL_ROUGH_DIELECTRIC),
+    ("TEXTURE_WRAP_REPEAT", TEXTURE_WRAP_REPEAT),
+    ("TEXTURE_WRAP_CLAMP", TEXTURE_WRAP_CLAMP),
+    ("TEXTURE_WRAP_MIRROR", TEXTURE_WRAP_MIRROR),
+    ("TEXTURE_SRGB_BIT", TEXTURE_SRGB_BIT),
     ("LIGHT_TRIANGLE", LIGHT_TRIANGLE),
     ("LIGHT_POINT", LIGHT_POINT),
     ("SCAN_BLOCK", SCAN_BLOCK),
@@ -929,13 +962,18 @@ fn resource_bindings_match_rust_layouts() {
     let expected = expected_resources();
     // The table itself: one entry per binding 0..BINDING_COUNT, plus the push constant block.
     let bindings: Vec<u32> = expected.iter().filter_map(|r| r.binding).collect();
+    // RESERVED_BINDINGS are numbers held for work merged separately (placeholder buffers).
     assert_eq!(
-        bindings.iter().copied().collect::<BTreeSet<_>>(),
+        bindings
+            .iter()
+            .chain(RESERVED_BINDINGS)
+            .copied()
+            .collect::<BTreeSet<_>>(),
         (0..BINDING_COUNT).collect::<BTreeSet<_>>(),
-        "the BINDING_* constants are not exactly 0..BINDING_COUNT, each once"
+        "the BINDING_* constants and RESERVED_BINDINGS are not exactly 0..BINDING_COUNT, each once"
     );
     assert_eq!(
-        bindings.len(),
+        bindings.len() + RESERVED_BINDINGS.len(),
         BINDING_COUNT as usize,
         "two BINDING_* constants share a number"
     );

@@ -23,6 +23,10 @@ layout(set = 0, binding = BINDING_OUTPUT, std430) buffer OutputBuffer { vec4 out
 layout(set = 0, binding = BINDING_ERROR_STATS, std430) buffer ErrorStatsBuffer { ErrorStats error_stats[]; };
 layout(set = 0, binding = BINDING_ERROR_OUTPUT, std430) buffer ErrorOutputBuffer { vec4 error_pixels[]; };
 
+// ---- materials ----
+layout(set = 0, binding = BINDING_TEXCOORDS, std430) readonly buffer TexcoordBuffer { GpuTriangleUv triangle_uvs[]; };
+layout(set = 0, binding = BINDING_TEXTURE_ATLAS, std430) readonly buffer TextureAtlasBuffer { uint atlas_texels[]; };
+
 layout(push_constant, std430) uniform PushBlock { PushConstants push; };
 
 layout(constant_id = SPEC_HAS_SPECULAR) const bool HAS_SPECULAR = true;
@@ -31,6 +35,8 @@ layout(constant_id = SPEC_HAS_POINT_LIGHTS) const bool HAS_POINT_LIGHTS = true;
 layout(constant_id = SPEC_DIRECT_PHOTONS) const bool DIRECT_PHOTONS = false;
 layout(constant_id = SPEC_KERNEL) const uint KERNEL = KERNEL_BOX;
 layout(constant_id = SPEC_ERROR_ESTIMATE) const bool ERROR_ESTIMATE = false;
+layout(constant_id = SPEC_HAS_GLOSSY) const bool HAS_GLOSSY = true;
+layout(constant_id = SPEC_HAS_TEXTURES) const bool HAS_TEXTURES = true;
 
 // Through a local so glslang emits a plain comparison, not an OpSpecConstantOp (which naga's
 // SPIR-V reader cannot take); the driver folds it when it specializes the pipeline.

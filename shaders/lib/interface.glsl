@@ -23,7 +23,11 @@
 #define BINDING_OUTPUT         14  // vec4[pixel]: resolved radiance (rgb), radius (a)
 #define BINDING_ERROR_STATS    15  // ErrorStats[pixel] (only with error estimation)
 #define BINDING_ERROR_OUTPUT   16  // vec4[pixel]: bias, noise bound, error bound, unused
-#define BINDING_COUNT          17
+// 17, 18: reserved for the lights work (not in this branch).
+// ---- materials ----
+#define BINDING_TEXCOORDS      19  // GpuTriangleUv[], BVH order (16 bytes when the scene has no textures)
+#define BINDING_TEXTURE_ATLAS  20  // uint[]: every texture's RGBA8 texels, row by row (GpuMaterial.*_texture)
+#define BINDING_COUNT          21
 
 // ---- specialization constants (DESIGN.md §4: only what the scene needs) ----
 #define SPEC_WORKGROUP_SIZE     0  // local_size_x
@@ -33,11 +37,22 @@
 #define SPEC_DIRECT_PHOTONS     4  // 1: photons carry direct light too (--direct photons)
 #define SPEC_KERNEL             5  // density kernel: KERNEL_BOX or KERNEL_BIWEIGHT
 #define SPEC_ERROR_ESTIMATE     6  // 1: accumulate the error-estimation statistics
+// ---- materials ----
+#define SPEC_HAS_GLOSSY        10  // glTF reference BRDF or rough dielectric present
+#define SPEC_HAS_TEXTURES      11  // any material samples a texture (TEXCOORD_0 + atlas)
 
 // ---- enums ----
 #define MATERIAL_LAMBERT    0u
 #define MATERIAL_MIRROR     1u
 #define MATERIAL_DIELECTRIC 2u
+#define MATERIAL_METALLIC_ROUGHNESS 3u  // glTF 2.0 Appendix B reference BRDF (GGX, Schlick, mix)
+#define MATERIAL_ROUGH_DIELECTRIC   4u  // Walter et al. 2007 GGX transmission
+
+// Texture wrap_srgb bits (GpuMaterial.*_texture.w): wrap mode per axis (bits 0-7: s, 8-15: t), bit 16: sRGB-encoded.
+#define TEXTURE_WRAP_REPEAT 0u
+#define TEXTURE_WRAP_CLAMP  1u
+#define TEXTURE_WRAP_MIRROR 2u
+#define TEXTURE_SRGB_BIT    65536u
 
 #define KERNEL_BOX      0u
 #define KERNEL_BIWEIGHT 1u
@@ -72,6 +87,19 @@ struct BvhNode {
 struct GpuMaterial {
     vec4 base_color_kind;  // rgb: albedo / reflectance / tint; a: MATERIAL_* (uintBitsToFloat)
     vec4 emission_ior;     // rgb: emitted radiance (cd/m^2); a: index of refraction
+    // ---- materials ----
+    vec4 roughness_metallic;   // x: perceptual roughness; y: metallic; zw: unused
+    // Textures of the atlas, each x: first texel of atlas_texels; y: width; z: height (rows
+    // from the top, glTF uv (0, 0)); w: wrap_srgb bits (TEXTURE_*). Width 0: no texture.
+    uvec4 base_color_texture;          // sRGB, multiplies base_color_kind.rgb
+    uvec4 metallic_roughness_texture;  // linear; G scales roughness, B scales metallic
+    uvec4 emissive_texture;            // sRGB, multiplies emission_ior.rgb
+};
+
+// TEXCOORD_0 of a triangle's three corners (BVH order, like GpuTriangle).
+struct GpuTriangleUv {
+    vec4 uv0_uv1;  // xy: corner 0; zw: corner 1
+    vec4 uv2;      // xy: corner 2; zw: unused
 };
 
 struct GpuLight {
@@ -87,6 +115,9 @@ struct VisiblePoint {
     vec4 position_valid;   // xyz: world position; w: 1 when the camera path found a diffuse vertex
     vec4 normal_material;  // xyz: geometric normal on the side of w_o; w: material (uintBitsToFloat)
     vec4 beta;             // rgb: camera path throughput up to this vertex
+    // ---- materials: what the deposit needs for f_r(x, w_o, w_p), textures already applied ----
+    vec4 w_o_alpha;          // xyz: direction to the previous vertex; w: GGX alpha = roughness^2
+    vec4 base_color_metallic; // rgb: base colour at x; a: metallic
 };
 
 struct PixelStats {

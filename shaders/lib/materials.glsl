@@ -1,5 +1,6 @@
-// BSDFs of DESIGN.md §5 for this milestone: Lambert, perfect mirror, smooth dielectric.
-// Requires bindings.glsl and sampling.glsl.
+// BSDFs of DESIGN.md §5: Lambert, perfect mirror, smooth dielectric, the glTF 2.0 reference
+// BRDF (Appendix B) and the GGX rough dielectric (Walter et al. 2007).
+// Requires bindings.glsl, sampling.glsl, ggx.glsl and textures.glsl.
 #ifndef MATERIALS_GLSL
 #define MATERIALS_GLSL
 
@@ -50,6 +51,185 @@ vec3 scatter_specular(uint material, vec3 ng, vec3 dir_in, float u, bool carries
     beta *= base_color;
     if (carries_radiance) beta *= 1.0 / (eta * eta);
     return normalize(dir_out);
+}
+
+// ---- glossy materials ----
+
+// Camera paths treat a glTF-BRDF vertex with GGX alpha below this as specular: they sample it
+// and go on instead of storing the visible point there. At alpha 0.04 (roughness 0.2) half of
+// D's projected mass lies within about 2.3 degrees of the normal; a density estimate there
+// would need photons far denser than the highlight's footprint, while the camera path
+// resolves it with NEE (and MIS) at the vertex itself.
+const float CAMERA_SPECULAR_ALPHA = 0.04;
+// Smallest GGX alpha used: roughness 0 of a non-mirror material is evaluated as alpha 1e-3,
+// which keeps D finite in float.
+const float MIN_GGX_ALPHA = 1e-3;
+
+// A material at a surface point, textures applied.
+struct Surface {
+    uint kind;
+    vec3 base_color;
+    float metallic;
+    float alpha;       // GGX alpha = roughness^2 (glTF Appendix B)
+    float ior;
+    vec3 emission;
+};
+
+Surface surface_at(uint material, uint triangle, vec2 barycentrics) {
+    GpuMaterial m = materials[material];
+    Surface s;
+    s.kind = floatBitsToUint(m.base_color_kind.w);
+    s.base_color = m.base_color_kind.rgb;
+    s.emission = m.emission_ior.rgb;
+    s.ior = m.emission_ior.a;
+    float roughness = m.roughness_metallic.x;
+    s.metallic = m.roughness_metallic.y;
+    if (HAS_TEXTURES) {
+        bool textured = m.base_color_texture.y != 0u || m.metallic_roughness_texture.y != 0u || m.emissive_texture.y != 0u;
+        if (textured) {
+            vec2 uv = triangle_uv(triangle, barycentrics);
+            if (m.base_color_texture.y != 0u) s.base_color *= sample_texture(m.base_color_texture, uv).rgb;
+            if (m.metallic_roughness_texture.y != 0u) {
+                vec4 mr = sample_texture(m.metallic_roughness_texture, uv);
+                roughness *= mr.g;
+                s.metallic *= mr.b;
+            }
+            if (m.emissive_texture.y != 0u) s.emission *= sample_texture(m.emissive_texture, uv).rgb;
+        }
+    }
+    s.alpha = max(roughness * roughness, MIN_GGX_ALPHA);
+    return s;
+}
+
+// Schlick's (1 - cos)^5 (Schlick 1994 eq. 24).
+float schlick_weight(float cos_theta) {
+    float m = clamp(1.0 - cos_theta, 0.0, 1.0);
+    float m2 = m * m;
+    return m2 * m2 * m;
+}
+
+// f0 of the dielectric layer: ((1 - ior) / (1 + ior))^2 with glTF's ior 1.5.
+const float GLTF_DIELECTRIC_F0 = 0.04;
+
+// glTF 2.0 Appendix B, local frame (z = normal, w_o.z > 0):
+//   specular = V * D;  metal = conductor_fresnel(baseColor, specular);
+//   dielectric = fresnel_mix(1.5, diffuse(baseColor) = baseColor / pi, specular);
+//   f = mix(dielectric, metal, metallic); both Fresnel terms at v . h.
+vec3 gltf_brdf_f(Surface s, vec3 w_o, vec3 w_i) {
+    if (w_o.z <= 0.0 || w_i.z <= 0.0) return vec3(0.0);
+    vec3 h = normalize(w_o + w_i);
+    float w = schlick_weight(dot(w_o, h));
+    float f_dielectric = GLTF_DIELECTRIC_F0 + (1.0 - GLTF_DIELECTRIC_F0) * w;
+    vec3 f_metal = s.base_color + (1.0 - s.base_color) * w;
+    float specular = ggx_visibility(w_o.z, w_i.z, s.alpha) * ggx_d(h, s.alpha);
+    vec3 dielectric = (1.0 - f_dielectric) * s.base_color * INV_PI + f_dielectric * specular;
+    return mix(dielectric, f_metal * specular, s.metallic);
+}
+
+// Probability of sampling the specular lobe: its Fresnel weight at the normal-view angle
+// against the diffuse lobe's, kept within [0.1, 0.9] while both lobes exist so neither is
+// starved (the weight f cos / pdf stays within 10x of the lobe's albedo).
+float gltf_specular_probability(Surface s, vec3 w_o) {
+    float w = schlick_weight(w_o.z);
+    float f_dielectric = GLTF_DIELECTRIC_F0 + (1.0 - GLTF_DIELECTRIC_F0) * w;
+    float specular = (1.0 - s.metallic) * f_dielectric + s.metallic * max_component(s.base_color + (1.0 - s.base_color) * w);
+    float diffuse = (1.0 - s.metallic) * (1.0 - f_dielectric) * max_component(s.base_color);
+    if (diffuse <= 0.0) return 1.0;
+    return clamp(specular / (specular + diffuse), 0.1, 0.9);
+}
+
+// Mixture pdf_w of gltf_brdf_sample: VNDF-sampled reflection and cosine-weighted diffuse.
+float gltf_brdf_pdf(Surface s, vec3 w_o, vec3 w_i) {
+    if (w_o.z <= 0.0 || w_i.z <= 0.0) return 0.0;
+    float p_specular = gltf_specular_probability(s, w_o);
+    vec3 h = normalize(w_o + w_i);
+    float pdf_specular = ggx_vndf_pdf(w_o, h, s.alpha) / (4.0 * max(dot(w_o, h), 1e-8));
+    return p_specular * pdf_specular + (1.0 - p_specular) * w_i.z * INV_PI;
+}
+
+// Samples w_i (local); false when the sample leaves below the surface (the path ends).
+bool gltf_brdf_sample(Surface s, vec3 w_o, vec3 u, out vec3 w_i) {
+    if (u.z < gltf_specular_probability(s, w_o)) {
+        vec3 h = sample_ggx_vndf(w_o, s.alpha, u.xy);
+        w_i = reflect(-w_o, h);
+    } else {
+        w_i = sample_cosine_hemisphere(vec3(0.0, 0.0, 1.0), u.xy);
+    }
+    return w_i.z > 0.0;
+}
+
+vec3 to_local(vec3 v, vec3 t, vec3 b, vec3 n) { return vec3(dot(v, t), dot(v, b), dot(v, n)); }
+vec3 from_local(vec3 v, vec3 t, vec3 b, vec3 n) { return v.x * t + v.y * b + v.z * n; }
+
+// Reflection-only BSDF of a visible point (Lambert or the glTF BRDF), world space; `n` faces w_o.
+vec3 reflection_f(uint kind, Surface s, vec3 n, vec3 w_o, vec3 w_i) {
+    if (!(HAS_GLOSSY && kind == MATERIAL_METALLIC_ROUGHNESS)) return lambert_f(s.base_color, n, w_i);
+    vec3 t, b;
+    make_basis(n, t, b);
+    return gltf_brdf_f(s, to_local(w_o, t, b, n), to_local(w_i, t, b, n));
+}
+
+float reflection_pdf(uint kind, Surface s, vec3 n, vec3 w_o, vec3 w_i) {
+    if (!(HAS_GLOSSY && kind == MATERIAL_METALLIC_ROUGHNESS)) return max(dot(n, w_i), 0.0) * INV_PI;
+    vec3 t, b;
+    make_basis(n, t, b);
+    return gltf_brdf_pdf(s, to_local(w_o, t, b, n), to_local(w_i, t, b, n));
+}
+
+// Rough dielectric (Walter et al. 2007) sampled through the visible normals: pick h from
+// D_{w_o}, then reflection with probability F(w_o . h), else refraction through h. Both give
+// f |cos| / pdf = G2 / G1(w_o) (Heitz 2018 §2 with Walter eq. 38-41), at most 1, times the
+// tint on refraction. `eta` = eta_t / eta_i on the side of w_o (local, w_o.z > 0).
+bool rough_dielectric_sample(float alpha, float eta, vec3 w_o, vec3 u, out vec3 w_i, out float weight, out bool refracted) {
+    vec3 h = sample_ggx_vndf(w_o, alpha, u.xy);
+    float cos_oh = dot(w_o, h);
+    refracted = false;
+    if (u.z < fresnel_dielectric(cos_oh, eta)) {
+        w_i = reflect(-w_o, h);
+    } else {
+        w_i = refract(-w_o, h, 1.0 / eta);
+        if (dot(w_i, w_i) == 0.0) {
+            w_i = reflect(-w_o, h);  // refract() rounded to total internal reflection
+        } else {
+            w_i = normalize(w_i);
+            refracted = true;
+        }
+    }
+    weight = ggx_g2(w_o, w_i, alpha) / ggx_g1(w_o, alpha);
+    return refracted ? w_i.z < 0.0 : w_i.z > 0.0;
+}
+
+// BSDF sampling at a glTF-BRDF or rough-dielectric vertex. `dir_in` points toward the surface;
+// returns false when the path ends. beta *= f |cos| / pdf; camera paths (carries_radiance)
+// also take (eta_i / eta_t)^2 on refraction, photon flux does not (Veach 1997 §5.2).
+bool scatter_glossy(Surface s, vec3 ng, vec3 dir_in, vec3 u, bool carries_radiance, inout vec3 beta, out vec3 dir_out) {
+    bool entering = dot(dir_in, ng) < 0.0;
+    vec3 n = entering ? ng : -ng;
+    vec3 t, b;
+    make_basis(n, t, b);
+    vec3 w_o = to_local(-dir_in, t, b, n);
+    w_o.z = max(w_o.z, 1e-7);
+    w_o = normalize(w_o);
+    vec3 w_i;
+    dir_out = vec3(0.0);
+    if (s.kind == MATERIAL_ROUGH_DIELECTRIC) {
+        float eta = entering ? s.ior : 1.0 / s.ior;
+        float weight;
+        bool refracted;
+        if (!rough_dielectric_sample(s.alpha, eta, w_o, u, w_i, weight, refracted)) return false;
+        beta *= weight;
+        if (refracted) {
+            beta *= s.base_color;
+            if (carries_radiance) beta *= 1.0 / (eta * eta);
+        }
+    } else {
+        if (!gltf_brdf_sample(s, w_o, u, w_i)) return false;
+        float pdf = gltf_brdf_pdf(s, w_o, w_i);
+        if (!(pdf > 0.0)) return false;
+        beta *= gltf_brdf_f(s, w_o, w_i) * (w_i.z / pdf);
+    }
+    dir_out = normalize(from_local(w_i, t, b, n));
+    return true;
 }
 
 #endif

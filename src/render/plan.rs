@@ -10,6 +10,10 @@ use super::{DirectLighting, RenderSettings};
 #[derive(Clone, Debug)]
 pub struct RenderPlan {
     pub has_specular: bool,
+    /// glTF reference BRDF or rough dielectric used.
+    pub has_glossy: bool,
+    /// Some used material samples a texture: UVs and the atlas are uploaded.
+    pub has_textures: bool,
     pub has_area_lights: bool,
     pub has_point_lights: bool,
     pub direct: DirectLighting,
@@ -36,7 +40,15 @@ impl RenderPlan {
                 .map(|(m, _)| m)
         };
         RenderPlan {
-            has_specular: used_materials().any(|m| m.kind != MaterialKind::Lambert),
+            has_specular: used_materials()
+                .any(|m| matches!(m.kind, MaterialKind::Mirror | MaterialKind::Dielectric { .. })),
+            has_glossy: used_materials().any(|m| {
+                matches!(
+                    m.kind,
+                    MaterialKind::MetallicRoughness { .. } | MaterialKind::RoughDielectric { .. }
+                )
+            }),
+            has_textures: used_materials().any(|m| m.textures.any()),
             has_area_lights: used_materials().any(|m| m.is_emissive()),
             has_point_lights: !scene.point_lights.is_empty(),
             direct: settings.direct,
@@ -63,6 +75,8 @@ impl RenderPlan {
             ),
             (SPEC_KERNEL, kernel),
             (SPEC_ERROR_ESTIMATE, self.error_estimate as u32),
+            (SPEC_HAS_GLOSSY, self.has_glossy as u32),
+            (SPEC_HAS_TEXTURES, self.has_textures as u32),
         ]
     }
 
@@ -82,6 +96,11 @@ impl RenderPlan {
         };
         vec![
             format!("specular (mirror/glass) code: {}", on(self.has_specular)),
+            format!(
+                "glossy (glTF BRDF, rough glass) code: {}",
+                on(self.has_glossy)
+            ),
+            format!("texture sampling: {}", on(self.has_textures)),
             format!("area-light sampling: {}", on(self.has_area_lights)),
             format!("point-light sampling: {}", on(self.has_point_lights)),
             format!("direct light: {direct}"),

@@ -8,7 +8,7 @@ use gpu_allocator::MemoryLocation;
 
 use crate::gpu::{DescriptorBindings, GpuBuffer, GpuContext, GpuError, GpuImage, TEXEL_BYTES};
 use crate::interface::*;
-use crate::scene::{bvh, MaterialKind, Scene};
+use crate::scene::{bvh, MaterialKind, Scene, Texture, Wrap};
 
 use super::{RenderError, RenderPlan};
 
@@ -20,6 +20,11 @@ pub struct SceneData {
     /// zero-padded to whole rows.
     pub bvh_texels: Vec<[f32; 4]>,
     pub materials: Vec<GpuMaterial>,
+    /// TEXCOORD_0 per triangle in BVH order; empty when no used material has a texture.
+    pub triangle_uvs: Vec<GpuTriangleUv>,
+    /// Every texture's RGBA8 texels one after the other (R in the low byte); empty without
+    /// textures.
+    pub atlas_texels: Vec<u32>,
     pub lights: Vec<GpuLight>,
     /// Largest per-channel flux a photon can carry (`Le pi A / p_select` or `I 4 pi / p_select`);
     /// Russian roulette on max albedo never raises it.
@@ -43,14 +48,45 @@ impl SceneData {
             )));
         }
 
+        // Textures go into the atlas only when a triangle's material samples one.
+        let textured = scene.triangles.iter().any(|t| {
+            scene
+                .materials
+                .get(t.material as usize)
+                .is_some_and(|m| m.textures.any())
+        });
+        let mut atlas_texels = Vec::new();
+        let mut first_texels = Vec::with_capacity(scene.textures.len());
+        if textured {
+            for texture in &scene.textures {
+                first_texels.push(atlas_texels.len() as u32);
+                atlas_texels.extend(texture.texels.iter().map(|t| u32::from_le_bytes(*t)));
+            }
+        }
+        let slot = |index: Option<usize>, srgb: bool| -> [u32; 4] {
+            match (index, textured) {
+                (Some(i), true) => match (scene.textures.get(i), first_texels.get(i)) {
+                    (Some(t), Some(&first)) => texture_slot(t, first, srgb),
+                    _ => [0; 4],
+                },
+                _ => [0; 4],
+            }
+        };
         let materials: Vec<GpuMaterial> = scene
             .materials
             .iter()
             .map(|m| {
-                let (kind, ior) = match m.kind {
-                    MaterialKind::Lambert => (MATERIAL_LAMBERT, 1.0),
-                    MaterialKind::Mirror => (MATERIAL_MIRROR, 1.0),
-                    MaterialKind::Dielectric { ior } => (MATERIAL_DIELECTRIC, ior),
+                let (kind, ior, roughness, metallic) = match m.kind {
+                    MaterialKind::Lambert => (MATERIAL_LAMBERT, 1.0, 1.0, 0.0),
+                    MaterialKind::Mirror => (MATERIAL_MIRROR, 1.0, 0.0, 1.0),
+                    MaterialKind::Dielectric { ior } => (MATERIAL_DIELECTRIC, ior, 0.0, 0.0),
+                    MaterialKind::MetallicRoughness {
+                        metallic,
+                        roughness,
+                    } => (MATERIAL_METALLIC_ROUGHNESS, 1.5, roughness, metallic),
+                    MaterialKind::RoughDielectric { ior, roughness } => {
+                        (MATERIAL_ROUGH_DIELECTRIC, ior, roughness, 0.0)
+                    }
                 };
                 GpuMaterial {
                     base_color_kind: [
@@ -60,9 +96,14 @@ impl SceneData {
                         uint_bits(kind),
                     ],
                     emission_ior: [m.emission.x, m.emission.y, m.emission.z, ior],
+                    roughness_metallic: [roughness, metallic, 0.0, 0.0],
+                    base_color_texture: slot(m.textures.base_color, true),
+                    metallic_roughness_texture: slot(m.textures.metallic_roughness, false),
+                    emissive_texture: slot(m.textures.emissive, true),
                 }
             })
             .collect();
+        let mut triangle_uvs = Vec::new();
 
         // Lights: every emissive triangle (power pi A mean(Le)) and every point light
         // (power 4 pi mean(I)); photons and NEE pick them in proportion to power.
@@ -87,6 +128,13 @@ impl SceneData {
                     selection: [0.0; 4],
                 });
                 powers.push(std::f64::consts::PI * area as f64 * mean(le) as f64);
+            }
+            if textured {
+                let [a, b, c] = t.texcoords.unwrap_or_default();
+                triangle_uvs.push(GpuTriangleUv {
+                    uv0_uv1: [a.x, a.y, b.x, b.y],
+                    uv2: [c.x, c.y, 0.0, 0.0],
+                });
             }
             triangles.push(GpuTriangle {
                 p0: [p0.x, p0.y, p0.z, uint_bits(t.material)],
@@ -145,12 +193,27 @@ impl SceneData {
             nodes: bvh.nodes,
             bvh_texels,
             materials,
+            triangle_uvs,
+            atlas_texels,
             lights,
             max_photon_flux,
             total_power: total_power as f32,
             bvh_depth: bvh.max_depth,
         })
     }
+}
+
+/// A texture's GpuMaterial slot: (first texel, width, height, wrap and sRGB bits).
+fn texture_slot(texture: &Texture, first_texel: u32, srgb: bool) -> [u32; 4] {
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => TEXTURE_WRAP_REPEAT,
+        Wrap::ClampToEdge => TEXTURE_WRAP_CLAMP,
+        Wrap::MirroredRepeat => TEXTURE_WRAP_MIRROR,
+    };
+    let bits = wrap(texture.wrap_s)
+        | wrap(texture.wrap_t) << 8
+        | if srgb { TEXTURE_SRGB_BIT } else { 0 };
+    [first_texel, texture.width, texture.height, bits]
 }
 
 fn mean(v: Vec3) -> f32 {
@@ -162,7 +225,10 @@ fn mean(v: Vec3) -> f32 {
 /// `2^32 / max_photon_flux` it stays below 2^32 * beta_max / pi, so a 64-bit sum holds more than
 /// 2^31 contributions even for beta_max = 2.25 (one refraction into glass): more photons than
 /// any pass can deliver to one pixel (M is itself a 32-bit counter). The resolution is
-/// `max_photon_flux / 2^32` per unit, 2.3e-10 of the brightest photon.
+/// `max_photon_flux / 2^32` per unit, 2.3e-10 of the brightest photon. A glTF-BRDF visible point
+/// has f_r up to D V ~ 1 / (4 pi alpha^2) near normal incidence, about 50 at the smallest alpha a
+/// visible point takes (CAMERA_SPECULAR_ALPHA = 0.04): 160x albedo/pi, still 10^7 contributions
+/// per pixel and pass.
 pub fn flux_to_fixed_scale(max_photon_flux: f32) -> f32 {
     (4294967296.0f64 / max_photon_flux.max(f32::MIN_POSITIVE) as f64).min(f32::MAX as f64 / 16.0)
         as f32
@@ -318,6 +384,23 @@ pub fn buffer_plan(
                 16
             },
         ),
+        (RESERVED_BINDINGS[0], "reserved", 16),
+        (RESERVED_BINDINGS[1], "reserved", 16),
+        // Texture data only for a scene that samples textures (16-byte placeholders otherwise).
+        (
+            BINDING_TEXCOORDS,
+            "texture coordinates",
+            bytes(
+                scene.triangle_uvs.len() as u64,
+                std::mem::size_of::<GpuTriangleUv>(),
+            )
+            .max(16),
+        ),
+        (
+            BINDING_TEXTURE_ATLAS,
+            "texture atlas",
+            bytes(scene.atlas_texels.len() as u64, 4).max(16),
+        ),
     ]
 }
 
@@ -386,6 +469,18 @@ pub fn create_buffers(
             0,
             bytemuck::cast_slice(&scene.lights),
         )?;
+        if !scene.triangle_uvs.is_empty() {
+            ctx.upload(
+                buffers.get(BINDING_TEXCOORDS),
+                0,
+                bytemuck::cast_slice(&scene.triangle_uvs),
+            )?;
+            ctx.upload(
+                buffers.get(BINDING_TEXTURE_ATLAS),
+                0,
+                bytemuck::cast_slice(&scene.atlas_texels),
+            )?;
+        }
         // Per-pixel state starts at zero: R^2 = 0 marks "not yet initialised".
         ctx.submit_and_wait("clearing per-pixel state", |rec| {
             for b in [

@@ -12,12 +12,12 @@
 //! - the first perspective camera in traversal order is used; orthographic cameras are rejected;
 //! - image size comes from the scene's `extras`, else the file's top-level or `asset` extras.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::fs;
 use std::path::{Path, PathBuf};
 
 use base64::Engine;
-use glam::{Mat3, Mat4, Quat, Vec3};
+use glam::{Mat3, Mat4, Quat, Vec2, Vec3};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::buffer::Source;
 use gltf::json;
@@ -25,7 +25,10 @@ use gltf::khr_lights_punctual::Kind as LightKind;
 use gltf::mesh::{Mode, Semantic};
 use gltf::{Accessor, Document, Gltf};
 
-use super::{Camera, ImportStats, Material, MaterialKind, PointLight, Scene, SceneError, Triangle};
+use super::{
+    Camera, ImportStats, Material, MaterialKind, MaterialTextures, PointLight, Scene, SceneError,
+    Texture, Triangle, Wrap,
+};
 
 /// Extensions whose meaning the renderer implements (DESIGN.md §5); a file may require only these.
 const SUPPORTED_EXTENSIONS: &[&str] = &[
@@ -37,6 +40,16 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
 
 /// Largest accepted image side from the scene's extras.
 const MAX_IMAGE_SIDE: u64 = 16384;
+
+/// Largest accepted texture side (texels); the atlas holds every texture at full resolution.
+const MAX_TEXTURE_SIDE: u32 = 8192;
+
+/// Textures decoded so far, by glTF texture index.
+#[derive(Default)]
+struct TextureCache {
+    textures: Vec<Texture>,
+    by_gltf_index: HashMap<usize, usize>,
+}
 
 pub(super) fn load(path: &Path, camera_name: Option<&str>) -> Result<Scene, SceneError> {
     let bytes = fs::read(path)
@@ -332,8 +345,9 @@ impl Importer<'_> {
 
         let mut stats = ImportStats::default();
         let mut materials = Vec::new();
+        let mut textures = TextureCache::default();
         for material in self.document.materials() {
-            let (material, approximated) = self.material(&material)?;
+            let (material, approximated) = self.material(&material, &mut textures)?;
             stats.approximated_materials += approximated as usize;
             materials.push(material);
         }
@@ -354,7 +368,7 @@ impl Importer<'_> {
                         (None, Some(index)) => index,
                         (None, None) => {
                             let (mut material, approximated) =
-                                self.material(&primitive.material())?;
+                                self.material(&primitive.material(), &mut textures)?;
                             material.name = "default".into();
                             stats.approximated_materials += approximated as usize;
                             materials.push(material);
@@ -363,11 +377,14 @@ impl Importer<'_> {
                             index
                         }
                     };
+                    let textured = materials
+                        .get(material as usize)
+                        .is_some_and(|m: &Material| m.textures.any());
                     self.primitive(
                         &mesh,
                         &primitive,
                         *world_from_object,
-                        material,
+                        (material, textured),
                         &mut triangles,
                         &mut stats,
                     )?;
@@ -415,6 +432,7 @@ impl Importer<'_> {
             source: self.file.to_path_buf(),
             triangles,
             materials,
+            textures: textures.textures,
             point_lights,
             camera,
             image_size,
@@ -515,8 +533,12 @@ impl Importer<'_> {
         Ok(local)
     }
 
-    /// Returns the material and whether its values had to be approximated.
-    fn material(&self, material: &gltf::Material) -> Result<(Material, bool), SceneError> {
+    /// Returns the material and whether it uses something the renderer approximates.
+    fn material(
+        &self,
+        material: &gltf::Material,
+        textures: &mut TextureCache,
+    ) -> Result<(Material, bool), SceneError> {
         let element = match material.index() {
             Some(index) => named("materials", index, material.name()),
             None => "default material".into(),
@@ -557,26 +579,59 @@ impl Importer<'_> {
         check("transmissionFactor", (0.0..=1.0).contains(&transmission))?;
         check("ior (must be >= 1)", ior.is_finite() && ior >= 1.0)?;
 
-        let (kind, exact) = if transmission == 1.0 {
-            // Smooth dielectric; rough or metallic transmission is approximated by it.
-            (
-                MaterialKind::Dielectric { ior },
-                metallic == 0.0 && roughness == 0.0,
-            )
-        } else if transmission == 0.0 && metallic == 0.0 && roughness == 1.0 {
-            (MaterialKind::Lambert, true)
-        } else if transmission == 0.0 && metallic == 1.0 && roughness == 0.0 {
-            (MaterialKind::Mirror, true)
-        } else {
-            (MaterialKind::Lambert, false)
+        let mut approximated = false;
+        let mut texture = |info: Option<(gltf::Texture, u32)>, slot: &str| match info {
+            Some((texture, set)) => {
+                approximated |= set != 0;
+                let slot_element = format!("{element} {slot}");
+                self.texture(&texture, &slot_element, textures).map(Some)
+            }
+            None => Ok(None),
         };
-        // Textures are not sampled yet: their factor alone stands in for them.
-        let textured = pbr.base_color_texture().is_some()
-            || pbr.metallic_roughness_texture().is_some()
-            || material.emissive_texture().is_some()
-            || material
-                .transmission()
-                .is_some_and(|t| t.transmission_texture().is_some());
+        let material_textures = MaterialTextures {
+            base_color: texture(
+                pbr.base_color_texture()
+                    .map(|t| (t.texture(), t.tex_coord())),
+                "baseColorTexture",
+            )?,
+            metallic_roughness: texture(
+                pbr.metallic_roughness_texture()
+                    .map(|t| (t.texture(), t.tex_coord())),
+                "metallicRoughnessTexture",
+            )?,
+            emissive: texture(
+                material
+                    .emissive_texture()
+                    .map(|t| (t.texture(), t.tex_coord())),
+                "emissiveTexture",
+            )?,
+        };
+        let mr_textured = material_textures.metallic_roughness.is_some();
+        let kind = if transmission == 1.0 {
+            // Metallic transmission and transmission textures are not modelled: glass it is.
+            approximated |= metallic != 0.0
+                || material
+                    .transmission()
+                    .is_some_and(|t| t.transmission_texture().is_some());
+            if roughness == 0.0 {
+                MaterialKind::Dielectric { ior }
+            } else {
+                MaterialKind::RoughDielectric { ior, roughness }
+            }
+        } else {
+            // Partial transmission is rendered opaque.
+            approximated |= transmission > 0.0;
+            if !mr_textured && metallic == 0.0 && roughness == 1.0 {
+                MaterialKind::Lambert
+            } else if !mr_textured && metallic == 1.0 && roughness == 0.0 {
+                MaterialKind::Mirror
+            } else {
+                MaterialKind::MetallicRoughness {
+                    metallic,
+                    roughness,
+                }
+            }
+        };
         let name = material
             .name()
             .map(str::to_string)
@@ -586,8 +641,86 @@ impl Importer<'_> {
             kind,
             base_color,
             emission,
+            textures: material_textures,
         };
-        Ok((material, !exact || textured))
+        Ok((material, approximated))
+    }
+
+    /// Decodes `texture`'s image (once per glTF texture) and returns its index in the cache.
+    /// `slot` names the material and its texture slot in errors.
+    fn texture(
+        &self,
+        texture: &gltf::Texture,
+        slot: &str,
+        cache: &mut TextureCache,
+    ) -> Result<usize, SceneError> {
+        if let Some(&index) = cache.by_gltf_index.get(&texture.index()) {
+            return Ok(index);
+        }
+        let image = texture.source();
+        let element = format!(
+            "{slot}: {} image {}",
+            named("textures", texture.index(), texture.name()),
+            named("images", image.index(), image.name())
+        );
+        let bytes: Vec<u8> = match image.source() {
+            gltf::image::Source::View { view, .. } => {
+                let buffer = self.buffers.get(view.buffer().index());
+                let end = view.offset().checked_add(view.length());
+                match (buffer, end) {
+                    (Some(buffer), Some(end)) if end <= buffer.len() => {
+                        buffer[view.offset()..end].to_vec()
+                    }
+                    _ => {
+                        return Err(self.err(
+                            element,
+                            format!(
+                                "bufferView {} (bytes {}..{}) exceeds its buffer",
+                                view.index(),
+                                view.offset(),
+                                end.map_or("overflow".into(), |e| e.to_string())
+                            ),
+                        ))
+                    }
+                }
+            }
+            gltf::image::Source::Uri { uri, .. } => {
+                if let Some(data_uri) = uri.strip_prefix("data:") {
+                    decode_data_uri(data_uri).map_err(|m| self.err(&element, m))?
+                } else {
+                    let relative = relative_path(uri).map_err(|m| self.err(&element, m))?;
+                    let path = self.file.parent().unwrap_or(Path::new("")).join(relative);
+                    fs::read(&path).map_err(|e| {
+                        self.err(&element, format!("cannot read {}: {e}", path.display()))
+                    })?
+                }
+            }
+        };
+        let (width, height, texels) =
+            decode_image(&bytes).map_err(|m| self.err(&element, m))?;
+        if width == 0 || height == 0 || width > MAX_TEXTURE_SIDE || height > MAX_TEXTURE_SIDE {
+            return Err(self.err(
+                element,
+                format!("is {width}x{height}; each side must be within 1..={MAX_TEXTURE_SIDE}"),
+            ));
+        }
+        let sampler = texture.sampler();
+        let wrap = |mode: gltf::texture::WrappingMode| match mode {
+            gltf::texture::WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+            gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+            gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
+        };
+        cache.textures.push(Texture {
+            name: named("textures", texture.index(), texture.name()),
+            width,
+            height,
+            texels,
+            wrap_s: wrap(sampler.wrap_s()),
+            wrap_t: wrap(sampler.wrap_t()),
+        });
+        let index = cache.textures.len() - 1;
+        cache.by_gltf_index.insert(texture.index(), index);
+        Ok(index)
     }
 
     /// Checks that `accessor` has the expected type and that all its bytes lie inside its buffer
@@ -663,7 +796,7 @@ impl Importer<'_> {
         mesh: &gltf::Mesh,
         primitive: &gltf::Primitive,
         world_from_object: Mat4,
-        material: u32,
+        (material, textured): (u32, bool),
         triangles: &mut Vec<Triangle>,
         stats: &mut ImportStats,
     ) -> Result<(), SceneError> {
@@ -748,6 +881,49 @@ impl Importer<'_> {
                 Some((normals, normal_element))
             }
             None => None,
+        };
+
+        // TEXCOORD_0, read only when the material samples a texture (which then needs it).
+        let texcoords = match primitive.get(&Semantic::TexCoords(0)) {
+            Some(accessor) if textured => {
+                let uv_element = accessor_element(&accessor, "TEXCOORD_0");
+                self.check_accessor(
+                    &accessor,
+                    &uv_element,
+                    &[DataType::F32, DataType::U8, DataType::U16],
+                    Dimensions::Vec2,
+                )?;
+                if accessor.data_type() != DataType::F32 && !accessor.normalized() {
+                    return Err(self.err(uv_element, "integer texture coordinates must be normalized"));
+                }
+                if accessor.count() != positions.len() {
+                    return Err(self.err(
+                        uv_element,
+                        format!(
+                            "has {} texture coordinates for {} positions",
+                            accessor.count(),
+                            positions.len()
+                        ),
+                    ));
+                }
+                let uvs: Vec<Vec2> = reader
+                    .read_tex_coords(0)
+                    .ok_or_else(|| self.err(&uv_element, "cannot be read"))?
+                    .into_f32()
+                    .map(Vec2::from)
+                    .collect();
+                if let Some(i) = uvs.iter().position(|uv| !uv.is_finite()) {
+                    return Err(self.err(uv_element, format!("coordinate {i} is not finite")));
+                }
+                Some(uvs)
+            }
+            None if textured => {
+                return Err(self.err(
+                    &element,
+                    "its material samples textures, but it has no TEXCOORD_0 attribute",
+                ))
+            }
+            _ => None,
         };
 
         let indices: Vec<u32> = match primitive.indices() {
@@ -846,9 +1022,13 @@ impl Importer<'_> {
                 }
                 None => None,
             };
+            let texcoords = texcoords
+                .as_ref()
+                .map(|uvs| order.map(|k| uvs.get(k).copied().unwrap_or(Vec2::ZERO)));
             triangles.push(Triangle {
                 positions,
                 normals: shading_normals,
+                texcoords,
                 material,
             });
         }
@@ -1000,4 +1180,84 @@ fn is_degenerate([p0, p1, p2]: [Vec3; 3]) -> bool {
     let (e1, e2) = (p1 - p0, p2 - p0);
     let twice_area = e1.cross(e2).length();
     !twice_area.is_finite() || twice_area <= 4.0 * f32::EPSILON * e1.length() * e2.length()
+}
+
+/// Decodes a PNG or JPEG image (recognised by its signature) into RGBA8 texels.
+fn decode_image(bytes: &[u8]) -> Result<(u32, u32, Vec<[u8; 4]>), String> {
+    if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
+        decode_png(bytes).map_err(|e| format!("cannot decode the PNG image: {e}"))
+    } else if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
+        decode_jpeg(bytes).map_err(|e| format!("cannot decode the JPEG image: {e}"))
+    } else {
+        Err("is neither PNG nor JPEG (unrecognised signature)".into())
+    }
+}
+
+fn decode_png(bytes: &[u8]) -> Result<(u32, u32, Vec<[u8; 4]>), String> {
+    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    // Palette and low bit depths expand to 8 bits, 16 bits strip to 8.
+    decoder.set_transformations(png::Transformations::normalize_to_color8());
+    let mut reader = decoder.read_info().map_err(|e| e.to_string())?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or("the image is too large to decode")?;
+    let mut buffer = vec![0u8; size];
+    let info = reader.next_frame(&mut buffer).map_err(|e| e.to_string())?;
+    let (width, height) = (info.width, info.height);
+    if info.bit_depth != png::BitDepth::Eight {
+        return Err(format!("unexpected bit depth {:?} after expansion", info.bit_depth));
+    }
+    let channels = match info.color_type {
+        png::ColorType::Grayscale => 1,
+        png::ColorType::GrayscaleAlpha => 2,
+        png::ColorType::Rgb => 3,
+        png::ColorType::Rgba => 4,
+        png::ColorType::Indexed => return Err("palette was not expanded".into()),
+    };
+    let texels = rgba_texels(&buffer, info.line_size, width, height, channels)?;
+    Ok((width, height, texels))
+}
+
+fn decode_jpeg(bytes: &[u8]) -> Result<(u32, u32, Vec<[u8; 4]>), String> {
+    let options = zune_core::options::DecoderOptions::default()
+        .jpeg_set_out_colorspace(zune_core::colorspace::ColorSpace::RGB);
+    let mut decoder = zune_jpeg::JpegDecoder::new_with_options(
+        zune_core::bytestream::ZCursor::new(bytes),
+        options,
+    );
+    let pixels = decoder.decode().map_err(|e| e.to_string())?;
+    let (width, height) = decoder
+        .dimensions()
+        .ok_or("the decoder reported no dimensions")?;
+    let (width, height) = (
+        u32::try_from(width).map_err(|_| "too wide")?,
+        u32::try_from(height).map_err(|_| "too tall")?,
+    );
+    let texels = rgba_texels(&pixels, width as usize * 3, width, height, 3)?;
+    Ok((width, height, texels))
+}
+
+/// Rows of 1-4 channel 8-bit pixels (`stride` bytes apart) as RGBA texels.
+fn rgba_texels(
+    buffer: &[u8],
+    stride: usize,
+    width: u32,
+    height: u32,
+    channels: usize,
+) -> Result<Vec<[u8; 4]>, String> {
+    let row_bytes = width as usize * channels;
+    let mut texels = Vec::with_capacity(width as usize * height as usize);
+    for y in 0..height as usize {
+        let row = buffer
+            .get(y * stride..y * stride + row_bytes)
+            .ok_or("the decoded image is shorter than its size")?;
+        texels.extend(row.chunks_exact(channels).map(|p| match *p {
+            [l] => [l, l, l, 255],
+            [l, a] => [l, l, l, a],
+            [r, g, b] => [r, g, b, 255],
+            [r, g, b, a] => [r, g, b, a],
+            _ => [0, 0, 0, 255],
+        }));
+    }
+    Ok(texels)
 }

@@ -10,20 +10,69 @@ mod gltf_import;
 
 use std::path::{Path, PathBuf};
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 
 pub use error::SceneError;
 
-/// How a surface scatters light. Values outside the three special cases of DESIGN.md §5 are
-/// approximated by Lambert until the glTF reference BRDF lands (`approximated_materials` counts them).
+/// How a surface scatters light (DESIGN.md §5). The exact special cases keep their own kinds;
+/// every other metallic/roughness value is the glTF reference BRDF.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum MaterialKind {
-    /// `metallic 0, roughness 1` (and every other value for now): Lambert with albedo `base_color`.
+    /// `metallic 0, roughness 1` without a metallic-roughness texture: Lambert with albedo
+    /// `base_color`.
     Lambert,
-    /// `metallic 1, roughness 0`: perfect mirror with constant reflectance `base_color`.
+    /// `metallic 1, roughness 0` without a metallic-roughness texture: perfect mirror with
+    /// constant reflectance `base_color`.
     Mirror,
-    /// `KHR_materials_transmission` factor 1: smooth dielectric with index of refraction `ior`.
+    /// `KHR_materials_transmission` factor 1, roughness 0: smooth dielectric with index of
+    /// refraction `ior`.
     Dielectric { ior: f32 },
+    /// glTF 2.0 Appendix B: GGX (alpha = roughness²), height-correlated Smith, Schlick Fresnel,
+    /// metal/dielectric mix by `metallic`. The texture, when present, scales both factors.
+    MetallicRoughness { metallic: f32, roughness: f32 },
+    /// `KHR_materials_transmission` factor 1 with roughness > 0: GGX rough dielectric
+    /// (Walter et al. 2007).
+    RoughDielectric { ior: f32, roughness: f32 },
+}
+
+/// Wrap mode of a glTF sampler axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wrap {
+    Repeat,
+    ClampToEdge,
+    MirroredRepeat,
+}
+
+/// A decoded glTF texture: its image as RGBA8 texels (row by row from the top) and its sampler's
+/// wrap modes. Filtering is always bilinear.
+#[derive(Clone, Debug)]
+pub struct Texture {
+    /// glTF `textures[i] "name"` (for messages).
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    /// `width * height` texels, R in the low byte, as the image stores them (sRGB or linear
+    /// depending on how a material uses the texture).
+    pub texels: Vec<[u8; 4]>,
+    pub wrap_s: Wrap,
+    pub wrap_t: Wrap,
+}
+
+/// Indices into [`Scene::textures`] of the textures a material samples with TEXCOORD_0.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MaterialTextures {
+    /// sRGB; multiplies `base_color`.
+    pub base_color: Option<usize>,
+    /// Linear; G multiplies roughness, B multiplies metallic.
+    pub metallic_roughness: Option<usize>,
+    /// sRGB; multiplies `emission` (as seen by camera paths; lights use the factor).
+    pub emissive: Option<usize>,
+}
+
+impl MaterialTextures {
+    pub fn any(&self) -> bool {
+        self.base_color.is_some() || self.metallic_roughness.is_some() || self.emissive.is_some()
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -34,6 +83,7 @@ pub struct Material {
     pub base_color: Vec3,
     /// Emitted radiance in cd/m² per channel: `emissiveFactor * KHR_materials_emissive_strength`.
     pub emission: Vec3,
+    pub textures: MaterialTextures,
 }
 
 impl Material {
@@ -49,6 +99,8 @@ pub struct Triangle {
     pub positions: [Vec3; 3],
     /// Per-vertex shading normals (world space, unit length) when the mesh has NORMAL.
     pub normals: Option<[Vec3; 3]>,
+    /// TEXCOORD_0 of the corners when the mesh has it.
+    pub texcoords: Option<[Vec2; 3]>,
     pub material: u32,
 }
 
@@ -84,8 +136,9 @@ pub struct Camera {
 pub struct ImportStats {
     /// Zero-area or non-finite-area triangles dropped at load.
     pub degenerate_triangles_skipped: usize,
-    /// Materials whose metallic/roughness values fall outside the supported cases and are
-    /// rendered as Lambert for now.
+    /// Materials using what the renderer does not model, rendered with the nearest supported
+    /// material: partial transmission (0 < factor < 1, rendered opaque), metallic or textured
+    /// transmission, textures on other TEXCOORD sets than 0 (TEXCOORD_0 is used).
     pub approximated_materials: usize,
 }
 
@@ -94,6 +147,8 @@ pub struct Scene {
     pub source: PathBuf,
     pub triangles: Vec<Triangle>,
     pub materials: Vec<Material>,
+    /// Every texture a material samples, decoded.
+    pub textures: Vec<Texture>,
     pub point_lights: Vec<PointLight>,
     pub camera: Camera,
     /// `extras: {"width": W, "height": H}` of the scene, if present.
