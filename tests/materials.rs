@@ -1,0 +1,809 @@
+//! Glossy materials and textures (DESIGN.md §5): the glTF reference BRDF, the rough dielectric
+//! and baseColor textures, against values computed here on the CPU from the formulas of glTF 2.0
+//! Appendix B (an implementation independent of shaders/lib/materials.glsl). Device tier, except
+//! the loading checks. Scenes are built from code in a temp dir.
+
+mod common;
+
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+use base64::Engine;
+use common::*;
+use glam::{Quat, Vec3};
+use serde_json::{json, Value};
+use sppm::output::Image;
+use sppm::render::{DirectLighting, RenderSettings};
+use sppm::scene::{MaterialKind, Scene};
+
+// ---------------------------------------------------------------------------------------------
+// Scene building
+
+struct Mesh {
+    positions: Vec<[f32; 3]>,
+    uvs: Option<Vec<[f32; 2]>>,
+    indices: Vec<u32>,
+    material: usize,
+}
+
+struct Camera {
+    translation: [f32; 3],
+    rotation: Quat,
+    yfov: f32,
+}
+
+/// Writes `name.gltf` (one base64 buffer) with the meshes, materials, optional point light
+/// (position, colour, intensity) and extra top-level members (textures, images, samplers).
+fn write_gltf(
+    dir: &TempDir,
+    name: &str,
+    meshes: &[Mesh],
+    materials: Value,
+    camera: &Camera,
+    light: Option<([f32; 3], [f32; 3], f32)>,
+    extra: Value,
+) -> PathBuf {
+    let mut buffer: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    let mut accessors = Vec::new();
+    let mut gltf_meshes = Vec::new();
+    let mut nodes = Vec::new();
+    let mut push_view = |buffer: &mut Vec<u8>, bytes: &[u8]| {
+        let offset = buffer.len();
+        buffer.extend_from_slice(bytes);
+        while buffer.len() % 4 != 0 {
+            buffer.push(0);
+        }
+        views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()}));
+        views.len() - 1
+    };
+    for (i, mesh) in meshes.iter().enumerate() {
+        let floats: Vec<f32> = mesh.positions.iter().flatten().copied().collect();
+        let view = push_view(&mut buffer, bytemuck::cast_slice(&floats));
+        let (lo, hi) = mesh.positions.iter().fold(
+            ([f32::MAX; 3], [f32::MIN; 3]),
+            |(mut lo, mut hi), p| {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(p[k]);
+                    hi[k] = hi[k].max(p[k]);
+                }
+                (lo, hi)
+            },
+        );
+        accessors.push(json!({"bufferView": view, "componentType": 5126,
+            "count": mesh.positions.len(), "type": "VEC3", "min": lo, "max": hi}));
+        let mut attributes = json!({"POSITION": accessors.len() - 1});
+        if let Some(uvs) = &mesh.uvs {
+            let floats: Vec<f32> = uvs.iter().flatten().copied().collect();
+            let view = push_view(&mut buffer, bytemuck::cast_slice(&floats));
+            accessors.push(json!({"bufferView": view, "componentType": 5126,
+                "count": uvs.len(), "type": "VEC2"}));
+            attributes["TEXCOORD_0"] = json!(accessors.len() - 1);
+        }
+        let view = push_view(&mut buffer, bytemuck::cast_slice(&mesh.indices));
+        accessors.push(json!({"bufferView": view, "componentType": 5125,
+            "count": mesh.indices.len(), "type": "SCALAR"}));
+        gltf_meshes.push(json!({"primitives": [{"attributes": attributes,
+            "indices": accessors.len() - 1, "material": mesh.material}]}));
+        nodes.push(json!({"name": format!("mesh{i}"), "mesh": i}));
+    }
+    let r = camera.rotation;
+    nodes.push(json!({"name": "camera", "camera": 0, "translation": camera.translation,
+        "rotation": [r.x, r.y, r.z, r.w]}));
+    let mut gltf = json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "buffers": [{"byteLength": buffer.len(), "uri": format!("data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&buffer))}],
+        "bufferViews": views,
+        "accessors": accessors,
+        "meshes": gltf_meshes,
+        "materials": materials,
+        "cameras": [{"type": "perspective", "perspective": {"yfov": camera.yfov, "znear": 0.01}}],
+    });
+    if let Some((position, color, intensity)) = light {
+        nodes.push(json!({"name": "light", "translation": position,
+            "extensions": {"KHR_lights_punctual": {"light": 0}}}));
+        gltf["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+        gltf["extensions"] = json!({"KHR_lights_punctual": {"lights": [
+            {"type": "point", "color": color, "intensity": intensity}]}});
+    }
+    gltf["scenes"] = json!([{"nodes": (0..nodes.len()).collect::<Vec<_>>()}]);
+    gltf["nodes"] = json!(nodes);
+    if let Value::Object(extra) = extra {
+        for (k, v) in extra {
+            gltf[k] = v;
+        }
+    }
+    let path = dir.path(&format!("{name}.gltf"));
+    std::fs::write(&path, serde_json::to_vec_pretty(&gltf).unwrap()).unwrap();
+    path
+}
+
+/// UV sphere of radius 1 at the origin, wound so the counter-clockwise normal points inward
+/// (the emitting side of a furnace).
+fn inward_sphere(material: usize) -> Mesh {
+    let (rings, segments) = (24u32, 48u32);
+    let mut positions = Vec::new();
+    for i in 0..=rings {
+        let theta = PI * i as f64 / rings as f64;
+        for j in 0..=segments {
+            let phi = 2.0 * PI * j as f64 / segments as f64;
+            positions.push([
+                (theta.sin() * phi.cos()) as f32,
+                theta.cos() as f32,
+                (theta.sin() * phi.sin()) as f32,
+            ]);
+        }
+    }
+    let mut indices = Vec::new();
+    let row = segments + 1;
+    for i in 0..rings {
+        for j in 0..segments {
+            let (a, b, c, d) = (i * row + j, i * row + j + 1, (i + 1) * row + j, (i + 1) * row + j + 1);
+            // b - a runs along +phi, c - a down: (b - a) x (c - a) points outward, so the
+            // triangles are (a, c, b) and (b, c, d).
+            if i > 0 {
+                indices.extend([a, c, b]);
+            }
+            if i + 1 < rings {
+                indices.extend([b, c, d]);
+            }
+        }
+    }
+    Mesh {
+        positions,
+        uvs: None,
+        indices,
+        material,
+    }
+}
+
+/// The 20 x 20 m plane y = 0, normal +Y, uv spanning `uv_repeats` texture periods across it.
+fn plane(material: usize, uv_repeats: Option<f32>) -> Mesh {
+    let s = 10.0;
+    let positions = vec![[-s, 0.0, -s], [s, 0.0, -s], [s, 0.0, s], [-s, 0.0, s]];
+    let uvs = uv_repeats.map(|r| vec![[0.0, 0.0], [r, 0.0], [r, r], [0.0, r]]);
+    Mesh {
+        positions,
+        uvs,
+        // (p0, p2, p1): (p2 - p0) x (p1 - p0) points to +Y.
+        indices: vec![0, 2, 1, 0, 3, 2],
+        material,
+    }
+}
+
+/// Axis-aligned box with outward counter-clockwise faces.
+fn cuboid(lo: [f32; 3], hi: [f32; 3], material: usize) -> Mesh {
+    let mut positions = Vec::new();
+    for k in 0..8 {
+        positions.push([
+            if k & 1 == 0 { lo[0] } else { hi[0] },
+            if k & 2 == 0 { lo[1] } else { hi[1] },
+            if k & 4 == 0 { lo[2] } else { hi[2] },
+        ]);
+    }
+    let faces = [
+        [0, 4, 6, 2], // -x
+        [1, 3, 7, 5], // +x
+        [0, 1, 5, 4], // -y
+        [2, 6, 7, 3], // +y
+        [0, 2, 3, 1], // -z
+        [4, 5, 7, 6], // +z
+    ];
+    let indices = faces
+        .iter()
+        .flat_map(|[a, b, c, d]| [*a, *b, *c, *a, *c, *d])
+        .collect();
+    Mesh {
+        positions,
+        uvs: None,
+        indices,
+        material,
+    }
+}
+
+fn gltf_material(base: [f32; 3], metallic: f32, roughness: f32, emission: f32) -> Value {
+    json!({"pbrMetallicRoughness": {"baseColorFactor": [base[0], base[1], base[2], 1.0],
+        "metallicFactor": metallic, "roughnessFactor": roughness},
+        "emissiveFactor": [emission, emission, emission]})
+}
+
+/// The plane-point setup: camera 2 m above the origin looking down, image up = -Z, yfov 60°.
+fn looking_down() -> Camera {
+    Camera {
+        translation: [0.0, 2.0, 0.0],
+        rotation: Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2),
+        yfov: std::f32::consts::FRAC_PI_3,
+    }
+}
+
+const LIGHT_POSITION: [f32; 3] = [0.4, 1.0, 0.25];
+const LIGHT_COLOR: [f32; 3] = [1.0, 0.8, 0.6];
+const LIGHT_INTENSITY: f32 = 10.0;
+
+// ---------------------------------------------------------------------------------------------
+// The glTF 2.0 Appendix B BRDF, written independently of the shaders (f64, world vectors).
+
+#[derive(Clone, Copy)]
+struct Brdf {
+    base: [f64; 3],
+    metallic: f64,
+    alpha: f64,
+}
+
+impl Brdf {
+    fn new(base: [f32; 3], metallic: f32, roughness: f32) -> Brdf {
+        Brdf {
+            base: base.map(|c| c as f64),
+            metallic: metallic as f64,
+            alpha: (roughness as f64).powi(2),
+        }
+    }
+
+    /// f(l, v) with n = +z of the frame in which `n_dot_*` and `v_dot_h`, `n_dot_h` are given.
+    fn eval(&self, n_dot_l: f64, n_dot_v: f64, n_dot_h: f64, v_dot_h: f64) -> [f64; 3] {
+        if n_dot_l <= 0.0 || n_dot_v <= 0.0 {
+            return [0.0; 3];
+        }
+        let a2 = self.alpha * self.alpha;
+        let d = a2 / (PI * (n_dot_h * n_dot_h * (a2 - 1.0) + 1.0).powi(2));
+        let vis = 0.5
+            / (n_dot_l * (n_dot_v * n_dot_v * (1.0 - a2) + a2).sqrt()
+                + n_dot_v * (n_dot_l * n_dot_l * (1.0 - a2) + a2).sqrt());
+        let specular = vis * d;
+        let schlick = (1.0 - v_dot_h.abs()).powi(5);
+        let f_dielectric = 0.04 + 0.96 * schlick;
+        self.base.map(|c| {
+            let metal = (c + (1.0 - c) * schlick) * specular;
+            let dielectric = (1.0 - f_dielectric) * c / PI + f_dielectric * specular;
+            (1.0 - self.metallic) * dielectric + self.metallic * metal
+        })
+    }
+
+    fn eval_vectors(&self, n: Vec3, w_o: Vec3, w_i: Vec3) -> [f64; 3] {
+        let h = (w_o + w_i).normalize();
+        self.eval(
+            n.dot(w_i) as f64,
+            n.dot(w_o) as f64,
+            n.dot(h) as f64,
+            w_o.dot(h) as f64,
+        )
+    }
+}
+
+/// The camera ray through film point (fx, fy) in [0, 1]^2, as frame_constants and camera_pass
+/// build it (pinhole, yfov, aspect from the image).
+fn camera_ray(scene: &Scene, width: u32, height: u32, fx: f64, fy: f64) -> (Vec3, Vec3) {
+    let m = scene.camera.world_from_camera;
+    let tan_y = (scene.camera.yfov as f64 * 0.5).tan();
+    let tan_x = tan_y * width as f64 / height as f64;
+    let (nx, ny) = (2.0 * fx - 1.0, 1.0 - 2.0 * fy);
+    let dir = -m.z_axis.truncate()
+        + m.x_axis.truncate() * (nx * tan_x) as f32
+        + m.y_axis.truncate() * (ny * tan_y) as f32;
+    (m.w_axis.truncate(), dir.normalize())
+}
+
+/// Per pixel, the mean over a 4 x 4 grid in the pixel of `radiance(point on y = 0, w_o)`.
+fn plane_image(
+    scene: &Scene,
+    width: u32,
+    height: u32,
+    radiance: impl Fn(Vec3, Vec3) -> [f64; 3],
+) -> Image {
+    let mut image = Image::new(width, height);
+    for y in 0..height {
+        for x in 0..width {
+            let mut sum = [0.0f64; 3];
+            for s in 0..16 {
+                let fx = (x as f64 + (s % 4) as f64 / 4.0 + 0.125) / width as f64;
+                let fy = (y as f64 + (s / 4) as f64 / 4.0 + 0.125) / height as f64;
+                let (origin, dir) = camera_ray(scene, width, height, fx, fy);
+                let t = -origin.y / dir.y;
+                let value = radiance(origin + dir * t, -dir);
+                for k in 0..3 {
+                    sum[k] += value[k] / 16.0;
+                }
+            }
+            image.set(x, y, sum.map(|v| v as f32));
+        }
+    }
+    image
+}
+
+/// f_r(w_o, w_i) I cos / d^2 from the point light (single bounce, no occluders).
+fn point_lit(brdf: &Brdf, x: Vec3, w_o: Vec3) -> [f64; 3] {
+    let to_light = Vec3::from(LIGHT_POSITION) - x;
+    let d2 = to_light.length_squared() as f64;
+    let w_i = to_light.normalize();
+    let f = brdf.eval_vectors(Vec3::Y, w_o, w_i);
+    let cos = w_i.y as f64;
+    std::array::from_fn(|k| f[k] * (LIGHT_COLOR[k] * LIGHT_INTENSITY) as f64 * cos / d2)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Loading
+
+#[test]
+fn metallic_roughness_values_load_as_the_reference_brdf_and_special_cases_stay() {
+    let dir = TempDir::new("kinds");
+    let materials = json!([
+        gltf_material([0.5; 3], 0.0, 1.0, 1.0),
+        gltf_material([0.5; 3], 1.0, 0.0, 0.0),
+        gltf_material([0.5; 3], 0.3, 0.6, 0.0),
+        {"pbrMetallicRoughness": {"roughnessFactor": 0.4, "metallicFactor": 0.0},
+         "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0},
+                        "KHR_materials_ior": {"ior": 1.4}}},
+    ]);
+    let meshes: Vec<Mesh> = (0..4)
+        .map(|m| cuboid([m as f32, 0.0, 0.0], [m as f32 + 0.5, 0.5, 0.5], m))
+        .collect();
+    let path = write_gltf(
+        &dir,
+        "kinds",
+        &meshes,
+        materials,
+        &looking_down(),
+        None,
+        json!({}),
+    );
+    let scene = Scene::load(&path, None).expect("loads");
+    let kinds: Vec<MaterialKind> = scene.materials.iter().map(|m| m.kind).collect();
+    assert_eq!(
+        kinds,
+        vec![
+            MaterialKind::Lambert,
+            MaterialKind::Mirror,
+            MaterialKind::MetallicRoughness {
+                metallic: 0.3,
+                roughness: 0.6
+            },
+            MaterialKind::RoughDielectric {
+                ior: 1.4,
+                roughness: 0.4
+            },
+        ]
+    );
+    assert_eq!(scene.stats.approximated_materials, 0);
+}
+
+/// A missing or undecodable image names the file, the material slot and the texture.
+#[test]
+fn bad_texture_images_name_the_texture() {
+    let dir = TempDir::new("bad-texture");
+    let material = json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
+        "emissiveFactor": [1.0, 1.0, 1.0]}]);
+    for (image, expected) in [
+        (json!({"uri": "missing.png"}), "cannot read"),
+        (
+            json!({"uri": "data:image/png;base64,AAAA"}),
+            "neither PNG nor JPEG",
+        ),
+    ] {
+        let path = write_gltf(
+            &dir,
+            "bad",
+            &[plane(0, Some(1.0))],
+            material.clone(),
+            &looking_down(),
+            None,
+            json!({"textures": [{"source": 0, "name": "checker"}], "images": [image]}),
+        );
+        let message = Scene::load(&path, None).unwrap_err().to_string();
+        assert!(
+            message.contains("bad.gltf")
+                && message.contains("baseColorTexture")
+                && message.contains("textures[0] \"checker\"")
+                && message.contains(expected),
+            "{message}"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Device tier
+
+/// The radiance inside a closed sphere of one BRDF with emission
+/// `le`: a chord meets both ends at the same angle to the normal, so L(theta_o) = Le +
+/// integral f(theta_o, theta_i, phi) L(theta_i) cos sin dtheta dphi, a 1D integral equation
+/// solved here by fixed-point iteration on midpoint quadrature.
+fn sphere_furnace_radiance(brdf: &Brdf, le: f64) -> Vec<f64> {
+    let (n_theta, n_phi) = (90usize, 90usize);
+    let d_theta = 0.5 * PI / n_theta as f64;
+    let d_phi = PI / n_phi as f64; // phi in [0, pi], doubled by symmetry
+    let theta = |i: usize| (i as f64 + 0.5) * d_theta;
+    // kernel[o][i] = sum over phi of f cos sin dtheta dphi (first channel).
+    let mut kernel = vec![vec![0.0; n_theta]; n_theta];
+    for (o, row) in kernel.iter_mut().enumerate() {
+        let v = Vec3::new(theta(o).sin() as f32, 0.0, theta(o).cos() as f32);
+        for (i, k) in row.iter_mut().enumerate() {
+            let (st, ct) = theta(i).sin_cos();
+            for p in 0..n_phi {
+                let phi = (p as f64 + 0.5) * d_phi;
+                let l = Vec3::new(
+                    (st * phi.cos()) as f32,
+                    (st * phi.sin()) as f32,
+                    ct as f32,
+                );
+                let f = brdf.eval_vectors(Vec3::Z, v, l)[0];
+                *k += 2.0 * f * ct * st * d_theta * d_phi;
+            }
+        }
+    }
+    let mut radiance = vec![le; n_theta];
+    for _ in 0..200 {
+        radiance = kernel
+            .iter()
+            .map(|row| le + row.iter().zip(&radiance).map(|(k, l)| k * l).sum::<f64>())
+            .collect();
+    }
+    radiance
+}
+
+/// White furnace of the reference BRDF, metallic 1, base colour 0.8, three roughness values:
+/// the image stays within the range of the CPU solution of the sphere's integral equation
+/// (energy neither created nor lost beyond what single-scattering GGX loses), every pixel finite.
+#[test]
+fn metal_furnace_matches_the_integral_equation_solution() {
+    let Some(ctx) = device() else { return };
+    let dir = TempDir::new("metal-furnace");
+    let camera = Camera {
+        translation: [0.1, 0.05, 0.2],
+        rotation: Quat::from_rotation_y(0.3) * Quat::from_rotation_x(-0.2),
+        yfov: 1.2,
+    };
+    let base = [0.8f32; 3];
+    for roughness in [0.5f32, 0.75, 1.0] {
+        let path = write_gltf(
+            &dir,
+            &format!("furnace-{roughness}"),
+            &[inward_sphere(0)],
+            json!([gltf_material(base, 1.0, roughness, 1.0)]),
+            &camera,
+            None,
+            json!({}),
+        );
+        let scene = Scene::load(&path, None).expect("furnace loads");
+        let solution = sphere_furnace_radiance(&Brdf::new(base, 1.0, roughness), 1.0);
+        // Per pixel: L(theta_o) at the angle the pixel's ray meets the sphere (linear
+        // interpolation between the quadrature's midpoints), 4 x 4 samples per pixel.
+        let d_theta = 0.5 * PI / solution.len() as f64;
+        let at = |theta: f64| {
+            let x = (theta / d_theta - 0.5).clamp(0.0, (solution.len() - 1) as f64);
+            let i = (x.floor() as usize).min(solution.len() - 2);
+            let f = x - i as f64;
+            solution[i] * (1.0 - f) + solution[i + 1] * f
+        };
+        let (w, h) = (16, 16);
+        let mut expected = Image::new(w, h);
+        for y in 0..h {
+            for x in 0..w {
+                let mut sum = 0.0;
+                for s in 0..16 {
+                    let fx = (x as f64 + (s % 4) as f64 / 4.0 + 0.125) / w as f64;
+                    let fy = (y as f64 + (s / 4) as f64 / 4.0 + 0.125) / h as f64;
+                    let (o, d) = camera_ray(&scene, w, h, fx, fy);
+                    let b = o.dot(d) as f64;
+                    let t = -b + (b * b - (o.length_squared() as f64 - 1.0)).sqrt();
+                    let p = o.as_dvec3() + d.as_dvec3() * t;
+                    // Inward normal -p, w_o = -d: cos theta_o = d . p.
+                    let cos = d.as_dvec3().dot(p).clamp(-1.0, 1.0);
+                    sum += at(cos.acos()) / 16.0;
+                }
+                expected.set(x, y, [sum as f32; 3]);
+            }
+        }
+        let out = render(&ctx, &scene, settings(w, h, 20_000), 24);
+        assert_finite(&out.image);
+        let m = metrics(&out.image, &expected);
+        let lo = solution.iter().cloned().fold(f64::MAX, f64::min);
+        let hi = solution.iter().cloned().fold(0.0, f64::max);
+        eprintln!(
+            "metal furnace roughness {roughness}: image mean {:.4} vs {:.4} from the integral \
+             equation (L(theta) {lo:.4}..{hi:.4}; 5 = Le / (1 - 0.8) without GGX's energy \
+             loss), relative RMSE {:.4}",
+            m.mean_image, m.mean_reference, m.rel_rmse
+        );
+        assert!(m.rel_rmse <= 0.02, "relative RMSE {:.4} > 2%", m.rel_rmse);
+    }
+    assert_no_validation_messages(&ctx);
+}
+
+/// Energy a single-scattering GGX white metal (F = 1) reflects at normal incidence: what the
+/// furnace above loses to the missing multiple scattering (printed for the report). At
+/// roughness 1 (alpha 1) D = 1 / pi and V = 0.5 / (cos + 1), so the albedo is exactly
+/// integral_0^1 c / (c + 1) dc = 1 - ln 2: a check of the CPU BRDF itself.
+#[test]
+fn ggx_white_metal_albedo_at_normal_incidence() {
+    let mut previous = f64::MAX;
+    for roughness in [0.25f32, 0.5, 0.75, 1.0] {
+        let brdf = Brdf::new([1.0; 3], 1.0, roughness);
+        let n = 2000usize;
+        let mut albedo = 0.0;
+        for i in 0..n {
+            let theta = (i as f64 + 0.5) * 0.5 * PI / n as f64;
+            let l = Vec3::new(theta.sin() as f32, 0.0, theta.cos() as f32);
+            // Isotropic at normal incidence: the integral over phi is 2 pi.
+            let f = brdf.eval_vectors(Vec3::Z, Vec3::Z, l)[0];
+            albedo += 2.0 * PI * f * theta.cos() * theta.sin() * 0.5 * PI / n as f64;
+        }
+        eprintln!("white GGX metal, roughness {roughness}: albedo at normal incidence {albedo:.4}");
+        assert!(albedo <= 1.0 + 1e-3, "GGX creates energy: {albedo}");
+        assert!(albedo < previous, "albedo does not fall with roughness");
+        previous = albedo;
+    }
+    let exact = 1.0 - std::f64::consts::LN_2;
+    assert!(
+        (previous - exact).abs() < 1e-3,
+        "roughness 1: {previous} != 1 - ln 2"
+    );
+}
+
+fn glossy_plane_scene(dir: &TempDir, base: [f32; 3], metallic: f32, roughness: f32) -> Scene {
+    let path = write_gltf(
+        dir,
+        "glossy-plane",
+        &[plane(0, None)],
+        json!([gltf_material(base, metallic, roughness, 0.0)]),
+        &looking_down(),
+        Some((LIGHT_POSITION, LIGHT_COLOR, LIGHT_INTENSITY)),
+        json!({}),
+    );
+    Scene::load(&path, None).expect("glossy plane loads")
+}
+
+/// Glossy planes under a point light with NEE against f_r I cos / d^2 from the CPU BRDF:
+/// a rough metal, a dielectric-base material (diffuse + specular lobes), and a near-specular
+/// metal (alpha 0.0324 < CAMERA_SPECULAR_ALPHA) that camera paths pass through with NEE at the
+/// vertex instead of storing a visible point.
+#[test]
+fn glossy_plane_under_a_point_light_matches_the_analytic_image() {
+    let Some(ctx) = device() else { return };
+    let dir = TempDir::new("glossy-nee");
+    let (w, h) = (80, 60);
+    for (base, metallic, roughness) in [
+        ([0.9, 0.6, 0.3], 1.0, 0.5),
+        ([0.8, 0.8, 0.8], 0.0, 0.4),
+        ([0.9, 0.6, 0.3], 1.0, 0.18),
+    ] {
+        let scene = glossy_plane_scene(&dir, base, metallic, roughness);
+        let brdf = Brdf::new(base, metallic, roughness);
+        let expected = plane_image(&scene, w, h, |x, w_o| point_lit(&brdf, x, w_o));
+        let out = render(&ctx, &scene, settings(w, h, 10_000), 32);
+        assert_finite(&out.image);
+        let m = metrics(&out.image, &expected);
+        eprintln!(
+            "glossy plane NEE metallic {metallic} roughness {roughness}: relative RMSE {:.4}, \
+             mean {:.4} vs {:.4}",
+            m.rel_rmse, m.mean_image, m.mean_reference
+        );
+        if roughness >= 0.2 {
+            assert!(m.rel_rmse <= 0.02, "relative RMSE {:.4} > 2%", m.rel_rmse);
+        } else {
+            // The near-specular highlight spans a few pixels: 32 jittered samples per pixel
+            // do not resolve its per-pixel values, but its energy (the image mean) must match.
+            let mean_error = (m.mean_image / m.mean_reference - 1.0).abs();
+            assert!(mean_error <= 0.02, "image mean {:.1}% off", 100.0 * mean_error);
+        }
+    }
+    assert_no_validation_messages(&ctx);
+}
+
+/// The same rough metal plane with photons carrying all light: the deposit's f_r(w_o, w_p).
+#[test]
+fn glossy_plane_with_photons_only_matches_the_analytic_image() {
+    let Some(ctx) = device() else { return };
+    let dir = TempDir::new("glossy-photons");
+    let (w, h) = (80, 60);
+    let (base, metallic, roughness) = ([0.9, 0.6, 0.3], 1.0, 0.6);
+    let scene = glossy_plane_scene(&dir, base, metallic, roughness);
+    let brdf = Brdf::new(base, metallic, roughness);
+    let expected = plane_image(&scene, w, h, |x, w_o| point_lit(&brdf, x, w_o));
+    let settings = RenderSettings {
+        direct: DirectLighting::Photons,
+        ..settings(w, h, 100_000)
+    };
+    let out = render(&ctx, &scene, settings, 128);
+    assert_finite(&out.image);
+    let m = metrics(&out.image, &expected);
+    eprintln!(
+        "glossy plane photons metallic {metallic} roughness {roughness}: relative RMSE {:.4}, \
+         mean {:.4} vs {:.4}",
+        m.rel_rmse, m.mean_image, m.mean_reference
+    );
+    assert!(m.rel_rmse <= 0.04, "relative RMSE {:.4} > 4%", m.rel_rmse);
+    assert_no_validation_messages(&ctx);
+}
+
+/// sRGB decoding as IEC 61966-2-1 defines it.
+fn srgb_to_linear(c: u8) -> f64 {
+    let c = c as f64 / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// A checkerboard PNG (two colours, 8 x 8-texel cells, 32 x 32) on a Lambert plane under the
+/// point light: away from cell edges the pixels are (texel / pi) I cos / d^2 with the texel
+/// sRGB-decoded.
+#[test]
+fn textured_plane_follows_the_srgb_decoded_texels() {
+    let Some(ctx) = device() else { return };
+    let dir = TempDir::new("textured");
+    let colors: [[u8; 3]; 2] = [[230, 120, 20], [30, 90, 200]];
+    let side = 32u32;
+    let cell = |u: u32, v: u32| ((u / 8 + v / 8) % 2) as usize;
+    let mut rgb = Vec::new();
+    for v in 0..side {
+        for u in 0..side {
+            rgb.extend_from_slice(&colors[cell(u, v)]);
+        }
+    }
+    let png_path = dir.path("checker.png");
+    {
+        let file = std::fs::File::create(&png_path).unwrap();
+        let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), side, side);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder
+            .write_header()
+            .unwrap()
+            .write_image_data(&rgb)
+            .unwrap();
+    }
+    let repeats = 20.0f32; // one texture per metre: 0.25 m cells
+    let path = write_gltf(
+        &dir,
+        "textured",
+        &[plane(0, Some(repeats))],
+        json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
+            "metallicFactor": 0.0, "roughnessFactor": 1.0}}]),
+        &looking_down(),
+        Some((LIGHT_POSITION, LIGHT_COLOR, LIGHT_INTENSITY)),
+        json!({"textures": [{"source": 0, "sampler": 0}], "samplers": [{}],
+               "images": [{"uri": "checker.png"}]}),
+    );
+    let scene = Scene::load(&path, None).expect("textured plane loads");
+    assert_eq!(scene.textures.len(), 1);
+    let (w, h) = (80, 60);
+    let out = render(&ctx, &scene, settings(w, h, 10_000), 16);
+    assert_finite(&out.image);
+    // Texel coordinates of a point of the plane (uv (0, 0) at x = z = -10).
+    let texel = |x: Vec3| {
+        let u = (x.x as f64 + 10.0) / 20.0 * repeats as f64;
+        let v = (x.z as f64 + 10.0) / 20.0 * repeats as f64;
+        (u.fract() * side as f64, v.fract() * side as f64)
+    };
+    let mut checked = [0usize; 2];
+    let mut worst = 0.0f64;
+    for y in 0..h {
+        for x in 0..w {
+            // Use pixels whose whole footprint stays a texel inside one cell (bilinear
+            // filtering blends only across the edges).
+            let mut cells = Vec::new();
+            let mut expected = [0.0f64; 3];
+            for (fx, fy) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.5, 0.5)] {
+                let (origin, dir) = camera_ray(
+                    &scene,
+                    w,
+                    h,
+                    (x as f64 + fx) / w as f64,
+                    (y as f64 + fy) / h as f64,
+                );
+                let p = origin + dir * (-origin.y / dir.y);
+                let (tu, tv) = texel(p);
+                let inside = |t: f64| (t % 8.0) > 1.0 && (t % 8.0) < 7.0;
+                cells.push(if inside(tu) && inside(tv) {
+                    Some(cell(tu as u32, tv as u32))
+                } else {
+                    None
+                });
+                if fx == 0.5 {
+                    let to_light = Vec3::from(LIGHT_POSITION) - p;
+                    let cos = to_light.normalize().y as f64;
+                    let d2 = to_light.length_squared() as f64;
+                    expected = std::array::from_fn(|k| {
+                        (LIGHT_COLOR[k] * LIGHT_INTENSITY) as f64 * cos / d2 / PI
+                    });
+                }
+            }
+            let Some(Some(c)) = cells.first().copied() else {
+                continue;
+            };
+            if cells.iter().any(|other| *other != Some(c)) {
+                continue;
+            }
+            let got = out.image.get(x, y);
+            for k in 0..3 {
+                let want = expected[k] * srgb_to_linear(colors[c][k]);
+                worst = worst.max((got[k] as f64 - want).abs() / want);
+            }
+            checked[c] += 1;
+        }
+    }
+    eprintln!(
+        "textured plane: {} + {} pixels inside cells, worst relative error {:.4}",
+        checked[0], checked[1], worst
+    );
+    assert!(
+        checked[0] >= 50 && checked[1] >= 50,
+        "too few pixels inside cells: {checked:?}"
+    );
+    assert!(worst <= 0.03, "a pixel is {:.1}% off", 100.0 * worst);
+    assert_no_validation_messages(&ctx);
+}
+
+/// A rough glass slab (ior 1.5) filling the view inside the Lambert furnace (albedo 0.5, Le 1):
+/// a clear, non-absorbing object leaves the equilibrium Le / (1 - a) = 2 unchanged except for
+/// single-scattering GGX's energy loss. No pixel may exceed 2 beyond noise; at roughness 0.1 the
+/// loss is negligible and the image stays at 2, at roughness 0.5 it is measured and bounded.
+#[test]
+fn rough_glass_in_a_furnace_is_finite_and_conserves_energy() {
+    let Some(ctx) = device() else { return };
+    let dir = TempDir::new("rough-glass");
+    let camera = Camera {
+        translation: [0.0, 0.0, 0.6],
+        rotation: Quat::IDENTITY,
+        yfov: 0.9,
+    };
+    // (roughness, lowest accepted mean over the central pixels)
+    for (roughness, lowest) in [(0.1f32, 0.98), (0.5, 0.85)] {
+        let glass = json!({"pbrMetallicRoughness": {"roughnessFactor": roughness,
+            "metallicFactor": 0.0},
+            "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0}}});
+        let path = write_gltf(
+            &dir,
+            &format!("rough-glass-{roughness}"),
+            &[
+                inward_sphere(0),
+                cuboid([-0.25, -0.25, 0.0], [0.25, 0.25, 0.1], 1),
+            ],
+            json!([gltf_material([0.5; 3], 0.0, 1.0, 1.0), glass]),
+            &camera,
+            None,
+            json!({"extensionsUsed": ["KHR_materials_transmission"]}),
+        );
+        let scene = Scene::load(&path, None).expect("rough glass furnace loads");
+        assert!(matches!(
+            scene.materials[1].kind,
+            MaterialKind::RoughDielectric { .. }
+        ));
+        let (w, h) = (24, 24);
+        let out = render(&ctx, &scene, settings(w, h, 20_000), 32);
+        assert_finite(&out.image);
+        // The slab (half-width 0.25 m at 0.5 m, atan 0.5 > the half field of view 0.45) covers
+        // the whole image; the central pixels look through its large faces.
+        let mut central = Vec::new();
+        let mut max_px = 0.0f64;
+        for y in 0..h {
+            for x in 0..w {
+                let v = out.image.get(x, y).iter().map(|c| *c as f64).sum::<f64>() / 3.0;
+                max_px = max_px.max(v);
+                if (6..18).contains(&x) && (6..18).contains(&y) {
+                    central.push(v);
+                }
+            }
+        }
+        let central_mean = central.iter().sum::<f64>() / central.len() as f64;
+        let mean = out.image.mean_all();
+        eprintln!(
+            "rough glass furnace, roughness {roughness}: central mean {central_mean:.4} (loss \
+             {:.1}% of 2), image mean {mean:.4} (loss {:.1}%), brightest pixel {max_px:.4}",
+            100.0 * (1.0 - central_mean / 2.0),
+            100.0 * (1.0 - mean / 2.0),
+        );
+        assert!(max_px <= 2.0 * 1.10, "a pixel is {max_px:.4} > 2 + 10%");
+        assert!(
+            central_mean <= 2.0 * 1.02,
+            "energy created: {central_mean:.4} > 2"
+        );
+        assert!(
+            central_mean >= 2.0 * lowest,
+            "roughness {roughness}: central mean {central_mean:.4} < {lowest} x 2"
+        );
+    }
+    assert_no_validation_messages(&ctx);
+}
