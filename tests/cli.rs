@@ -42,10 +42,13 @@ fn info_describes_the_scene_and_plan_without_a_device() {
         );
     }
     let diffuse = String::from_utf8_lossy(&sppm(&["info", &scene("cornell")]).stdout).into_owned();
-    assert!(
-        diffuse.contains("specular (mirror/glass) code: left out"),
-        "{diffuse}"
-    );
+    for expected in [
+        "specular (mirror/glass) code: left out",
+        "glossy (glTF BRDF, rough glass) code: left out",
+        "texture sampling: left out",
+    ] {
+        assert!(diffuse.contains(expected), "{expected:?} missing:\n{diffuse}");
+    }
 }
 
 #[test]

@@ -60,16 +60,16 @@ fn write_gltf(
     for (i, mesh) in meshes.iter().enumerate() {
         let floats: Vec<f32> = mesh.positions.iter().flatten().copied().collect();
         let view = push_view(&mut buffer, bytemuck::cast_slice(&floats));
-        let (lo, hi) = mesh.positions.iter().fold(
-            ([f32::MAX; 3], [f32::MIN; 3]),
-            |(mut lo, mut hi), p| {
-                for k in 0..3 {
-                    lo[k] = lo[k].min(p[k]);
-                    hi[k] = hi[k].max(p[k]);
-                }
-                (lo, hi)
-            },
-        );
+        let (lo, hi) =
+            mesh.positions
+                .iter()
+                .fold(([f32::MAX; 3], [f32::MIN; 3]), |(mut lo, mut hi), p| {
+                    for k in 0..3 {
+                        lo[k] = lo[k].min(p[k]);
+                        hi[k] = hi[k].max(p[k]);
+                    }
+                    (lo, hi)
+                });
         accessors.push(json!({"bufferView": view, "componentType": 5126,
             "count": mesh.positions.len(), "type": "VEC3", "min": lo, "max": hi}));
         let mut attributes = json!({"POSITION": accessors.len() - 1});
@@ -88,8 +88,10 @@ fn write_gltf(
         nodes.push(json!({"name": format!("mesh{i}"), "mesh": i}));
     }
     let r = camera.rotation;
-    nodes.push(json!({"name": "camera", "camera": 0, "translation": camera.translation,
-        "rotation": [r.x, r.y, r.z, r.w]}));
+    nodes.push(
+        json!({"name": "camera", "camera": 0, "translation": camera.translation,
+        "rotation": [r.x, r.y, r.z, r.w]}),
+    );
     let mut gltf = json!({
         "asset": {"version": "2.0"},
         "scene": 0,
@@ -140,7 +142,12 @@ fn inward_sphere(material: usize) -> Mesh {
     let row = segments + 1;
     for i in 0..rings {
         for j in 0..segments {
-            let (a, b, c, d) = (i * row + j, i * row + j + 1, (i + 1) * row + j, (i + 1) * row + j + 1);
+            let (a, b, c, d) = (
+                i * row + j,
+                i * row + j + 1,
+                (i + 1) * row + j,
+                (i + 1) * row + j + 1,
+            );
             // b - a runs along +phi, c - a down: (b - a) x (c - a) points outward, so the
             // triangles are (a, c, b) and (b, c, d).
             if i > 0 {
@@ -421,11 +428,7 @@ fn sphere_furnace_radiance(brdf: &Brdf, le: f64) -> Vec<f64> {
             let (st, ct) = theta(i).sin_cos();
             for p in 0..n_phi {
                 let phi = (p as f64 + 0.5) * d_phi;
-                let l = Vec3::new(
-                    (st * phi.cos()) as f32,
-                    (st * phi.sin()) as f32,
-                    ct as f32,
-                );
+                let l = Vec3::new((st * phi.cos()) as f32, (st * phi.sin()) as f32, ct as f32);
                 let f = brdf.eval_vectors(Vec3::Z, v, l)[0];
                 *k += 2.0 * f * ct * st * d_theta * d_phi;
             }
@@ -584,7 +587,11 @@ fn glossy_plane_under_a_point_light_matches_the_analytic_image() {
             // The near-specular highlight spans a few pixels: 32 jittered samples per pixel
             // do not resolve its per-pixel values, but its energy (the image mean) must match.
             let mean_error = (m.mean_image / m.mean_reference - 1.0).abs();
-            assert!(mean_error <= 0.02, "image mean {:.1}% off", 100.0 * mean_error);
+            assert!(
+                mean_error <= 0.02,
+                "image mean {:.1}% off",
+                100.0 * mean_error
+            );
         }
     }
     assert_no_validation_messages(&ctx);

@@ -40,8 +40,12 @@ impl RenderPlan {
                 .map(|(m, _)| m)
         };
         RenderPlan {
-            has_specular: used_materials()
-                .any(|m| matches!(m.kind, MaterialKind::Mirror | MaterialKind::Dielectric { .. })),
+            has_specular: used_materials().any(|m| {
+                matches!(
+                    m.kind,
+                    MaterialKind::Mirror | MaterialKind::Dielectric { .. }
+                )
+            }),
             has_glossy: used_materials().any(|m| {
                 matches!(
                     m.kind,

@@ -210,9 +210,8 @@ fn texture_slot(texture: &Texture, first_texel: u32, srgb: bool) -> [u32; 4] {
         Wrap::ClampToEdge => TEXTURE_WRAP_CLAMP,
         Wrap::MirroredRepeat => TEXTURE_WRAP_MIRROR,
     };
-    let bits = wrap(texture.wrap_s)
-        | wrap(texture.wrap_t) << 8
-        | if srgb { TEXTURE_SRGB_BIT } else { 0 };
+    let bits =
+        wrap(texture.wrap_s) | wrap(texture.wrap_t) << 8 | if srgb { TEXTURE_SRGB_BIT } else { 0 };
     [first_texel, texture.width, texture.height, bits]
 }
 

@@ -696,8 +696,7 @@ impl Importer<'_> {
                 }
             }
         };
-        let (width, height, texels) =
-            decode_image(&bytes).map_err(|m| self.err(&element, m))?;
+        let (width, height, texels) = decode_image(&bytes).map_err(|m| self.err(&element, m))?;
         if width == 0 || height == 0 || width > MAX_TEXTURE_SIDE || height > MAX_TEXTURE_SIDE {
             return Err(self.err(
                 element,
@@ -894,7 +893,9 @@ impl Importer<'_> {
                     Dimensions::Vec2,
                 )?;
                 if accessor.data_type() != DataType::F32 && !accessor.normalized() {
-                    return Err(self.err(uv_element, "integer texture coordinates must be normalized"));
+                    return Err(
+                        self.err(uv_element, "integer texture coordinates must be normalized")
+                    );
                 }
                 if accessor.count() != positions.len() {
                     return Err(self.err(
@@ -1205,7 +1206,10 @@ fn decode_png(bytes: &[u8]) -> Result<(u32, u32, Vec<[u8; 4]>), String> {
     let info = reader.next_frame(&mut buffer).map_err(|e| e.to_string())?;
     let (width, height) = (info.width, info.height);
     if info.bit_depth != png::BitDepth::Eight {
-        return Err(format!("unexpected bit depth {:?} after expansion", info.bit_depth));
+        return Err(format!(
+            "unexpected bit depth {:?} after expansion",
+            info.bit_depth
+        ));
     }
     let channels = match info.color_type {
         png::ColorType::Grayscale => 1,
