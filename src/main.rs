@@ -494,6 +494,13 @@ fn info(path: &Path, common: &CommonArgs) -> CliResult {
             m.emission.to_array()
         );
     }
+    println!("textures: {}", scene.textures.len());
+    for t in &scene.textures {
+        println!(
+            "  {}: {}x{}, wrap {:?}/{:?}",
+            t.name, t.width, t.height, t.wrap_s, t.wrap_t
+        );
+    }
     println!("point lights: {}", scene.point_lights.len());
     for l in &scene.point_lights {
         println!(

@@ -47,7 +47,10 @@ fn info_describes_the_scene_and_plan_without_a_device() {
         "glossy (glTF BRDF, rough glass) code: left out",
         "texture sampling: left out",
     ] {
-        assert!(diffuse.contains(expected), "{expected:?} missing:\n{diffuse}");
+        assert!(
+            diffuse.contains(expected),
+            "{expected:?} missing:\n{diffuse}"
+        );
     }
 }
 

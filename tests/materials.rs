@@ -633,113 +633,172 @@ fn srgb_to_linear(c: u8) -> f64 {
     }
 }
 
+const CHECKER_COLORS: [[u8; 3]; 2] = [[230, 120, 20], [30, 90, 200]];
+const CHECKER_SIDE: u32 = 32;
+
+/// Which colour texel (u, v) of the checkerboard has: 8 x 8-texel cells.
+fn checker_cell(u: u32, v: u32) -> usize {
+    ((u / 8 + v / 8) % 2) as usize
+}
+
+fn write_checker_png(path: &std::path::Path) {
+    let mut rgb = Vec::new();
+    for v in 0..CHECKER_SIDE {
+        for u in 0..CHECKER_SIDE {
+            rgb.extend_from_slice(&CHECKER_COLORS[checker_cell(u, v)]);
+        }
+    }
+    let file = std::fs::File::create(path).unwrap();
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), CHECKER_SIDE, CHECKER_SIDE);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder
+        .write_header()
+        .unwrap()
+        .write_image_data(&rgb)
+        .unwrap();
+}
+
+/// An emitter with an emissive texture is a light emitting the texture's mean over each
+/// triangle: for a checkerboard repeated 20 times, the mean of the two decoded colours.
+#[test]
+fn emissive_texture_lights_emit_the_mean_texel() {
+    let dir = TempDir::new("emissive-light");
+    write_checker_png(&dir.path("checker.png"));
+    let path = write_gltf(
+        &dir,
+        "emitter",
+        &[plane(0, Some(20.0))],
+        json!([{"emissiveFactor": [1.0, 0.5, 2.0], "emissiveTexture": {"index": 0}}]),
+        &looking_down(),
+        None,
+        json!({"textures": [{"source": 0}], "images": [{"uri": "checker.png"}]}),
+    );
+    let scene = Scene::load(&path, None).expect("emitter loads");
+    let data = sppm::render::SceneData::new(&scene).expect("scene data");
+    let factor = [1.0, 0.5, 2.0];
+    for light in &data.lights {
+        for k in 0..3 {
+            let want = factor[k]
+                * (srgb_to_linear(CHECKER_COLORS[0][k]) + srgb_to_linear(CHECKER_COLORS[1][k]))
+                / 2.0;
+            let got = light.emission[k] as f64;
+            assert!(
+                (got / want - 1.0).abs() <= 0.03,
+                "channel {k}: light emits {got}, mean texel {want}"
+            );
+        }
+    }
+    assert_eq!(data.lights.len(), 2);
+}
+
 /// A checkerboard PNG (two colours, 8 x 8-texel cells, 32 x 32) on a Lambert plane under the
 /// point light: away from cell edges the pixels are (texel / pi) I cos / d^2 with the texel
-/// sRGB-decoded.
+/// sRGB-decoded. As an emissive texture seen directly, the pixels are the decoded texels.
 #[test]
 fn textured_plane_follows_the_srgb_decoded_texels() {
     let Some(ctx) = device() else { return };
     let dir = TempDir::new("textured");
-    let colors: [[u8; 3]; 2] = [[230, 120, 20], [30, 90, 200]];
-    let side = 32u32;
-    let cell = |u: u32, v: u32| ((u / 8 + v / 8) % 2) as usize;
-    let mut rgb = Vec::new();
-    for v in 0..side {
-        for u in 0..side {
-            rgb.extend_from_slice(&colors[cell(u, v)]);
-        }
-    }
-    let png_path = dir.path("checker.png");
-    {
-        let file = std::fs::File::create(&png_path).unwrap();
-        let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), side, side);
-        encoder.set_color(png::ColorType::Rgb);
-        encoder.set_depth(png::BitDepth::Eight);
-        encoder
-            .write_header()
-            .unwrap()
-            .write_image_data(&rgb)
-            .unwrap();
-    }
+    write_checker_png(&dir.path("checker.png"));
+    let cell = checker_cell;
+    let (colors, side) = (CHECKER_COLORS, CHECKER_SIDE);
     let repeats = 20.0f32; // one texture per metre: 0.25 m cells
-    let path = write_gltf(
-        &dir,
-        "textured",
-        &[plane(0, Some(repeats))],
-        json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
-            "metallicFactor": 0.0, "roughnessFactor": 1.0}}]),
-        &looking_down(),
-        Some((LIGHT_POSITION, LIGHT_COLOR, LIGHT_INTENSITY)),
-        json!({"textures": [{"source": 0, "sampler": 0}], "samplers": [{}],
+
+    // The texture as base colour under the point light, then as emission seen directly (on a
+    // black surface, the emitter its own light).
+    for emissive in [false, true] {
+        let material = if emissive {
+            json!([{"pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0],
+            "metallicFactor": 0.0, "roughnessFactor": 1.0},
+            "emissiveFactor": [1.0, 1.0, 1.0], "emissiveTexture": {"index": 0}}])
+        } else {
+            json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
+            "metallicFactor": 0.0, "roughnessFactor": 1.0}}])
+        };
+        let light = (!emissive).then_some((LIGHT_POSITION, LIGHT_COLOR, LIGHT_INTENSITY));
+        let path = write_gltf(
+            &dir,
+            "textured",
+            &[plane(0, Some(repeats))],
+            material,
+            &looking_down(),
+            light,
+            json!({"textures": [{"source": 0, "sampler": 0}], "samplers": [{}],
                "images": [{"uri": "checker.png"}]}),
-    );
-    let scene = Scene::load(&path, None).expect("textured plane loads");
-    assert_eq!(scene.textures.len(), 1);
-    let (w, h) = (80, 60);
-    let out = render(&ctx, &scene, settings(w, h, 10_000), 16);
-    assert_finite(&out.image);
-    // Texel coordinates of a point of the plane (uv (0, 0) at x = z = -10).
-    let texel = |x: Vec3| {
-        let u = (x.x as f64 + 10.0) / 20.0 * repeats as f64;
-        let v = (x.z as f64 + 10.0) / 20.0 * repeats as f64;
-        (u.fract() * side as f64, v.fract() * side as f64)
-    };
-    let mut checked = [0usize; 2];
-    let mut worst = 0.0f64;
-    for y in 0..h {
-        for x in 0..w {
-            // Use pixels whose whole footprint stays a texel inside one cell (bilinear
-            // filtering blends only across the edges).
-            let mut cells = Vec::new();
-            let mut expected = [0.0f64; 3];
-            for (fx, fy) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.5, 0.5)] {
-                let (origin, dir) = camera_ray(
-                    &scene,
-                    w,
-                    h,
-                    (x as f64 + fx) / w as f64,
-                    (y as f64 + fy) / h as f64,
-                );
-                let p = origin + dir * (-origin.y / dir.y);
-                let (tu, tv) = texel(p);
-                let inside = |t: f64| (t % 8.0) > 1.0 && (t % 8.0) < 7.0;
-                cells.push(if inside(tu) && inside(tv) {
-                    Some(cell(tu as u32, tv as u32))
-                } else {
-                    None
-                });
-                if fx == 0.5 {
-                    let to_light = Vec3::from(LIGHT_POSITION) - p;
-                    let cos = to_light.normalize().y as f64;
-                    let d2 = to_light.length_squared() as f64;
-                    expected = std::array::from_fn(|k| {
-                        (LIGHT_COLOR[k] * LIGHT_INTENSITY) as f64 * cos / d2 / PI
+        );
+        let scene = Scene::load(&path, None).expect("textured plane loads");
+        assert_eq!(scene.textures.len(), 1);
+        let (w, h) = (80, 60);
+        let out = render(&ctx, &scene, settings(w, h, 10_000), 16);
+        assert_finite(&out.image);
+        // Texel coordinates of a point of the plane (uv (0, 0) at x = z = -10).
+        let texel = |x: Vec3| {
+            let u = (x.x as f64 + 10.0) / 20.0 * repeats as f64;
+            let v = (x.z as f64 + 10.0) / 20.0 * repeats as f64;
+            (u.fract() * side as f64, v.fract() * side as f64)
+        };
+        let mut checked = [0usize; 2];
+        let mut worst = 0.0f64;
+        for y in 0..h {
+            for x in 0..w {
+                // Use pixels whose whole footprint stays a texel inside one cell (bilinear
+                // filtering blends only across the edges).
+                let mut cells = Vec::new();
+                let mut expected = [0.0f64; 3];
+                for (fx, fy) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.5, 0.5)] {
+                    let (origin, dir) = camera_ray(
+                        &scene,
+                        w,
+                        h,
+                        (x as f64 + fx) / w as f64,
+                        (y as f64 + fy) / h as f64,
+                    );
+                    let p = origin + dir * (-origin.y / dir.y);
+                    let (tu, tv) = texel(p);
+                    let inside = |t: f64| (t % 8.0) > 1.0 && (t % 8.0) < 7.0;
+                    cells.push(if inside(tu) && inside(tv) {
+                        Some(cell(tu as u32, tv as u32))
+                    } else {
+                        None
                     });
+                    if fx == 0.5 {
+                        let to_light = Vec3::from(LIGHT_POSITION) - p;
+                        let cos = to_light.normalize().y as f64;
+                        let d2 = to_light.length_squared() as f64;
+                        expected = std::array::from_fn(|k| {
+                            if emissive {
+                                1.0
+                            } else {
+                                (LIGHT_COLOR[k] * LIGHT_INTENSITY) as f64 * cos / d2 / PI
+                            }
+                        });
+                    }
                 }
+                let Some(Some(c)) = cells.first().copied() else {
+                    continue;
+                };
+                if cells.iter().any(|other| *other != Some(c)) {
+                    continue;
+                }
+                let got = out.image.get(x, y);
+                for k in 0..3 {
+                    let want = expected[k] * srgb_to_linear(colors[c][k]);
+                    worst = worst.max((got[k] as f64 - want).abs() / want);
+                }
+                checked[c] += 1;
             }
-            let Some(Some(c)) = cells.first().copied() else {
-                continue;
-            };
-            if cells.iter().any(|other| *other != Some(c)) {
-                continue;
-            }
-            let got = out.image.get(x, y);
-            for k in 0..3 {
-                let want = expected[k] * srgb_to_linear(colors[c][k]);
-                worst = worst.max((got[k] as f64 - want).abs() / want);
-            }
-            checked[c] += 1;
         }
+        eprintln!(
+            "textured plane (emissive: {emissive}): {} + {} pixels inside cells, worst relative \
+         error {:.4}",
+            checked[0], checked[1], worst
+        );
+        assert!(
+            checked[0] >= 50 && checked[1] >= 50,
+            "too few pixels inside cells: {checked:?}"
+        );
+        assert!(worst <= 0.03, "a pixel is {:.1}% off", 100.0 * worst);
     }
-    eprintln!(
-        "textured plane: {} + {} pixels inside cells, worst relative error {:.4}",
-        checked[0], checked[1], worst
-    );
-    assert!(
-        checked[0] >= 50 && checked[1] >= 50,
-        "too few pixels inside cells: {checked:?}"
-    );
-    assert!(worst <= 0.03, "a pixel is {:.1}% off", 100.0 * worst);
     assert_no_validation_messages(&ctx);
 }
 
