@@ -178,7 +178,7 @@ void main() {
             break;
         }
         if (specular) {
-            dir = scatter_specular(material, ng, dir, rng_next(rng), true, beta);
+            dir = scatter_specular(material, s.base_color, ng, dir, rng_next(rng), true, beta);
         } else {
             if (kind == MATERIAL_METALLIC_ROUGHNESS) {
                 if (DIRECT_PHOTONS) {

@@ -159,7 +159,7 @@ void main() {
             origin = offset_ray_origin(x, n, n);
         } else if (specular) {
             vec3 throughput = vec3(1.0);
-            dir = scatter_specular(material, ng, dir, rng_next(rng), false, throughput);
+            dir = scatter_specular(material, s.base_color, ng, dir, rng_next(rng), false, throughput);
             flux *= throughput;
             origin = offset_ray_origin(x, ng, dir);
         } else {

@@ -25,12 +25,12 @@ float fresnel_dielectric(float cos_i, float eta) {
     return 0.5 * (r_parl * r_parl + r_perp * r_perp);
 }
 
-// Specular scattering for mirror and dielectric. `dir_in` points toward the surface.
+// Specular scattering for mirror and dielectric. `dir_in` points toward the surface;
+// `base_color` is the reflectance / tint at the hit (textures applied, surface_at).
 // Camera paths carry radiance: at a refraction beta is scaled by (eta_i / eta_t)^2, photon flux
 // is not (Veach 1997, §5.2, non-symmetric scattering due to refraction). The outside medium is air.
-vec3 scatter_specular(uint material, vec3 ng, vec3 dir_in, float u, bool carries_radiance, inout vec3 beta) {
+vec3 scatter_specular(uint material, vec3 base_color, vec3 ng, vec3 dir_in, float u, bool carries_radiance, inout vec3 beta) {
     uint kind = material_kind(material);
-    vec3 base_color = material_base_color(material);
     if (kind == MATERIAL_MIRROR) {
         beta *= base_color;
         return reflect(dir_in, ng);
