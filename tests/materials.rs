@@ -408,6 +408,30 @@ fn bad_texture_images_name_the_texture() {
     }
 }
 
+/// A textured material on a primitive without TEXCOORD_0 is an error naming the primitive.
+#[test]
+fn textures_need_texcoord_0() {
+    let dir = TempDir::new("no-uv");
+    write_checker_png(&dir.path("checker.png"));
+    let path = write_gltf(
+        &dir,
+        "no-uv",
+        &[plane(0, None)],
+        json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
+            "emissiveFactor": [1.0, 1.0, 1.0]}]),
+        &looking_down(),
+        None,
+        json!({"textures": [{"source": 0}], "images": [{"uri": "checker.png"}]}),
+    );
+    let message = Scene::load(&path, None).unwrap_err().to_string();
+    assert!(
+        message.contains("no-uv.gltf")
+            && message.contains("meshes[0] primitives[0]")
+            && message.contains("no TEXCOORD_0"),
+        "{message}"
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // Device tier
 
