@@ -408,6 +408,48 @@ fn bad_texture_images_name_the_texture() {
     }
 }
 
+/// An image embedded in a buffer view (as in GLB files) decodes like the external file.
+#[test]
+fn images_in_buffer_views_decode() {
+    let dir = TempDir::new("view-image");
+    write_checker_png(&dir.path("checker.png"));
+    let png = std::fs::read(dir.path("checker.png")).unwrap();
+    let path = write_gltf(
+        &dir,
+        "view-image",
+        &[plane(0, Some(1.0))],
+        json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
+            "emissiveFactor": [1.0, 1.0, 1.0]}]),
+        &looking_down(),
+        None,
+        json!({"textures": [{"source": 0}], "images": [{"uri": "checker.png"}]}),
+    );
+    let external = Scene::load(&path, None).expect("external image loads");
+    let mut gltf: Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&png)
+    );
+    gltf["buffers"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"byteLength": png.len(), "uri": uri}));
+    let views = gltf["bufferViews"].as_array_mut().unwrap();
+    views.push(json!({"buffer": 1, "byteOffset": 0, "byteLength": png.len()}));
+    let view = views.len() - 1;
+    gltf["images"] = json!([{"bufferView": view, "mimeType": "image/png"}]);
+    std::fs::write(&path, serde_json::to_vec(&gltf).unwrap()).unwrap();
+    let embedded = Scene::load(&path, None).expect("embedded image loads");
+    assert_eq!(embedded.textures.len(), 1);
+    assert_eq!(
+        (embedded.textures[0].width, embedded.textures[0].height),
+        (CHECKER_SIDE, CHECKER_SIDE)
+    );
+    assert_eq!(embedded.textures[0].texels, external.textures[0].texels);
+    let [r, g, b] = CHECKER_COLORS[checker_cell(0, 0)];
+    assert_eq!(embedded.textures[0].texels[0], [r, g, b, 255]);
+}
+
 /// A textured material on a primitive without TEXCOORD_0 is an error naming the primitive.
 #[test]
 fn textures_need_texcoord_0() {
