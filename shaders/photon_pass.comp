@@ -140,10 +140,11 @@ void main() {
             } else {
                 // glTF BRDF: BSDF sampling, then Russian roulette on the sample's weight
                 // w = f cos / pdf with survival q = min(1, max w): flux * w / q keeps every channel
-                // at or below its value before the bounce whenever max w <= 1, which holds for
-                // the metal lobe (w = F G2 / G1) and the diffuse lobe. The dielectric-base mixture
-                // can exceed 1 at grazing half vectors (at most 10x, gltf_specular_probability);
-                // there the flux is capped at its emitted value, keeping the invariant.
+                // at or below its value before the bounce whenever max w <= 1 (the metal and
+                // diffuse lobes). The dielectric-base mix can give w > 1 (its mixture pdf does
+                // not bound f cos everywhere, though its albedo stays below 1); the flux may
+                // then grow, up to GLOSSY_FLUX_HEADROOM times its emitted value (the host
+                // leaves that headroom), where it is capped.
                 vec3 throughput = vec3(1.0);
                 vec3 u = vec3(rng_next2(rng), rng_next(rng));
                 vec3 scattered;
@@ -153,7 +154,7 @@ void main() {
                     alive = false;
                     continue;
                 }
-                flux = min(flux * (throughput / q), emitted_flux);
+                flux = min(flux * (throughput / q), emitted_flux * float(GLOSSY_FLUX_HEADROOM));
                 dir = scattered;
             }
             origin = offset_ray_origin(x, n, n);

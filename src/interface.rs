@@ -73,6 +73,9 @@ pub const MATERIAL_MIRROR: u32 = 1;
 pub const MATERIAL_DIELECTRIC: u32 = 2;
 pub const MATERIAL_METALLIC_ROUGHNESS: u32 = 3;
 pub const MATERIAL_ROUGH_DIELECTRIC: u32 = 4;
+/// A photon's flux stays within this many times its emitted value at glTF-BRDF bounces; the
+/// fixed-point scale leaves the same factor of headroom in scenes with such materials.
+pub const GLOSSY_FLUX_HEADROOM: u32 = 4;
 pub const TEXTURE_WRAP_REPEAT: u32 = 0;
 pub const TEXTURE_WRAP_CLAMP: u32 = 1;
 pub const TEXTURE_WRAP_MIRROR: u32 = 2;

@@ -510,11 +510,13 @@ fn sphere_furnace_radiance(brdf: &Brdf, le: f64) -> Vec<f64> {
     radiance
 }
 
-/// White furnace of the reference BRDF, metallic 1, base colour 0.8, three roughness values:
-/// the image stays within the range of the CPU solution of the sphere's integral equation
-/// (energy neither created nor lost beyond what single-scattering GGX loses), every pixel finite.
+/// Furnace of the reference BRDF, base colour 0.8: metallic 1 at three roughness values and the
+/// dielectric-base mix (metallic 0, roughness 0.5, whose one-sample weights can exceed 1, so
+/// photon flux may grow: GLOSSY_FLUX_HEADROOM). Every pixel finite and the image within 2%
+/// relative RMSE of the CPU solution of the sphere's integral equation: energy neither created
+/// nor lost beyond what single-scattering GGX loses.
 #[test]
-fn metal_furnace_matches_the_integral_equation_solution() {
+fn glossy_furnace_matches_the_integral_equation_solution() {
     let Some(ctx) = device() else { return };
     let dir = TempDir::new("metal-furnace");
     let camera = Camera {
@@ -523,18 +525,18 @@ fn metal_furnace_matches_the_integral_equation_solution() {
         yfov: 1.2,
     };
     let base = [0.8f32; 3];
-    for roughness in [0.5f32, 0.75, 1.0] {
+    for (metallic, roughness) in [(1.0f32, 0.5f32), (1.0, 0.75), (1.0, 1.0), (0.0, 0.5)] {
         let path = write_gltf(
             &dir,
-            &format!("furnace-{roughness}"),
+            &format!("furnace-{metallic}-{roughness}"),
             &[inward_sphere(0)],
-            json!([gltf_material(base, 1.0, roughness, 1.0)]),
+            json!([gltf_material(base, metallic, roughness, 1.0)]),
             &camera,
             None,
             json!({}),
         );
         let scene = Scene::load(&path, None).expect("furnace loads");
-        let solution = sphere_furnace_radiance(&Brdf::new(base, 1.0, roughness), 1.0);
+        let solution = sphere_furnace_radiance(&Brdf::new(base, metallic, roughness), 1.0);
         // Per pixel: L(theta_o) at the angle the pixel's ray meets the sphere (linear
         // interpolation between the quadrature's midpoints), 4 x 4 samples per pixel.
         let d_theta = 0.5 * PI / solution.len() as f64;
@@ -569,7 +571,7 @@ fn metal_furnace_matches_the_integral_equation_solution() {
         let lo = solution.iter().cloned().fold(f64::MAX, f64::min);
         let hi = solution.iter().cloned().fold(0.0, f64::max);
         eprintln!(
-            "metal furnace roughness {roughness}: image mean {:.4} vs {:.4} from the integral \
+            "furnace metallic {metallic} roughness {roughness}: image mean {:.4} vs {:.4} from the integral \
              equation (L(theta) {lo:.4}..{hi:.4}; 5 = Le / (1 - 0.8) without GGX's energy \
              loss), relative RMSE {:.4}",
             m.mean_image, m.mean_reference, m.rel_rmse

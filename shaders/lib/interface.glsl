@@ -48,6 +48,11 @@
 #define MATERIAL_METALLIC_ROUGHNESS 3u  // glTF 2.0 Appendix B reference BRDF (GGX, Schlick, mix)
 #define MATERIAL_ROUGH_DIELECTRIC   4u  // Walter et al. 2007 GGX transmission
 
+// A photon's flux may reach this many times its emitted value at glTF-BRDF bounces (one-sample
+// weights f cos / pdf of the dielectric-base mix can exceed 1); the host widens the fixed-point
+// headroom by the same factor in scenes with such materials.
+#define GLOSSY_FLUX_HEADROOM 4u
+
 // Texture wrap_srgb bits (GpuMaterial.*_texture.w): wrap mode per axis (bits 0-7: s, 8-15: t), bit 16: sRGB-encoded.
 #define TEXTURE_WRAP_REPEAT 0u
 #define TEXTURE_WRAP_CLAMP  1u

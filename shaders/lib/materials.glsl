@@ -126,14 +126,17 @@ vec3 gltf_brdf_f(Surface s, vec3 w_o, vec3 w_i) {
     return mix(dielectric, f_metal * specular, s.metallic);
 }
 
-// Probability of sampling the specular lobe: its Fresnel weight at the normal-view angle
-// against the diffuse lobe's, kept within [0.1, 0.9] while both lobes exist so neither is
-// starved (the weight f cos / pdf stays within 10x of the lobe's albedo).
+// Probability of sampling the specular lobe: the lobes' albedo estimates, kept within
+// [0.1, 0.9] while both lobes exist so neither is starved. The specular lobe reflects about
+// F(n . v) (its half vectors lie near n); the diffuse lobe's (1 - F(v . h)) is taken at f0, since
+// its half vectors sit between v and cosine-distributed directions, where v . h >= ~0.7 and F is
+// close to f0 even at grazing views (F(n . v) there would starve the diffuse lobe, and photon
+// weights f cos / pdf would exceed 1 and be capped).
 float gltf_specular_probability(Surface s, vec3 w_o) {
     float w = schlick_weight(w_o.z);
     float f_dielectric = GLTF_DIELECTRIC_F0 + (1.0 - GLTF_DIELECTRIC_F0) * w;
     float specular = (1.0 - s.metallic) * f_dielectric + s.metallic * max_component(s.base_color + (1.0 - s.base_color) * w);
-    float diffuse = (1.0 - s.metallic) * (1.0 - f_dielectric) * max_component(s.base_color);
+    float diffuse = (1.0 - s.metallic) * (1.0 - GLTF_DIELECTRIC_F0) * max_component(s.base_color);
     if (diffuse <= 0.0) return 1.0;
     return clamp(specular / (specular + diffuse), 0.1, 0.9);
 }

@@ -26,8 +26,9 @@ pub struct SceneData {
     /// textures.
     pub atlas_texels: Vec<u32>,
     pub lights: Vec<GpuLight>,
-    /// Largest per-channel flux a photon can carry (`Le pi A / p_select` or `I 4 pi / p_select`);
-    /// Russian roulette on max albedo never raises it.
+    /// Largest per-channel flux a photon can carry (`Le pi A / p_select` or `I 4 pi / p_select`,
+    /// times GLOSSY_FLUX_HEADROOM in scenes with glTF-BRDF materials); Russian roulette on max
+    /// albedo never raises it.
     pub max_photon_flux: f32,
     pub total_power: f32,
     pub bvh_depth: u32,
@@ -195,6 +196,16 @@ impl SceneData {
             if p_select > 0.0 {
                 max_photon_flux = max_photon_flux.max((peak * scale / p_select) as f32);
             }
+        }
+        // Photon flux may grow up to GLOSSY_FLUX_HEADROOM x at glTF-BRDF bounces (photon_pass).
+        let glossy = scene.triangles.iter().any(|t| {
+            scene
+                .materials
+                .get(t.material as usize)
+                .is_some_and(|m| matches!(m.kind, MaterialKind::MetallicRoughness { .. }))
+        });
+        if glossy {
+            max_photon_flux *= GLOSSY_FLUX_HEADROOM as f32;
         }
         let bvh_texels = bvh_image_texels(&triangles, &bvh.nodes);
         Ok(SceneData {
