@@ -941,3 +941,50 @@ fn rough_glass_in_a_furnace_is_finite_and_conserves_energy() {
     }
     assert_no_validation_messages(&ctx);
 }
+
+/// Glossy photon scattering and deposits stay bitwise reproducible (fixed-point sums): the same
+/// seed twice gives the same bits, another seed differs.
+#[test]
+fn glossy_render_is_deterministic() {
+    let Some(ctx) = device() else { return };
+    let dir = TempDir::new("glossy-determinism");
+    let camera = Camera {
+        translation: [0.1, 0.05, 0.2],
+        rotation: Quat::IDENTITY,
+        yfov: 1.2,
+    };
+    let path = write_gltf(
+        &dir,
+        "furnace",
+        &[
+            inward_sphere(0),
+            cuboid([-0.2, -0.2, -0.6], [0.2, 0.2, -0.4], 1),
+        ],
+        json!([
+            gltf_material([0.8; 3], 0.0, 0.5, 1.0),
+            gltf_material([0.9, 0.7, 0.4], 1.0, 0.3, 0.0)
+        ]),
+        &camera,
+        None,
+        json!({}),
+    );
+    let scene = Scene::load(&path, None).expect("loads");
+    let run = |seed| {
+        let s = RenderSettings {
+            seed,
+            ..settings(16, 16, 5_000)
+        };
+        let out = render(&ctx, &scene, s, 4);
+        assert_finite(&out.image);
+        out.image
+            .pixels
+            .iter()
+            .flatten()
+            .map(|v| v.to_bits())
+            .collect::<Vec<u32>>()
+    };
+    let (a, b, c) = (run(3), run(3), run(4));
+    assert!(a == b, "two runs with seed 3 differ");
+    assert_ne!(a, c, "seeds 3 and 4 gave the same image");
+    assert_no_validation_messages(&ctx);
+}
