@@ -1,9 +1,12 @@
 #version 460
 // camera_pass: one camera path per hit point (SPPM, Hachisuka & Jensen 2009 §4: one per pixel,
 // a new jittered sample each iteration; PPM, Hachisuka et al. 2008 §3: run once, K fixed hit
-// points per pixel at the first K samples of the same sequence) through specular vertices to
-// the first diffuse vertex, the visible point.
-// Reads: frame, triangles, bvh_texels, materials, lights, pixel_stats (R^2).
+// points per pixel at the first K samples of the same sequence) through specular and
+// near-specular vertices to the first vertex rough enough for density estimation, the visible
+// point (Lambert or glTF BRDF with GGX alpha >= CAMERA_SPECULAR_ALPHA): it keeps w_o and the
+// textured material for f_r at deposit time.
+// Reads: frame, triangles, bvh_texels, materials, lights, pixel_stats (R^2), triangle_uvs and
+//        atlas_texels (textures).
 // Writes: visible_points, direct_accum (emission seen + NEE; PPM: visible_points.emitted only,
 //         direct_pass adds L_direct every iteration), pixel_stats (initial R^2),
 //         counters.max_radius_bits, camera_rays, camera_paths_cut and camera_paths_done.
@@ -13,6 +16,8 @@
 #include "lib/rng.glsl"
 #include "lib/sampling.glsl"
 #include "lib/trace.glsl"
+#include "lib/ggx.glsl"
+#include "lib/textures.glsl"
 #include "lib/materials.glsl"
 #include "lib/light_sampling.glsl"
 #include "lib/lights.glsl"
@@ -57,14 +62,20 @@ void main() {
     vp.normal_material = vec4(0.0);
     vp.beta = vec4(0.0);
     vp.emitted = vec4(0.0);
+    vp.w_o_alpha = vec4(0.0);
+    vp.base_color_metallic = vec4(0.0);
 
+    // Set after NEE at a near-specular glTF-BRDF vertex, whose estimate already covers the
+    // emission the next hit could see (both MIS strategies): that emission is not added again.
+    bool direct_done = false;
     uint depth = 0u;
     for (; depth < frame.sizes.w; ++depth) {
         Hit hit;
         rays += 1u;
         if (!trace_ray(origin, dir, RAY_T_MAX, false, hit)) {
-            // Escaped: the environment seen directly or through specular vertices.
-            if (has_environment()) radiance += beta * environment_radiance(dir);
+            // Escaped: the environment seen directly or through specular vertices (after NEE at
+            // a near-specular vertex, that NEE's MIS already counted it).
+            if (has_environment() && !direct_done) radiance += beta * environment_radiance(dir);
             break;
         }
         vec3 x = hit_position(hit);
@@ -72,26 +83,50 @@ void main() {
         uint material = triangle_material(hit.triangle);
         vec3 ng = normalize(triangle_normal(hit.triangle));
         vec3 w_o = -dir;
+        Surface s = surface_at(material, hit.triangle, hit.barycentrics);
 
         // Emission seen directly or through specular vertices (one-sided, CCW normal).
-        if (HAS_AREA_LIGHTS && dot(ng, w_o) > 0.0) radiance += beta * material_emission(material);
+        if (HAS_AREA_LIGHTS && dot(ng, w_o) > 0.0 && !direct_done) radiance += beta * s.emission;
+        direct_done = false;
 
-        uint kind = material_kind(material);
-        if (!(HAS_SPECULAR && kind != MATERIAL_LAMBERT)) {
-            vec3 n = dot(ng, w_o) >= 0.0 ? ng : -ng;
+        uint kind = s.kind;
+        bool specular = HAS_SPECULAR && (kind == MATERIAL_MIRROR || kind == MATERIAL_DIELECTRIC);
+        // Rough glass and near-specular glTF-BRDF vertices are sampled, not stored
+        // (CAMERA_SPECULAR_ALPHA in materials.glsl).
+        bool glossy_pass = HAS_GLOSSY && (kind == MATERIAL_ROUGH_DIELECTRIC
+            || (kind == MATERIAL_METALLIC_ROUGHNESS && s.alpha < CAMERA_SPECULAR_ALPHA));
+        vec3 n = dot(ng, w_o) >= 0.0 ? ng : -ng;
+        if (!specular && !glossy_pass) {
             vp.position_valid = vec4(x, 1.0);
             vp.normal_material = vec4(n, uintBitsToFloat(material));
             vp.beta = vec4(beta, hit.scale);
+            vp.w_o_alpha = vec4(w_o, s.alpha);
+            vp.base_color_metallic = vec4(s.base_color, s.metallic);
             if (DIRECT_PHOTONS) {
                 // photons carry direct light too
             } else if (FIXED_HIT_POINTS) {
                 // PPM: direct_pass estimates it at the fixed hit point every iteration
             } else {
-                radiance += beta * estimate_direct(x, hit.scale, n, material_base_color(material), rng, rays);
+                radiance += beta * estimate_direct(x, hit.scale, n, w_o, s, rng, rays);
             }
             break;
         }
-        dir = scatter_specular(material, ng, dir, rng_next(rng), true, beta);
+        if (specular) {
+            dir = scatter_specular(material, s.base_color, ng, dir, rng_next(rng), true, beta);
+        } else {
+            if (kind == MATERIAL_METALLIC_ROUGHNESS) {
+                if (DIRECT_PHOTONS) {
+                    // photons carry direct light (camera paths see emitters only by hitting them)
+                } else {
+                    radiance += beta * estimate_direct(x, hit.scale, n, w_o, s, rng, rays);
+                    direct_done = true;
+                }
+            }
+            vec3 u = vec3(rng_next2(rng), rng_next(rng));
+            vec3 scattered;
+            if (!scatter_glossy(s, ng, dir, u, true, beta, scattered)) break;
+            dir = scattered;
+        }
         origin = offset_ray_origin(x, hit.scale, ng, dir);
         if (max_component(beta) <= 0.0) break;
     }

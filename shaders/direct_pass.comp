@@ -4,7 +4,8 @@
 // hit point's direct light as the photon part converges to its indirect light): the emission
 // the camera path saw (constant, stored by camera_pass) plus one NEE sample with MIS. It also
 // reports the largest radius, which camera_pass does in SPPM, for the grid's cell size.
-// Reads: frame, triangles, bvh_texels, materials, lights, visible_points, pixel_stats (R^2).
+// Reads: frame, triangles, bvh_texels, materials, lights, visible_points (with the textured
+//        surface camera_pass stored), pixel_stats (R^2).
 // Writes: direct_accum, counters.max_radius_bits and camera_rays.
 // Dispatch: one invocation per hit point.
 #extension GL_GOOGLE_include_directive : require
@@ -12,6 +13,8 @@
 #include "lib/rng.glsl"
 #include "lib/sampling.glsl"
 #include "lib/trace.glsl"
+#include "lib/ggx.glsl"
+#include "lib/textures.glsl"
 #include "lib/materials.glsl"
 #include "lib/light_sampling.glsl"
 #include "lib/lights.glsl"
@@ -28,9 +31,8 @@ void main() {
             // photons carry direct light too
         } else {
             uvec4 rng = rng_seed(frame.seed.x, push.iteration, point, STREAM_DIRECT);
-            uint material = floatBitsToUint(vp.normal_material.w);
-            vec3 albedo = material_base_color(material);
-            radiance += vp.beta.rgb * estimate_direct(vp.position_valid.xyz, vp.beta.w, vp.normal_material.xyz, albedo, rng, rays);
+            radiance += vp.beta.rgb * estimate_direct(vp.position_valid.xyz, vp.beta.w, vp.normal_material.xyz,
+                                                      vp.w_o_alpha.xyz, visible_point_surface(vp), rng, rays);
         }
         atomicMax(counters.max_radius_bits, floatBitsToUint(sqrt(pixel_stats[point].tau_radius_sq.a)));
     }

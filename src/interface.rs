@@ -47,7 +47,10 @@ pub const BINDING_ERROR_OUTPUT: u32 = 16;
 // lights
 pub const BINDING_ENVIRONMENT_TEXELS: u32 = 17;
 pub const BINDING_ENVIRONMENT_CDF: u32 = 18;
-pub const BINDING_COUNT: u32 = 19;
+// ---- materials ----
+pub const BINDING_TEXCOORDS: u32 = 19;
+pub const BINDING_TEXTURE_ATLAS: u32 = 20;
+pub const BINDING_COUNT: u32 = 21;
 
 // ---- specialization constant ids (SPEC_*) ----
 pub const SPEC_WORKGROUP_SIZE: u32 = 0;
@@ -67,6 +70,9 @@ pub const SPEC_SAMPLING_ROUTINE: u32 = 16;
 pub const SPEC_HAS_LENS: u32 = 12;
 // modes
 pub const SPEC_FIXED_HIT_POINTS: u32 = 14;
+// ---- materials ----
+pub const SPEC_HAS_GLOSSY: u32 = 10;
+pub const SPEC_HAS_TEXTURES: u32 = 11;
 
 pub const KERNEL_BOX: u32 = 0;
 pub const KERNEL_BIWEIGHT: u32 = 1;
@@ -74,6 +80,15 @@ pub const KERNEL_BIWEIGHT: u32 = 1;
 pub const MATERIAL_LAMBERT: u32 = 0;
 pub const MATERIAL_MIRROR: u32 = 1;
 pub const MATERIAL_DIELECTRIC: u32 = 2;
+pub const MATERIAL_METALLIC_ROUGHNESS: u32 = 3;
+pub const MATERIAL_ROUGH_DIELECTRIC: u32 = 4;
+/// A photon's flux stays within this many times its emitted value at glTF-BRDF bounces; the
+/// fixed-point scale leaves the same factor of headroom in scenes with such materials.
+pub const GLOSSY_FLUX_HEADROOM: u32 = 4;
+pub const TEXTURE_WRAP_REPEAT: u32 = 0;
+pub const TEXTURE_WRAP_CLAMP: u32 = 1;
+pub const TEXTURE_WRAP_MIRROR: u32 = 2;
+pub const TEXTURE_SRGB_BIT: u32 = 65536;
 pub const LIGHT_TRIANGLE: u32 = 0;
 pub const LIGHT_POINT: u32 = 1;
 // lights
@@ -123,6 +138,21 @@ pub struct GpuTriangle {
 pub struct GpuMaterial {
     pub base_color_kind: [f32; 4],
     pub emission_ior: [f32; 4],
+    // ---- materials ----
+    /// x: perceptual roughness; y: metallic.
+    pub roughness_metallic: [f32; 4],
+    /// Atlas textures: (first texel, width, height, wrap_srgb bits); width 0: none.
+    pub base_color_texture: [u32; 4],
+    pub metallic_roughness_texture: [u32; 4],
+    pub emissive_texture: [u32; 4],
+}
+
+/// TEXCOORD_0 of a triangle's corners, BVH order (GLSL `GpuTriangleUv`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuTriangleUv {
+    pub uv0_uv1: [f32; 4],
+    pub uv2: [f32; 4],
 }
 
 #[repr(C)]
@@ -142,6 +172,9 @@ pub struct VisiblePoint {
     pub normal_material: [f32; 4],
     pub beta: [f32; 4],
     pub emitted: [f32; 4],
+    // ---- materials ----
+    pub w_o_alpha: [f32; 4],
+    pub base_color_metallic: [f32; 4],
 }
 
 #[repr(C)]

@@ -573,7 +573,7 @@ fn info(path: &Path, error: bool, common: &CommonArgs) -> CliResult {
         scene.stats.degenerate_triangles_skipped
     );
     println!(
-        "materials: {} ({} approximated as Lambert)",
+        "materials: {} ({} approximated: partial, metallic or textured transmission, TEXCOORD sets > 0)",
         scene.materials.len(),
         scene.stats.approximated_materials
     );
@@ -584,6 +584,13 @@ fn info(path: &Path, error: bool, common: &CommonArgs) -> CliResult {
             m.kind,
             m.base_color.to_array(),
             m.emission.to_array()
+        );
+    }
+    println!("textures: {}", scene.textures.len());
+    for t in &scene.textures {
+        println!(
+            "  {}: {}x{}, wrap {:?}/{:?}",
+            t.name, t.width, t.height, t.wrap_s, t.wrap_t
         );
     }
     println!("point lights: {}", scene.point_lights.len());

@@ -164,7 +164,11 @@ fn expected_resources() -> Vec<Resource> {
             "MaterialBuffer",
             StructArray(layout!(GpuMaterial {
                 base_color_kind,
-                emission_ior
+                emission_ior,
+                roughness_metallic,
+                base_color_texture,
+                metallic_roughness_texture,
+                emissive_texture
             })),
         ),
         resource(
@@ -189,7 +193,9 @@ fn expected_resources() -> Vec<Resource> {
                 position_valid,
                 normal_material,
                 beta,
-                emitted
+                emitted,
+                w_o_alpha,
+                base_color_metallic
             })),
         ),
         resource(
@@ -321,6 +327,21 @@ fn expected_resources() -> Vec<Resource> {
             "EnvironmentCdfBuffer",
             PlainArray(Plain::Float),
         ),
+        // ---- materials ----
+        resource(
+            "BINDING_TEXCOORDS",
+            Some(BINDING_TEXCOORDS),
+            Storage,
+            "TexcoordBuffer",
+            StructArray(layout!(GpuTriangleUv { uv0_uv1, uv2 })),
+        ),
+        resource(
+            "BINDING_TEXTURE_ATLAS",
+            Some(BINDING_TEXTURE_ATLAS),
+            Storage,
+            "TextureAtlasBuffer",
+            PlainArray(Plain::Uint),
+        ),
         resource(
             "push constants",
             None,
@@ -391,6 +412,8 @@ const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
     ("SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
     ("HAS_LENS", SPEC_HAS_LENS),
     ("FIXED_HIT_POINTS", SPEC_FIXED_HIT_POINTS),
+    ("HAS_GLOSSY", SPEC_HAS_GLOSSY),
+    ("HAS_TEXTURES", SPEC_HAS_TEXTURES),
 ];
 
 /// Every `#define NAME <number>` of interface.glsl and its Rust constant.
@@ -414,6 +437,8 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("BINDING_ERROR_OUTPUT", BINDING_ERROR_OUTPUT),
     ("BINDING_ENVIRONMENT_TEXELS", BINDING_ENVIRONMENT_TEXELS),
     ("BINDING_ENVIRONMENT_CDF", BINDING_ENVIRONMENT_CDF),
+    ("BINDING_TEXCOORDS", BINDING_TEXCOORDS),
+    ("BINDING_TEXTURE_ATLAS", BINDING_TEXTURE_ATLAS),
     ("BINDING_COUNT", BINDING_COUNT),
     ("SPEC_WORKGROUP_SIZE", SPEC_WORKGROUP_SIZE),
     ("SPEC_HAS_SPECULAR", SPEC_HAS_SPECULAR),
@@ -428,11 +453,20 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("SPEC_SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
     ("SPEC_HAS_LENS", SPEC_HAS_LENS),
     ("SPEC_FIXED_HIT_POINTS", SPEC_FIXED_HIT_POINTS),
+    ("SPEC_HAS_GLOSSY", SPEC_HAS_GLOSSY),
+    ("SPEC_HAS_TEXTURES", SPEC_HAS_TEXTURES),
     ("KERNEL_BOX", KERNEL_BOX),
     ("KERNEL_BIWEIGHT", KERNEL_BIWEIGHT),
     ("MATERIAL_LAMBERT", MATERIAL_LAMBERT),
     ("MATERIAL_MIRROR", MATERIAL_MIRROR),
     ("MATERIAL_DIELECTRIC", MATERIAL_DIELECTRIC),
+    ("MATERIAL_METALLIC_ROUGHNESS", MATERIAL_METALLIC_ROUGHNESS),
+    ("MATERIAL_ROUGH_DIELECTRIC", MATERIAL_ROUGH_DIELECTRIC),
+    ("GLOSSY_FLUX_HEADROOM", GLOSSY_FLUX_HEADROOM),
+    ("TEXTURE_WRAP_REPEAT", TEXTURE_WRAP_REPEAT),
+    ("TEXTURE_WRAP_CLAMP", TEXTURE_WRAP_CLAMP),
+    ("TEXTURE_WRAP_MIRROR", TEXTURE_WRAP_MIRROR),
+    ("TEXTURE_SRGB_BIT", TEXTURE_SRGB_BIT),
     ("LIGHT_TRIANGLE", LIGHT_TRIANGLE),
     ("LIGHT_POINT", LIGHT_POINT),
     ("LIGHT_SPOT", LIGHT_SPOT),

@@ -80,6 +80,7 @@ fn triangle(positions: [Vec3; 3], material: u32) -> Triangle {
     Triangle {
         positions,
         normals: None,
+        texcoords: None,
         material,
     }
 }

@@ -25,6 +25,10 @@ layout(set = 0, binding = BINDING_ERROR_OUTPUT, std430) buffer ErrorOutputBuffer
 layout(set = 0, binding = BINDING_ENVIRONMENT_TEXELS, std430) readonly buffer EnvironmentTexelBuffer { vec4 environment_texels[]; };
 layout(set = 0, binding = BINDING_ENVIRONMENT_CDF, std430) readonly buffer EnvironmentCdfBuffer { float environment_cdf[]; };
 
+// ---- materials ----
+layout(set = 0, binding = BINDING_TEXCOORDS, std430) readonly buffer TexcoordBuffer { GpuTriangleUv triangle_uvs[]; };
+layout(set = 0, binding = BINDING_TEXTURE_ATLAS, std430) readonly buffer TextureAtlasBuffer { uint atlas_texels[]; };
+
 layout(push_constant, std430) uniform PushBlock { PushConstants push; };
 
 layout(constant_id = SPEC_HAS_SPECULAR) const bool HAS_SPECULAR = true;
@@ -38,6 +42,8 @@ layout(constant_id = SPEC_HAS_DIRECTIONAL_LIGHTS) const bool HAS_DIRECTIONAL_LIG
 layout(constant_id = SPEC_ENVIRONMENT) const uint ENVIRONMENT = ENVIRONMENT_CONSTANT;
 layout(constant_id = SPEC_HAS_LENS) const bool HAS_LENS = false;
 layout(constant_id = SPEC_FIXED_HIT_POINTS) const bool FIXED_HIT_POINTS = false;
+layout(constant_id = SPEC_HAS_GLOSSY) const bool HAS_GLOSSY = true;
+layout(constant_id = SPEC_HAS_TEXTURES) const bool HAS_TEXTURES = true;
 
 // Through a local so glslang emits a plain comparison, not an OpSpecConstantOp (which naga's
 // SPIR-V reader cannot take); the driver folds it when it specializes the pipeline.

@@ -4,15 +4,19 @@
 #ifndef DIRECT_LIGHT_GLSL
 #define DIRECT_LIGHT_GLSL
 
-// Direct light at a diffuse vertex: one light sample and one BSDF sample combined with the power
-// heuristic (Veach 1997 §9.2; pbrt-v4 SampleLd). Point, spot and directional lights have no BSDF
-// strategy; a BSDF-sampled ray that escapes sees the environment.
-vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 albedo, inout uvec4 rng, inout uint rays) {
+// Direct light at a reflecting vertex (Lambert or the glTF BRDF; `n` faces w_o): one light
+// sample and one BSDF sample combined with the power heuristic (Veach 1997 §9.2; pbrt-v4
+// SampleLd), both weighted by the real BSDF value and pdf. Point, spot and directional lights
+// have no BSDF strategy; a BSDF-sampled ray that escapes sees the environment. `scale` is the
+// vertex's Hit.scale (ray epsilons).
+vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 w_o, Surface s, inout uvec4 rng, inout uint rays) {
     vec3 radiance = vec3(0.0);
     uint light = select_light_for_nee(rng_next_bits(rng));
     float p_select = light_nee_selection_pdf(light);
     vec2 u_light = rng_next2(rng);
     vec2 u_bsdf = rng_next2(rng);
+    bool glossy = HAS_GLOSSY && s.kind == MATERIAL_METALLIC_ROUGHNESS;
+    float u_lobe = glossy ? rng_next(rng) : 0.0;
     vec3 origin = offset_ray_origin(x, scale, n, n);
     Hit hit;
 
@@ -24,8 +28,9 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 albedo, inout uvec4 rng, 
         if (cos_x > 0.0 && dist_sq > 0.0) {
             rays += 1u;
             if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-5), true, hit)) {
-                // L = I cos / d^2 (KHR_lights_punctual intensity in cd).
-                radiance += albedo * INV_PI * lights[light].emission.rgb * cos_x / (dist_sq * p_select);
+                // L = f I cos / d^2 (KHR_lights_punctual intensity in cd).
+                vec3 f = reflection_f(s.kind, s, n, w_o, w_i);
+                radiance += f * lights[light].emission.rgb * cos_x / (dist_sq * p_select);
             }
         }
     }
@@ -41,8 +46,9 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 albedo, inout uvec4 rng, 
         if (cos_x > 0.0 && dist_sq > 0.0 && falloff > 0.0) {
             rays += 1u;
             if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-5), true, hit)) {
-                // L = I att cos / d^2 (KHR_lights_punctual intensity in cd).
-                radiance += albedo * INV_PI * l.emission.rgb * (falloff * cos_x / (dist_sq * p_select));
+                // L = f I att cos / d^2 (KHR_lights_punctual intensity in cd).
+                vec3 f = reflection_f(s.kind, s, n, w_o, w_i);
+                radiance += f * l.emission.rgb * (falloff * cos_x / (dist_sq * p_select));
             }
         }
     }
@@ -54,7 +60,8 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 albedo, inout uvec4 rng, 
             rays += 1u;
             if (!trace_ray(origin, w_i, RAY_T_MAX, true, hit)) {
                 // E in lux on a surface facing the light: L = f E cos.
-                radiance += albedo * INV_PI * lights[light].emission.rgb * (cos_x / p_select);
+                vec3 f = reflection_f(s.kind, s, n, w_o, w_i);
+                radiance += f * lights[light].emission.rgb * (cos_x / p_select);
             }
         }
     }
@@ -66,60 +73,79 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 albedo, inout uvec4 rng, 
         float cos_x = dot(n, w_i);
         if (cos_x > 0.0 && pdf_env_w > 0.0) {
             float pdf_light_w = p_select * pdf_env_w;
-            float pdf_bsdf_w = cos_x * INV_PI;
+            float pdf_bsdf_w = reflection_pdf(s.kind, s, n, w_o, w_i);
             rays += 1u;
             if (!trace_ray(origin, w_i, RAY_T_MAX, true, hit)) {
                 float weight = power_heuristic(pdf_light_w, pdf_bsdf_w);
-                radiance += albedo * INV_PI * environment_radiance(w_i) * (cos_x * weight / pdf_light_w);
+                vec3 f = reflection_f(s.kind, s, n, w_o, w_i);
+                radiance += f * environment_radiance(w_i) * (cos_x * weight / pdf_light_w);
             }
         }
     }
 
-    if (HAS_AREA_LIGHTS) {
-        if (light_kind(light) == LIGHT_TRIANGLE) {
-            vec3 light_n;
-            vec3 y = sample_triangle_light(light, u_light, light_n);
-            vec3 to_light = y - origin;
-            float dist_sq = dot(to_light, to_light);
-            vec3 w_i = to_light * inversesqrt(dist_sq);
-            float cos_x = dot(n, w_i);
-            float cos_y = -dot(light_n, w_i);
-            if (cos_x > 0.0 && cos_y > 0.0) {
-                float pdf_light_w = p_select * dist_sq / (cos_y * lights[light].e1_area.w);
-                float pdf_bsdf_w = cos_x * INV_PI;
-                rays += 1u;
-                if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-4), true, hit)) {
-                    float weight = power_heuristic(pdf_light_w, pdf_bsdf_w);
-                    radiance += albedo * INV_PI * lights[light].emission.rgb * cos_x * weight / pdf_light_w;
-                }
+    if (HAS_AREA_LIGHTS && light_kind(light) == LIGHT_TRIANGLE) {
+        vec3 light_n;
+        vec3 y = sample_triangle_light(light, u_light, light_n);
+        vec3 to_light = y - origin;
+        float dist_sq = dot(to_light, to_light);
+        vec3 w_i = to_light * inversesqrt(dist_sq);
+        float cos_x = dot(n, w_i);
+        float cos_y = -dot(light_n, w_i);
+        if (cos_x > 0.0 && cos_y > 0.0) {
+            float pdf_light_w = p_select * dist_sq / (cos_y * lights[light].e1_area.w);
+            float pdf_bsdf_w = reflection_pdf(s.kind, s, n, w_o, w_i);
+            rays += 1u;
+            if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-4), true, hit)) {
+                float weight = power_heuristic(pdf_light_w, pdf_bsdf_w);
+                vec3 f = reflection_f(s.kind, s, n, w_o, w_i);
+                radiance += f * lights[light].emission.rgb * cos_x * weight / pdf_light_w;
             }
         }
     }
-    // BSDF strategy: a cosine-sampled direction that hits an emitter's front or escapes to the
+
+    // BSDF strategy: a BSDF-sampled direction that hits an emitter's front or escapes to the
     // environment. (Spec constants copied to locals: see kernel_is_biweight().)
     bool area_lights = HAS_AREA_LIGHTS;
     if (area_lights || has_environment()) {
-        vec3 w_i = sample_cosine_hemisphere(n, u_bsdf);
-        rays += 1u;
-        bool hit_any = trace_ray(origin, w_i, RAY_T_MAX, false, hit);
-        if (HAS_AREA_LIGHTS && hit_any) {
-            uint hit_light = triangle_light(hit.triangle);
-            vec3 ng = triangle_normal(hit.triangle);
-            float cos_y = -dot(normalize(ng), w_i);
-            if (hit_light != 0u && cos_y > 0.0) {
-                uint l = hit_light - 1u;
-                float pdf_bsdf_w = max(dot(n, w_i), 0.0) * INV_PI;
-                float pdf_light_w = light_nee_selection_pdf(l) * hit.t * hit.t / (cos_y * lights[l].e1_area.w);
-                float weight = power_heuristic(pdf_bsdf_w, pdf_light_w);
-                // f cos / pdf_w = albedo for a cosine-sampled Lambert direction.
-                radiance += albedo * lights[l].emission.rgb * weight;
-            }
+        vec3 w_i;
+        vec3 f_cos_over_pdf;
+        float pdf_bsdf_w;
+        bool sampled = true;
+        if (glossy) {
+            vec3 t, b;
+            make_basis(n, t, b);
+            vec3 w_o_local = to_local(w_o, t, b, n);
+            vec3 w_i_local;
+            sampled = gltf_brdf_sample(s, w_o_local, vec3(u_bsdf, u_lobe), w_i_local);
+            pdf_bsdf_w = sampled ? gltf_brdf_pdf(s, w_o_local, w_i_local) : 0.0;
+            sampled = sampled && pdf_bsdf_w > 0.0;
+            f_cos_over_pdf = sampled ? gltf_brdf_f(s, w_o_local, w_i_local) * (w_i_local.z / pdf_bsdf_w) : vec3(0.0);
+            w_i = normalize(from_local(w_i_local, t, b, n));
+        } else {
+            // f cos / pdf_w = albedo for a cosine-sampled Lambert direction.
+            w_i = sample_cosine_hemisphere(n, u_bsdf);
+            pdf_bsdf_w = max(dot(n, w_i), 0.0) * INV_PI;
+            f_cos_over_pdf = s.base_color;
         }
-        if (has_environment() && !hit_any) {
-            uint l = floatBitsToUint(frame.environment.w);
-            float pdf_bsdf_w = max(dot(n, w_i), 0.0) * INV_PI;
-            float pdf_light_w = light_nee_selection_pdf(l) * environment_sample_pdf_w(w_i);
-            radiance += albedo * environment_radiance(w_i) * power_heuristic(pdf_bsdf_w, pdf_light_w);
+        if (sampled) {
+            rays += 1u;
+            bool hit_any = trace_ray(origin, w_i, RAY_T_MAX, false, hit);
+            if (HAS_AREA_LIGHTS && hit_any) {
+                uint hit_light = triangle_light(hit.triangle);
+                vec3 ng = triangle_normal(hit.triangle);
+                float cos_y = -dot(normalize(ng), w_i);
+                if (hit_light != 0u && cos_y > 0.0) {
+                    uint l = hit_light - 1u;
+                    float pdf_light_w = light_nee_selection_pdf(l) * hit.t * hit.t / (cos_y * lights[l].e1_area.w);
+                    float weight = power_heuristic(pdf_bsdf_w, pdf_light_w);
+                    radiance += f_cos_over_pdf * lights[l].emission.rgb * weight;
+                }
+            }
+            if (has_environment() && !hit_any) {
+                uint l = floatBitsToUint(frame.environment.w);
+                float pdf_light_w = light_nee_selection_pdf(l) * environment_sample_pdf_w(w_i);
+                radiance += f_cos_over_pdf * environment_radiance(w_i) * power_heuristic(pdf_bsdf_w, pdf_light_w);
+            }
         }
     }
     return radiance;

@@ -28,7 +28,10 @@
                                        // (times strength), a: pdf over the unit square (u, v)
 #define BINDING_ENVIRONMENT_CDF    18  // float[height * width + height]: each row's CDF over its
                                        // columns, then the marginal CDF over rows (inclusive)
-#define BINDING_COUNT          19
+// ---- materials ----
+#define BINDING_TEXCOORDS      19  // GpuTriangleUv[], BVH order (16 bytes when the scene has no textures)
+#define BINDING_TEXTURE_ATLAS  20  // uint[]: every texture's RGBA8 texels, row by row (GpuMaterial.*_texture)
+#define BINDING_COUNT          21
 
 // ---- specialization constants (DESIGN.md §4: only what the scene needs) ----
 #define SPEC_WORKGROUP_SIZE     0  // local_size_x
@@ -47,11 +50,27 @@
 #define SPEC_HAS_LENS          12  // camera: thin lens (aperture_radius > 0) present
 // modes (--mode): hit points are pixels in SPPM and PM, K per pixel in PPM
 #define SPEC_FIXED_HIT_POINTS  14  // 1: PPM, the camera pass runs once; direct_pass re-estimates L_direct
+// ---- materials ----
+#define SPEC_HAS_GLOSSY        10  // glTF reference BRDF or rough dielectric present
+#define SPEC_HAS_TEXTURES      11  // any material samples a texture (TEXCOORD_0 + atlas)
 
 // ---- enums ----
 #define MATERIAL_LAMBERT    0u
 #define MATERIAL_MIRROR     1u
 #define MATERIAL_DIELECTRIC 2u
+#define MATERIAL_METALLIC_ROUGHNESS 3u  // glTF 2.0 Appendix B reference BRDF (GGX, Schlick, mix)
+#define MATERIAL_ROUGH_DIELECTRIC   4u  // Walter et al. 2007 GGX transmission
+
+// A photon's flux may reach this many times its emitted value at glTF-BRDF bounces (one-sample
+// weights f cos / pdf of the dielectric-base mix can exceed 1); the host widens the fixed-point
+// headroom by the same factor in scenes with such materials.
+#define GLOSSY_FLUX_HEADROOM 4u
+
+// Texture wrap_srgb bits (GpuMaterial.*_texture.w): wrap mode per axis (bits 0-7: s, 8-15: t), bit 16: sRGB-encoded.
+#define TEXTURE_WRAP_REPEAT 0u
+#define TEXTURE_WRAP_CLAMP  1u
+#define TEXTURE_WRAP_MIRROR 2u
+#define TEXTURE_SRGB_BIT    65536u
 
 #define KERNEL_BOX      0u
 #define KERNEL_BIWEIGHT 1u
@@ -94,6 +113,19 @@ struct BvhNode {
 struct GpuMaterial {
     vec4 base_color_kind;  // rgb: albedo / reflectance / tint; a: MATERIAL_* (uintBitsToFloat)
     vec4 emission_ior;     // rgb: emitted radiance (cd/m^2); a: index of refraction
+    // ---- materials ----
+    vec4 roughness_metallic;   // x: perceptual roughness; y: metallic; zw: unused
+    // Textures of the atlas, each x: first texel of atlas_texels; y: width; z: height (rows
+    // from the top, glTF uv (0, 0)); w: wrap_srgb bits (TEXTURE_*). Width 0: no texture.
+    uvec4 base_color_texture;          // sRGB, multiplies base_color_kind.rgb
+    uvec4 metallic_roughness_texture;  // linear; G scales roughness, B scales metallic
+    uvec4 emissive_texture;            // sRGB, multiplies emission_ior.rgb
+};
+
+// TEXCOORD_0 of a triangle's three corners (BVH order, like GpuTriangle).
+struct GpuTriangleUv {
+    vec4 uv0_uv1;  // xy: corner 0; zw: corner 1
+    vec4 uv2;      // xy: corner 2; zw: unused
 };
 
 // Fields by kind: LIGHT_TRIANGLE and LIGHT_POINT as commented; LIGHT_SPOT: p0 the position,
@@ -116,6 +148,9 @@ struct VisiblePoint {
     vec4 beta;             // rgb: camera path throughput up to this vertex; w: the vertex's
                            // Hit.scale (ray epsilons of direct_pass)
     vec4 emitted;          // rgb: emission seen on the camera path (PPM only: direct_pass re-adds it)
+    // ---- materials: what the deposit needs for f_r(x, w_o, w_p), textures already applied ----
+    vec4 w_o_alpha;          // xyz: direction to the previous vertex; w: GGX alpha = roughness^2
+    vec4 base_color_metallic; // rgb: base colour at x; a: metallic
 };
 
 struct PixelStats {

@@ -43,6 +43,10 @@ pub fn feature_spec_ids() -> Vec<u32> {
 #[derive(Clone, Debug)]
 pub struct RenderPlan {
     pub has_specular: bool,
+    /// glTF reference BRDF or rough dielectric used.
+    pub has_glossy: bool,
+    /// Some used material samples a texture: UVs and the atlas are uploaded.
+    pub has_textures: bool,
     pub has_area_lights: bool,
     pub has_point_lights: bool,
     pub has_spot_lights: bool,
@@ -86,7 +90,19 @@ impl RenderPlan {
                 .map(|(m, _)| m)
         };
         RenderPlan {
-            has_specular: used_materials().any(|m| m.kind != MaterialKind::Lambert),
+            has_specular: used_materials().any(|m| {
+                matches!(
+                    m.kind,
+                    MaterialKind::Mirror | MaterialKind::Dielectric { .. }
+                )
+            }),
+            has_glossy: used_materials().any(|m| {
+                matches!(
+                    m.kind,
+                    MaterialKind::MetallicRoughness { .. } | MaterialKind::RoughDielectric { .. }
+                )
+            }),
+            has_textures: used_materials().any(|m| m.textures.any()),
             has_area_lights: used_materials().any(|m| m.is_emissive()),
             has_point_lights: !scene.point_lights.is_empty(),
             has_spot_lights: !scene.spot_lights.is_empty(),
@@ -141,6 +157,8 @@ impl RenderPlan {
             ),
             (SPEC_HAS_LENS, self.lens.is_some() as u32),
             (SPEC_FIXED_HIT_POINTS, (self.mode == Mode::Ppm) as u32),
+            (SPEC_HAS_GLOSSY, self.has_glossy as u32),
+            (SPEC_HAS_TEXTURES, self.has_textures as u32),
         ];
         if self.all_features {
             let features = feature_spec_ids();
@@ -236,6 +254,11 @@ impl RenderPlan {
             format!("camera: {lens}"),
             format!("camera: {motion}"),
             format!("specular (mirror/glass) code: {}", on(self.has_specular)),
+            format!(
+                "glossy (glTF BRDF, rough glass) code: {}",
+                on(self.has_glossy)
+            ),
+            format!("texture sampling: {}", on(self.has_textures)),
             format!("area-light sampling: {}", on(self.has_area_lights)),
             format!("point-light sampling: {}", on(self.has_point_lights)),
             format!("spot-light sampling: {}", on(self.has_spot_lights)),
@@ -290,6 +313,8 @@ pub fn scene_features(scene: &Scene) -> Vec<String> {
             MaterialKind::Lambert => "lambert",
             MaterialKind::Mirror => "mirror",
             MaterialKind::Dielectric { .. } => "dielectric",
+            MaterialKind::MetallicRoughness { .. } => "glTF BRDF (GGX)",
+            MaterialKind::RoughDielectric { .. } => "rough dielectric",
         };
         match kinds.iter_mut().find(|(k, _)| *k == kind) {
             Some((_, n)) => *n += 1,

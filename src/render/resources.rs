@@ -8,7 +8,7 @@ use gpu_allocator::MemoryLocation;
 
 use crate::gpu::{DescriptorBindings, GpuBuffer, GpuContext, GpuError, GpuImage, TEXEL_BYTES};
 use crate::interface::*;
-use crate::scene::{bvh, MaterialKind, Scene};
+use crate::scene::{bvh, MaterialKind, Scene, Texture, Wrap};
 
 use super::{RenderError, RenderPlan};
 
@@ -20,9 +20,15 @@ pub struct SceneData {
     /// zero-padded to whole rows.
     pub bvh_texels: Vec<[f32; 4]>,
     pub materials: Vec<GpuMaterial>,
+    /// TEXCOORD_0 per triangle in BVH order; empty when no used material has a texture.
+    pub triangle_uvs: Vec<GpuTriangleUv>,
+    /// Every texture's RGBA8 texels one after the other (R in the low byte); empty without
+    /// textures.
+    pub atlas_texels: Vec<u32>,
     pub lights: Vec<GpuLight>,
-    /// Largest per-channel flux a photon can carry (`Le pi A / p_select`, `I 4 pi / p_select`, ...);
-    /// Russian roulette on max albedo never raises it.
+    /// Largest per-channel flux a photon can carry (`Le pi A / p_select`, `I 4 pi / p_select`, ...,
+    /// times GLOSSY_FLUX_HEADROOM in scenes with glTF-BRDF materials); Russian roulette on max
+    /// albedo never raises it.
     pub max_photon_flux: f32,
     pub total_power: f32,
     pub bvh_depth: u32,
@@ -52,14 +58,45 @@ impl SceneData {
             )));
         }
 
+        // Textures go into the atlas only when a triangle's material samples one.
+        let textured = scene.triangles.iter().any(|t| {
+            scene
+                .materials
+                .get(t.material as usize)
+                .is_some_and(|m| m.textures.any())
+        });
+        let mut atlas_texels = Vec::new();
+        let mut first_texels = Vec::with_capacity(scene.textures.len());
+        if textured {
+            for texture in &scene.textures {
+                first_texels.push(atlas_texels.len() as u32);
+                atlas_texels.extend(texture.texels.iter().map(|t| u32::from_le_bytes(*t)));
+            }
+        }
+        let slot = |index: Option<usize>, srgb: bool| -> [u32; 4] {
+            match (index, textured) {
+                (Some(i), true) => match (scene.textures.get(i), first_texels.get(i)) {
+                    (Some(t), Some(&first)) => texture_slot(t, first, srgb),
+                    _ => [0; 4],
+                },
+                _ => [0; 4],
+            }
+        };
         let materials: Vec<GpuMaterial> = scene
             .materials
             .iter()
             .map(|m| {
-                let (kind, ior) = match m.kind {
-                    MaterialKind::Lambert => (MATERIAL_LAMBERT, 1.0),
-                    MaterialKind::Mirror => (MATERIAL_MIRROR, 1.0),
-                    MaterialKind::Dielectric { ior } => (MATERIAL_DIELECTRIC, ior),
+                let (kind, ior, roughness, metallic) = match m.kind {
+                    MaterialKind::Lambert => (MATERIAL_LAMBERT, 1.0, 1.0, 0.0),
+                    MaterialKind::Mirror => (MATERIAL_MIRROR, 1.0, 0.0, 1.0),
+                    MaterialKind::Dielectric { ior } => (MATERIAL_DIELECTRIC, ior, 0.0, 0.0),
+                    MaterialKind::MetallicRoughness {
+                        metallic,
+                        roughness,
+                    } => (MATERIAL_METALLIC_ROUGHNESS, 1.5, roughness, metallic),
+                    MaterialKind::RoughDielectric { ior, roughness } => {
+                        (MATERIAL_ROUGH_DIELECTRIC, ior, roughness, 0.0)
+                    }
                 };
                 GpuMaterial {
                     base_color_kind: [
@@ -69,9 +106,14 @@ impl SceneData {
                         uint_bits(kind),
                     ],
                     emission_ior: [m.emission.x, m.emission.y, m.emission.z, ior],
+                    roughness_metallic: [roughness, metallic, 0.0, 0.0],
+                    base_color_texture: slot(m.textures.base_color, true),
+                    metallic_roughness_texture: slot(m.textures.metallic_roughness, false),
+                    emissive_texture: slot(m.textures.emissive, true),
                 }
             })
             .collect();
+        let mut triangle_uvs = Vec::new();
 
         // Lights: every emissive triangle (power pi A mean(Le)), point light (4 pi mean(I)), spot
         // light (mean(I) times its falloff's solid angle), directional light (pi r^2 mean(E))
@@ -93,7 +135,16 @@ impl SceneData {
             let mut light_ref = 0u32;
             if material.is_emissive() {
                 let area = t.area();
-                let le = material.emission;
+                // An emissive texture: the light emits its mean over the triangle (camera paths
+                // see the texture itself).
+                let le = match (material.textures.emissive, t.texcoords) {
+                    (Some(i), Some(uvs)) if textured => {
+                        scene.textures.get(i).map_or(material.emission, |texture| {
+                            material.emission * mean_over_triangle(texture, uvs)
+                        })
+                    }
+                    _ => material.emission,
+                };
                 light_ref = lights.len() as u32 + 1;
                 lights.push(GpuLight {
                     p0_kind: [p0.x, p0.y, p0.z, uint_bits(LIGHT_TRIANGLE)],
@@ -104,6 +155,13 @@ impl SceneData {
                 });
                 powers.push(pi * area as f64 * mean(le) as f64);
                 flux_scales.push(pi * area as f64);
+            }
+            if textured {
+                let [a, b, c] = t.texcoords.unwrap_or_default();
+                triangle_uvs.push(GpuTriangleUv {
+                    uv0_uv1: [a.x, a.y, b.x, b.y],
+                    uv2: [c.x, c.y, 0.0, 0.0],
+                });
             }
             triangles.push(GpuTriangle {
                 p0: [p0.x, p0.y, p0.z, uint_bits(t.material)],
@@ -223,12 +281,24 @@ impl SceneData {
                 max_photon_flux = max_photon_flux.max((peak * flux_scale / p_select) as f32);
             }
         }
+        // Photon flux may grow up to GLOSSY_FLUX_HEADROOM x at glTF-BRDF bounces (photon_pass).
+        let glossy = scene.triangles.iter().any(|t| {
+            scene
+                .materials
+                .get(t.material as usize)
+                .is_some_and(|m| matches!(m.kind, MaterialKind::MetallicRoughness { .. }))
+        });
+        if glossy {
+            max_photon_flux *= GLOSSY_FLUX_HEADROOM as f32;
+        }
         let bvh_texels = bvh_image_texels(&triangles, &bvh.nodes);
         let mut data = SceneData {
             triangles,
             nodes: bvh.nodes,
             bvh_texels,
             materials,
+            triangle_uvs,
+            atlas_texels,
             lights,
             max_photon_flux,
             total_power: total_power as f32,
@@ -396,6 +466,90 @@ impl EnvironmentDistribution {
     }
 }
 
+/// Mean sRGB-decoded value of `texture` over a triangle with corner uvs `uvs`: n x n stratified
+/// points uniform in area (the square-root map of sample_triangle_barycentrics) with a hashed
+/// jitter in each stratum (a regular grid aliases with repeating textures), each looked up
+/// bilinearly like shaders/lib/textures.glsl. n grows with the triangle's footprint in texels,
+/// from 8 to 256.
+fn mean_over_triangle(texture: &Texture, uvs: [glam::Vec2; 3]) -> Vec3 {
+    let uv_area = 0.5 * (uvs[1] - uvs[0]).perp_dot(uvs[2] - uvs[0]).abs() as f64;
+    let texels = uv_area * texture.width as f64 * texture.height as f64;
+    let n = (texels.sqrt().ceil() as usize).clamp(8, 256);
+    // splitmix64 finalizer (Steele et al. 2014) as a hash of the stratum index.
+    let hash = |mut z: u64| {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    };
+    let unit = |bits: u64| (bits >> 40) as f32 / (1u64 << 24) as f32;
+    let mut sum = glam::DVec3::ZERO;
+    for i in 0..n {
+        for j in 0..n {
+            let h = hash((i * n + j) as u64);
+            let s = ((i as f32 + unit(h)) / n as f32).sqrt();
+            let (b1, b2) = (1.0 - s, (j as f32 + unit(hash(h))) / n as f32 * s);
+            let uv = uvs[0] * (1.0 - b1 - b2) + uvs[1] * b1 + uvs[2] * b2;
+            sum += bilinear_srgb(texture, uv).as_dvec3();
+        }
+    }
+    (sum / (n * n) as f64).as_vec3()
+}
+
+fn bilinear_srgb(texture: &Texture, uv: glam::Vec2) -> Vec3 {
+    let (w, h) = (texture.width as i64, texture.height as i64);
+    let reduce = |u: f32, wrap: Wrap| match wrap {
+        Wrap::ClampToEdge => u.clamp(0.0, 1.0),
+        Wrap::MirroredRepeat => u - 2.0 * (u * 0.5).floor(),
+        Wrap::Repeat => u - u.floor(),
+    };
+    let index = |i: i64, size: i64, wrap: Wrap| match wrap {
+        Wrap::ClampToEdge => i.clamp(0, size - 1),
+        Wrap::MirroredRepeat => {
+            let m = i.rem_euclid(2 * size);
+            if m < size {
+                m
+            } else {
+                2 * size - 1 - m
+            }
+        }
+        Wrap::Repeat => i.rem_euclid(size),
+    };
+    let x = reduce(uv.x, texture.wrap_s) * w as f32 - 0.5;
+    let y = reduce(uv.y, texture.wrap_t) * h as f32 - 0.5;
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let texel = |tx: i64, ty: i64| {
+        let (tx, ty) = (index(tx, w, texture.wrap_s), index(ty, h, texture.wrap_t));
+        let t = texture.texels[(ty * w + tx) as usize];
+        let decode = |c: u8| {
+            let c = c as f32 / 255.0;
+            if c <= 0.04045 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            }
+        };
+        Vec3::new(decode(t[0]), decode(t[1]), decode(t[2]))
+    };
+    let (x0, y0) = (x0 as i64, y0 as i64);
+    let top = texel(x0, y0).lerp(texel(x0 + 1, y0), fx);
+    let bottom = texel(x0, y0 + 1).lerp(texel(x0 + 1, y0 + 1), fx);
+    top.lerp(bottom, fy)
+}
+
+/// A texture's GpuMaterial slot: (first texel, width, height, wrap and sRGB bits).
+fn texture_slot(texture: &Texture, first_texel: u32, srgb: bool) -> [u32; 4] {
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => TEXTURE_WRAP_REPEAT,
+        Wrap::ClampToEdge => TEXTURE_WRAP_CLAMP,
+        Wrap::MirroredRepeat => TEXTURE_WRAP_MIRROR,
+    };
+    let bits =
+        wrap(texture.wrap_s) | wrap(texture.wrap_t) << 8 | if srgb { TEXTURE_SRGB_BIT } else { 0 };
+    [first_texel, texture.width, texture.height, bits]
+}
+
 fn mean(v: Vec3) -> f32 {
     (v.x + v.y + v.z) / 3.0
 }
@@ -405,7 +559,10 @@ fn mean(v: Vec3) -> f32 {
 /// `2^32 / max_photon_flux` it stays below 2^32 * beta_max / pi, so a 64-bit sum holds more than
 /// 2^31 contributions even for beta_max = 2.25 (one refraction into glass): more photons than
 /// any pass can deliver to one pixel (M is itself a 32-bit counter). The resolution is
-/// `max_photon_flux / 2^32` per unit, 2.3e-10 of the brightest photon.
+/// `max_photon_flux / 2^32` per unit, 2.3e-10 of the brightest photon. A glTF-BRDF visible point
+/// has f_r up to D V ~ 1 / (4 pi alpha^2) near normal incidence, about 50 at the smallest alpha a
+/// visible point takes (CAMERA_SPECULAR_ALPHA = 0.04): 160x albedo/pi, still 10^7 contributions
+/// per pixel and pass.
 pub fn flux_to_fixed_scale(max_photon_flux: f32) -> f32 {
     (4294967296.0f64 / max_photon_flux.max(f32::MIN_POSITIVE) as f64).min(f32::MAX as f64 / 16.0)
         as f32
@@ -574,6 +731,21 @@ pub fn buffer_plan(
             "environment map CDF",
             bytes(scene.environment_cdf.len().max(4) as u64, 4),
         ),
+        // Texture data only for a scene that samples textures (16-byte placeholders otherwise).
+        (
+            BINDING_TEXCOORDS,
+            "texture coordinates",
+            bytes(
+                scene.triangle_uvs.len() as u64,
+                std::mem::size_of::<GpuTriangleUv>(),
+            )
+            .max(16),
+        ),
+        (
+            BINDING_TEXTURE_ATLAS,
+            "texture atlas",
+            bytes(scene.atlas_texels.len() as u64, 4).max(16),
+        ),
     ]
 }
 
@@ -652,6 +824,18 @@ pub fn create_buffers(
                 buffers.get(BINDING_ENVIRONMENT_CDF),
                 0,
                 bytemuck::cast_slice(&scene.environment_cdf),
+            )?;
+        }
+        if !scene.triangle_uvs.is_empty() {
+            ctx.upload(
+                buffers.get(BINDING_TEXCOORDS),
+                0,
+                bytemuck::cast_slice(&scene.triangle_uvs),
+            )?;
+            ctx.upload(
+                buffers.get(BINDING_TEXTURE_ATLAS),
+                0,
+                bytemuck::cast_slice(&scene.atlas_texels),
             )?;
         }
         // Per-pixel state starts at zero: R^2 = 0 marks "not yet initialised".

@@ -5,7 +5,7 @@
 //! triangle its node and object-space vertices. [`Scene::at_time`] composes the node chains at a
 //! time and returns the static scene of that instant; the renderer poses one per iteration.
 
-use glam::{Mat3, Mat4, Quat, Vec3};
+use glam::{Mat3, Mat4, Quat, Vec2, Vec3};
 
 use super::{Camera, PointLight, Scene, Triangle};
 
@@ -136,6 +136,7 @@ pub struct ObjectTriangle {
     pub node: u32,
     pub positions: [Vec3; 3],
     pub normals: Option<[Vec3; 3]>,
+    pub texcoords: Option<[Vec2; 3]>,
 }
 
 /// Everything needed to re-pose a scene at any time of its shutter.
@@ -248,6 +249,7 @@ impl Scene {
                     normals: source
                         .normals
                         .map(|n| order.map(|k| (normals_from_object * n[k]).normalize_or_zero())),
+                    texcoords: source.texcoords.map(|uv| order.map(|k| uv[k])),
                     material: triangle.material,
                 }
             })
@@ -269,6 +271,7 @@ impl Scene {
             triangles,
             materials: self.materials.clone(),
             point_lights,
+            textures: self.textures.clone(),
             spot_lights: self.spot_lights.clone(),
             directional_lights: self.directional_lights.clone(),
             environment: self.environment.clone(),
