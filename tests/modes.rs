@@ -286,10 +286,15 @@ fn all_features_turns_on_every_has_switch_of_interface_glsl_and_nothing_else() {
         SPEC_HAS_SPOT_LIGHTS,
         SPEC_HAS_DIRECTIONAL_LIGHTS,
         SPEC_HAS_LENS,
+        SPEC_HAS_GLOSSY,
+        SPEC_HAS_TEXTURES,
     ];
     expected.sort();
     forced.sort();
-    assert_eq!(forced, expected, "switches cornell's specialized variant leaves off");
+    assert_eq!(
+        forced, expected,
+        "switches cornell's specialized variant leaves off"
+    );
 }
 
 #[test]
@@ -400,9 +405,9 @@ fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
             "SPEC_FIXED_HIT_POINTS (14) = 0",
             "camera_pass: every iteration",
             "hit points: 1024 (1 per pixel)",
-            // 1024 hit points x 64 bytes; grid entries 27 x 4 bytes each; error statistics
+            // 1024 hit points x 96 bytes; grid entries 27 x 4 bytes each; error statistics
             // not allocated (16 bytes: a binding must point at some buffer).
-            "visible points: 65536 bytes",
+            "visible points: 98304 bytes",
             "grid entries: 110592 bytes",
             "error statistics: 16 bytes",
         ],
@@ -424,7 +429,7 @@ fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
             "camera_pass: once",
             "direct_pass: every iteration",
             "hit points: 4096 (4 per pixel)",
-            "visible points: 262144 bytes",
+            "visible points: 393216 bytes",
             "pixel statistics: 131072 bytes",
             "grid entries: 442368 bytes",
             "error statistics: 131072 bytes",
