@@ -239,6 +239,12 @@ struct BenchArgs {
     /// With --all-features: timed runs of --iterations each, per variant.
     #[arg(long, default_value_t = 5)]
     runs: u32,
+    /// Instead of throughput: one long run of --iterations on the first scene (the stability
+    /// case of tests/stress.rs scaled up), printing at every power of ten the error against the
+    /// scene's reference.exr, the smallest radius and the largest photon count. E.g.
+    /// `sppm bench scenes/cornell/scene.gltf --long-run --size 16 --photons 256 --iterations 1000000`.
+    #[arg(long)]
+    long_run: bool,
 }
 
 fn settings_from(
@@ -720,6 +726,9 @@ fn bench(args: &BenchArgs) -> CliResult {
             error_estimate: args.error,
             ..RenderSettings::default()
         };
+        if args.long_run {
+            return bench_long_run(&ctx, path, &scene, settings, args.iterations);
+        }
         if args.all_features {
             bench_all_features(&ctx, path, &scene, settings, args)?;
             continue;
@@ -783,6 +792,60 @@ fn bench(args: &BenchArgs) -> CliResult {
         );
     }
     Ok(())
+}
+
+/// A long run (DESIGN.md §7 stability cases): at 10, 100, ... iterations, the relative RMSE
+/// against the scene's reference.exr (when there is one), the smallest radius, the largest raw
+/// photon count and the non-finite pixels, so that the radius, counts and error can be watched
+/// over 10^6 iterations.
+fn bench_long_run(
+    ctx: &GpuContext,
+    path: &str,
+    scene: &Scene,
+    settings: RenderSettings,
+    iterations: u32,
+) -> CliResult {
+    let reference_path = Path::new(path).with_file_name("reference.exr");
+    let reference = match reference_path.exists() {
+        true => Some(read_reference(
+            &reference_path,
+            settings.width,
+            settings.height,
+        )?),
+        false => None,
+    };
+    println!(
+        "\n{path}: long run, {}x{}, {} photon paths per iteration",
+        settings.width, settings.height, settings.photons_per_iteration
+    );
+    println!("  iterations  seconds  rel. RMSE  min radius  max photon count  non-finite");
+    let mut renderer = Renderer::new(ctx, scene, settings)?;
+    let mut checkpoint = 10u32;
+    loop {
+        let target = checkpoint.min(iterations);
+        renderer.render(Some(target), None, |_| Ok(false))?;
+        let out = renderer.resolve()?;
+        let error = match &reference {
+            Some(r) => format!("{:9.5}", compare(&out.image, r)?.rel_rmse),
+            None => "        -".into(),
+        };
+        let min_radius = out
+            .radius
+            .iter()
+            .copied()
+            .filter(|r| *r > 0.0)
+            .fold(f32::INFINITY, f32::min);
+        println!(
+            "  {target:>10}  {:7.1}  {error}  {min_radius:10.3e}  {:16}  {}",
+            renderer.stats.elapsed.as_secs_f64(),
+            out.photon_count.iter().max().copied().unwrap_or(0),
+            out.image.non_finite_count()
+        );
+        if target == iterations {
+            return Ok(());
+        }
+        checkpoint = checkpoint.saturating_mul(10);
+    }
 }
 
 /// Time per iteration of the specialized variant against the one with every `SPEC_HAS_*`

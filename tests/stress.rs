@@ -749,6 +749,42 @@ fn furnace_albedo_extremes_reach_the_depth_limited_analytic_value() {
     assert_no_validation_messages(&ctx);
 }
 
+/// GGX at roughness 1e-3 (alpha 1e-6, far below the camera-path threshold: every vertex is
+/// passed through) and 1.0 in the furnace, metal of base colour 0.8. Nearly smooth, each
+/// camera path reflects around the sphere near normal incidence, where Schlick's F is 0.8: the
+/// pixel converges to Le / (1 - 0.8) = 5 (4.9993 at the depth limit of 32). At roughness 1 the
+/// value is finite and between Le and that bound; a nearly smooth dielectric coat stays finite.
+#[test]
+fn ggx_roughness_extremes_in_the_furnace() {
+    let Some(ctx) = device() else { return };
+    let furnace = load("furnace");
+    let with = |metallic: f32, roughness: f32| {
+        let mut scene = furnace.clone();
+        for m in &mut scene.materials {
+            m.kind = MaterialKind::MetallicRoughness {
+                metallic,
+                roughness,
+            };
+            m.base_color = Vec3::splat(0.8);
+        }
+        let out = render(&ctx, &scene, settings(16, 16, 20_000), 16);
+        assert_finite(&out.image);
+        out.image.mean_all()
+    };
+    let smooth = with(1.0, 1e-3);
+    let rough = with(1.0, 1.0);
+    let coat = with(0.0, 1e-3);
+    let expected = (1.0 - 0.8f64.powi(33)) / 0.2;
+    eprintln!("GGX furnace: roughness 1e-3 {smooth:.4} (expected {expected:.4}), roughness 1 {rough:.4}, dielectric coat {coat:.4}");
+    assert!(
+        (smooth / expected - 1.0).abs() <= 0.01,
+        "roughness 1e-3: {smooth:.4}"
+    );
+    assert!((1.0..=expected).contains(&rough), "roughness 1: {rough:.4}");
+    assert!(coat >= 1.0, "dielectric coat: {coat:.4}");
+    assert_no_validation_messages(&ctx);
+}
+
 /// A point light 89.9 degrees off the plane's normal, and a camera at 89.9 degrees: finite, and
 /// the lit plane matches (albedo/pi) I cos / d^2 (cos = 1.7e-3).
 #[test]

@@ -874,6 +874,34 @@ mod tests {
     use super::*;
     use crate::scene::EnvironmentMap;
 
+    /// The headroom argument of `flux_to_fixed_scale`, checked over the light powers a scene can
+    /// have: the brightest photon is 2^32 units at any power from 1e-24 to 1e36 (so the integer
+    /// sums, hence the images, scale exactly linearly with the lights), and a worst-case pass sum
+    /// (2^24 contributions of the brightest photon at beta = 2.25 and f_r = 50 at a glossy visible
+    /// point) stays below 2^64.
+    #[test]
+    fn fixed_point_scale_keeps_headroom_at_every_light_power() {
+        let two_32 = 4294967296.0f64;
+        for exponent in -24..=36 {
+            let max_flux = 10f32.powi(exponent);
+            let scale = flux_to_fixed_scale(max_flux);
+            assert!(
+                scale.is_finite() && scale > 0.0,
+                "scale {scale} at {max_flux:e}"
+            );
+            let brightest = max_flux as f64 * scale as f64;
+            assert!(
+                (brightest / two_32 - 1.0).abs() < 1e-6,
+                "max flux {max_flux:e}: the brightest photon is {brightest} units"
+            );
+            let worst_pass = (1u64 << 24) as f64 * brightest * 2.25 * 50.0;
+            assert!(
+                worst_pass < 18446744073709551616.0,
+                "{worst_pass:e} overflows 64 bits"
+            );
+        }
+    }
+
     fn map(width: u32, height: u32, texel: impl Fn(u32, u32) -> [f32; 3]) -> EnvironmentMap {
         let texels = (0..height)
             .flat_map(|row| (0..width).map(move |column| (column, row)))

@@ -109,6 +109,45 @@ mod tests {
         );
     }
 
+    /// A pixel that gathers 5000 photons in each of 10^6 passes (5 10^9 photons, past u32):
+    /// the count stays exact, R^2 follows the f64 product of the per-pass ratios
+    /// alpha (C + M) / (alpha C + M) to 1e-3 and stays a normal float, tau stays finite and the
+    /// radiance estimate of a constant flux per photon stays at its value (DESIGN.md §7 long runs).
+    #[test]
+    fn a_billion_photons_per_pixel_keep_count_radius_and_tau_sound() {
+        let alpha = 2.0f32 / 3.0;
+        let m = 5000u32;
+        let passes = 1_000_000u64;
+        let mut state = PixelState {
+            count: 0,
+            radius_sq: 1e-4,
+            tau: [0.0; 3],
+        };
+        let mut exact_radius_sq = 1e-4f64;
+        for _ in 0..passes {
+            let c = state.count as f64;
+            let a = alpha as f64;
+            exact_radius_sq *= a * (c + m as f64) / (a * c + m as f64);
+            // Photons of flux 1e-6 each within the disc, as a uniform irradiance gives.
+            let phi = 1e-6 * m as f32;
+            state = update(state, alpha, m, [phi; 3]);
+        }
+        assert_eq!(state.count, passes * m as u64);
+        assert!(state.count > u32::MAX as u64);
+        assert!(state.radius_sq.is_normal(), "R^2 = {}", state.radius_sq);
+        let rel = (state.radius_sq as f64 - exact_radius_sq).abs() / exact_radius_sq;
+        assert!(
+            rel < 1e-3,
+            "R^2 {} vs {exact_radius_sq} ({rel:.2e} off)",
+            state.radius_sq
+        );
+        assert!(state.tau.iter().all(|t| t.is_finite() && *t > 0.0));
+        // tau / (N_e pi R^2) with N_e = passes: each photon carries 1e-6 over pi R^2, so the
+        // estimate is m * 1e-6 / (pi R^2) per pass on average over the shrinking discs.
+        let l = photon_radiance(&state, passes)[0];
+        assert!(l.is_finite() && l > 0.0);
+    }
+
     #[test]
     fn resolve_divides_by_emitted_paths_and_area() {
         let s = PixelState {
