@@ -110,7 +110,9 @@ void emit_photon(uint photon, out uvec4 rng, out vec3 origin, out vec3 dir, out 
 void main() {
     // Path regeneration: an invocation that finishes a path starts the next photon of its
     // fixed sequence (id, id + stride, ...) at once, so SIMD lanes stay busy despite Russian
-    // roulette's uneven path lengths. The assignment is static, hence still deterministic.
+    // roulette's uneven path lengths. The assignment is static, hence still deterministic. The
+    // host gives each invocation PATHS_PER_INVOCATION paths (src/render/photon_pass.rs; 1 for
+    // now: llvmpipe's loop limit).
     uint stride = gl_NumWorkGroups.x * gl_WorkGroupSize.x;
     uint next_photon = gl_GlobalInvocationID.x;
     float cell_size = grid_cell_size();
