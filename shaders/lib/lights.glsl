@@ -3,29 +3,23 @@
 #ifndef LIGHTS_GLSL
 #define LIGHTS_GLSL
 
-// Light selection by power: the CDF is stored as 0.32 fixed point (GpuLight.selection.x), and
-// selection.y is exactly the width of each light's interval, so the pdf used for weights and
-// flux is the probability with which `u` (32 random bits) picks the light.
-uint select_light(uint u) {
+// Light selection: a CDF stored as 0.32 fixed point per light, and the exact width of each
+// light's interval beside it, so the pdf used for weights and flux is the probability with which
+// `u` (32 random bits) picks the light. Photons use the power CDF (GpuLight.selection.xy), NEE
+// its own (selection.zw: power, or with a sun or sky half power, half uniform).
+uint search_light_cdf(uint u, bool nee) {
     uint lo = 0u;
     uint hi = frame.sizes.y - 1u;
     while (lo < hi) {
         uint mid = (lo + hi + 1u) >> 1u;
-        if (floatBitsToUint(lights[mid].selection.x) <= u) lo = mid; else hi = mid - 1u;
+        vec4 selection = lights[mid].selection;
+        if (floatBitsToUint(nee ? selection.z : selection.x) <= u) lo = mid; else hi = mid - 1u;
     }
     return lo;
 }
 
-// The same over the NEE CDF (selection.zw: half power, half uniform).
-uint select_light_for_nee(uint u) {
-    uint lo = 0u;
-    uint hi = frame.sizes.y - 1u;
-    while (lo < hi) {
-        uint mid = (lo + hi + 1u) >> 1u;
-        if (floatBitsToUint(lights[mid].selection.z) <= u) lo = mid; else hi = mid - 1u;
-    }
-    return lo;
-}
+uint select_light(uint u) { return search_light_cdf(u, false); }
+uint select_light_for_nee(uint u) { return search_light_cdf(u, true); }
 
 uint light_kind(uint light) { return floatBitsToUint(lights[light].p0_kind.w); }
 float light_selection_pdf(uint light) { return lights[light].selection.y; }

@@ -485,19 +485,36 @@ impl Importer<'_> {
         self.with_motion(&gltf_scene, scene, &placed, sources, &scene_element)
     }
 
-    /// `{"width": W, "height": H}` from the scene's extras, else the top-level or `asset` extras.
-    fn image_size(&self, scene: &gltf::Scene) -> Result<Option<(u32, u32)>, SceneError> {
+    /// The parsed `extras` that scene-wide settings are looked up in, in order, each with its
+    /// element name: the scene's, the file's top level and (with `asset`) the `asset`'s.
+    pub(super) fn scene_extras(
+        &self,
+        scene: &gltf::Scene,
+        asset: bool,
+    ) -> Result<Vec<(String, serde_json::Value)>, SceneError> {
         let root = self.document.as_json();
         let scene_extras = format!("{}.extras", named("scenes", scene.index(), None));
-        let candidates = [
-            (scene_extras.as_str(), scene.extras()),
-            ("extras", &root.extras),
-            ("asset.extras", &root.asset.extras),
+        let mut candidates = vec![
+            (scene_extras, scene.extras()),
+            ("extras".into(), &root.extras),
         ];
+        if asset {
+            candidates.push(("asset.extras".into(), &root.asset.extras));
+        }
+        let mut values = Vec::new();
         for (element, extras) in candidates {
             let Some(raw) = extras else { continue };
             let value: serde_json::Value = serde_json::from_str(raw.get())
-                .map_err(|e| self.err(element, format!("cannot parse: {e}")))?;
+                .map_err(|e| self.err(&element, format!("cannot parse: {e}")))?;
+            values.push((element, value));
+        }
+        Ok(values)
+    }
+
+    /// `{"width": W, "height": H}` from the scene's extras, else the top-level or `asset` extras.
+    fn image_size(&self, scene: &gltf::Scene) -> Result<Option<(u32, u32)>, SceneError> {
+        for (element, value) in self.scene_extras(scene, true)? {
+            let element = element.as_str();
             let side = |key: &str, v: &serde_json::Value| {
                 v.as_u64()
                     .filter(|s| (1..=MAX_IMAGE_SIDE).contains(s))
@@ -521,16 +538,7 @@ impl Importer<'_> {
     /// `{"environment": {"color": [r, g, b]}}` (radiance, cd/m^2) from the scene's extras, else
     /// the top-level extras. A black environment is no light and is left out.
     fn environment(&self, scene: &gltf::Scene) -> Result<Option<Environment>, SceneError> {
-        let root = self.document.as_json();
-        let scene_extras = format!("{}.extras", named("scenes", scene.index(), None));
-        let candidates = [
-            (scene_extras.as_str(), scene.extras()),
-            ("extras", &root.extras),
-        ];
-        for (element, extras) in candidates {
-            let Some(raw) = extras else { continue };
-            let value: serde_json::Value = serde_json::from_str(raw.get())
-                .map_err(|e| self.err(element, format!("cannot parse: {e}")))?;
+        for (element, value) in self.scene_extras(scene, false)? {
             let Some(environment) = value.get("environment") else {
                 continue;
             };

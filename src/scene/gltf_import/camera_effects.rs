@@ -96,17 +96,7 @@ impl Importer<'_> {
     /// `{"shutter": [t0, t1]}` from the scene's extras (else the top-level or `asset` extras):
     /// two finite numbers, t0 <= t1 (equal: the scene is posed at that instant).
     pub(super) fn shutter(&self, scene: &gltf::Scene) -> Result<Option<[f32; 2]>, SceneError> {
-        let root = self.document.as_json();
-        let scene_extras = format!("{}.extras", named("scenes", scene.index(), None));
-        let candidates = [
-            (scene_extras.as_str(), scene.extras()),
-            ("extras", &root.extras),
-            ("asset.extras", &root.asset.extras),
-        ];
-        for (element, extras) in candidates {
-            let Some(raw) = extras else { continue };
-            let value: serde_json::Value = serde_json::from_str(raw.get())
-                .map_err(|e| self.err(element, format!("cannot parse: {e}")))?;
+        for (element, value) in self.scene_extras(scene, true)? {
             let Some(shutter) = value.get("shutter") else {
                 continue;
             };
