@@ -624,10 +624,16 @@ fn info(path: &Path, error: bool, common: &CommonArgs) -> CliResult {
         );
     }
     match &scene.environment {
-        Some(env) => println!(
-            "environment: constant radiance {:?} cd/m^2",
-            env.radiance.to_array()
-        ),
+        Some(env) => match &env.map {
+            Some(map) => println!(
+                "environment: {}x{} map, strength {}",
+                map.width, map.height, env.radiance.x
+            ),
+            None => println!(
+                "environment: constant radiance {:?} cd/m^2",
+                env.radiance.to_array()
+            ),
+        },
         None => println!("environment: none"),
     }
     println!(

@@ -334,11 +334,49 @@ pub fn scene_features(scene: &Scene) -> Vec<String> {
     if !scene.point_lights.is_empty() {
         lights.push(format!("point x{}", scene.point_lights.len()));
     }
+    if !scene.spot_lights.is_empty() {
+        lights.push(format!("spot x{}", scene.spot_lights.len()));
+    }
+    if !scene.directional_lights.is_empty() {
+        lights.push(format!("directional x{}", scene.directional_lights.len()));
+    }
+    match &scene.environment {
+        Some(env) if env.map.is_some() => lights.push("environment (map)".to_string()),
+        Some(_) => lights.push("environment (constant)".to_string()),
+        None => {}
+    }
+    let camera_effects = match scene.camera.lens {
+        Some(lens) => format!(
+            "thin lens (aperture radius {} m, focus distance {} m)",
+            lens.aperture_radius, lens.focus_distance
+        ),
+        None => "none (pinhole)".to_string(),
+    };
+    let textured = used
+        .iter()
+        .zip(&scene.materials)
+        .filter(|(&count, m)| count > 0 && m.textures.any())
+        .count();
+    let textures = match textured {
+        0 => "none".to_string(),
+        n => format!(
+            "{} image(s), sampled by {n} material(s)",
+            scene.textures.len()
+        ),
+    };
+    let motion = match &scene.motion {
+        Some(m) => format!(
+            "shutter {:?} s, {} animated node(s)",
+            m.shutter,
+            m.animated_nodes().count()
+        ),
+        None => "none (static scene)".to_string(),
+    };
     vec![
         format!("material kinds in use: {materials}"),
         format!("light kinds: {}", lights.join(", ")),
-        "camera effects: none (pinhole)".to_string(),
-        "textures: none".to_string(),
-        "motion: none (static scene)".to_string(),
+        format!("camera effects: {camera_effects}"),
+        format!("textures: {textures}"),
+        format!("motion: {motion}"),
     ]
 }

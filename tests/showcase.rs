@@ -1,0 +1,182 @@
+//! The showcase scenes (scenes/<name>/, written by tools/scenes/make_showcase.py, README
+//! "Scenes"): each loads, the render plan compiles in the feature it is meant to show, the
+//! committed files are what the generator writes, and each renders a finite, lit image.
+
+mod common;
+
+use std::process::Command;
+
+use common::*;
+use glam::Vec3;
+use sppm::render::{DirectLighting, RenderPlan, RenderSettings};
+use sppm::scene::{MaterialKind, Scene};
+
+const SHOWCASE: [&str; 6] = [
+    "caustic",
+    "lamp-behind-glass",
+    "mirror",
+    "depth-of-field",
+    "motion-blur",
+    "textured-environment",
+];
+
+fn plan(scene: &Scene) -> RenderPlan {
+    RenderPlan::new(scene, &RenderSettings::default())
+}
+
+/// Bounds of the triangles whose material has this name.
+fn material_bounds(scene: &Scene, material: &str) -> (Vec3, Vec3) {
+    let index = scene
+        .materials
+        .iter()
+        .position(|m| m.name == material)
+        .unwrap_or_else(|| panic!("material {material:?} in {}", scene.source.display()));
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for t in scene
+        .triangles
+        .iter()
+        .filter(|t| t.material as usize == index)
+    {
+        for p in t.positions {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+    }
+    assert!(lo.x <= hi.x, "no triangles of {material:?}");
+    (lo, hi)
+}
+
+#[test]
+fn showcase_scenes_load_at_256_with_few_triangles_and_nothing_skipped() {
+    for name in SHOWCASE {
+        let scene = load(name);
+        assert_eq!(scene.image_size, Some((256, 256)), "{name}: extras size");
+        assert!(
+            (30..=5000).contains(&scene.triangles.len()),
+            "{name}: {} triangles",
+            scene.triangles.len()
+        );
+        assert_eq!(scene.stats.degenerate_triangles_skipped, 0, "{name}");
+        assert_eq!(scene.stats.approximated_materials, 0, "{name}");
+    }
+}
+
+#[test]
+fn each_showcase_scene_plans_the_feature_it_shows() {
+    let caustic = plan(&load("caustic"));
+    assert!(caustic.has_specular && caustic.has_spot_lights);
+    assert!(!caustic.has_glossy && !caustic.has_textures && caustic.lens.is_none());
+
+    let lamp_scene = load("lamp-behind-glass");
+    let lamp = plan(&lamp_scene);
+    assert!(lamp.has_specular && lamp.has_area_lights);
+    assert!(!lamp.has_point_lights && !lamp.has_spot_lights && !lamp.has_environment);
+    // The only emitter sits inside the glass: its light reaches the room only by refraction.
+    let (bulb_lo, bulb_hi) = material_bounds(&lamp_scene, "bulb");
+    let (glass_lo, glass_hi) = material_bounds(&lamp_scene, "lantern glass");
+    assert!(bulb_lo.cmpgt(glass_lo).all() && bulb_hi.cmplt(glass_hi).all());
+    assert!(lamp_scene
+        .materials
+        .iter()
+        .filter(|m| m.is_emissive())
+        .all(|m| m.name == "bulb"));
+
+    let mirror_scene = load("mirror");
+    let mirror = plan(&mirror_scene);
+    assert!(mirror.has_specular && mirror.has_area_lights);
+    assert!(mirror_scene
+        .materials
+        .iter()
+        .any(|m| matches!(m.kind, MaterialKind::Mirror)));
+
+    let dof = plan(&load("depth-of-field"));
+    let lens = dof.lens.expect("depth-of-field has a thin lens");
+    assert!(lens.aperture_radius > 0.0 && lens.focus_distance > 1.0);
+    assert!(dof.has_directional_lights && dof.has_environment && dof.motion.is_none());
+
+    let blur = plan(&load("motion-blur"));
+    let (shutter, nodes) = blur.motion.expect("motion-blur moves");
+    assert!(shutter[1] > shutter[0]);
+    assert_eq!(nodes, vec!["rolling die".to_string()]);
+    assert!(blur.has_directional_lights && blur.lens.is_none());
+
+    let env = plan(&load("textured-environment"));
+    assert!(env.has_textures && env.has_environment && env.has_environment_map);
+    assert!(env.has_glossy && !env.has_specular);
+    assert!(!env.has_area_lights && !env.has_point_lights && !env.has_directional_lights);
+}
+
+/// The committed scenes are exactly what the generator writes (so it stays the source).
+#[test]
+fn generator_rewrites_the_committed_scenes_byte_for_byte() {
+    let dir = TempDir::new("generator");
+    let script =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/scenes/make_showcase.py");
+    let run = match Command::new("python3")
+        .arg(&script)
+        .arg(dir.path(""))
+        .output()
+    {
+        Ok(run) => run,
+        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
+            panic!("CI=true and python3 cannot run: {e}")
+        }
+        Err(e) => {
+            eprintln!("skipping: python3 cannot run: {e}");
+            return;
+        }
+    };
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    for name in SHOWCASE {
+        let generated = dir.path(name);
+        let mut files: Vec<String> = std::fs::read_dir(&generated)
+            .expect("generated folder")
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        files.sort();
+        assert!(
+            files.contains(&"scene.gltf".to_string()),
+            "{name}: {files:?}"
+        );
+        for file in files {
+            let committed = scene_path(name).join(&file);
+            let want = std::fs::read(&committed)
+                .unwrap_or_else(|e| panic!("{}: {e} (rerun the generator)", committed.display()));
+            let got = std::fs::read(generated.join(&file)).unwrap();
+            assert!(
+                want == got,
+                "{name}/{file} differs from the generator's output"
+            );
+        }
+    }
+}
+
+/// Device tier: each scene renders at 32x32 for 2 iterations with a finite image that is not
+/// black, and no validation messages; the lamp behind glass with photons carrying all light.
+#[test]
+fn showcase_scenes_render_finite_lit_images() {
+    let Some(ctx) = device() else { return };
+    for name in SHOWCASE {
+        let scene = load(name);
+        let mut settings = settings(32, 32, 4000);
+        if name == "lamp-behind-glass" {
+            settings.direct = DirectLighting::Photons;
+        }
+        let out = render(&ctx, &scene, settings, 2);
+        assert_finite(&out.image);
+        let mean = out.image.mean_all();
+        assert!(mean > 1e-3, "{name}: image mean {mean}");
+        let lit = out
+            .image
+            .pixels
+            .iter()
+            .filter(|p| p.iter().sum::<f32>() > 1e-3)
+            .count();
+        assert!(lit >= 32 * 32 / 4, "{name}: only {lit} lit pixels");
+    }
+    assert_no_validation_messages(&ctx);
+}
