@@ -97,7 +97,7 @@ fn each_showcase_scene_plans_the_feature_it_shows() {
     let blur = plan(&load("motion-blur"));
     let (shutter, nodes) = blur.motion.expect("motion-blur moves");
     assert!(shutter[1] > shutter[0]);
-    assert_eq!(nodes, vec!["rolling die".to_string()]);
+    assert_eq!(nodes, vec!["nodes[3] \"rolling die\"".to_string()]);
     assert!(blur.has_directional_lights && blur.lens.is_none());
 
     let env = plan(&load("textured-environment"));
