@@ -518,6 +518,104 @@ fn nested_rotation_and_scale_animation_poses_and_renders_finite() {
     assert_no_validation_messages(&ctx);
 }
 
+/// Spot and directional lights follow their nodes like point lights: a parent rotating about +X
+/// (LINEAR slerp, 90 degrees over the shutter) carries a spot light and a sun (turned a further
+/// 90 degrees about +X by its own node); both shine along their node's world -Z at time t.
+#[test]
+fn spot_and_directional_lights_follow_their_animated_nodes() {
+    let dir = TempDir::new("motion-spot");
+    let mut g = Gltf::default();
+    let mesh = g.quad(
+        [
+            [-0.5, -0.5, -5.0],
+            [0.5, -0.5, -5.0],
+            [0.5, 0.5, -5.0],
+            [-0.5, 0.5, -5.0],
+        ],
+        1.0,
+    );
+    g.node(json!({"mesh": mesh}), true);
+    let spot = g.node(
+        json!({"name": "spot", "translation": [0.0, 1.0, 0.0],
+               "extensions": {"KHR_lights_punctual": {"light": 0}}}),
+        false,
+    );
+    let turn = Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
+    let sun = g.node(
+        json!({"name": "sun", "rotation": [turn.x, turn.y, turn.z, turn.w],
+               "extensions": {"KHR_lights_punctual": {"light": 1}}}),
+        false,
+    );
+    let parent = g.node(
+        json!({"name": "parent", "children": [spot, sun], "translation": [0.0, 0.0, -3.0]}),
+        true,
+    );
+    g.camera(None);
+    g.animate(
+        parent,
+        "rotation",
+        &[0.0, 1.0],
+        &[0.0, 0.0, 0.0, 1.0, turn.x, turn.y, turn.z, turn.w],
+        "LINEAR",
+    );
+    g.scene_extras = Some(json!({"shutter": [0.0, 1.0]}));
+    let mut gltf = g.to_json(yfov());
+    gltf["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+    gltf["extensions"] = json!({"KHR_lights_punctual": {"lights": [
+        {"type": "spot", "intensity": 1.0, "spot": {"outerConeAngle": 0.5}},
+        {"type": "directional", "intensity": 1.0}]}});
+    let path = write(&dir, "spot.gltf", &gltf);
+    let scene = Scene::load(&path, None).expect("animated spot and sun load");
+    assert!(scene.motion.is_some(), "the rotating parent carries lights");
+
+    let (s, c) = std::f32::consts::FRAC_PI_4.sin_cos();
+    // t = 0.5: the parent is turned theta = 45 degrees about +X, which maps (0, y, z) to
+    // (0, y cos - z sin, y sin + z cos). The spot: local -Z -> (0, sin, -cos); its position
+    // (0, 1, 0) -> (0, cos, sin), plus the parent's translation. The sun turns 90 + 45 = 135
+    // degrees: (0, sin 135, -cos 135) = (0, s, c).
+    let posed = scene.at_time(0.5);
+    let checks = [
+        (
+            "spot direction",
+            posed.spot_lights[0].direction,
+            Vec3::new(0.0, s, -c),
+        ),
+        (
+            "spot position",
+            posed.spot_lights[0].position,
+            Vec3::new(0.0, c, s - 3.0),
+        ),
+        (
+            "sun direction",
+            posed.directional_lights[0].direction,
+            Vec3::new(0.0, s, c),
+        ),
+    ];
+    for (what, got, expected) in checks {
+        assert!(
+            (got - expected).length() < 1e-5,
+            "{what} at t=0.5: {got}, expected {expected}"
+        );
+    }
+    // At the shutter's start (the pose the scene is loaded in) the parent is unturned.
+    for (what, got, expected) in [
+        ("spot", scene.spot_lights[0].direction, Vec3::NEG_Z),
+        ("sun", scene.directional_lights[0].direction, Vec3::Y),
+    ] {
+        assert!(
+            (got - expected).length() < 1e-5,
+            "{what} direction at t=0: {got}, expected {expected}"
+        );
+    }
+    // The bounds cover the spot light's arc over the shutter: at t = 1 it is at (0, 0, -2).
+    assert!(
+        scene.bounds_max.z >= -2.0 - 1e-5,
+        "bounds {} .. {} miss the spot's path",
+        scene.bounds_min,
+        scene.bounds_max
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // bad input
 

@@ -379,9 +379,11 @@ impl Importer<'_> {
         let mut directional_lights = Vec::new();
         let environment = self.environment(&gltf_scene)?;
         // What re-posing needs (motion.rs): each triangle's node and object-space vertices, and
-        // each point light's node.
+        // each punctual light's node.
         let mut object_triangles = Vec::new();
         let mut point_light_nodes = Vec::new();
+        let mut spot_light_nodes = Vec::new();
+        let mut directional_light_nodes = Vec::new();
         for (
             node_index,
             PlacedNode {
@@ -426,8 +428,14 @@ impl Importer<'_> {
                         point_lights.push(l);
                         point_light_nodes.push(node_index as u32);
                     }
-                    Punctual::Spot(l) => spot_lights.push(l),
-                    Punctual::Directional(l) => directional_lights.push(l),
+                    Punctual::Spot(l) => {
+                        spot_lights.push(l);
+                        spot_light_nodes.push(node_index as u32);
+                    }
+                    Punctual::Directional(l) => {
+                        directional_lights.push(l);
+                        directional_light_nodes.push(node_index as u32);
+                    }
                 }
             }
         }
@@ -480,6 +488,8 @@ impl Importer<'_> {
         let sources = MotionSources {
             triangles: object_triangles,
             point_light_nodes,
+            spot_light_nodes,
+            directional_light_nodes,
             camera_node: camera_node as u32,
         };
         self.with_motion(&gltf_scene, scene, &placed, sources, &scene_element)

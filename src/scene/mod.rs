@@ -249,7 +249,7 @@ pub struct Scene {
     pub bounds_max: Vec3,
     pub stats: ImportStats,
     /// Animated nodes over a shutter of positive length (motion blur); None: a static scene.
-    /// `triangles`, `point_lights` and `camera` are then posed at the shutter's start, and
+    /// `triangles`, the punctual lights and `camera` are then posed at the shutter's start, and
     /// [`Scene::at_time`] re-poses them.
     pub motion: Option<Motion>,
 }

@@ -7,7 +7,7 @@
 
 use glam::{Mat3, Mat4, Quat, Vec2, Vec3};
 
-use super::{Camera, PointLight, Scene, Triangle};
+use super::{Camera, DirectionalLight, PointLight, Scene, SpotLight, Triangle};
 
 /// Thin-lens depth of field from the camera node's `extras` (pbrt-v4 §5.2.3).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -150,6 +150,10 @@ pub struct Motion {
     pub triangles: Vec<ObjectTriangle>,
     /// The node of each [`Scene::point_lights`] entry.
     pub point_light_nodes: Vec<u32>,
+    /// The node of each [`Scene::spot_lights`] entry.
+    pub spot_light_nodes: Vec<u32>,
+    /// The node of each [`Scene::directional_lights`] entry.
+    pub directional_light_nodes: Vec<u32>,
     /// The node of the camera.
     pub camera_node: u32,
 }
@@ -263,6 +267,39 @@ impl Scene {
                 ..light.clone()
             })
             .collect();
+        // Spot and directional lights shine along their node's local -Z (as at import); one whose
+        // transform collapses at this instant keeps its static direction.
+        let direction_or = |m: Mat4, fallback: Vec3| {
+            let d = m.transform_vector3(Vec3::NEG_Z);
+            let length = d.length();
+            if length > 0.0 && length.is_finite() {
+                d / length
+            } else {
+                fallback
+            }
+        };
+        let spot_lights = self
+            .spot_lights
+            .iter()
+            .zip(&motion.spot_light_nodes)
+            .map(|(light, &node)| {
+                let m = node_world(node);
+                SpotLight {
+                    position: m.transform_point3(Vec3::ZERO),
+                    direction: direction_or(m, light.direction),
+                    ..light.clone()
+                }
+            })
+            .collect();
+        let directional_lights = self
+            .directional_lights
+            .iter()
+            .zip(&motion.directional_light_nodes)
+            .map(|(light, &node)| DirectionalLight {
+                direction: direction_or(node_world(node), light.direction),
+                ..light.clone()
+            })
+            .collect();
         // A camera whose transform collapses at this instant keeps its last good frame.
         let world_from_camera = super::gltf_import::rigid(node_world(motion.camera_node))
             .unwrap_or(self.camera.world_from_camera);
@@ -272,8 +309,8 @@ impl Scene {
             materials: self.materials.clone(),
             point_lights,
             textures: self.textures.clone(),
-            spot_lights: self.spot_lights.clone(),
-            directional_lights: self.directional_lights.clone(),
+            spot_lights,
+            directional_lights,
             environment: self.environment.clone(),
             camera: Camera {
                 world_from_camera,

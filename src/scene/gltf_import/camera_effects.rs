@@ -12,10 +12,12 @@ use crate::scene::motion::{Channel, Interpolation, Motion, MotionNode, ObjectTri
 use crate::scene::{Scene, SceneError, ThinLens};
 
 /// What the import gathered for re-posing: each triangle's node and object-space vertices, each
-/// point light's node and the camera's node (indices into the traversal's list).
+/// punctual light's node and the camera's node (indices into the traversal's list).
 pub(super) struct MotionSources {
     pub triangles: Vec<ObjectTriangle>,
     pub point_light_nodes: Vec<u32>,
+    pub spot_light_nodes: Vec<u32>,
+    pub directional_light_nodes: Vec<u32>,
     pub camera_node: u32,
 }
 
@@ -62,6 +64,8 @@ impl Importer<'_> {
                     nodes,
                     triangles: sources.triangles,
                     point_light_nodes: sources.point_light_nodes,
+                    spot_light_nodes: sources.spot_light_nodes,
+                    directional_light_nodes: sources.directional_light_nodes,
                     camera_node: sources.camera_node,
                 };
                 let times = motion.bounding_times();
