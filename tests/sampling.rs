@@ -19,7 +19,11 @@
 //!    `check_on_device(Routine::X, [params, [0.0; 4]], SPHERE, Coordinates::Native)`
 //!    (`Domain::Sphere` with `cos_min` near 1 and the lobe's axis on +z for a narrow lobe, like
 //!    `CAP`; `Domain::UnitSquare` for 2-D points; `Coordinates::Barycentric` when the routine
-//!    returns world points on a triangle).
+//!    returns world points on a triangle; `Coordinates::Disc` for points of the unit disc).
+//!
+//! The rough dielectric sampler has no pdf: its test is a moment test instead (its weights
+//! f |cos| / pdf are at most 1, and their sums over the sphere's bins match the Walter et al.
+//! BSDF integrated over the bins on the CPU).
 
 mod common;
 
@@ -33,7 +37,7 @@ use gpu_allocator::MemoryLocation;
 use sppm::gpu::{ComputePipeline, DescriptorBindings, GpuBuffer, GpuContext};
 use sppm::interface::*;
 use sppm::render::SceneData;
-use sppm::scene::Scene;
+use sppm::scene::{Environment, EnvironmentMap, Scene};
 use sppm::stats::chi_square_survival;
 
 /// p-value below which a routine fails (per test).
@@ -97,7 +101,15 @@ impl Domain {
                 if length_error.is_nan() || length_error > 1e-4 {
                     return None;
                 }
-                let cos = c.clamp(-1.0, 1.0);
+                // 1 - cos from the sine (a^2 + b^2) / (1 + cos): exact where the f32 cosine of
+                // a narrow lobe's samples has only a few distinct values below 1.
+                let length = (a * a + b * b + c * c).sqrt();
+                let (a, b, c) = (a / length, b / length, c / length);
+                let cos = if c > 0.0 {
+                    1.0 - (a * a + b * b) / (1.0 + c)
+                } else {
+                    c.max(-1.0)
+                };
                 let phi = b.atan2(a).rem_euclid(2.0 * PI);
                 let j = ((phi / (2.0 * PI) * n_phi as f64) as usize).min(n_phi - 1);
                 if cos < cos_min {
@@ -228,7 +240,14 @@ impl Domain {
 #[derive(Clone, Copy, Debug)]
 enum Coordinates {
     Native,
-    Barycentric { p0: Vec3, e1: Vec3, e2: Vec3 },
+    Barycentric {
+        p0: Vec3,
+        e1: Vec3,
+        e2: Vec3,
+    },
+    /// Points (x, y) of the unit disc binned by (r^2, phi / 2 pi), which maps the disc onto the
+    /// unit square with constant Jacobian: d A = pi d(r^2) d(phi / 2 pi).
+    Disc,
 }
 
 impl Coordinates {
@@ -243,6 +262,11 @@ impl Coordinates {
                 let det = a * c - b * b;
                 [(c * r1 - b * r2) / det, (a * r2 - b * r1) / det, 0.0, 0.0]
             }
+            Coordinates::Disc => {
+                let [a, b] = [f64::from(x[0]), f64::from(x[1])];
+                let turn = b.atan2(a).rem_euclid(2.0 * PI) / (2.0 * PI);
+                [(a * a + b * b) as f32, turn.min(1.0) as f32, 0.0, 0.0]
+            }
         }
     }
 
@@ -252,6 +276,10 @@ impl Coordinates {
             Coordinates::Barycentric { p0, e1, e2 } => {
                 let p = p0 + e1 * x[0] + e2 * x[1];
                 [p.x, p.y, p.z, 0.0]
+            }
+            Coordinates::Disc => {
+                let (r, phi) = (f64::from(x[0]).sqrt(), 2.0 * PI * f64::from(x[1]));
+                [(r * phi.cos()) as f32, (r * phi.sin()) as f32, 0.0, 0.0]
             }
         }
     }
@@ -269,6 +297,7 @@ impl Coordinates {
                     0.0
                 }
             }
+            Coordinates::Disc => PI,
         }
     }
 }
@@ -379,6 +408,24 @@ enum Routine {
     SelectLight = 4,
     UniformHemisphereAsCosine = 5,
     RngNext2 = 6,
+    GgxVndf = 7,
+    GgxVndfReflected = 8,
+    GltfBrdf = 9,
+    RoughDielectric = 10,
+    SpotCone = 11,
+    UniformDisc = 12,
+    ConcentricDisc = 13,
+    LensPoints = 14,
+    BoundingDisc = 15,
+    EnvironmentUv = 16,
+    EnvironmentDirection = 17,
+}
+
+impl Routine {
+    /// Routines that read the environment map (the kernel specialized for it).
+    fn reads_environment(self) -> bool {
+        matches!(self, Routine::EnvironmentUv | Routine::EnvironmentDirection)
+    }
 }
 
 const MODE_SAMPLE: u32 = 0;
@@ -386,8 +433,9 @@ const MODE_PDF: u32 = 1;
 const PARAMS: usize = 2;
 const WORKGROUP: u32 = 64;
 
-/// The kernel's buffers: frame and lights (light routines), parameters + query points in, values
-/// out, bound at the renderer's binding numbers (shaders/lib/bindings.glsl).
+/// The kernel's buffers: frame and lights (light routines), the environment map and its CDF
+/// (environment routines), parameters + query points in, values out, bound at the renderer's
+/// binding numbers (shaders/lib/bindings.glsl).
 struct Harness<'a> {
     ctx: &'a GpuContext,
     bindings: DescriptorBindings,
@@ -397,7 +445,7 @@ struct Harness<'a> {
 const MAX_VALUES: usize = 1 << 20;
 
 impl<'a> Harness<'a> {
-    fn new(ctx: &'a GpuContext) -> Harness<'a> {
+    fn new(ctx: &'a GpuContext, environment: &EnvironmentMap) -> Harness<'a> {
         let kinds: Vec<vk::DescriptorType> = (0..BINDING_COUNT)
             .map(|b| match b {
                 BINDING_FRAME => vk::DescriptorType::UNIFORM_BUFFER,
@@ -409,8 +457,10 @@ impl<'a> Harness<'a> {
             DescriptorBindings::new(ctx, &kinds, std::mem::size_of::<PushConstants>() as u32)
                 .expect("descriptor bindings");
         let lights = test_lights();
+        let sky = environment_data(environment);
         let mut frame = FrameConstants::zeroed();
         frame.sizes[1] = lights.len() as u32;
+        frame.environment_map = sky.environment_map;
         let frame_buffer = ctx
             .create_buffer(
                 "sampling test frame",
@@ -429,6 +479,26 @@ impl<'a> Harness<'a> {
             .expect("light buffer");
         ctx.upload(&light_buffer, 0, bytemuck::cast_slice(&lights))
             .expect("light upload");
+        let sky_texels = ctx
+            .create_storage_buffer(
+                "sampling test environment",
+                std::mem::size_of_val(&sky.environment_texels[..]) as u64,
+            )
+            .expect("environment buffer");
+        ctx.upload(
+            &sky_texels,
+            0,
+            bytemuck::cast_slice(&sky.environment_texels),
+        )
+        .expect("environment upload");
+        let sky_cdf = ctx
+            .create_storage_buffer(
+                "sampling test environment CDF",
+                std::mem::size_of_val(&sky.environment_cdf[..]) as u64,
+            )
+            .expect("environment CDF buffer");
+        ctx.upload(&sky_cdf, 0, bytemuck::cast_slice(&sky.environment_cdf))
+            .expect("environment CDF upload");
         let input = ctx
             .create_storage_buffer("sampling test input", ((PARAMS + MAX_VALUES) * 16) as u64)
             .expect("input buffer");
@@ -459,10 +529,29 @@ impl<'a> Harness<'a> {
             vk::DescriptorType::STORAGE_BUFFER,
             &output,
         );
+        bindings.bind_buffer(
+            ctx,
+            BINDING_ENVIRONMENT_TEXELS,
+            vk::DescriptorType::STORAGE_BUFFER,
+            &sky_texels,
+        );
+        bindings.bind_buffer(
+            ctx,
+            BINDING_ENVIRONMENT_CDF,
+            vk::DescriptorType::STORAGE_BUFFER,
+            &sky_cdf,
+        );
         Harness {
             ctx,
             bindings,
-            buffers: vec![frame_buffer, light_buffer, input, output],
+            buffers: vec![
+                frame_buffer,
+                light_buffer,
+                input,
+                output,
+                sky_texels,
+                sky_cdf,
+            ],
         }
     }
 
@@ -491,6 +580,14 @@ impl<'a> Harness<'a> {
             &[
                 (SPEC_WORKGROUP_SIZE, WORKGROUP),
                 (SPEC_SAMPLING_ROUTINE, routine as u32),
+                (
+                    SPEC_ENVIRONMENT,
+                    if routine.reads_environment() {
+                        ENVIRONMENT_MAP
+                    } else {
+                        ENVIRONMENT_CONSTANT
+                    },
+                ),
             ],
         )
         .expect("sampling_test pipeline");
@@ -564,6 +661,55 @@ impl<'a> Harness<'a> {
 /// without power, between the other two), imported from glTF and flattened by the renderer's
 /// own `SceneData` (its fixed-point power CDF).
 fn test_lights() -> Vec<GpuLight> {
+    SceneData::new(&test_scene()).expect("scene data").lights
+}
+
+/// The environment map's texels, CDF and size as the renderer's `SceneData` builds them (the
+/// test scene with `map` as its sky, strength 1).
+fn environment_data(map: &EnvironmentMap) -> SceneData {
+    let mut scene = test_scene();
+    scene.environment = Some(Environment {
+        radiance: Vec3::ONE,
+        map: Some(map.clone()),
+    });
+    let data = SceneData::new(&scene).expect("scene data with a sky");
+    assert_eq!(data.environment_map[..2], [map.width, map.height]);
+    data
+}
+
+/// A 16 x 8 sky: a gradient over rows and columns in three different channel ratios, and one
+/// texel 40 times brighter (row 2, column 5).
+fn test_sky() -> EnvironmentMap {
+    let (width, height) = (16, 8);
+    let texels = (0..height)
+        .flat_map(|row| {
+            (0..width).map(move |column| {
+                let g = 0.2 + 0.05 * column as f32 + 0.1 * row as f32;
+                let bright = if (row, column) == (2, 5) { 40.0 } else { 1.0 };
+                [g * bright, 0.5 * g * bright, 2.0 * g * bright]
+            })
+        })
+        .collect();
+    EnvironmentMap {
+        width,
+        height,
+        texels,
+    }
+}
+
+/// The same gradient without the bright texel: its small steps between rows keep the midpoint
+/// quadrature of bins about +Y, which straddle rows, accurate.
+fn smooth_sky() -> EnvironmentMap {
+    let mut map = test_sky();
+    for (i, t) in map.texels.iter_mut().enumerate() {
+        if i == 2 * 16 + 5 {
+            *t = t.map(|c| c / 40.0);
+        }
+    }
+    map
+}
+
+fn test_scene() -> Scene {
     let triangles: [[f32; 9]; 3] = [
         [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.3, 0.0, 0.8],
         [2.0, 0.0, 0.0, 2.2, 0.1, 0.0, 2.0, 0.1, 0.3],
@@ -641,7 +787,7 @@ fn test_lights() -> Vec<GpuLight> {
     let scene = Scene::load(&path, None).expect("the light scene imports");
     assert_eq!(scene.point_lights.len(), 3);
     assert_eq!(scene.emissive_triangle_count(), 3);
-    SceneData::new(&scene).expect("scene data").lights
+    scene
 }
 
 fn check_on_device(
@@ -650,8 +796,18 @@ fn check_on_device(
     domain: Domain,
     coordinates: Coordinates,
 ) -> Option<ChiSquare> {
+    check_with_sky(routine, params, domain, coordinates, &test_sky())
+}
+
+fn check_with_sky(
+    routine: Routine,
+    params: [[f32; 4]; PARAMS],
+    domain: Domain,
+    coordinates: Coordinates,
+    sky: &EnvironmentMap,
+) -> Option<ChiSquare> {
     let ctx = common::device()?;
-    let harness = Harness::new(&ctx);
+    let harness = Harness::new(&ctx, sky);
     let result = harness.check(routine, params, domain, coordinates);
     harness.destroy();
     common::assert_no_validation_messages(&ctx);
@@ -847,6 +1003,397 @@ fn uniform_hemisphere_fails_against_the_cosine_pdf_on_the_device() {
         );
         assert!(r.p_value < 1e-12, "{r:?}");
     }
+}
+
+// ---- glossy materials, spot and infinite lights, the lens ----
+
+/// `CAP` for the narrowest GGX lobe (alpha = MIN_GGX_ALPHA = 1e-3): the cap
+/// `1 - cos theta <= 5e-5` (tan theta <= 10 alpha) holds 99% of the visible normals' projected
+/// mass, tan^2 / (alpha^2 + tan^2) (Walter et al. 2007 eq. 33 integrated).
+const NARROW_CAP: Domain = Domain::Sphere {
+    n_cos: 16,
+    n_phi: 16,
+    cos_min: 1.0 - 5e-5,
+};
+/// The same for alpha = 0.02 (tan theta <= 10 alpha).
+const GLOSSY_CAP: Domain = Domain::Sphere {
+    n_cos: 16,
+    n_phi: 16,
+    cos_min: 0.98,
+};
+
+/// A view direction at `theta_degrees` from the normal (in the xz plane, tilted in y too).
+fn view_at(theta_degrees: f32) -> Vec3 {
+    let t = theta_degrees.to_radians();
+    Vec3::new(t.sin() * 0.8, t.sin() * 0.6, t.cos()).normalize()
+}
+
+fn ggx_params(w_o: Vec3, alpha: f32) -> [f32; 4] {
+    [w_o.x, w_o.y, w_o.z, alpha]
+}
+
+/// (alpha, view angle from the normal in degrees, domain): narrow to rough, head-on to grazing.
+const GGX_CASES: [(f32, f32, Domain); 6] = [
+    (1e-3, 0.0, NARROW_CAP),
+    (1e-3, 85.0, NARROW_CAP),
+    (0.02, 40.0, GLOSSY_CAP),
+    (0.25, 30.0, SPHERE),
+    (0.25, 87.0, SPHERE),
+    (1.0, 60.0, SPHERE),
+];
+
+/// sample_ggx_vndf: the microfacet normals against ggx_vndf_pdf (Heitz 2018 eq. 3).
+#[test]
+fn ggx_visible_normals_match_their_pdf() {
+    for (alpha, theta, domain) in GGX_CASES {
+        let params = [ggx_params(view_at(theta), alpha), [0.0; 4]];
+        if let Some(r) = check_on_device(Routine::GgxVndf, params, domain, Coordinates::Native) {
+            assert!(r.passes(), "alpha {alpha}, view at {theta} degrees: {r:?}");
+        }
+    }
+}
+
+/// The reflected directions 2 (w_o.h) h - w_o against D_{w_o}(h) / (4 w_o.h), binned about
+/// the mirror direction (where a narrow lobe's cap goes); over the whole sphere, directions below
+/// the horizon included (the pdf integrates to 1 there).
+#[test]
+fn ggx_reflected_directions_match_their_pdf() {
+    for (alpha, theta, domain) in GGX_CASES {
+        let params = [ggx_params(view_at(theta), alpha), [0.0; 4]];
+        if let Some(r) = check_on_device(
+            Routine::GgxVndfReflected,
+            params,
+            domain,
+            Coordinates::Native,
+        ) {
+            assert!(r.passes(), "alpha {alpha}, view at {theta} degrees: {r:?}");
+        }
+    }
+}
+
+/// gltf_brdf_sample against gltf_brdf_pdf, the mixture of the VNDF and cosine lobes, for a
+/// dielectric and a metal base at a few roughnesses (alpha = roughness^2).
+#[test]
+fn gltf_brdf_samples_match_the_mixture_pdf() {
+    let cases = [
+        // (alpha, metallic, view angle, base colour)
+        (0.09, 0.0, 30.0, [0.8, 0.5, 0.2]),
+        (0.25, 0.0, 70.0, [0.3, 0.6, 0.9]),
+        (1.0, 0.0, 45.0, [0.8, 0.8, 0.8]),
+        (0.09, 1.0, 30.0, [0.9, 0.6, 0.3]),
+        (0.49, 1.0, 80.0, [0.9, 0.9, 0.9]),
+        (0.25, 0.5, 10.0, [0.5, 0.5, 0.5]),
+    ];
+    for (alpha, metallic, theta, base) in cases {
+        let params = [
+            ggx_params(view_at(theta), alpha),
+            [base[0], base[1], base[2], metallic],
+        ];
+        if let Some(r) = check_on_device(Routine::GltfBrdf, params, SPHERE, Coordinates::Native) {
+            assert!(
+                r.passes(),
+                "alpha {alpha}, metallic {metallic}, view at {theta} degrees: {r:?}"
+            );
+        }
+    }
+}
+
+/// sample_spot_cone: uniform in the cone, 1 / (2 pi (1 - cos_outer)) inside, none outside (the
+/// cap's bins end at the cone's edge).
+#[test]
+fn spot_cone_directions_are_uniform_in_the_cone() {
+    for angle in [0.05f32, 0.5, 1.2] {
+        let cos_outer = angle.cos();
+        let domain = Domain::Sphere {
+            n_cos: 16,
+            n_phi: 16,
+            cos_min: f64::from(cos_outer),
+        };
+        let params = [[cos_outer, 0.0, 0.0, 0.0], [0.0; 4]];
+        if let Some(r) = check_on_device(Routine::SpotCone, params, domain, Coordinates::Native) {
+            assert!(r.passes(), "outer angle {angle}: {r:?}");
+            assert_eq!(r.in_zero_bins, 0, "a direction outside the cone: {r:?}");
+        }
+    }
+}
+
+#[test]
+fn uniform_disc_points_are_uniform() {
+    if let Some(r) = check_on_device(
+        Routine::UniformDisc,
+        [[0.0; 4]; PARAMS],
+        SQUARE,
+        Coordinates::Disc,
+    ) {
+        assert_passes(Routine::UniformDisc, &r);
+    }
+}
+
+/// The thin lens's concentric map (Shirley & Chiu 1997) is uniform on the disc, for random
+/// points and for the lens_sample sequence of one pixel (a Kronecker lattice: its statistic is
+/// far below the chi-square's mean, which the test allows).
+#[test]
+fn concentric_disc_and_lens_points_are_uniform() {
+    if let Some(r) = check_on_device(
+        Routine::ConcentricDisc,
+        [[0.0; 4]; PARAMS],
+        SQUARE,
+        Coordinates::Disc,
+    ) {
+        assert_passes(Routine::ConcentricDisc, &r);
+    }
+    let params = [[0.318, 0.771, 0.0, 0.0], [0.0; 4]];
+    if let Some(r) = check_on_device(Routine::LensPoints, params, SQUARE, Coordinates::Disc) {
+        assert_passes(Routine::LensPoints, &r);
+    }
+}
+
+/// sample_bounding_disc: on the plane 1.01 radius behind the centre, perpendicular to the beam,
+/// uniform over the disc of the bounding radius (pdf_a 1 / (pi r^2)).
+#[test]
+fn bounding_disc_points_are_uniform_on_the_disc() {
+    for (center, radius, dir) in [
+        ([0.5, -2.0, 3.0], 4.0, Vec3::new(0.3, -0.9, 0.2)),
+        ([0.0, 0.0, 0.0], 0.25, Vec3::new(0.0, 0.0, -1.0)),
+    ] {
+        let d = dir.normalize();
+        let params = [
+            [center[0], center[1], center[2], radius],
+            [d.x, d.y, d.z, 0.0],
+        ];
+        if let Some(r) = check_on_device(Routine::BoundingDisc, params, SQUARE, Coordinates::Disc) {
+            assert!(r.passes(), "radius {radius}, dir {d}: {r:?}");
+        }
+    }
+}
+
+/// sample_environment over an equirectangular map: its (u, v) against environment_sample_pdf_w
+/// times the map's Jacobian 2 pi^2 sin(theta) (the bins, 1/16 of the square, lie inside texels),
+/// and the pdf it returns is environment_sample_pdf_w of its direction.
+#[test]
+fn environment_map_samples_match_their_pdf() {
+    let Some(r) = check_on_device(
+        Routine::EnvironmentUv,
+        [[0.0; 4]; PARAMS],
+        SQUARE,
+        Coordinates::Native,
+    ) else {
+        return;
+    };
+    assert_passes(Routine::EnvironmentUv, &r);
+    let ctx = common::device().expect("the device answered above");
+    let harness = Harness::new(&ctx, &test_sky());
+    let samples = harness.run(
+        Routine::EnvironmentUv,
+        MODE_SAMPLE,
+        [[0.0; 4]; PARAMS],
+        &[],
+        1 << 16,
+    );
+    harness.destroy();
+    for s in &samples {
+        let (returned, evaluated) = (s[2], s[3]);
+        assert!(
+            returned > 0.0 && (returned - evaluated).abs() <= 1e-4 * evaluated,
+            "sample_environment's pdf {returned}, environment_sample_pdf_w {evaluated} at {s:?}"
+        );
+    }
+    common::assert_no_validation_messages(&ctx);
+}
+
+/// The environment samples as directions against the solid-angle pdf over sphere bins about the
+/// map's +Y (so the map's columns fall on bin edges; rows do not, hence the smooth map).
+#[test]
+fn environment_directions_match_the_solid_angle_pdf() {
+    if let Some(r) = check_with_sky(
+        Routine::EnvironmentDirection,
+        [[0.0; 4]; PARAMS],
+        SPHERE,
+        Coordinates::Native,
+        &smooth_sky(),
+    ) {
+        assert_passes(Routine::EnvironmentDirection, &r);
+    }
+}
+
+// ---- the rough dielectric: a moment test (the sampler has no pdf) ----
+
+/// Walter et al. 2007 on the CPU, local frame, w_o.z > 0, eta = eta_t / eta_i on w_o's side:
+/// f |cos theta_i| of the reflection (eq. 20) or of the transmission (eq. 21 with w_o as the
+/// incident direction, so without the radiance factor the sampler leaves to its caller), with
+/// GGX D (eq. 33), the height-correlated Smith G2 (Heitz 2014 eq. 99) and the exact Fresnel.
+fn walter_bsdf_cos(w_o: [f64; 3], w_i: [f64; 3], alpha: f64, eta: f64) -> f64 {
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let a2 = alpha * alpha;
+    let d = |h: [f64; 3]| {
+        if h[2] <= 0.0 {
+            return 0.0;
+        }
+        let t = h[2] * h[2] * (a2 - 1.0) + 1.0;
+        a2 / (PI * t * t)
+    };
+    let lambda = |w: [f64; 3]| {
+        let c2 = w[2] * w[2];
+        ((a2 + (1.0 - a2) * c2).sqrt() / w[2].abs() - 1.0) * 0.5
+    };
+    let fresnel = |cos_i: f64| {
+        let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
+        if sin2_t >= 1.0 {
+            return 1.0;
+        }
+        let cos_t = (1.0 - sin2_t).sqrt();
+        let parallel = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+        let perpendicular = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+        0.5 * (parallel * parallel + perpendicular * perpendicular)
+    };
+    let g2 = 1.0 / (1.0 + lambda(w_o) + lambda(w_i));
+    let normalize = |v: [f64; 3]| {
+        let l = dot(v, v).sqrt();
+        v.map(|c| c / l)
+    };
+    if w_i[2] > 0.0 {
+        let h = normalize([0, 1, 2].map(|k| w_o[k] + w_i[k]));
+        fresnel(dot(w_o, h)) * g2 * d(h) / (4.0 * w_o[2])
+    } else if w_i[2] < 0.0 {
+        // Generalized half vector h_t = -(eta_i w_o + eta_o w_i) (eq. 16), toward +z.
+        let mut h = normalize([0, 1, 2].map(|k| -(w_o[k] + eta * w_i[k])));
+        if h[2] < 0.0 {
+            h = h.map(|c| -c);
+        }
+        let (oh, ih) = (dot(w_o, h), dot(w_i, h));
+        if oh <= 0.0 || ih >= 0.0 {
+            return 0.0;
+        }
+        let denominator = oh + eta * ih;
+        oh * ih.abs() * eta * eta * (1.0 - fresnel(oh)) * g2 * d(h)
+            / (w_o[2] * denominator * denominator)
+    } else {
+        0.0
+    }
+}
+
+/// (reflection, transmission) directional albedo of `walter_bsdf_cos` by the midpoint rule on an
+/// n x 2n grid of (cos theta, phi).
+fn walter_albedo(w_o: [f64; 3], alpha: f64, eta: f64, n: usize) -> (f64, f64) {
+    let (d_cos, d_phi) = (2.0 / n as f64, PI / n as f64);
+    let (mut reflection, mut transmission) = (0.0, 0.0);
+    for i in 0..n {
+        let cos = -1.0 + d_cos * (i as f64 + 0.5);
+        let sin = (1.0 - cos * cos).sqrt();
+        for j in 0..2 * n {
+            let phi = d_phi * (j as f64 + 0.5);
+            let w_i = [sin * phi.cos(), sin * phi.sin(), cos];
+            let f = walter_bsdf_cos(w_o, w_i, alpha, eta) * d_cos * d_phi;
+            if cos > 0.0 {
+                reflection += f;
+            } else {
+                transmission += f;
+            }
+        }
+    }
+    (reflection, transmission)
+}
+
+/// rough_dielectric_sample returns weight = f |cos| / pdf = G2 / G1 (Heitz 2018 §2): every
+/// weight is in (0, 1], the mean weights of reflection and of transmission equal the
+/// directional albedos of the Walter BSDF (quadrature), and so do the weights summed over each
+/// sphere bin (Pearson-like statistic with each bin's variance from its squared weights).
+#[test]
+fn rough_dielectric_weights_match_the_walter_bsdf() {
+    let Some(ctx) = common::device() else { return };
+    let harness = Harness::new(&ctx, &test_sky());
+    // (alpha, eta, view angle): into glass, out of glass (total internal reflection beyond
+    // 42 degrees of h), grazing.
+    let cases = [
+        (0.3, 1.5, 30.0),
+        (0.6, 1.5, 75.0),
+        (0.3, 1.0 / 1.5, 20.0),
+        (0.5, 1.0 / 1.5, 60.0),
+    ];
+    for (alpha, eta, theta) in cases {
+        let w_o = view_at(theta);
+        let params = [ggx_params(w_o, alpha), [eta, 0.0, 0.0, 0.0]];
+        let samples = harness.run(
+            Routine::RoughDielectric,
+            MODE_SAMPLE,
+            params,
+            &[],
+            SAMPLES as usize,
+        );
+        let w_o64 = [w_o.x, w_o.y, w_o.z].map(f64::from);
+        let n = samples.len() as f64;
+        let domain = SPHERE;
+        let mut bin_sum = vec![0.0; domain.bin_count()];
+        let mut bin_square = vec![0.0; domain.bin_count()];
+        let (mut sums, mut squares) = ([0.0; 2], [0.0; 2]);
+        for s in &samples {
+            let weight = f64::from(s[3]);
+            if weight == -1.0 {
+                continue; // the path ends
+            }
+            assert!(
+                weight > 0.0 && weight <= 1.0 + 1e-6,
+                "alpha {alpha}, eta {eta}: weight {weight} at {s:?}"
+            );
+            let bin = domain
+                .bin_of([s[0], s[1], s[2], 0.0])
+                .unwrap_or_else(|| panic!("not a unit direction: {s:?}"));
+            bin_sum[bin] += weight;
+            bin_square[bin] += weight * weight;
+            let side = (s[2] < 0.0) as usize;
+            sums[side] += weight;
+            squares[side] += weight * weight;
+        }
+        let (reflection, transmission) =
+            walter_albedo(w_o64, f64::from(alpha), f64::from(eta), 1000);
+        let (coarse_r, coarse_t) = walter_albedo(w_o64, f64::from(alpha), f64::from(eta), 500);
+        assert!(
+            (reflection - coarse_r).abs() < 1e-4 && (transmission - coarse_t).abs() < 1e-4,
+            "the quadrature has not converged: {reflection} / {coarse_r}, {transmission} / {coarse_t}"
+        );
+        for (side, expected) in [(0, reflection), (1, transmission)] {
+            let mean = sums[side] / n;
+            let standard_error = ((squares[side] / n - mean * mean) / n).sqrt();
+            eprintln!(
+                "alpha {alpha}, eta {eta:.3}, view {theta}: {} mean weight {mean:.5} +- \
+                 {standard_error:.5}, albedo {expected:.5}",
+                ["reflection", "transmission"][side]
+            );
+            assert!(
+                (mean - expected).abs() <= 4.0 * standard_error + 1e-4,
+                "alpha {alpha}, eta {eta}, view {theta}: {} mean weight {mean} +- \
+                 {standard_error}, albedo {expected}",
+                ["reflection", "transmission"][side]
+            );
+        }
+        // Per bin: E[sum of weights] = n * integral of f |cos| over the bin.
+        let quadrature = domain.quadrature();
+        let values: Vec<f64> = quadrature
+            .iter()
+            .map(|(p, _, _)| {
+                let v = domain.value(*p).map(f64::from);
+                walter_bsdf_cos(w_o64, [v[0], v[1], v[2]], f64::from(alpha), f64::from(eta))
+            })
+            .collect();
+        let expected = bin_probabilities(&domain, &quadrature, &values);
+        let (mut statistic, mut dof) = (0.0, 0usize);
+        for b in 0..domain.bin_count() {
+            // Bins with a few hundred weighted samples (about a Gaussian sum).
+            if n * expected[b] > 200.0 && bin_square[b] > 0.0 {
+                let deviation = bin_sum[b] - n * expected[b];
+                statistic += deviation * deviation / bin_square[b];
+                dof += 1;
+            }
+        }
+        let p = chi_square_survival(statistic, dof as f64);
+        eprintln!("  bins: statistic {statistic:.1} on {dof} bins, p = {p:.3}");
+        assert!(
+            dof > 50 && p >= SIGNIFICANCE,
+            "alpha {alpha}, eta {eta}, view {theta}: binned weights {statistic} on {dof} bins, p {p}"
+        );
+    }
+    harness.destroy();
+    common::assert_no_validation_messages(&ctx);
 }
 
 // ---- the harness itself, on the CPU ----
