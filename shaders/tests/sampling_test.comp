@@ -61,7 +61,7 @@
 #define ROUTINE_ENVIRONMENT_UV              16u  // equirect (u, v) of sample_environment, its
                                                  // pdf_w and environment_sample_pdf_w in zw; pdf
                                                  // over the unit square: pdf_w 2 pi^2 sin(pi v)
-#define ROUTINE_ENVIRONMENT_DIRECTION       17u  // its direction with the map's +Y on +z and
+#define ROUTINE_ENVIRONMENT_DIRECTION       17u  // (no test yet) its direction with the map's +Y on +z and
                                                  // -Z on +x (phi 0 at the map's centre column)
 
 layout(constant_id = SPEC_SAMPLING_ROUTINE) const uint SAMPLING_ROUTINE = 0u;
