@@ -56,7 +56,7 @@
 #define ROUTINE_CONCENTRIC_DISC             13u  // the same, by sample_concentric_disc
 #define ROUTINE_LENS_POINTS                 14u  // concentric map of lens_sample(i, params[0].xy)
 // params[0]: centre, radius; params[1].xyz: dir. The point in unit-disc coordinates of a basis of
-// this kernel's own; NaN when it is off the disc's plane (1.01 radius behind the centre).
+// this kernel's own; (2, 2) when it is off the disc's plane (1.01 radius behind the centre).
 #define ROUTINE_BOUNDING_DISC               15u
 #define ROUTINE_ENVIRONMENT_UV              16u  // equirect (u, v) of sample_environment, its
                                                  // pdf_w and environment_sample_pdf_w in zw; pdf
@@ -108,7 +108,9 @@ vec2 bounding_disc_coordinates(vec3 p, vec3 center, float radius, vec3 dir) {
     vec3 e1 = normalize(cross(dir, helper));
     vec3 e2 = cross(dir, e1);
     float off_plane = abs(dot(q, dir));
-    if (!(off_plane <= 1e-4 * radius)) return vec2(uintBitsToFloat(0x7fc00000u));
+    // Off the plane: a point outside the unit disc, which the test counts as outside its domain
+    // (no NaN literal: naga rejects it).
+    if (!(off_plane <= 1e-4 * radius)) return vec2(2.0);
     return vec2(dot(q, e1), dot(q, e2)) / radius;
 }
 
