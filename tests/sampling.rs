@@ -802,6 +802,18 @@ fn check_with_sky(
     Some(result)
 }
 
+/// `check_on_device`, then `assert_passes` (nothing to check without a device outside CI).
+fn check_passes(
+    routine: Routine,
+    params: [[f32; 4]; PARAMS],
+    domain: Domain,
+    coordinates: Coordinates,
+) {
+    if let Some(r) = check_on_device(routine, params, domain, coordinates) {
+        assert_passes(routine, &r);
+    }
+}
+
 fn assert_passes(routine: Routine, result: &ChiSquare) {
     assert!(
         result.passes(),
@@ -830,62 +842,52 @@ fn direction(x: f32, y: f32, z: f32) -> [f32; 4] {
 #[test]
 fn cosine_hemisphere_about_z_matches_its_pdf() {
     let params = [direction(0.0, 0.0, 1.0), [0.0; 4]];
-    if let Some(r) = check_on_device(
+    check_passes(
         Routine::CosineHemisphere,
         params,
         SPHERE,
         Coordinates::Native,
-    ) {
-        assert_passes(Routine::CosineHemisphere, &r);
-    }
+    );
 }
 
 /// A tilted normal exercises the orthonormal basis (make_basis) too.
 #[test]
 fn cosine_hemisphere_about_a_tilted_normal_matches_its_pdf() {
     for n in [direction(0.3, -0.5, 0.8), direction(-0.6, 0.1, -0.79)] {
-        if let Some(r) = check_on_device(
+        check_passes(
             Routine::CosineHemisphere,
             [n, [0.0; 4]],
             SPHERE,
             Coordinates::Native,
-        ) {
-            assert_passes(Routine::CosineHemisphere, &r);
-        }
+        );
     }
 }
 
 #[test]
 fn uniform_sphere_matches_its_pdf() {
-    if let Some(r) = check_on_device(
+    check_passes(
         Routine::UniformSphere,
         [[0.0; 4]; PARAMS],
         SPHERE,
         Coordinates::Native,
-    ) {
-        assert_passes(Routine::UniformSphere, &r);
-    }
+    );
 }
 
 #[test]
 fn triangle_barycentrics_are_uniform_over_the_triangle() {
-    if let Some(r) = check_on_device(
+    check_passes(
         Routine::TriangleBarycentrics,
         [[0.0; 4]; PARAMS],
         SQUARE,
         Coordinates::Native,
-    ) {
-        assert_passes(Routine::TriangleBarycentrics, &r);
-    }
+    );
 }
 
 /// The random numbers every sampler starts from: rng_next2 uniform on the unit square.
 #[test]
 fn rng_pairs_are_uniform_on_the_unit_square() {
     let params = [[0.0; 4]; PARAMS];
-    if let Some(r) = check_on_device(Routine::RngNext2, params, SQUARE, Coordinates::Native) {
-        assert_passes(Routine::RngNext2, &r);
-    }
+    check_passes(Routine::RngNext2, params, SQUARE, Coordinates::Native);
 }
 
 /// Points on an emissive triangle (sample_triangle_light), binned by their barycentrics.
@@ -904,9 +906,7 @@ fn triangle_light_points_match_one_over_area() {
         e2: v(l.e2),
     };
     let params = [[light as f32, 0.0, 0.0, 0.0], [0.0; 4]];
-    if let Some(r) = check_on_device(Routine::TriangleLight, params, SQUARE, coordinates) {
-        assert_passes(Routine::TriangleLight, &r);
-    }
+    check_passes(Routine::TriangleLight, params, SQUARE, coordinates);
 }
 
 /// select_light against the stated probabilities (GpuLight.selection.y), which must be the
@@ -1137,14 +1137,12 @@ fn spot_cone_directions_are_uniform_in_the_cone() {
 
 #[test]
 fn uniform_disc_points_are_uniform() {
-    if let Some(r) = check_on_device(
+    check_passes(
         Routine::UniformDisc,
         [[0.0; 4]; PARAMS],
         SQUARE,
         Coordinates::Disc,
-    ) {
-        assert_passes(Routine::UniformDisc, &r);
-    }
+    );
 }
 
 /// The thin lens's concentric map (Shirley & Chiu 1997) is uniform on the disc, for random
@@ -1152,18 +1150,14 @@ fn uniform_disc_points_are_uniform() {
 /// far below the chi-square's mean, which the test allows).
 #[test]
 fn concentric_disc_and_lens_points_are_uniform() {
-    if let Some(r) = check_on_device(
+    check_passes(
         Routine::ConcentricDisc,
         [[0.0; 4]; PARAMS],
         SQUARE,
         Coordinates::Disc,
-    ) {
-        assert_passes(Routine::ConcentricDisc, &r);
-    }
+    );
     let params = [[0.27, 0.771, 0.0, 0.0], [0.0; 4]];
-    if let Some(r) = check_on_device(Routine::LensPoints, params, SQUARE, Coordinates::Disc) {
-        assert_passes(Routine::LensPoints, &r);
-    }
+    check_passes(Routine::LensPoints, params, SQUARE, Coordinates::Disc);
 }
 
 /// sample_bounding_disc: on the plane 1.01 radius behind the centre, perpendicular to the beam,
@@ -1256,16 +1250,7 @@ fn walter_bsdf_cos(w_o: [f64; 3], w_i: [f64; 3], alpha: f64, eta: f64) -> f64 {
         let c2 = w[2] * w[2];
         ((a2 + (1.0 - a2) * c2).sqrt() / w[2].abs() - 1.0) * 0.5
     };
-    let fresnel = |cos_i: f64| {
-        let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
-        if sin2_t >= 1.0 {
-            return 1.0;
-        }
-        let cos_t = (1.0 - sin2_t).sqrt();
-        let parallel = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
-        let perpendicular = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
-        0.5 * (parallel * parallel + perpendicular * perpendicular)
-    };
+    let fresnel = |cos_i: f64| common::fresnel_dielectric(cos_i, eta);
     let g2 = 1.0 / (1.0 + lambda(w_o) + lambda(w_i));
     let normalize = |v: [f64; 3]| {
         let l = dot(v, v).sqrt();

@@ -590,19 +590,6 @@ fn a_camera_looking_at_nothing_and_a_one_triangle_scene() {
 // ---------------------------------------------------------------------------------------------
 // 7. trapped light
 
-/// Fresnel reflectance of a smooth dielectric, cos_i on the incident side, eta = eta_t / eta_i
-/// (an independent CPU version of materials.glsl's).
-fn fresnel(cos_i: f64, eta: f64) -> f64 {
-    let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
-    if sin2_t >= 1.0 {
-        return 1.0;
-    }
-    let cos_t = (1.0 - sin2_t).sqrt();
-    let parallel = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
-    let perpendicular = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
-    0.5 * (parallel * parallel + perpendicular * perpendicular)
-}
-
 /// A point light inside a thin, wide glass slab (ior 1.5) in empty space: every direction beyond
 /// the critical angle is trapped by total internal reflection, the depth limit ends those paths,
 /// and the energy reported lost is the analytic fraction: the mean over |cos theta| (uniform for
@@ -633,7 +620,9 @@ fn total_internal_reflection_in_a_glass_slab_is_cut_and_reported() {
     assert_finite(&out.image);
     let steps = 100_000;
     let expected = (0..steps)
-        .map(|k| fresnel((k as f64 + 0.5) / steps as f64, 1.0 / 1.5).powi(max_depth as i32))
+        .map(|k| {
+            fresnel_dielectric((k as f64 + 0.5) / steps as f64, 1.0 / 1.5).powi(max_depth as i32)
+        })
         .sum::<f64>()
         / steps as f64;
     let cut = stats.photon_energy_cut();
