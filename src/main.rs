@@ -75,6 +75,9 @@ enum DirectArg {
     Nee,
     /// Photons carry all light.
     Photons,
+    /// NEE, unless no light can be sampled directly (every probe ray from the lights meets
+    /// glass or a mirror first): then photons.
+    Auto,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -129,7 +132,7 @@ struct CommonArgs {
     #[arg(long, default_value_t = 32)]
     max_depth: u32,
     /// How direct light is computed.
-    #[arg(long, value_enum, default_value_t = DirectArg::Nee)]
+    #[arg(long, value_enum, default_value_t = DirectArg::Auto)]
     direct: DirectArg,
     /// Camera name (default: the first camera of the default scene).
     #[arg(long)]
@@ -275,6 +278,7 @@ fn settings_from(
         direct: match common.direct {
             DirectArg::Nee => DirectLighting::NextEvent,
             DirectArg::Photons => DirectLighting::Photons,
+            DirectArg::Auto => DirectLighting::Auto,
         },
         workgroup_size: common.workgroup_size,
         kernel: match common.kernel {

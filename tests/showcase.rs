@@ -63,6 +63,15 @@ fn showcase_scenes_load_at_256_with_few_triangles_and_nothing_skipped() {
 
 #[test]
 fn each_showcase_scene_plans_the_feature_it_shows() {
+    for name in SHOWCASE.iter().filter(|n| **n != "lamp-behind-glass") {
+        let p = plan(&load(name));
+        assert_eq!(
+            p.direct,
+            DirectLighting::NextEvent,
+            "{name}: {:?}",
+            p.light_probe
+        );
+    }
     let caustic = plan(&load("caustic"));
     assert!(caustic.has_specular && caustic.has_spot_lights);
     assert!(!caustic.has_glossy && !caustic.has_textures && caustic.lens.is_none());
@@ -71,6 +80,13 @@ fn each_showcase_scene_plans_the_feature_it_shows() {
     let lamp = plan(&lamp_scene);
     assert!(lamp.has_specular && lamp.has_area_lights);
     assert!(!lamp.has_point_lights && !lamp.has_spot_lights && !lamp.has_environment);
+    // No shadow ray from the room reaches the bulb: the plan leaves NEE out.
+    assert_eq!(
+        lamp.direct,
+        DirectLighting::Photons,
+        "{:?}",
+        lamp.light_probe
+    );
     // The only emitter sits inside the glass: its light reaches the room only by refraction.
     let (bulb_lo, bulb_hi) = material_bounds(&lamp_scene, "bulb");
     let (glass_lo, glass_hi) = material_bounds(&lamp_scene, "lantern glass");
@@ -156,17 +172,14 @@ fn generator_rewrites_the_committed_scenes_byte_for_byte() {
 }
 
 /// Device tier: each scene renders at 32x32 for 2 iterations with a finite image that is not
-/// black, and no validation messages; the lamp behind glass with photons carrying all light.
+/// black, and no validation messages (the lamp behind glass with photons carrying all light, as
+/// the plan chooses).
 #[test]
 fn showcase_scenes_render_finite_lit_images() {
     let Some(ctx) = device() else { return };
     for name in SHOWCASE {
         let scene = load(name);
-        let mut settings = settings(32, 32, 4000);
-        if name == "lamp-behind-glass" {
-            settings.direct = DirectLighting::Photons;
-        }
-        let out = render(&ctx, &scene, settings, 2);
+        let out = render(&ctx, &scene, settings(32, 32, 4000), 2);
         assert_finite(&out.image);
         let mean = out.image.mean_all();
         assert!(mean > 1e-3, "{name}: image mean {mean}");

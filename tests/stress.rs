@@ -10,7 +10,9 @@ use common::*;
 use glam::{Mat4, Vec3};
 use sppm::gpu::GpuContext;
 use sppm::output::Image;
-use sppm::render::{DirectLighting, RenderOutput, RenderSettings, RenderStats, Renderer};
+use sppm::render::{
+    DirectLighting, RenderOutput, RenderPlan, RenderSettings, RenderStats, Renderer,
+};
 use sppm::scene::{Material, MaterialKind, Scene, Triangle};
 
 // ---------------------------------------------------------------------------------------------
@@ -387,19 +389,20 @@ fn a_one_square_millimetre_light_of_the_same_power_lights_the_room_the_same() {
     assert_no_validation_messages(&ctx);
 }
 
-/// The cornell room lit only by a point light inside a closed glass cube: next-event estimation
-/// is blocked by the glass, photons carry all the light. The NEE and photons-only estimates
-/// agree, and the room gets about the light of the bare point light.
-#[test]
-fn a_point_light_inside_a_closed_glass_cube_lights_the_room_through_photons() {
-    let Some(ctx) = device() else { return };
+/// The cornell room lit only by a point light inside a closed glass box: next-event estimation
+/// is blocked by the glass, photons carry all the light. NEE adds nothing, and the room gets
+/// the light of the bare point light.
+/// (the cornell room lit only by a point light, the same with a closed glass box of 10 cm
+/// around the light, 1 cm above the short block; `open_faces` of the 12 triangles of both of
+/// its walls left out).
+fn point_light_in_a_glass_cube(open_faces: usize) -> (Scene, Scene) {
     let mut bare = load("cornell");
     let plane = load("plane-point");
     for m in &mut bare.materials {
         m.emission = Vec3::ZERO;
     }
     let mut light = plane.point_lights[0].clone();
-    light.position = Vec3::new(0.278, 0.35, 0.28);
+    light.position = Vec3::new(0.278, 0.39, 0.28);
     light.intensity = Vec3::splat(0.3);
     bare.point_lights = vec![light];
     let mut glass = bare.clone();
@@ -410,36 +413,82 @@ fn a_point_light_inside_a_closed_glass_cube_lights_the_room_through_photons() {
         Vec3::ONE,
     ));
     let g = glass.materials.len() as u32 - 1;
-    let c = Vec3::new(0.278, 0.35, 0.28);
-    glass
-        .triangles
-        .extend(boxed(c - Vec3::splat(0.05), c + Vec3::splat(0.05), g));
+    let c = Vec3::new(0.278, 0.39, 0.28);
+    // A hollow cube (walls 5 mm thick, the inner box wound inward): a solid one would trap
+    // the light whose three direction cosines all lie below cos(critical angle) by total
+    // internal reflection forever.
+    let outer = boxed(c - Vec3::splat(0.05), c + Vec3::splat(0.05), g);
+    let inner = boxed(c - Vec3::splat(0.045), c + Vec3::splat(0.045), g)
+        .into_iter()
+        .map(|mut t| {
+            t.positions.swap(1, 2);
+            t
+        });
+    glass.triangles.extend(outer.into_iter().skip(open_faces));
+    glass.triangles.extend(inner.skip(open_faces));
     recompute_bounds(&mut glass);
+    (bare, glass)
+}
 
-    let nee = render(&ctx, &glass, settings(32, 32, 20_000), 64);
-    let photons_only = RenderSettings {
-        direct: DirectLighting::Photons,
+/// The light probe (`--direct auto`, the default) leaves NEE out for the light in the closed
+/// cube, whose every shadow ray the glass blocks, and keeps it once the cube has an opening
+/// (one face, two triangles, off) and in the bare room.
+#[test]
+fn the_plan_leaves_nee_out_only_where_glass_encloses_every_light() {
+    let auto = RenderSettings::default();
+    assert_eq!(auto.direct, DirectLighting::Auto);
+    let (bare, closed) = point_light_in_a_glass_cube(0);
+    let (_, open) = point_light_in_a_glass_cube(2);
+    let plan = |scene: &Scene| RenderPlan::new(scene, &auto);
+    let closed_plan = plan(&closed);
+    let probe = closed_plan.light_probe.expect("auto runs the probe");
+    assert_eq!(closed_plan.direct, DirectLighting::Photons, "{probe:?}");
+    assert!(probe.rays_traced >= 256, "{probe:?}");
+    assert_eq!(plan(&open).direct, DirectLighting::NextEvent);
+    assert_eq!(plan(&bare).direct, DirectLighting::NextEvent);
+    // An explicit choice is kept, probe or not.
+    let nee = RenderSettings {
+        direct: DirectLighting::NextEvent,
+        ..RenderSettings::default()
+    };
+    let forced = RenderPlan::new(&closed, &nee);
+    assert_eq!(forced.direct, DirectLighting::NextEvent);
+    assert!(forced.light_probe.is_none());
+}
+
+#[test]
+fn a_point_light_inside_a_closed_glass_cube_lights_the_room_through_photons() {
+    let Some(ctx) = device() else { return };
+    let (bare, glass) = point_light_in_a_glass_cube(0);
+    let with = |direct| RenderSettings {
+        direct,
         ..settings(32, 32, 20_000)
     };
-    let photons = render(&ctx, &glass, photons_only, 64);
-    let reference = render(&ctx, &bare, settings(32, 32, 20_000), 64);
+    let nee = render(&ctx, &glass, with(DirectLighting::NextEvent), 64);
+    let photons = render(&ctx, &glass, with(DirectLighting::Photons), 64);
+    // The default plan picks photons here (see the probe test above): the same image, bit for bit.
+    let auto = render(&ctx, &glass, with(DirectLighting::Auto), 64);
+    // The bare light with photons carrying direct light too: the same density-estimation bias.
+    let reference = render(&ctx, &bare, with(DirectLighting::Photons), 64);
     assert_finite(&nee.image);
     assert_finite(&photons.image);
-    let agree = metrics(&nee.image, &photons.image);
-    let room = metrics(&nee.image, &reference.image);
+    let room = metrics(&photons.image, &reference.image);
     eprintln!(
-        "glass cube: NEE vs photons-only relative RMSE {:.4}; mean {:.4} vs bare light {:.4}",
-        agree.rel_rmse, room.mean_image, room.mean_reference
+        "glass cube: room mean {:.4} vs bare light {:.4} (photons only)",
+        room.mean_image, room.mean_reference
     );
-    assert!(nee.image.mean_all() > 0.0, "no light reached the room");
-    // Both images are photon noise at this budget (relative RMSE ~0.3 between them): compare
-    // means, which the glass must not change (a lossless cube in a closed room).
+    assert!(photons.image.mean_all() > 0.0, "no light reached the room");
+    // Every NEE shadow ray meets the glass, and no photon meets a diffuse surface before it:
+    // NEE adds exactly nothing, and leaving it out changes no bit.
     assert!(
-        (agree.mean_image / agree.mean_reference - 1.0).abs() <= 0.03,
-        "NEE mean {:.4}, photons-only mean {:.4}",
-        agree.mean_image,
-        agree.mean_reference
+        nee.image.pixels == photons.image.pixels,
+        "NEE changed the image"
     );
+    assert!(
+        auto.image.pixels == photons.image.pixels,
+        "auto differs from --direct photons"
+    );
+    // The glass must not change the room's mean (a lossless box in a closed room).
     assert!(
         (room.mean_image / room.mean_reference - 1.0).abs() <= 0.03,
         "room mean {:.4} vs {:.4} with the bare light",

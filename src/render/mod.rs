@@ -15,6 +15,7 @@
 mod camera_pass;
 mod direct_pass;
 mod grid_build;
+pub mod light_probe;
 mod photon_pass;
 pub mod plan;
 mod resolve;
@@ -59,6 +60,9 @@ pub enum DirectLighting {
     NextEvent,
     /// Photons carry all light, as in the original papers.
     Photons,
+    /// `NextEvent`, unless no light can be sampled directly (every ray the light probe traces
+    /// from the lights meets glass or a mirror first, `light_probe`): then `Photons`.
+    Auto,
 }
 
 /// Which progressive photon mapping (DESIGN.md §2); all three write radiance in the same units.
@@ -113,7 +117,7 @@ impl Default for RenderSettings {
             radius_pixels: 2.0,
             seed: 0,
             max_depth: 32,
-            direct: DirectLighting::NextEvent,
+            direct: DirectLighting::Auto,
             workgroup_size: 64,
             kernel: Kernel::Box,
             error_estimate: false,

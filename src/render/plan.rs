@@ -6,6 +6,7 @@ use crate::interface::*;
 use crate::scene::{MaterialKind, Scene, ThinLens};
 use crate::stats::Kernel;
 
+use super::light_probe::{probe_lights, LightProbe};
 use super::{DirectLighting, Mode, RenderSettings};
 
 /// interface.glsl, read for the names of the specialization constants.
@@ -54,7 +55,10 @@ pub struct RenderPlan {
     pub has_environment: bool,
     /// The environment is an importance-sampled map (not a constant colour).
     pub has_environment_map: bool,
+    /// NextEvent or Photons (Auto resolved by the light probe).
     pub direct: DirectLighting,
+    /// The light probe's finding when `--direct auto` asked for it.
+    pub light_probe: Option<LightProbe>,
     pub workgroup_size: u32,
     pub kernel: Kernel,
     /// Error-estimation statistics kept (their buffers are allocated only then).
@@ -89,6 +93,17 @@ impl RenderPlan {
                 .filter(|(_, u)| **u)
                 .map(|(m, _)| m)
         };
+        let (direct, light_probe) = match settings.direct {
+            DirectLighting::Auto => {
+                let probe = probe_lights(scene);
+                let direct = match probe.some_light_reaches_nee_surfaces() {
+                    true => DirectLighting::NextEvent,
+                    false => DirectLighting::Photons,
+                };
+                (direct, Some(probe))
+            }
+            chosen => (chosen, None),
+        };
         RenderPlan {
             has_specular: used_materials().any(|m| {
                 matches!(
@@ -109,7 +124,8 @@ impl RenderPlan {
             has_directional_lights: !scene.directional_lights.is_empty(),
             has_environment: scene.environment.is_some(),
             has_environment_map: scene.environment.as_ref().is_some_and(|e| e.map.is_some()),
-            direct: settings.direct,
+            direct,
+            light_probe,
             workgroup_size: settings.workgroup_size,
             kernel: settings.kernel,
             error_estimate: settings.error_estimate,
@@ -208,12 +224,25 @@ impl RenderPlan {
     /// One line per decision, for `sppm info`.
     pub fn describe(&self) -> Vec<String> {
         let on = |b: bool| if b { "compiled in" } else { "left out" };
-        let direct = match self.direct {
-            DirectLighting::NextEvent => {
+        let mut direct = match self.direct {
+            DirectLighting::NextEvent | DirectLighting::Auto => {
                 "next-event estimation with MIS at the visible point, photons at depth >= 1"
             }
             DirectLighting::Photons => "photons only (all depths)",
-        };
+        }
+        .to_string();
+        match self.light_probe {
+            Some(probe) if probe.some_light_reaches_nee_surfaces() => direct.push_str(&format!(
+                " (auto: probe ray {} of {} light(s) reached a diffuse or glossy surface)",
+                probe.rays_traced, probe.lights
+            )),
+            Some(probe) => direct.push_str(&format!(
+                " (auto: none of {} probe rays from {} light(s) reached a diffuse or glossy \
+                 surface before glass, a mirror or the sky: NEE left out)",
+                probe.rays_traced, probe.lights
+            )),
+            None => {}
+        }
         let error = if self.error_estimate {
             "on (Laplacian and per-pass variance kept)"
         } else {

@@ -489,8 +489,9 @@ def caustic():
 
 def lamp_behind_glass():
     """A small room lit only by an emissive bulb inside a closed glass cylinder: every path from
-    the bulb to the room refracts twice, which next-event estimation cannot follow, so this
-    scene wants `--direct photons` (photons carry all light)."""
+    the bulb to the room refracts twice, which next-event estimation cannot follow, so the plan
+    (`--direct auto`) lets photons carry all light. The lantern hangs above the table: a glass
+    cap lying on the table top would let the table's shadow rays start inside the lantern."""
     g = Gltf("lamp-behind-glass")
     wall = g.material(lambert("walls", [0.75, 0.72, 0.68]))
     red = g.material(lambert("red wall", [0.65, 0.12, 0.08]))
@@ -501,9 +502,9 @@ def lamp_behind_glass():
     red_wall = quad([[-1.49, 0.0, 3.0], [-1.49, 0.0, -1.5], [-1.49, 2.5, -1.5], [-1.49, 2.5, 3.0]])
     g.object("red wall", [(red_wall, red)])
     g.object("table", [(box([-0.6, 0.0, -1.0], [0.6, 0.7, -0.2]), table)])
-    g.object("lantern", [(cylinder([0.0, 0.7, -0.6], 0.18, 0.45, 32), pane)])
-    g.object("bulb", [(sphere([0.0, 0.92, -0.6], 0.06, 8, 16), bulb)])
-    g.camera([0.9, 1.5, 2.6], [0.0, 0.85, -0.6], 50)
+    g.object("lantern", [(cylinder([0.0, 0.8, -0.6], 0.18, 0.45, 32), pane)])
+    g.object("bulb", [(sphere([0.0, 1.02, -0.6], 0.06, 8, 16), bulb)])
+    g.camera([0.9, 1.5, 2.6], [0.0, 0.9, -0.6], 50)
     return g
 
 
