@@ -13,7 +13,9 @@ use sppm::output::{
     compare, plot_reports, read_exr, read_reference, write_exr, write_png, Image, LogSchedule,
     PlotMetric, Report, ReportSample,
 };
-use sppm::render::plan::{feature_spec_ids, scene_features, spec_constant_names};
+use sppm::render::plan::{
+    distribution_effects, feature_spec_ids, scene_features, spec_constant_names,
+};
 use sppm::render::{
     memory_plan, DirectLighting, Mode, RenderError, RenderOutput, RenderPlan, RenderSettings,
     Renderer,
@@ -88,14 +90,19 @@ enum ModeArg {
     Ppm,
     /// Classic photon mapping: alpha = 1, the radius never shrinks (the biased baseline).
     Pm,
+    /// ppm when nothing in the scene needs a new camera path every iteration (no thin lens,
+    /// motion, glossy surface or glass: `sppm info` says), else sppm.
+    Auto,
 }
 
 impl ModeArg {
-    fn mode(self) -> Mode {
+    fn mode(self, scene: &Scene) -> Mode {
         match self {
             ModeArg::Sppm => Mode::Sppm,
             ModeArg::Ppm => Mode::Ppm,
             ModeArg::Pm => Mode::Pm,
+            ModeArg::Auto if distribution_effects(scene).is_empty() => Mode::Ppm,
+            ModeArg::Auto => Mode::Sppm,
         }
     }
 }
@@ -152,7 +159,8 @@ struct CommonArgs {
     /// Invocations per workgroup of the per-pixel and per-photon passes (power of two).
     #[arg(long, default_value_t = 64)]
     workgroup_size: u32,
-    /// Algorithm: sppm (default), ppm (fixed hit points) or pm (alpha 1, biased baseline).
+    /// Algorithm: sppm (default), ppm (fixed hit points), pm (alpha 1, biased baseline) or auto
+    /// (ppm where nothing needs distribution effects).
     #[arg(long, value_enum, default_value_t = ModeArg::Sppm)]
     mode: ModeArg,
     /// PPM: fixed hit points per pixel, stratified in the pixel (antialiasing) [default: 4].
@@ -254,7 +262,7 @@ fn settings_from(
     common: &CommonArgs,
     scene: &Scene,
 ) -> Result<RenderSettings, Box<dyn std::error::Error>> {
-    let mode = common.mode.mode();
+    let mode = common.mode.mode(scene);
     // Options that the mode would ignore are refused rather than silently dropped.
     match (mode, common.alpha) {
         (Mode::Pm, Some(alpha)) if alpha != 1.0 => {
@@ -262,8 +270,11 @@ fn settings_from(
         }
         _ => {}
     }
-    if mode != Mode::Ppm && common.hit_points_per_pixel.is_some() {
-        return Err("--hit-points-per-pixel applies to --mode ppm only".into());
+    if mode != Mode::Ppm
+        && common.hit_points_per_pixel.is_some()
+        && !matches!(common.mode, ModeArg::Auto)
+    {
+        return Err("--hit-points-per-pixel applies to --mode ppm (or auto) only".into());
     }
     let defaults = RenderSettings::default();
     let (width, height) = scene.image_size(common.width, common.height);
@@ -731,7 +742,7 @@ fn bench(args: &BenchArgs) -> CliResult {
             width: args.size,
             height: args.size,
             photons_per_iteration: args.photons,
-            mode: args.mode.mode(),
+            mode: args.mode.mode(&scene),
             hit_points_per_pixel: args.hit_points_per_pixel,
             error_estimate: args.error,
             ..RenderSettings::default()

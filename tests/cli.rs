@@ -57,6 +57,48 @@ fn info_describes_the_scene_and_plan_without_a_device() {
     }
 }
 
+/// `--mode auto` picks PPM's fixed hit points where nothing needs new camera paths every
+/// iteration (cornell, diffuse only), SPPM where something does (cornell-spheres' glass, the
+/// depth-of-field lens, the motion blur, the glossy sphere of textured-environment), and the
+/// plan says why.
+#[test]
+fn auto_mode_picks_fixed_hit_points_only_without_distribution_effects() {
+    let info = |name: &str| {
+        let out = sppm(&["info", &scene(name), "--mode", "auto"]);
+        assert!(out.status.success(), "{name}: {}", stderr(&out));
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let cornell = info("cornell");
+    for expected in [
+        "mode: ppm (progressive photon mapping, 4 fixed hit points per pixel)",
+        "distribution effects: none: fixed hit points suffice",
+        "camera_pass: once (first iteration)",
+        "grid_scatter: iterations 0, 1, 2, 4, 8, ...",
+    ] {
+        assert!(
+            cornell.contains(expected),
+            "{expected:?} missing:\n{cornell}"
+        );
+    }
+    for (name, effect) in [
+        ("cornell-spheres", "glass (Fresnel choice per crossing)"),
+        ("depth-of-field", "thin lens"),
+        ("motion-blur", "motion blur"),
+        ("textured-environment", "glossy surfaces"),
+    ] {
+        let text = info(name);
+        assert!(text.contains("mode: sppm"), "{name}:\n{text}");
+        assert!(
+            text.contains(&format!("distribution effects: {effect}")),
+            "{name}: {effect:?} missing:\n{text}"
+        );
+    }
+    // The default stays sppm, and says what auto would do.
+    let default = String::from_utf8_lossy(&sppm(&["info", &scene("cornell")]).stdout).into_owned();
+    assert!(default.contains("mode: sppm"), "{default}");
+    assert!(default.contains("`--mode auto` picks ppm"), "{default}");
+}
+
 #[test]
 fn a_missing_scene_fails_naming_the_file_and_writes_nothing() {
     let dir = TempDir::new("missing");

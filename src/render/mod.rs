@@ -104,6 +104,9 @@ pub struct RenderSettings {
     pub hit_points_per_pixel: u32,
     /// Benchmarking only: every `SPEC_HAS_*` feature switch on, whatever the scene needs.
     pub all_features: bool,
+    /// Tests and benchmarks only: PPM rebuilds its hash grid every iteration, as SPPM must
+    /// (`Renderer::grid_rebuilt_in`); the image is the same bit for bit.
+    pub rebuild_grid_every_iteration: bool,
 }
 
 impl Default for RenderSettings {
@@ -125,6 +128,7 @@ impl Default for RenderSettings {
             mode: Mode::Sppm,
             hit_points_per_pixel: 4,
             all_features: false,
+            rebuild_grid_every_iteration: false,
         }
     }
 }
@@ -499,15 +503,18 @@ impl<'a> Renderer<'a> {
     /// re-estimated at its fixed hit points).
     fn record_iteration(&self, rec: &mut Recorder, iteration: u32, timer: &mut Option<PassTimer>) {
         let push = self.push(iteration, 0);
-        let counters = self.buffers().get(BINDING_COUNTERS);
-        rec.fill(counters, 0, 4, 0); // max_radius_bits
-        rec.fill(
-            self.buffers().get(BINDING_GRID_COUNT),
-            0,
-            ash::vk::WHOLE_SIZE,
-            0,
-        );
-        rec.barrier();
+        let rebuild_grid = self.grid_rebuilt_in(iteration);
+        if rebuild_grid {
+            let counters = self.buffers().get(BINDING_COUNTERS);
+            rec.fill(counters, 0, 4, 0); // max_radius_bits
+            rec.fill(
+                self.buffers().get(BINDING_GRID_COUNT),
+                0,
+                ash::vk::WHOLE_SIZE,
+                0,
+            );
+            rec.barrier();
+        }
         if self.settings.mode == Mode::Ppm {
             if iteration == 0 {
                 self.camera_pass(rec, &push, timer.as_mut());
@@ -518,11 +525,26 @@ impl<'a> Renderer<'a> {
             self.camera_pass(rec, &push, timer.as_mut());
         }
         rec.barrier();
-        self.grid_build(rec, iteration, timer);
+        if rebuild_grid {
+            self.grid_build(rec, iteration, timer);
+        }
         self.photon_pass(rec, &push, timer.as_mut());
         rec.barrier();
         self.update_stats(rec, &push, timer.as_mut());
         rec.barrier();
+    }
+
+    /// Whether `iteration` rebuilds the hash grid. SPPM and PM trace new visible points every
+    /// iteration. PPM's hit points stay put and their radii only shrink, so a grid built with
+    /// cells of the R_max of its iteration (`max_radius_bits`, kept until the next build) still
+    /// finds every point within its radius; it is rebuilt in iterations 0, 1, 2, 4, 8, ... to
+    /// follow the shrinking R_max (R ~ i^((alpha - 1) / 2) in the 2008 paper's limit, so between
+    /// two builds the cells are at most 2^(1/6) too large at alpha = 2/3).
+    fn grid_rebuilt_in(&self, iteration: u32) -> bool {
+        self.settings.mode != Mode::Ppm
+            || self.settings.rebuild_grid_every_iteration
+            || iteration.is_power_of_two()
+            || iteration == 0
     }
 
     /// Runs `count` iterations in one submission and waits for them.
@@ -539,9 +561,11 @@ impl<'a> Renderer<'a> {
             if let Some(t) = timer.as_mut() {
                 t.reset(rec);
             }
+            // Every counter but max_radius_bits (offset 0), which the grid's iteration sets and
+            // a PPM grid keeps across submissions.
             rec.fill(
                 self.buffers().get(BINDING_COUNTERS),
-                0,
+                4,
                 ash::vk::WHOLE_SIZE,
                 0,
             );

@@ -73,6 +73,8 @@ pub struct RenderPlan {
     pub mode: Mode,
     /// K hit points per pixel (1 unless PPM).
     pub hit_points_per_pixel: u32,
+    /// What needs new camera paths every iteration (`distribution_effects`).
+    pub distribution_effects: Vec<&'static str>,
     /// Every `SPEC_HAS_*` switch forced on (`sppm bench --all-features`).
     pub all_features: bool,
 }
@@ -137,6 +139,7 @@ impl RenderPlan {
             unused_animated_nodes: scene.stats.unused_animated_nodes,
             mode: settings.mode,
             hit_points_per_pixel: settings.hit_points_per_pixel(),
+            distribution_effects: distribution_effects(scene),
             all_features: settings.all_features,
         }
     }
@@ -207,10 +210,14 @@ impl RenderPlan {
                 "every iteration, one new sample per pixel".to_string(),
             )],
         };
+        let grid = match self.mode {
+            Mode::Ppm => "iterations 0, 1, 2, 4, 8, ... (fixed hit points, shrinking R_max)",
+            Mode::Sppm | Mode::Pm => "every iteration",
+        };
         passes.extend([
-            ("grid_count", per_iteration.clone()),
-            ("grid_scan", "every iteration, 3 phases".to_string()),
-            ("grid_scatter", per_iteration.clone()),
+            ("grid_count", grid.to_string()),
+            ("grid_scan", format!("{grid}, 3 phases")),
+            ("grid_scatter", grid.to_string()),
             ("photon_pass", per_iteration.clone()),
             ("update_stats", per_iteration),
             (
@@ -278,8 +285,17 @@ impl RenderPlan {
             ),
             Mode::Pm => "pm (photon mapping, alpha = 1: the radius never shrinks)".to_string(),
         };
+        let effects = match (self.distribution_effects.is_empty(), self.mode) {
+            (true, Mode::Ppm) => "none: fixed hit points suffice".to_string(),
+            (true, _) => "none: fixed hit points would suffice (`--mode auto` picks ppm)".into(),
+            (false, _) => format!(
+                "{}: new camera paths every iteration (`--mode auto` picks sppm)",
+                self.distribution_effects.join(", ")
+            ),
+        };
         let mut lines = vec![
             format!("mode: {mode}"),
+            format!("distribution effects: {effects}"),
             format!("camera: {lens}"),
             format!("camera: {motion}"),
             format!("specular (mirror/glass) code: {}", on(self.has_specular)),
@@ -322,6 +338,47 @@ impl RenderPlan {
         }
         lines
     }
+}
+
+/// What in the scene needs a new camera path every iteration (SPPM's reason to exist,
+/// Hachisuka & Jensen 2009 §1): a thin lens, motion, glossy surfaces (glTF BRDF, rough glass),
+/// and glass, where each crossing chooses reflection or refraction by Fresnel. With none, PPM's
+/// fixed hit points (Hachisuka et al. 2008) converge to the same radiance at each of them, and
+/// `--mode auto` picks PPM: the camera pass runs once and the hash grid is rebuilt only in
+/// iterations 0, 1, 2, 4, 8, ... (antialiasing then comes from the K hit points per pixel).
+pub fn distribution_effects(scene: &Scene) -> Vec<&'static str> {
+    let mut used = vec![false; scene.materials.len()];
+    for t in &scene.triangles {
+        if let Some(u) = used.get_mut(t.material as usize) {
+            *u = true;
+        }
+    }
+    let uses = |f: fn(&MaterialKind) -> bool| {
+        scene
+            .materials
+            .iter()
+            .zip(&used)
+            .any(|(m, u)| *u && f(&m.kind))
+    };
+    let mut effects = Vec::new();
+    if scene.camera.lens.is_some() {
+        effects.push("thin lens");
+    }
+    if scene.motion.is_some() {
+        effects.push("motion blur");
+    }
+    if uses(|k| {
+        matches!(
+            k,
+            MaterialKind::MetallicRoughness { .. } | MaterialKind::RoughDielectric { .. }
+        )
+    }) {
+        effects.push("glossy surfaces");
+    }
+    if uses(|k| matches!(k, MaterialKind::Dielectric { .. })) {
+        effects.push("glass (Fresnel choice per crossing)");
+    }
+    effects
 }
 
 /// The features the scene uses, for `sppm info` (DESIGN.md §4): material kinds, light kinds,
