@@ -16,10 +16,8 @@
 //! at more noise but without bias.
 
 use std::f32::consts::PI;
-use std::time::Duration;
 
 use glam::{Vec3, Vec3A};
-use obvhs::bvh2::builder::build_bvh2_from_tris;
 use obvhs::ray::{Ray, RayHit};
 
 use crate::scene::{bvh, MaterialKind, Scene};
@@ -46,7 +44,7 @@ impl LightProbe {
 
 /// One emitter as the probe samples it.
 enum ProbeLight {
-    /// Emissive triangle: p0 and the edges; light leaves along e1 x e2.
+    /// Emissive triangle: its corners; light leaves along (p1 - p0) x (p2 - p0).
     Triangle([Vec3; 3]),
     Point(Vec3),
     /// Position, axis, cos of the outer cone angle.
@@ -94,17 +92,7 @@ pub fn probe_lights(scene: &Scene) -> LightProbe {
         return probe;
     }
 
-    let tris: Vec<obvhs::triangle::Triangle> = scene
-        .triangles
-        .iter()
-        .map(|t| obvhs::triangle::Triangle {
-            v0: Vec3A::from(t.positions[0]),
-            v1: Vec3A::from(t.positions[1]),
-            v2: Vec3A::from(t.positions[2]),
-        })
-        .collect();
-    let mut build_time = Duration::ZERO;
-    let bvh2 = build_bvh2_from_tris(&tris, bvh::build_params(), &mut build_time);
+    let (bvh2, tris) = bvh::build_obvhs(&scene.triangles, bvh::build_params());
     let receives_nee = |triangle: usize| {
         scene
             .triangles

@@ -71,6 +71,15 @@ pub fn build_with(triangles: &[Triangle], params: BvhBuildParams) -> Bvh {
             max_depth: 0,
         };
     }
+    repack(&build_obvhs(triangles, params).0)
+}
+
+/// The obvhs tree over `triangles` (its leaves index `primitive_indices`, which index
+/// `triangles`), with the triangles in obvhs form for CPU ray casts (`Triangle::intersect`).
+pub fn build_obvhs(
+    triangles: &[Triangle],
+    params: BvhBuildParams,
+) -> (Bvh2, Vec<obvhs::triangle::Triangle>) {
     let tris: Vec<obvhs::triangle::Triangle> = triangles
         .iter()
         .map(|t| obvhs::triangle::Triangle {
@@ -81,7 +90,7 @@ pub fn build_with(triangles: &[Triangle], params: BvhBuildParams) -> Bvh {
         .collect();
     let mut build_time = Duration::ZERO;
     let bvh2 = build_bvh2_from_tris(&tris, params, &mut build_time);
-    repack(&bvh2)
+    (bvh2, tris)
 }
 
 /// Depth-first copy of the reachable obvhs nodes: every inner obvhs node becomes a [`BvhNode`]
