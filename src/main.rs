@@ -432,6 +432,16 @@ fn render(args: &RenderArgs) -> CliResult {
     }
     let scene = Scene::load(&args.scene, args.common.camera.as_deref())?;
     let mut settings = settings_from(&args.common, &scene)?;
+    let effects = distribution_effects(&scene);
+    if settings.mode == Mode::Ppm && !effects.is_empty() {
+        eprintln!(
+            "warning: --mode ppm in a scene with {}: its {} fixed hit points per pixel sample \
+             them that many times only, and the image converges to those samples (--mode sppm \
+             re-traces the camera paths every iteration)",
+            effects.join(", "),
+            settings.hit_points_per_pixel
+        );
+    }
     settings.error_estimate = args.error
         || args.target_error.is_some()
         || args.report.is_some()

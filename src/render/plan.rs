@@ -288,6 +288,12 @@ impl RenderPlan {
         let effects = match (self.distribution_effects.is_empty(), self.mode) {
             (true, Mode::Ppm) => "none: fixed hit points suffice".to_string(),
             (true, _) => "none: fixed hit points would suffice (`--mode auto` picks ppm)".into(),
+            (false, Mode::Ppm) => format!(
+                "{}: the {} fixed hit points per pixel sample them that many times only \
+                 (`--mode sppm` re-traces camera paths every iteration)",
+                self.distribution_effects.join(", "),
+                self.hit_points_per_pixel
+            ),
             (false, _) => format!(
                 "{}: new camera paths every iteration (`--mode auto` picks sppm)",
                 self.distribution_effects.join(", ")
