@@ -626,8 +626,8 @@ fn glossy_plane_scene(dir: &TempDir, base: [f32; 3], metallic: f32, roughness: f
 
 /// Glossy planes under a point light with NEE against f_r I cos / d^2 from the CPU BRDF:
 /// a rough metal, a dielectric-base material (diffuse + specular lobes), and a near-specular
-/// metal (alpha 0.0324 < CAMERA_SPECULAR_ALPHA) that camera paths pass through with NEE at the
-/// vertex instead of storing a visible point.
+/// metal (alpha 0.0324 < CAMERA_SPECULAR_ALPHA = 0.1) that camera paths pass through with NEE
+/// at the vertex instead of storing a visible point.
 #[test]
 fn glossy_plane_under_a_point_light_matches_the_analytic_image() {
     let Some(ctx) = device() else { return };
@@ -649,7 +649,7 @@ fn glossy_plane_under_a_point_light_matches_the_analytic_image() {
              mean {:.4} vs {:.4}",
             m.rel_rmse, m.mean_image, m.mean_reference
         );
-        if roughness >= 0.2 {
+        if roughness * roughness >= 0.1 {
             assert!(m.rel_rmse <= 0.02, "relative RMSE {:.4} > 2%", m.rel_rmse);
         } else {
             // The near-specular highlight spans a few pixels: 32 jittered samples per pixel

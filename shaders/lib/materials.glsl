@@ -56,11 +56,13 @@ vec3 scatter_specular(uint material, vec3 base_color, vec3 ng, vec3 dir_in, floa
 // ---- glossy materials ----
 
 // Camera paths treat a glTF-BRDF vertex with GGX alpha below this as specular: they sample it
-// and go on instead of storing the visible point there. At alpha 0.04 (roughness 0.2) half of
-// D's projected mass lies within about 2.3 degrees of the normal; a density estimate there
-// would need photons far denser than the highlight's footprint, while the camera path
-// resolves it with NEE (and MIS) at the vertex itself.
-const float CAMERA_SPECULAR_ALPHA = 0.04;
+// and go on instead of storing the visible point there. Half of D's projected mass lies within
+// atan(alpha) of the normal, 5.7 degrees at alpha 0.1 (roughness 0.32): a density estimate
+// there weights the few photons inside the lobe by up to 1 / (4 pi alpha^2) and shows them as
+// fireflies, while the camera path resolves the lobe with NEE (and MIS) at the vertex itself
+// and a new sample every iteration. (At 0.04 the gold sphere of scenes/textured-environment,
+// alpha 0.09, was a field of fireflies after 24 iterations; passed through, it is clean.)
+const float CAMERA_SPECULAR_ALPHA = 0.1;
 // Smallest GGX alpha used: roughness 0 of a non-mirror material is evaluated as alpha 1e-3,
 // which keeps D finite in float.
 const float MIN_GGX_ALPHA = 1e-3;

@@ -560,8 +560,8 @@ fn mean(v: Vec3) -> f32 {
 /// 2^31 contributions even for beta_max = 2.25 (one refraction into glass): more photons than
 /// any pass can deliver to one pixel (M is itself a 32-bit counter). The resolution is
 /// `max_photon_flux / 2^32` per unit, 2.3e-10 of the brightest photon. A glTF-BRDF visible point
-/// has f_r up to D V ~ 1 / (4 pi alpha^2) near normal incidence, about 50 at the smallest alpha a
-/// visible point takes (CAMERA_SPECULAR_ALPHA = 0.04): 160x albedo/pi, still 10^7 contributions
+/// has f_r up to D V ~ 1 / (4 pi alpha^2) near normal incidence, about 8 at the smallest alpha a
+/// visible point takes (CAMERA_SPECULAR_ALPHA = 0.1): 25x albedo/pi, still 10^8 contributions
 /// per pixel and pass.
 pub fn flux_to_fixed_scale(max_photon_flux: f32) -> f32 {
     (4294967296.0f64 / max_photon_flux.max(f32::MIN_POSITIVE) as f64).min(f32::MAX as f64 / 16.0)
