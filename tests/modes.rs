@@ -499,7 +499,7 @@ fn options_a_mode_would_ignore_are_refused() {
         ),
         (
             &["--hit-points-per-pixel", "2"][..],
-            "--hit-points-per-pixel applies to --mode ppm only",
+            "--hit-points-per-pixel applies to --mode ppm (or auto) only",
         ),
     ] {
         let out = Command::new(env!("CARGO_BIN_EXE_sppm"))
