@@ -27,6 +27,8 @@ use crate::scene::{bvh, MaterialKind, Scene};
 /// no reachable light pay for the whole budget.
 const PROBE_RAYS_PER_LIGHT: usize = 256;
 const PROBE_RAYS_MAX: usize = 1 << 16;
+/// trace.glsl's `ray_epsilon` factor (64 ulps of 1).
+const RAY_EPSILON: f32 = 7.629_394_5e-6;
 
 /// What the probe found: `reaching_ray` is the index of the first ray that met an NEE surface.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -115,14 +117,8 @@ pub fn probe_lights(scene: &Scene) -> LightProbe {
         let Some((origin, dir)) = emit(light, u, center, radius) else {
             continue;
         };
-        // Ray epsilon relative to the origin's magnitude (as offset_ray_origin in trace.glsl).
-        let scale = origin.abs().max_element().max(radius);
-        let ray = Ray::new(
-            Vec3A::from(origin),
-            Vec3A::from(dir),
-            scale * 1e-5,
-            f32::INFINITY,
-        );
+        // Emitter origins are already off their triangle (`emit`); the others lie on no surface.
+        let ray = Ray::new(Vec3A::from(origin), Vec3A::from(dir), 0.0, f32::INFINITY);
         let mut hit = RayHit::none();
         probe.rays_traced += 1;
         let found = bvh2.ray_traverse(ray, &mut hit, |ray, id| {
@@ -152,8 +148,9 @@ fn emit(light: &ProbeLight, u: [f32; 4], center: Vec3, radius: f32) -> Option<(V
             let r = u[2].sqrt();
             let phi = 2.0 * PI * u[3];
             let d = t * (r * phi.cos()) + b * (r * phi.sin()) + n * (1.0 - u[2]).max(0.0).sqrt();
-            let offset = p.abs().max_element().max(1.0) * 1e-5;
-            Some((p + n * offset, d.try_normalize()?))
+            // ray_epsilon of trace.glsl: 64 ulps of the triangle's vertex magnitudes.
+            let scale = p0.abs().max(p1.abs()).max(p2.abs()).max_element();
+            Some((p + n * (RAY_EPSILON * scale), d.try_normalize()?))
         }
         ProbeLight::Point(p) => Some((p, uniform_cone(Vec3::Z, -1.0, [u[0], u[1]]))),
         ProbeLight::Spot(p, axis, cos_outer) => {
