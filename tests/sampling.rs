@@ -67,6 +67,19 @@ enum Domain {
         n_phi: usize,
         cos_min: f64,
     },
+    /// Unit directions binned to follow a GGX lobe of roughness `alpha` about +z: `n_rings`
+    /// rings over the upper hemisphere, equal in the slope CDF of the normal distribution
+    /// D(h) cos theta_h, u = tan^2 / (alpha^2 + tan^2) (Walter et al. 2007 eq. 33 integrated;
+    /// ring k ends at tan theta = alpha sqrt(u / (1 - u)), u = (k + 1) / n_rings), then
+    /// `n_lower` rings of equal solid angle over the lower hemisphere, each ring cut into
+    /// `n_phi` sectors. Each upper bin holds 1 / (n_rings n_phi) of D cos: a narrow lobe gets
+    /// as many bins as a rough one.
+    Lobe {
+        alpha: f64,
+        n_rings: usize,
+        n_lower: usize,
+        n_phi: usize,
+    },
     /// Points of [0, 1]^2: `n x n` cells, each split along its anti-diagonal into a lower and an
     /// upper triangle, so that a support bounded by `x + y = 1` has no bin straddling its edge.
     UnitSquare { n: usize },
@@ -82,6 +95,12 @@ impl Domain {
                 n_phi,
                 cos_min,
             } => (n_cos + (cos_min > -1.0) as usize) * n_phi,
+            Domain::Lobe {
+                n_rings,
+                n_lower,
+                n_phi,
+                ..
+            } => (n_rings + n_lower) * n_phi,
             Domain::UnitSquare { n } => 2 * n * n,
             Domain::Discrete { count } => count,
         }
@@ -96,21 +115,8 @@ impl Domain {
                 n_phi,
                 cos_min,
             } => {
-                let [a, b, c, _] = x.map(f64::from);
-                let length_error = ((a * a + b * b + c * c).sqrt() - 1.0).abs();
-                if length_error.is_nan() || length_error > 1e-4 {
-                    return None;
-                }
-                // 1 - cos from the sine (a^2 + b^2) / (1 + cos): exact where the f32 cosine of
-                // a narrow lobe's samples has only a few distinct values below 1.
-                let length = (a * a + b * b + c * c).sqrt();
-                let (a, b, c) = (a / length, b / length, c / length);
-                let cos = if c > 0.0 {
-                    1.0 - (a * a + b * b) / (1.0 + c)
-                } else {
-                    c.max(-1.0)
-                };
-                let phi = b.atan2(a).rem_euclid(2.0 * PI);
+                let (s, phi) = sphere_coordinates(x)?;
+                let cos = 1.0 - s;
                 let j = ((phi / (2.0 * PI) * n_phi as f64) as usize).min(n_phi - 1);
                 if cos < cos_min {
                     return Some(n_cos * n_phi + j);
@@ -118,6 +124,22 @@ impl Domain {
                 let ring = (cos - cos_min) / (1.0 - cos_min) * n_cos as f64;
                 let i = (ring as usize).min(n_cos - 1);
                 Some(i * n_phi + j)
+            }
+            Domain::Lobe {
+                alpha,
+                n_rings,
+                n_lower,
+                n_phi,
+            } => {
+                let (s, phi) = sphere_coordinates(x)?;
+                let j = ((phi / (2.0 * PI) * n_phi as f64) as usize).min(n_phi - 1);
+                let ring = if s < 1.0 {
+                    let u = lobe_slope_cdf(alpha, s);
+                    ((u * n_rings as f64) as usize).min(n_rings - 1)
+                } else {
+                    n_rings + (((s - 1.0) * n_lower as f64) as usize).min(n_lower - 1)
+                };
+                Some(ring * n_phi + j)
             }
             Domain::UnitSquare { n } => {
                 let [a, b] = [f64::from(x[0]), f64::from(x[1])];
@@ -137,36 +159,72 @@ impl Domain {
         }
     }
 
-    /// Quadrature points (in domain coordinates) with their bin and weight (the measure of the
-    /// domain they stand for: solid angle, area, or 1 for an index).
+    /// The rings of a direction domain, bins `ring * sectors() ..` in order: (s_lo, s_hi,
+    /// quadrature steps along s per `QUADRATURE`) with s = 1 - cos theta about +z.
+    fn rings(&self) -> Vec<(f64, f64, usize)> {
+        match *self {
+            Domain::Sphere { n_cos, cos_min, .. } => {
+                let d_cos = (1.0 - cos_min) / n_cos as f64;
+                let mut rings: Vec<(f64, f64, usize)> = (0..n_cos)
+                    .map(|i| {
+                        let (lo, hi) =
+                            (cos_min + d_cos * i as f64, cos_min + d_cos * (i + 1) as f64);
+                        (1.0 - hi.min(1.0), 1.0 - lo, 1)
+                    })
+                    .collect();
+                // The rest of the sphere as one ring, integrated as finely as the cap.
+                if cos_min > -1.0 {
+                    rings.push((1.0 - cos_min, 2.0, n_cos));
+                }
+                rings
+            }
+            Domain::Lobe {
+                alpha,
+                n_rings,
+                n_lower,
+                ..
+            } => {
+                let edge = |k: usize| lobe_ring_edge(alpha, k as f64 / n_rings as f64);
+                let mut rings: Vec<(f64, f64, usize)> =
+                    (0..n_rings).map(|k| (edge(k), edge(k + 1), 1)).collect();
+                let d_s = 1.0 / n_lower as f64;
+                rings.extend(
+                    (0..n_lower).map(|k| (1.0 + d_s * k as f64, 1.0 + d_s * (k + 1) as f64, 1)),
+                );
+                rings
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    /// Bins per ring of a direction domain.
+    fn sectors(&self) -> usize {
+        match *self {
+            Domain::Sphere { n_phi, .. } | Domain::Lobe { n_phi, .. } => n_phi,
+            _ => 0,
+        }
+    }
+
+    /// Quadrature points (in domain coordinates: (s = 1 - cos theta, phi) for directions) with
+    /// their bin and weight (the measure of the domain they stand for: solid angle, area, or 1
+    /// for an index).
     fn quadrature(&self) -> Vec<([f64; 2], usize, f64)> {
         let q = QUADRATURE;
         let mut points = Vec::new();
         match *self {
-            Domain::Sphere {
-                n_cos,
-                n_phi,
-                cos_min,
-            } => {
+            Domain::Sphere { .. } | Domain::Lobe { .. } => {
+                let n_phi = self.sectors();
                 let d_phi = 2.0 * PI / n_phi as f64;
-                // (first bin, cos range, rings, quadrature steps along cos per ring): the cap's
-                // rings, then the rest of the sphere as one ring, integrated as finely.
-                let mut rings = vec![(0, cos_min, 1.0, n_cos, q)];
-                if cos_min > -1.0 {
-                    rings.push((n_cos * n_phi, -1.0, cos_min, 1, q * n_cos));
-                }
-                for (first, lo, hi, n_rings, q_cos) in rings {
-                    let d_cos = (hi - lo) / n_rings as f64;
-                    let weight = d_cos * d_phi / (q_cos * q) as f64;
-                    for i in 0..n_rings {
-                        for j in 0..n_phi {
-                            for k in 0..q_cos {
-                                for l in 0..q {
-                                    let cos =
-                                        lo + d_cos * (i as f64 + (k as f64 + 0.5) / q_cos as f64);
-                                    let phi = d_phi * (j as f64 + (l as f64 + 0.5) / q as f64);
-                                    points.push(([cos, phi], first + i * n_phi + j, weight));
-                                }
+                for (ring, (s_lo, s_hi, steps)) in self.rings().into_iter().enumerate() {
+                    let q_s = q * steps;
+                    let d_s = (s_hi - s_lo) / q_s as f64;
+                    let weight = d_s * d_phi / q as f64;
+                    for j in 0..n_phi {
+                        for k in 0..q_s {
+                            for l in 0..q {
+                                let s = s_lo + d_s * (k as f64 + 0.5);
+                                let phi = d_phi * (j as f64 + (l as f64 + 0.5) / q as f64);
+                                points.push(([s, phi], ring * n_phi + j, weight));
                             }
                         }
                     }
@@ -217,13 +275,15 @@ impl Domain {
     /// A quadrature point as the routine's value: a direction, a 2-D point or an index.
     fn value(&self, point: [f64; 2]) -> [f32; 4] {
         match self {
-            Domain::Sphere { .. } => {
-                let [cos, phi] = point;
-                let sin = (1.0 - cos * cos).max(0.0).sqrt();
+            Domain::Sphere { .. } | Domain::Lobe { .. } => {
+                // (s, phi) with s = 1 - cos theta: sin^2 = s (2 - s) keeps its precision at the
+                // pole, where cos theta in f32 has only a few values.
+                let [s, phi] = point;
+                let sin = (s * (2.0 - s)).max(0.0).sqrt();
                 [
                     (sin * phi.cos()) as f32,
                     (sin * phi.sin()) as f32,
-                    cos as f32,
+                    (1.0 - s) as f32,
                     0.0,
                 ]
             }
@@ -232,6 +292,45 @@ impl Domain {
             }
         }
     }
+}
+
+/// (s = 1 - cos theta, phi in [0, 2 pi)) of a unit direction about +z; None when it is not unit
+/// length. s from the sine, (a^2 + b^2) / (1 + cos), above the equator: exact where the f32
+/// cosine of a narrow lobe's samples has only a few distinct values below 1.
+fn sphere_coordinates(x: [f32; 4]) -> Option<(f64, f64)> {
+    let [a, b, c, _] = x.map(f64::from);
+    let length = (a * a + b * b + c * c).sqrt();
+    let length_error = (length - 1.0).abs();
+    if length_error.is_nan() || length_error > 1e-4 {
+        return None;
+    }
+    let (a, b, c) = (a / length, b / length, c / length);
+    let s = if c > 0.0 {
+        (a * a + b * b) / (1.0 + c)
+    } else {
+        1.0 - c.max(-1.0)
+    };
+    Some((s, b.atan2(a).rem_euclid(2.0 * PI)))
+}
+
+/// The GGX slope CDF u = tan^2 / (alpha^2 + tan^2) = sin^2 / (alpha^2 cos^2 + sin^2) at
+/// s = 1 - cos theta < 1: the share of D(h) cos theta_h within theta (Walter et al. 2007
+/// eq. 33 integrated).
+fn lobe_slope_cdf(alpha: f64, s: f64) -> f64 {
+    let (sin2, cos) = (s * (2.0 - s), 1.0 - s);
+    sin2 / (alpha * alpha * cos * cos + sin2)
+}
+
+/// The inverse of `lobe_slope_cdf`: s = 1 - cos theta where the slope CDF is u, from
+/// tan^2 = alpha^2 u / (1 - u): sin^2 = alpha^2 u / (1 - u + alpha^2 u), s = sin^2 / (1 + cos).
+fn lobe_ring_edge(alpha: f64, u: f64) -> f64 {
+    if u >= 1.0 {
+        return 1.0;
+    }
+    let a2 = alpha * alpha;
+    let sin2 = a2 * u / (1.0 - u + a2 * u);
+    let cos = ((1.0 - u) / (1.0 - u + a2 * u)).sqrt();
+    sin2 / (1.0 + cos)
 }
 
 /// How a routine's values map to the domain: as they are, or world points of a triangle
@@ -314,11 +413,18 @@ struct ChiSquare {
     /// Samples in bins whose probability is exactly 0 (for a discrete domain: an index that
     /// must never be drawn).
     in_zero_bins: u64,
+    /// Points at which the pdf was evaluated to integrate it over the bins.
+    evaluations: usize,
+    /// Quadrature cells that did not converge (`integrate_bins`).
+    unconverged: usize,
+    /// The quadrature's error estimate (`BinIntegrals::error`).
+    quadrature_error: f64,
 }
 
 impl ChiSquare {
     fn passes(&self) -> bool {
         self.outside == 0
+            && self.quadrature_error <= QUADRATURE_TOLERANCE
             && (self.integral - 1.0).abs() <= INTEGRAL_TOLERANCE
             && self.p_value >= SIGNIFICANCE
     }
@@ -380,6 +486,19 @@ fn chi_square(domain: &Domain, samples: &[[f32; 4]], probability: &[f64]) -> Chi
             .filter(|(_, p)| **p == 0.0)
             .map(|(o, _)| o)
             .sum(),
+        evaluations: 0,
+        unconverged: 0,
+        quadrature_error: 0.0,
+    }
+}
+
+/// Pearson's test of `samples` against the bins' integrals of `integrate_bins`.
+fn chi_square_against(domain: &Domain, samples: &[[f32; 4]], bins: &BinIntegrals) -> ChiSquare {
+    ChiSquare {
+        evaluations: bins.evaluations,
+        unconverged: bins.unconverged,
+        quadrature_error: bins.error,
+        ..chi_square(domain, samples, &bins.probability)
     }
 }
 
@@ -394,6 +513,200 @@ fn bin_probabilities(
         probability[*bin] += weight * p;
     }
     probability
+}
+
+/// 4-point Gauss-Legendre rule on [0, 1] (nodes (1 +- x) / 2, weights w / 2; exact to degree 7).
+const GAUSS_4: [(f64, f64); 4] = [
+    (0.069_431_844_202_973_71, 0.173_927_422_568_726_93),
+    (0.330_009_478_207_571_87, 0.326_072_577_431_273_07),
+    (0.669_990_521_792_428_1, 0.326_072_577_431_273_07),
+    (0.930_568_155_797_026_3, 0.173_927_422_568_726_93),
+];
+/// A cell of a direction bin is halved (in s or in phi, where the halves disagree more with the
+/// whole) until its Gauss rule agrees with the sums of both pairs of halves within this share
+/// of max(its integral, its solid angle / 4 pi): relative where the pdf is larger than uniform,
+/// absolute in the tails.
+const CELL_TOLERANCE: f64 = 1e-5;
+/// ... or within this much probability outright: cells across a jump of the pdf (the reflected
+/// lobe's h.z = 0 edge, which no bin edge follows) converge in absolute, never in relative
+/// terms. What such cells may still miss is summed in `BinIntegrals::error`.
+const CELL_FLOOR: f64 = 1e-10;
+/// The quadrature's summed error estimate that a test tolerates (a tenth of what the integral
+/// may be off; 100 of the 2^20 samples, against sampling noise of sqrt(n p) in every bin).
+/// Cells that stop converging (f32 noise of a pdf, e.g. the reflected lobe's half vector
+/// w_o + w_i at grazing) count here with their last |halves - whole|.
+const QUADRATURE_TOLERANCE: f64 = 1e-4;
+/// Halvings per cell at most (2^-24 of a bin's width in each of s and phi).
+const MAX_DEPTH: usize = 48;
+/// The adaptive quadrature gives up (and the test fails) past this many open cells.
+const MAX_OPEN_CELLS: usize = 1 << 17;
+
+/// A rectangle of (s, phi) inside one bin of a direction domain.
+#[derive(Clone, Copy, Debug)]
+struct Cell {
+    bin: usize,
+    s: [f64; 2],
+    phi: [f64; 2],
+}
+
+impl Cell {
+    /// The 4 x 4 Gauss-Legendre points (s, phi) with their weights (solid angle, ds dphi).
+    fn points(&self) -> impl Iterator<Item = ([f64; 2], f64)> + '_ {
+        let (ds, dphi) = (self.s[1] - self.s[0], self.phi[1] - self.phi[0]);
+        GAUSS_4.iter().flat_map(move |(x, wx)| {
+            GAUSS_4.iter().map(move |(y, wy)| {
+                (
+                    [self.s[0] + ds * x, self.phi[0] + dphi * y],
+                    ds * dphi * wx * wy,
+                )
+            })
+        })
+    }
+
+    /// The two halves of the cell: split in s, then split in phi.
+    fn halves(&self) -> [Cell; 4] {
+        let (s_mid, phi_mid) = (
+            0.5 * (self.s[0] + self.s[1]),
+            0.5 * (self.phi[0] + self.phi[1]),
+        );
+        let cell = |s: [f64; 2], phi: [f64; 2]| Cell {
+            bin: self.bin,
+            s,
+            phi,
+        };
+        [
+            cell([self.s[0], s_mid], self.phi),
+            cell([s_mid, self.s[1]], self.phi),
+            cell(self.s, [self.phi[0], phi_mid]),
+            cell(self.s, [phi_mid, self.phi[1]]),
+        ]
+    }
+
+    fn solid_angle(&self) -> f64 {
+        (self.s[1] - self.s[0]) * (self.phi[1] - self.phi[0])
+    }
+}
+
+/// The pdf integrated over each bin, and what it took.
+#[derive(Debug)]
+struct BinIntegrals {
+    probability: Vec<f64>,
+    /// Points at which the pdf was evaluated.
+    evaluations: usize,
+    /// Cells accepted without converging (at `MAX_DEPTH` or past `MAX_OPEN_CELLS`).
+    unconverged: usize,
+    /// The accepted cells' |halves - whole| summed: an upper estimate of the quadrature's
+    /// error in probability.
+    error: f64,
+}
+
+/// The bins' probabilities of `domain` from `density`, which gives the pdf over the domain at a
+/// batch of domain points. Directions: adaptive Gauss-Legendre quadrature per bin (a narrow
+/// lobe's peak, a kink where the pdf is clipped, are refined until the bin's integral
+/// converges); the square and indices: the fixed rule of `Domain::quadrature` (exact for the
+/// piecewise-polynomial pdfs there).
+fn integrate_bins(
+    domain: &Domain,
+    mut density: impl FnMut(&[[f64; 2]]) -> Vec<f64>,
+) -> BinIntegrals {
+    let mut probability = vec![0.0; domain.bin_count()];
+    let rings = domain.rings();
+    if rings.is_empty() {
+        let quadrature = domain.quadrature();
+        let points: Vec<[f64; 2]> = quadrature.iter().map(|(p, _, _)| *p).collect();
+        let pdf = density(&points);
+        return BinIntegrals {
+            probability: bin_probabilities(domain, &quadrature, &pdf),
+            evaluations: points.len(),
+            unconverged: 0,
+            error: 0.0,
+        };
+    }
+    let n_phi = domain.sectors();
+    let d_phi = 2.0 * PI / n_phi as f64;
+    let mut evaluations = 0;
+    let mut integrate = |cells: &[Cell]| -> Vec<f64> {
+        let mut points = Vec::with_capacity(cells.len() * 16);
+        let mut weights = Vec::with_capacity(cells.len() * 16);
+        for cell in cells {
+            for (p, w) in cell.points() {
+                points.push(p);
+                weights.push(w);
+            }
+        }
+        evaluations += points.len();
+        let pdf = density(&points);
+        pdf.chunks(16)
+            .zip(weights.chunks(16))
+            .map(|(p, w)| p.iter().zip(w).map(|(p, w)| p * w).sum())
+            .collect()
+    };
+    // The first cells: each ring cut at s doubling from its inner edge (from 2^-10 of its outer
+    // edge for the ring about the axis), so that no cell is wider in s than its distance from
+    // the axis, where the domains put a lobe's peak: every cell's Gauss points see the pdf at
+    // the scale it varies on there, and halving finds the rest.
+    let mut open: Vec<Cell> = Vec::new();
+    for (ring, (s_lo, s_hi, _)) in rings.into_iter().enumerate() {
+        let mut edges = vec![s_lo];
+        let mut s = if s_lo > 0.0 {
+            2.0 * s_lo
+        } else {
+            s_hi / 1024.0
+        };
+        while s < s_hi {
+            edges.push(s);
+            s *= 2.0;
+        }
+        edges.push(s_hi);
+        for pair in edges.windows(2) {
+            for j in 0..n_phi {
+                open.push(Cell {
+                    bin: ring * n_phi + j,
+                    s: [pair[0], pair[1]],
+                    phi: [d_phi * j as f64, d_phi * (j + 1) as f64],
+                });
+            }
+        }
+    }
+    let mut estimates = integrate(&open);
+    let (mut unconverged, mut error) = (0, 0.0);
+    for depth in 0..=MAX_DEPTH {
+        if open.is_empty() {
+            break;
+        }
+        let halves: Vec<Cell> = open.iter().flat_map(|c| c.halves()).collect();
+        let half_estimates = integrate(&halves);
+        let give_up = depth == MAX_DEPTH || halves.len() > 2 * MAX_OPEN_CELLS;
+        let (mut next, mut next_estimates) = (Vec::new(), Vec::new());
+        for (k, (cell, parent)) in open.iter().zip(&estimates).enumerate() {
+            let e = &half_estimates[4 * k..4 * k + 4];
+            let (by_s, by_phi) = (e[0] + e[1], e[2] + e[3]);
+            let (error_s, error_phi) = ((by_s - parent).abs(), (by_phi - parent).abs());
+            let scale = by_s.abs().max(cell.solid_angle() / (4.0 * PI));
+            let cell_error = error_s.max(error_phi);
+            if cell_error <= (CELL_TOLERANCE * scale).max(CELL_FLOOR) {
+                probability[cell.bin] += by_s;
+                error += cell_error;
+            } else if give_up {
+                probability[cell.bin] += by_s;
+                error += cell_error;
+                unconverged += 1;
+            } else {
+                // Halve where the pdf changes most.
+                let pick = if error_s >= error_phi { 0 } else { 2 };
+                next.extend_from_slice(&halves[4 * k + pick..4 * k + pick + 2]);
+                next_estimates.extend_from_slice(&e[pick..pick + 2]);
+            }
+        }
+        open = next;
+        estimates = next_estimates;
+    }
+    BinIntegrals {
+        probability,
+        evaluations,
+        unconverged,
+        error,
+    }
 }
 
 // ---- the device side ----
@@ -418,6 +731,7 @@ enum Routine {
     LensPoints = 14,
     BoundingDisc = 15,
     EnvironmentUv = 16,
+    GgxVndfWrongAlpha = 18,
 }
 
 impl Routine {
@@ -563,14 +877,32 @@ impl<'a> Harness<'a> {
         points: &[[f32; 4]],
         count: usize,
     ) -> Vec<[f32; 4]> {
-        assert!(count <= MAX_VALUES && points.len() <= MAX_VALUES);
-        let (input, output) = (&self.buffers[2], &self.buffers[3]);
-        let mut values: Vec<[f32; 4]> = params.to_vec();
-        values.extend_from_slice(points);
-        self.ctx
-            .upload(input, 0, bytemuck::cast_slice(&values))
-            .expect("input upload");
-        let pipeline = ComputePipeline::new(
+        let pipeline = self.pipeline(routine);
+        let values = self.run_with(&pipeline, mode, params, points, count);
+        pipeline.destroy(self.ctx);
+        values
+    }
+
+    /// The routine's pdf at `points`, in batches of at most `MAX_VALUES`.
+    fn pdf_at(
+        &self,
+        pipeline: &ComputePipeline,
+        params: [[f32; 4]; PARAMS],
+        points: &[[f32; 4]],
+    ) -> Vec<f32> {
+        points
+            .chunks(MAX_VALUES)
+            .flat_map(|batch| {
+                self.run_with(pipeline, MODE_PDF, params, batch, batch.len())
+                    .into_iter()
+                    .map(|v| v[0])
+            })
+            .collect()
+    }
+
+    /// The kernel specialized for `routine`.
+    fn pipeline(&self, routine: Routine) -> ComputePipeline {
+        ComputePipeline::new(
             self.ctx,
             &self.bindings,
             "sampling_test",
@@ -589,7 +921,24 @@ impl<'a> Harness<'a> {
                 ),
             ],
         )
-        .expect("sampling_test pipeline");
+        .expect("sampling_test pipeline")
+    }
+
+    fn run_with(
+        &self,
+        pipeline: &ComputePipeline,
+        mode: u32,
+        params: [[f32; 4]; PARAMS],
+        points: &[[f32; 4]],
+        count: usize,
+    ) -> Vec<[f32; 4]> {
+        assert!(count <= MAX_VALUES && points.len() <= MAX_VALUES);
+        let (input, output) = (&self.buffers[2], &self.buffers[3]);
+        let mut values: Vec<[f32; 4]> = params.to_vec();
+        values.extend_from_slice(points);
+        self.ctx
+            .upload(input, 0, bytemuck::cast_slice(&values))
+            .expect("input upload");
         let push = PushConstants {
             iteration: SEED,
             phase: mode,
@@ -600,7 +949,7 @@ impl<'a> Harness<'a> {
             .submit_and_wait("sampling_test", |rec| {
                 rec.barrier();
                 rec.dispatch(
-                    &pipeline,
+                    pipeline,
                     &self.bindings,
                     bytemuck::bytes_of(&push),
                     pipeline.groups_for(count as u32),
@@ -609,7 +958,6 @@ impl<'a> Harness<'a> {
             })
             .expect("sampling_test dispatch");
         let bytes = self.ctx.download(output).expect("output download");
-        pipeline.destroy(self.ctx);
         bytemuck::cast_slice::<u8, [f32; 4]>(&bytes[..count * 16]).to_vec()
     }
 
@@ -626,26 +974,21 @@ impl<'a> Harness<'a> {
             .into_iter()
             .map(|s| coordinates.domain_point(s))
             .collect();
-        let quadrature = domain.quadrature();
-        let values: Vec<[f32; 4]> = quadrature
-            .iter()
-            .map(|(p, _, _)| domain.value(*p))
-            .collect();
-        let points: Vec<[f32; 4]> = values
-            .iter()
-            .map(|v| coordinates.routine_value(*v))
-            .collect();
-        let pdf: Vec<f64> = self
-            .run(routine, MODE_PDF, params, &points, points.len())
-            .iter()
-            .zip(&values)
-            .map(|(p, x)| f64::from(p[0]) * coordinates.jacobian(*x))
-            .collect();
-        chi_square(
-            &domain,
-            &samples,
-            &bin_probabilities(&domain, &quadrature, &pdf),
-        )
+        let pipeline = self.pipeline(routine);
+        let bins = integrate_bins(&domain, |batch| {
+            let values: Vec<[f32; 4]> = batch.iter().map(|p| domain.value(*p)).collect();
+            let points: Vec<[f32; 4]> = values
+                .iter()
+                .map(|v| coordinates.routine_value(*v))
+                .collect();
+            self.pdf_at(&pipeline, params, &points)
+                .iter()
+                .zip(&values)
+                .map(|(p, x)| f64::from(*p) * coordinates.jacobian(*x))
+                .collect()
+        });
+        pipeline.destroy(self.ctx);
+        chi_square_against(&domain, &samples, &bins)
     }
 
     fn destroy(self) {
@@ -994,20 +1337,35 @@ fn uniform_hemisphere_fails_against_the_cosine_pdf_on_the_device() {
 
 // ---- glossy materials, spot and infinite lights, the lens ----
 
-/// `CAP` for the narrowest GGX lobe (alpha = MIN_GGX_ALPHA = 1e-3): the cap
-/// `1 - cos theta <= 5e-5` (tan theta <= 10 alpha) holds 99% of the visible normals' projected
-/// mass, tan^2 / (alpha^2 + tan^2) (Walter et al. 2007 eq. 33 integrated).
-const NARROW_CAP: Domain = Domain::Sphere {
-    n_cos: 16,
-    n_phi: 16,
-    cos_min: 1.0 - 5e-5,
-};
-/// The same for alpha = 0.02 (tan theta <= 10 alpha).
-const GLOSSY_CAP: Domain = Domain::Sphere {
-    n_cos: 16,
-    n_phi: 16,
-    cos_min: 0.98,
-};
+/// The bins of a GGX lobe of roughness `alpha` about +z (`Domain::Lobe`): 16 rings equal in
+/// the slope CDF above the horizon, 4 below, 16 sectors.
+fn ggx_lobe(alpha: f64) -> Domain {
+    Domain::Lobe {
+        alpha,
+        n_rings: 16,
+        n_lower: 4,
+        n_phi: 16,
+    }
+}
+
+/// GGX D(h) in f64 (Walter et al. 2007 eq. 33), with 1 - cos^2 as the sine of the unit h.
+fn ggx_d_f64(h: [f64; 3], alpha: f64) -> f64 {
+    if h[2] <= 0.0 {
+        return 0.0;
+    }
+    let a2 = alpha * alpha;
+    let d = a2 * h[2] * h[2] + h[0] * h[0] + h[1] * h[1];
+    a2 / (PI * d * d)
+}
+
+/// Heitz 2018 eq. 3 in f64: D_{w_o}(h) = G1(w_o) max(0, w_o . h) D(h) / w_o.z, with Smith's
+/// G1 = 1 / (1 + Lambda) (Heitz 2014 eqs. 43, 86).
+fn ggx_vndf_pdf_f64(w_o: [f64; 3], h: [f64; 3], alpha: f64) -> f64 {
+    let a2 = alpha * alpha;
+    let lambda = ((a2 + (1.0 - a2) * w_o[2] * w_o[2]).sqrt() / w_o[2] - 1.0) * 0.5;
+    let cos_oh = w_o[0] * h[0] + w_o[1] * h[1] + w_o[2] * h[2];
+    cos_oh.max(0.0) * ggx_d_f64(h, alpha) / ((1.0 + lambda) * w_o[2])
+}
 
 /// A view direction at `theta_degrees` from the normal (in the xz plane, tilted in y too).
 fn view_at(theta_degrees: f32) -> Vec3 {
@@ -1019,72 +1377,169 @@ fn ggx_params(w_o: Vec3, alpha: f32) -> [f32; 4] {
     [w_o.x, w_o.y, w_o.z, alpha]
 }
 
-/// (alpha, view angle from the normal in degrees, domain): narrow to rough, head-on to grazing.
-/// alpha 1e-3 and 0.02 on their caps fail: see `ggx_narrow_lobes_on_caps`.
-const GGX_CASES: [(f32, f32, Domain); 3] = [
-    (0.25, 30.0, SPHERE),
-    (0.25, 87.0, SPHERE),
-    (1.0, 60.0, SPHERE),
-];
+/// (alpha, view angle from the normal in degrees): the rough lobes.
+const GGX_CASES: [(f32, f32); 3] = [(0.25, 30.0), (0.25, 87.0), (1.0, 60.0)];
+/// The narrow lobes: alpha = MIN_GGX_ALPHA = 1e-3 head-on and grazing, 0.02 (glossy).
+const NARROW_GGX_CASES: [(f32, f32); 3] = [(1e-3, 0.0), (1e-3, 85.0), (0.02, 40.0)];
 
-/// KNOWN FAILURE, ignored: narrow lobes on caps fail against ggx_vndf_pdf with a pdf integral
-/// below 1 (alpha 1e-3 head-on: 0.967, statistic 6.5e5 on 271 dof; alpha 0.02 at 40 degrees:
-/// 0.956, 2630 on 271). Not yet resolved whether the harness's midpoint rule (8 points per
-/// equal-cos bin) under-integrates the peak at cos = 1 (likely for 0.02: the peak's width in
-/// 1 - cos is alpha^2 / 2, about one quadrature step), or f32 in ggx_d (1 - h.z^2 from h.z, whose
-/// steps near 1 are 6e-8 against alpha^2 = 1e-6) at 1e-3.
-#[test]
-#[ignore]
-fn ggx_narrow_lobes_on_caps() {
-    for (alpha, theta, cap) in [
-        (1e-3, 0.0, NARROW_CAP),
-        (1e-3, 85.0, NARROW_CAP),
-        (0.02, 40.0, GLOSSY_CAP),
-    ] {
+/// The bins of a routine's values: the normal lobe for visible normals; about the mirror
+/// direction, where the reflected lobe is about twice as wide (theta_i = 2 theta_h head-on),
+/// for reflected directions.
+fn ggx_domain(routine: Routine, alpha: f32) -> Domain {
+    match routine {
+        Routine::GgxVndfReflected => ggx_lobe(2.0 * f64::from(alpha)),
+        _ => ggx_lobe(f64::from(alpha)),
+    }
+}
+
+/// The GGX routines at `cases` against their GLSL pdfs, binned to follow the lobe.
+fn check_ggx_cases(routine: Routine, cases: &[(f32, f32)]) {
+    for &(alpha, theta) in cases {
         let params = [ggx_params(view_at(theta), alpha), [0.0; 4]];
-        for routine in [Routine::GgxVndf, Routine::GgxVndfReflected] {
-            if let Some(r) = check_on_device(routine, params, cap, Coordinates::Native) {
-                assert!(r.passes(), "{routine:?} at {theta} degrees: {r:?}");
-            }
+        let domain = ggx_domain(routine, alpha);
+        if let Some(r) = check_on_device(routine, params, domain, Coordinates::Native) {
+            eprintln!(
+                "  {routine:?} alpha {alpha}, view at {theta} degrees: p {:.3}, pdf integral \
+                 {:.6}, {} pdf evaluations ({} cells at f32 noise)",
+                r.p_value, r.integral, r.evaluations, r.unconverged
+            );
+            assert!(
+                r.passes(),
+                "{routine:?} alpha {alpha}, view at {theta} degrees: {r:?}"
+            );
         }
+    }
+}
+
+/// Narrow lobes, visible normals and reflected directions. They failed on equal-cos caps with
+/// a fixed midpoint rule (pdf integral 0.967 at alpha 1e-3, 0.956 at 0.02): that rule missed
+/// the peak (its width in 1 - cos is alpha^2 / 2), and ggx_d lost D at alpha 1e-3 to f32
+/// cancellation in 1 - h.z^2 (see `ggx_pdf_on_the_device_matches_the_f64_formula`).
+#[test]
+fn ggx_narrow_lobes_on_caps() {
+    for routine in [Routine::GgxVndf, Routine::GgxVndfReflected] {
+        check_ggx_cases(routine, &NARROW_GGX_CASES);
     }
 }
 
 /// sample_ggx_vndf: the microfacet normals against ggx_vndf_pdf (Heitz 2018 eq. 3).
-/// KNOWN FAILURE, ignored: alpha 0.25 at 30 degrees on SPHERE already fails with pdf integral
-/// 0.982 (statistic 635 on 217 dof): the midpoint rule of the top ring (cos in [0.875, 1])
-/// under-integrates the lobe's peak, so the harness needs quadrature adapted to the lobe
-/// (e.g. bins equal in the GGX slope CDF) before these cases say anything about the sampler.
 #[test]
-#[ignore]
 fn ggx_visible_normals_match_their_pdf() {
-    for (alpha, theta, domain) in GGX_CASES {
+    check_ggx_cases(Routine::GgxVndf, &GGX_CASES);
+}
+
+/// The reflected directions 2 (w_o.h) h - w_o against D_{w_o}(h) / (4 w_o.h), binned about
+/// the mirror direction; over the whole sphere, directions below the horizon included (the pdf
+/// integrates to 1 there).
+#[test]
+fn ggx_reflected_directions_match_their_pdf() {
+    check_ggx_cases(Routine::GgxVndfReflected, &GGX_CASES);
+}
+
+/// The lobe's bins catch a wrong sampler: visible normals drawn at 1.1 alpha against the pdf
+/// at alpha, narrow and rough.
+#[test]
+fn ggx_vndf_at_a_wrong_alpha_fails_on_the_device() {
+    for (alpha, theta) in [(1e-3, 0.0), (0.25, 30.0)] {
         let params = [ggx_params(view_at(theta), alpha), [0.0; 4]];
-        if let Some(r) = check_on_device(Routine::GgxVndf, params, domain, Coordinates::Native) {
-            assert!(r.passes(), "alpha {alpha}, view at {theta} degrees: {r:?}");
+        if let Some(r) = check_on_device(
+            Routine::GgxVndfWrongAlpha,
+            params,
+            ggx_lobe(f64::from(alpha)),
+            Coordinates::Native,
+        ) {
+            assert!(
+                !r.passes() && r.p_value < 1e-12,
+                "alpha 1.1 x {alpha} passed as {alpha}: {r:?}"
+            );
         }
     }
 }
 
-/// The reflected directions 2 (w_o.h) h - w_o against D_{w_o}(h) / (4 w_o.h), binned about
-/// the mirror direction (where a narrow lobe's cap goes); over the whole sphere, directions below
-/// the horizon included (the pdf integrates to 1 there).
-/// KNOWN FAILURE, ignored: alpha 0.25 at 30 degrees passes Pearson (p 0.43) but its pdf
-/// integrates to 0.9984 on SPHERE (tolerance 1e-3): the same quadrature limit as above.
+/// The formula itself integrates to 1: Heitz 2018 eq. 3 in f64 over the lobe's bins by the
+/// adaptive rule, for every case above.
 #[test]
-#[ignore]
-fn ggx_reflected_directions_match_their_pdf() {
-    for (alpha, theta, domain) in GGX_CASES {
-        let params = [ggx_params(view_at(theta), alpha), [0.0; 4]];
-        if let Some(r) = check_on_device(
-            Routine::GgxVndfReflected,
-            params,
-            domain,
-            Coordinates::Native,
-        ) {
-            assert!(r.passes(), "alpha {alpha}, view at {theta} degrees: {r:?}");
+fn ggx_vndf_formula_integrates_to_one_in_f64() {
+    for (alpha, theta) in NARROW_GGX_CASES.into_iter().chain(GGX_CASES) {
+        let w_o = view_at(theta);
+        let w_o = [w_o.x, w_o.y, w_o.z].map(f64::from);
+        let domain = ggx_lobe(f64::from(alpha));
+        let bins = integrate_bins(&domain, |batch| {
+            batch
+                .iter()
+                .map(|p| {
+                    let h = domain.value(*p).map(f64::from);
+                    ggx_vndf_pdf_f64(w_o, [h[0], h[1], h[2]], f64::from(alpha))
+                })
+                .collect()
+        });
+        let integral: f64 = bins.probability.iter().sum();
+        eprintln!(
+            "alpha {alpha}, view {theta}: f64 integral {integral:.9} ({} points)",
+            bins.evaluations
+        );
+        assert!(
+            (integral - 1.0).abs() < 1e-5 && bins.unconverged == 0,
+            "alpha {alpha}, view {theta}: {integral}, {bins:?}"
+        );
+    }
+}
+
+/// ggx_vndf_pdf on the device against the f64 formula at the lobe's quadrature points (those
+/// with w_o . h >= 0.01, away from the clipping where the pdf is a difference of rounded
+/// values): within f32 relative 1e-4.
+#[test]
+fn ggx_pdf_on_the_device_matches_the_f64_formula() {
+    let Some(ctx) = common::device() else { return };
+    let harness = Harness::new(&ctx, &test_sky());
+    let mut failures = Vec::new();
+    for (alpha, theta) in NARROW_GGX_CASES.into_iter().chain(GGX_CASES) {
+        let w_o = view_at(theta);
+        let params = [ggx_params(w_o, alpha), [0.0; 4]];
+        let w_o = [w_o.x, w_o.y, w_o.z].map(f64::from);
+        let domain = ggx_lobe(f64::from(alpha));
+        let quadrature = domain.quadrature();
+        let points: Vec<[f32; 4]> = quadrature
+            .iter()
+            .map(|(p, _, _)| domain.value(*p))
+            .collect();
+        let pdf = harness.run(Routine::GgxVndf, MODE_PDF, params, &points, points.len());
+        let (mut worst, mut at) = (0.0f64, [0.0f32; 4]);
+        let (mut integral_f32, mut integral_f64) = (0.0, 0.0);
+        for (((p, _, weight), x), value) in quadrature.iter().zip(&points).zip(&pdf) {
+            let [s, phi] = *p;
+            let sin = (s * (2.0 - s)).sqrt();
+            let h = [sin * phi.cos(), sin * phi.sin(), 1.0 - s];
+            let expected = ggx_vndf_pdf_f64(w_o, h, f64::from(alpha));
+            let got = f64::from(value[0]);
+            integral_f32 += weight * got;
+            integral_f64 += weight * expected;
+            let cos_oh = w_o[0] * h[0] + w_o[1] * h[1] + w_o[2] * h[2];
+            if cos_oh >= 0.01 {
+                let error = match (expected > 0.0, got == 0.0) {
+                    (true, _) => (got - expected).abs() / expected,
+                    (false, true) => 0.0,
+                    (false, false) => f64::INFINITY,
+                };
+                if error.is_nan() || error > worst {
+                    (worst, at) = (error, *x);
+                }
+            }
+        }
+        eprintln!(
+            "alpha {alpha}, view {theta}: worst relative error {worst:.3e} at {at:?}; midpoint \
+             integral f32 {integral_f32:.6}, f64 {integral_f64:.6}"
+        );
+        if worst.is_nan() || worst > 1e-4 {
+            failures.push((alpha, theta, worst, at));
         }
     }
+    harness.destroy();
+    common::assert_no_validation_messages(&ctx);
+    assert!(
+        failures.is_empty(),
+        "ggx_vndf_pdf in f32 is off: {failures:?}"
+    );
 }
 
 /// gltf_brdf_sample against gltf_brdf_pdf, the mixture of the VNDF and cosine lobes, for a
@@ -1203,25 +1658,16 @@ fn environment_map_samples_match_their_pdf() {
         1 << 16,
     );
     harness.destroy();
-    // Where they differ, the direction rounded across a texel edge (u * 16 or v * 8 within
-    // 1e-3 of an integer): equirect_uv(equirect_direction(uv)) lands in the next texel.
-    let mut at_edges = 0;
+    // sample_environment returns the pdf of the texel its direction maps back to (acos may
+    // round it across a texel edge), which environment_sample_pdf_w evaluates; both are 0 at
+    // a pole (sin theta = 0, v rounded to 0 or 1), where callers drop the sample.
     for s in &samples {
         let (returned, evaluated) = (s[2], s[3]);
-        if (returned - evaluated).abs() <= 1e-4 * evaluated {
-            continue;
-        }
-        let near_edge = |x: f32| (x - x.round()).abs() < 1e-3;
         assert!(
-            returned > 0.0 && (near_edge(s[0] * 16.0) || near_edge(s[1] * 8.0)),
+            (returned - evaluated).abs() <= 1e-4 * evaluated || returned == evaluated,
             "sample_environment's pdf {returned}, environment_sample_pdf_w {evaluated} at {s:?}"
         );
-        at_edges += 1;
     }
-    eprintln!(
-        "pdf mismatches at texel edges: {at_edges} of {}",
-        samples.len()
-    );
     common::assert_no_validation_messages(&ctx);
 }
 
@@ -1430,16 +1876,10 @@ fn check_on_cpu(
 ) -> ChiSquare {
     let mut rng = SplitMix(7);
     let samples: Vec<[f32; 4]> = (0..n).map(|_| sample(rng.next(), rng.next())).collect();
-    let quadrature = domain.quadrature();
-    let pdf: Vec<f64> = quadrature
-        .iter()
-        .map(|(p, _, _)| pdf(domain.value(*p)))
-        .collect();
-    chi_square(
-        &domain,
-        &samples,
-        &bin_probabilities(&domain, &quadrature, &pdf),
-    )
+    let bins = integrate_bins(&domain, |batch| {
+        batch.iter().map(|p| pdf(domain.value(*p))).collect()
+    });
+    chi_square_against(&domain, &samples, &bins)
 }
 
 fn cpu_cosine_hemisphere(u1: f64, u2: f64) -> [f32; 4] {
@@ -1566,6 +2006,62 @@ fn harness_resolves_a_narrow_lobe_on_a_cap() {
     );
 }
 
+/// Heitz 2018 (JCGT 7(4)) §3-4 in f64 on the CPU: a visible normal of the GGX lobe of
+/// roughness `alpha` seen from w_o (w_o.z > 0).
+fn cpu_ggx_vndf(w_o: [f64; 3], alpha: f64, u1: f64, u2: f64) -> [f32; 4] {
+    let normalize = |v: [f64; 3]| {
+        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        v.map(|c| c / l)
+    };
+    // Stretch to the hemisphere configuration (§3.2), an orthonormal basis about it.
+    let v = normalize([alpha * w_o[0], alpha * w_o[1], w_o[2]]);
+    let len_sq = v[0] * v[0] + v[1] * v[1];
+    let t1 = if len_sq > 0.0 {
+        [-v[1] / len_sq.sqrt(), v[0] / len_sq.sqrt(), 0.0]
+    } else {
+        [1.0, 0.0, 0.0]
+    };
+    let t2 = [
+        v[1] * t1[2] - v[2] * t1[1],
+        v[2] * t1[0] - v[0] * t1[2],
+        v[0] * t1[1] - v[1] * t1[0],
+    ];
+    // A point of the projected hemisphere (§4.2): a disc, its far half squashed.
+    let (r, phi) = (u1.sqrt(), 2.0 * PI * u2);
+    let (p1, p2) = (r * phi.cos(), r * phi.sin());
+    let s = 0.5 * (1.0 + v[2]);
+    let p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * p2;
+    let p3 = (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt();
+    let n: [f64; 3] = [0, 1, 2].map(|k| p1 * t1[k] + p2 * t2[k] + p3 * v[k]);
+    // Back onto the hemisphere, unstretched (§4.3, §3.4).
+    let h = normalize([alpha * n[0], alpha * n[1], n[2].max(0.0)]);
+    [h[0] as f32, h[1] as f32, h[2] as f32, 0.0]
+}
+
+/// The lobe's bins and the adaptive quadrature on the CPU, against the f64 VNDF: the paper's
+/// sampler passes, narrow and rough; drawn at 1.1 alpha it fails.
+#[test]
+fn harness_resolves_ggx_lobes_on_the_cpu() {
+    for (alpha, theta) in [(1e-3, 0.0), (1e-3, 85.0), (0.25, 30.0)] {
+        let w_o = view_at(theta);
+        let w_o = [w_o.x, w_o.y, w_o.z].map(f64::from);
+        let pdf = |h: [f32; 4]| {
+            let h = h.map(f64::from);
+            ggx_vndf_pdf_f64(w_o, [h[0], h[1], h[2]], alpha)
+        };
+        let domain = ggx_lobe(alpha);
+        let right = |u1, u2| cpu_ggx_vndf(w_o, alpha, u1, u2);
+        let r = check_on_cpu(domain, 1 << 18, right, pdf);
+        assert!(r.passes(), "alpha {alpha}, view {theta}: {r:?}");
+        let wrong = |u1, u2| cpu_ggx_vndf(w_o, 1.1 * alpha, u1, u2);
+        let r = check_on_cpu(domain, 1 << 18, wrong, pdf);
+        assert!(
+            !r.passes() && r.p_value < 1e-12,
+            "alpha 1.1 x {alpha} passed as {alpha} at view {theta}: {r:?}"
+        );
+    }
+}
+
 #[test]
 fn small_bins_are_merged_before_the_test() {
     // 64 samples spread over 8 bins of probability 1/8 (8 expected each) and a ninth bin of
@@ -1586,7 +2082,14 @@ fn small_bins_are_merged_before_the_test() {
 
 #[test]
 fn bins_and_quadrature_cover_each_domain_once() {
-    for domain in [SPHERE, CAP, SQUARE, Domain::Discrete { count: 5 }] {
+    for domain in [
+        SPHERE,
+        CAP,
+        ggx_lobe(1e-3),
+        ggx_lobe(1.0),
+        SQUARE,
+        Domain::Discrete { count: 5 },
+    ] {
         let quadrature = domain.quadrature();
         let mut measure = vec![0.0; domain.bin_count()];
         for (point, bin, weight) in &quadrature {
@@ -1600,7 +2103,7 @@ fn bins_and_quadrature_cover_each_domain_once() {
         }
         let total: f64 = measure.iter().sum();
         let expected = match domain {
-            Domain::Sphere { .. } => 4.0 * PI,
+            Domain::Sphere { .. } | Domain::Lobe { .. } => 4.0 * PI,
             Domain::UnitSquare { .. } => 1.0,
             Domain::Discrete { count } => count as f64,
         };
@@ -1608,12 +2111,40 @@ fn bins_and_quadrature_cover_each_domain_once() {
             (total - expected).abs() < 1e-9 * expected,
             "{domain:?}: measure {total}"
         );
-        // Equal bins by construction (but for the ring beyond a cap).
+        // Equal bins by construction (but for the ring beyond a cap; a lobe's bins are equal
+        // in D cos, below).
         let equal = match domain {
             Domain::Sphere { n_cos, n_phi, .. } => n_cos * n_phi,
+            Domain::Lobe { .. } => 0,
             _ => domain.bin_count(),
         };
         let first = measure[0];
+        if let Domain::Lobe {
+            alpha,
+            n_rings,
+            n_phi,
+            ..
+        } = domain
+        {
+            // D(h) cos theta_h integrates to 1 / (n_rings n_phi) over each upper bin (the
+            // adaptive rule; the lower bins hold none of it).
+            let d_cos = |p: [f32; 4]| {
+                let h = p.map(f64::from);
+                ggx_d_f64([h[0], h[1], h[2]], alpha) * h[2].max(0.0)
+            };
+            let bins = integrate_bins(&domain, |batch| {
+                batch.iter().map(|p| d_cos(domain.value(*p))).collect()
+            });
+            let share = 1.0 / (n_rings * n_phi) as f64;
+            for (bin, p) in bins.probability.iter().enumerate() {
+                let expected = if bin < n_rings * n_phi { share } else { 0.0 };
+                assert!(
+                    (p - expected).abs() < 1e-6 * share,
+                    "{domain:?}: bin {bin} holds {p} of D cos, not {expected}"
+                );
+            }
+            assert_eq!(bins.unconverged, 0, "{domain:?}: {bins:?}");
+        }
         assert!(
             measure[..equal]
                 .iter()

@@ -4,11 +4,14 @@
 #ifndef GGX_GLSL
 #define GGX_GLSL
 
-// GGX normal distribution D(h) (Walter et al. 2007 eq. 33; glTF 2.0 Appendix B "Specular BRDF").
+// GGX normal distribution D(h) of a unit h (Walter et al. 2007 eq. 33; glTF 2.0 Appendix B
+// "Specular BRDF"). Its denominator h.z^2 (a^2 - 1) + 1 = a^2 h.z^2 + (h.x^2 + h.y^2): the sine
+// from h.x, h.y keeps f32 precision near the normal, where 1 - h.z^2 (steps of 1.2e-7) would
+// swamp a^2 = 1e-6 at the narrowest lobe (D off by 11% at alpha 1e-3).
 float ggx_d(vec3 h, float alpha) {
     if (h.z <= 0.0) return 0.0;
     float a2 = alpha * alpha;
-    float d = h.z * h.z * (a2 - 1.0) + 1.0;
+    float d = a2 * h.z * h.z + dot(h.xy, h.xy);
     return a2 / (PI * d * d);
 }
 

@@ -93,7 +93,11 @@ vec3 sample_environment(vec2 u, out float pdf_w) {
     float du = clamp((u.y - col_lo) / max(col_hi - col_lo, 1e-30), 0.0, 1.0);
     vec2 uv = vec2((float(column) + du) / float(width), (float(row) + dv) / float(height));
     vec3 dir = equirect_direction(uv);
-    pdf_w = equirect_pdf_w(environment_texels[first + column].a, dir);
+    // The pdf of the texel `dir` maps back to, which environment_sample_pdf_w and
+    // environment_radiance read: near a texel edge the round trip through acos (4096 ulp in
+    // Vulkan) can land in the neighbour of the texel drawn (6 of 65536 samples), whose pdf the
+    // MIS weights and L / pdf must share.
+    pdf_w = environment_sample_pdf_w(dir);
     return dir;
 }
 

@@ -63,6 +63,8 @@
                                                  // over the unit square: pdf_w 2 pi^2 sin(pi v)
 #define ROUTINE_ENVIRONMENT_DIRECTION       17u  // (no test yet) its direction with the map's +Y on +z and
                                                  // -Z on +x (phi 0 at the map's centre column)
+#define ROUTINE_GGX_VNDF_WRONG_ALPHA        18u  // deliberately wrong: sample_ggx_vndf at 1.1 alpha
+                                                 // against ggx_vndf_pdf at alpha (params as 7)
 
 layout(constant_id = SPEC_SAMPLING_ROUTINE) const uint SAMPLING_ROUTINE = 0u;
 
@@ -139,6 +141,8 @@ vec4 draw(uint routine, inout uvec4 rng) {
         return vec4(rng_next2(rng), 0.0, 0.0);
     case ROUTINE_GGX_VNDF:
         return vec4(sample_ggx_vndf(param(0u).xyz, param(0u).w, rng_next2(rng)), 0.0);
+    case ROUTINE_GGX_VNDF_WRONG_ALPHA:
+        return vec4(sample_ggx_vndf(param(0u).xyz, 1.1 * param(0u).w, rng_next2(rng)), 0.0);
     case ROUTINE_GGX_VNDF_REFLECTED: {
         vec3 w_o = param(0u).xyz;
         vec3 w_i = reflect(-w_o, sample_ggx_vndf(w_o, param(0u).w, rng_next2(rng)));
@@ -205,6 +209,7 @@ float pdf(uint routine, vec4 x) {
     case ROUTINE_RNG_NEXT2:
         return 1.0;
     case ROUTINE_GGX_VNDF:
+    case ROUTINE_GGX_VNDF_WRONG_ALPHA:
         return ggx_vndf_pdf(param(0u).xyz, x.xyz, param(0u).w);
     case ROUTINE_GGX_VNDF_REFLECTED: {
         vec3 t, b, m;
