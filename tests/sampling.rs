@@ -3,14 +3,17 @@
 //! The kernel shaders/tests/sampling_test.comp runs one routine on the device, chosen by the
 //! specialization constant SAMPLING_ROUTINE: it draws `SAMPLES` samples from a fixed seed, or
 //! evaluates the routine's GLSL pdf at given points. Here the samples are binned (directions by
-//! (cos theta, phi) about +z; 2-D points by cells of the unit square, each split into two
-//! triangles along its anti-diagonal; light indices one bin each), the pdf is integrated over
-//! every bin by a midpoint rule on `QUADRATURE`^2 points (centroids of a sub-triangulation for
-//! the triangles), bins expected to hold fewer than `MIN_EXPECTED` samples are merged, and
+//! (cos theta, phi) about +z, in rings of equal solid angle or, for a GGX lobe, equal in its
+//! slope CDF; 2-D points by cells of the unit square, each split into two triangles along its
+//! anti-diagonal; light indices one bin each), the pdf is integrated over every bin (directions:
+//! adaptive Gauss-Lobatto quadrature, cells halved until they converge, `integrate_bins`; the
+//! square: a midpoint rule on the centroids of a sub-triangulation, exact for its piecewise
+//! linear pdfs), bins expected to hold fewer than `MIN_EXPECTED` samples are merged, and
 //! Pearson's statistic is compared with the chi-square distribution
 //! (`sppm::stats::chi_square_survival`). A routine fails when p < `SIGNIFICANCE` (1e-3 per test;
 //! the seeds are fixed, so every run draws the same samples and gives the same p), when its pdf
-//! does not integrate to 1 (within `INTEGRAL_TOLERANCE`), or when a sample leaves the domain.
+//! does not integrate to 1 (within `INTEGRAL_TOLERANCE`), when the quadrature's error estimate
+//! exceeds `QUADRATURE_TOLERANCE`, or when a sample leaves the domain.
 //! The CPU tests at the end show that the harness passes correct samplers and fails wrong ones.
 //!
 //! Adding a routine `sample_X(params, u)` with its `X_pdf(params, x)`:
@@ -18,7 +21,8 @@
 //! 2. here: the same number in `Routine`, and a test
 //!    `check_on_device(Routine::X, [params, [0.0; 4]], SPHERE, Coordinates::Native)`
 //!    (`Domain::Sphere` with `cos_min` near 1 and the lobe's axis on +z for a narrow lobe, like
-//!    `CAP`; `Domain::UnitSquare` for 2-D points; `Coordinates::Barycentric` when the routine
+//!    `CAP`; `Domain::Lobe` (`ggx_lobe`) for a GGX lobe about +z; `Domain::UnitSquare` for 2-D
+//!    points; `Coordinates::Barycentric` when the routine
 //!    returns world points on a triangle; `Coordinates::Disc` for points of the unit disc).
 //!
 //! The rough dielectric sampler has no pdf: its test is a moment test instead (its weights
@@ -46,7 +50,8 @@ const SIGNIFICANCE: f64 = 1e-3;
 const SAMPLES: u32 = 1 << 20;
 /// Bins expected to hold fewer samples are merged (the usual validity rule of Pearson's test).
 const MIN_EXPECTED: f64 = 5.0;
-/// Quadrature points per bin side.
+/// Points per bin side of the fixed rule (`Domain::quadrature`: the square's bins, the rough
+/// dielectric's moment test).
 const QUADRATURE: usize = 8;
 /// How far the integrated pdf may be from 1.
 const INTEGRAL_TOLERANCE: f64 = 1e-3;
@@ -515,15 +520,22 @@ fn bin_probabilities(
     probability
 }
 
-/// 4-point Gauss-Legendre rule on [0, 1] (nodes (1 +- x) / 2, weights w / 2; exact to degree 7).
-const GAUSS_4: [(f64, f64); 4] = [
-    (0.069_431_844_202_973_71, 0.173_927_422_568_726_93),
-    (0.330_009_478_207_571_87, 0.326_072_577_431_273_07),
-    (0.669_990_521_792_428_1, 0.326_072_577_431_273_07),
-    (0.930_568_155_797_026_3, 0.173_927_422_568_726_93),
+/// 5-point Gauss-Lobatto rule on [0, 1] (nodes 0, (1 -+ sqrt(3/7)) / 2, 1/2, 1; weights
+/// 1/20, 49/180, 16/45; exact to degree 7). The end points make the halving below see a jump of
+/// the pdf anywhere in a cell: Gauss-Legendre nodes miss one near a cell's end, and for a jump
+/// near the middle the whole and its halves agree by symmetry (a texel row edge of the
+/// environment map was integrated 0.7% wrong in a bin that way, the estimate saying 1e-17).
+const LOBATTO_5: [(f64, f64); 5] = [
+    (0.0, 0.05),
+    (0.172_673_164_646_011_43, 0.272_222_222_222_222_2),
+    (0.5, 0.355_555_555_555_555_56),
+    (0.827_326_835_353_988_6, 0.272_222_222_222_222_2),
+    (1.0, 0.05),
 ];
+/// Rule points per cell.
+const CELL_POINTS: usize = LOBATTO_5.len() * LOBATTO_5.len();
 /// A cell of a direction bin is halved (in s or in phi, where the halves disagree more with the
-/// whole) until its Gauss rule agrees with the sums of both pairs of halves within this share
+/// whole) until its rule agrees with the sums of both pairs of halves within this share
 /// of max(its integral, its solid angle / 4 pi): relative where the pdf is larger than uniform,
 /// absolute in the tails.
 const CELL_TOLERANCE: f64 = 1e-5;
@@ -538,8 +550,10 @@ const CELL_FLOOR: f64 = 1e-10;
 const QUADRATURE_TOLERANCE: f64 = 1e-4;
 /// Halvings per cell at most (2^-24 of a bin's width in each of s and phi).
 const MAX_DEPTH: usize = 48;
-/// The adaptive quadrature gives up (and the test fails) past this many open cells.
-const MAX_OPEN_CELLS: usize = 1 << 17;
+/// Past this many open cells the adaptive quadrature stops halving and takes what it has, its
+/// open cells' |halves - whole| added to the error estimate (the test fails if that is too
+/// large); it bounds the memory of a round (2^16 halves of 25 points).
+const MAX_OPEN_CELLS: usize = 1 << 15;
 
 /// A rectangle of (s, phi) inside one bin of a direction domain.
 #[derive(Clone, Copy, Debug)]
@@ -550,11 +564,11 @@ struct Cell {
 }
 
 impl Cell {
-    /// The 4 x 4 Gauss-Legendre points (s, phi) with their weights (solid angle, ds dphi).
+    /// The 5 x 5 Gauss-Lobatto points (s, phi) with their weights (solid angle, ds dphi).
     fn points(&self) -> impl Iterator<Item = ([f64; 2], f64)> + '_ {
         let (ds, dphi) = (self.s[1] - self.s[0], self.phi[1] - self.phi[0]);
-        GAUSS_4.iter().flat_map(move |(x, wx)| {
-            GAUSS_4.iter().map(move |(y, wy)| {
+        LOBATTO_5.iter().flat_map(move |(x, wx)| {
+            LOBATTO_5.iter().map(move |(y, wy)| {
                 (
                     [self.s[0] + ds * x, self.phi[0] + dphi * y],
                     ds * dphi * wx * wy,
@@ -601,8 +615,8 @@ struct BinIntegrals {
 }
 
 /// The bins' probabilities of `domain` from `density`, which gives the pdf over the domain at a
-/// batch of domain points. Directions: adaptive Gauss-Legendre quadrature per bin (a narrow
-/// lobe's peak, a kink where the pdf is clipped, are refined until the bin's integral
+/// batch of domain points. Directions: adaptive Gauss-Lobatto quadrature per bin (a narrow
+/// lobe's peak, a kink where the pdf is clipped, a jump, are refined until the bin's integral
 /// converges); the square and indices: the fixed rule of `Domain::quadrature` (exact for the
 /// piecewise-polynomial pdfs there).
 fn integrate_bins(
@@ -626,8 +640,8 @@ fn integrate_bins(
     let d_phi = 2.0 * PI / n_phi as f64;
     let mut evaluations = 0;
     let mut integrate = |cells: &[Cell]| -> Vec<f64> {
-        let mut points = Vec::with_capacity(cells.len() * 16);
-        let mut weights = Vec::with_capacity(cells.len() * 16);
+        let mut points = Vec::with_capacity(cells.len() * CELL_POINTS);
+        let mut weights = Vec::with_capacity(cells.len() * CELL_POINTS);
         for cell in cells {
             for (p, w) in cell.points() {
                 points.push(p);
@@ -636,14 +650,14 @@ fn integrate_bins(
         }
         evaluations += points.len();
         let pdf = density(&points);
-        pdf.chunks(16)
-            .zip(weights.chunks(16))
+        pdf.chunks(CELL_POINTS)
+            .zip(weights.chunks(CELL_POINTS))
             .map(|(p, w)| p.iter().zip(w).map(|(p, w)| p * w).sum())
             .collect()
     };
     // The first cells: each ring cut at s doubling from its inner edge (from 2^-10 of its outer
     // edge for the ring about the axis), so that no cell is wider in s than its distance from
-    // the axis, where the domains put a lobe's peak: every cell's Gauss points see the pdf at
+    // the axis, where the domains put a lobe's peak: every cell's rule sees the pdf at
     // the scale it varies on there, and halving finds the rest.
     let mut open: Vec<Cell> = Vec::new();
     for (ring, (s_lo, s_hi, _)) in rings.into_iter().enumerate() {
@@ -731,13 +745,14 @@ enum Routine {
     LensPoints = 14,
     BoundingDisc = 15,
     EnvironmentUv = 16,
+    EnvironmentDirection = 17,
     GgxVndfWrongAlpha = 18,
 }
 
 impl Routine {
     /// Routines that read the environment map (the kernel specialized for it).
     fn reads_environment(self) -> bool {
-        matches!(self, Routine::EnvironmentUv)
+        matches!(self, Routine::EnvironmentUv | Routine::EnvironmentDirection)
     }
 }
 
@@ -1671,10 +1686,18 @@ fn environment_map_samples_match_their_pdf() {
     common::assert_no_validation_messages(&ctx);
 }
 
-// Not tested: sample_environment's directions on sphere bins. The solid-angle pdf has a
-// 1 / sin(theta) factor at the map's poles, which the harness's midpoint rule in cos theta
-// under-integrates (integral 0.985 with 16 x 32 bins about +Y); the (u, v) test above covers
-// the same sampler with the Jacobian stated in the kernel.
+/// sample_environment's directions (the map's +Y on +z) on sphere bins against
+/// environment_sample_pdf_w: the 1 / sin(theta) of its solid-angle pdf at the poles and the
+/// texels' row edges inside the rings are left to the adaptive quadrature.
+#[test]
+fn environment_map_directions_match_their_pdf() {
+    check_passes(
+        Routine::EnvironmentDirection,
+        [[0.0; 4]; PARAMS],
+        SPHERE,
+        Coordinates::Native,
+    );
+}
 
 // ---- the rough dielectric: a moment test (the sampler has no pdf) ----
 

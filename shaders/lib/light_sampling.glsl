@@ -74,8 +74,10 @@ vec2 equirect_uv(vec3 dir) {
 
 // Solid-angle pdf of a direction from its pdf over the map's unit square:
 // d omega = 2 pi^2 sin(theta) du dv (pbrt-v4 ImageInfiniteLight, equirectangular form).
+// sin(theta) from dir.xz of the unit `dir`: exact near the poles, where 1 - dir.y^2 in f32 is
+// not (the (u, v) test's pdf integral 1.0000006 with it, 0.999999996 without).
 float equirect_pdf_w(float pdf_uv, vec3 dir) {
-    float sin_theta = sqrt(max(0.0, 1.0 - dir.y * dir.y));
+    float sin_theta = length(dir.xz);
     return sin_theta > 0.0 ? pdf_uv / (2.0 * PI * PI * sin_theta) : 0.0;
 }
 
