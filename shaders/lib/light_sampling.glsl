@@ -65,9 +65,11 @@ vec3 equirect_direction(vec2 uv) {
     return vec3(sin_theta * sin(phi), cos(theta), -sin_theta * cos(phi));
 }
 
-// The inverse of equirect_direction for a unit direction.
+// The inverse of equirect_direction for a unit direction. theta by atan of (sin, cos): the
+// device's acos moved texel row edges by up to 1.4e-4 rad on lavapipe (the direction pdf's
+// integral 1.00011 with it, 1.0000008 with atan).
 vec2 equirect_uv(vec3 dir) {
-    float theta = acos(clamp(dir.y, -1.0, 1.0));
+    float theta = atan(length(dir.xz), dir.y);
     float phi = atan(dir.x, -dir.z);
     return vec2((phi + PI) * (0.5 * INV_PI), theta * INV_PI);
 }

@@ -94,9 +94,9 @@ vec3 sample_environment(vec2 u, out float pdf_w) {
     vec2 uv = vec2((float(column) + du) / float(width), (float(row) + dv) / float(height));
     vec3 dir = equirect_direction(uv);
     // The pdf of the texel `dir` maps back to, which environment_sample_pdf_w and
-    // environment_radiance read: near a texel edge the round trip through acos (4096 ulp in
-    // Vulkan) can land in the neighbour of the texel drawn (6 of 65536 samples), whose pdf the
-    // MIS weights and L / pdf must share.
+    // environment_radiance read: near a texel edge the round trip (trigonometry in f32, 4096 ulp
+    // in Vulkan) can land in the neighbour of the texel drawn (6 of 65536 samples with acos),
+    // whose pdf the MIS weights and L / pdf must share.
     pdf_w = environment_sample_pdf_w(dir);
     return dir;
 }
