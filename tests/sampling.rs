@@ -1673,9 +1673,10 @@ fn environment_map_samples_match_their_pdf() {
         1 << 16,
     );
     harness.destroy();
-    // sample_environment returns the pdf of the texel its direction maps back to (f32 trigonometry may
-    // round it across a texel edge), which environment_sample_pdf_w evaluates; both are 0 at
-    // a pole (sin theta = 0, v rounded to 0 or 1), where callers drop the sample.
+    // sample_environment returns the pdf of the texel its direction maps back to (f32
+    // trigonometry may round it across a texel edge), which environment_sample_pdf_w
+    // evaluates; both are 0 at a pole (sin theta = 0, v rounded to 0 or 1), where callers drop
+    // the sample.
     for s in &samples {
         let (returned, evaluated) = (s[2], s[3]);
         assert!(
