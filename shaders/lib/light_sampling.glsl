@@ -65,17 +65,21 @@ vec3 equirect_direction(vec2 uv) {
     return vec3(sin_theta * sin(phi), cos(theta), -sin_theta * cos(phi));
 }
 
-// The inverse of equirect_direction for a unit direction.
+// The inverse of equirect_direction for a unit direction. theta by atan of (sin, cos): the
+// device's acos moved texel row edges by up to 1.4e-4 rad on lavapipe (the direction pdf's
+// integral 1.00011 with it, 1.0000008 with atan).
 vec2 equirect_uv(vec3 dir) {
-    float theta = acos(clamp(dir.y, -1.0, 1.0));
+    float theta = atan(length(dir.xz), dir.y);
     float phi = atan(dir.x, -dir.z);
     return vec2((phi + PI) * (0.5 * INV_PI), theta * INV_PI);
 }
 
 // Solid-angle pdf of a direction from its pdf over the map's unit square:
 // d omega = 2 pi^2 sin(theta) du dv (pbrt-v4 ImageInfiniteLight, equirectangular form).
+// sin(theta) from dir.xz of the unit `dir`: exact near the poles, where 1 - dir.y^2 in f32 is
+// not (the (u, v) test's pdf integral 1.0000006 with it, 0.999999996 without).
 float equirect_pdf_w(float pdf_uv, vec3 dir) {
-    float sin_theta = sqrt(max(0.0, 1.0 - dir.y * dir.y));
+    float sin_theta = length(dir.xz);
     return sin_theta > 0.0 ? pdf_uv / (2.0 * PI * PI * sin_theta) : 0.0;
 }
 
