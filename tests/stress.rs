@@ -446,6 +446,12 @@ fn the_plan_leaves_nee_out_only_where_glass_encloses_every_light() {
     assert!(probe.rays_traced >= 256, "{probe:?}");
     assert_eq!(plan(&open).direct, DirectLighting::NextEvent);
     assert_eq!(plan(&bare).direct, DirectLighting::NextEvent);
+    // A lamp 1 km from a 4 m plane: the probe aims at the triangles' sphere, not the whole
+    // sphere of directions (which would miss the plane with every ray).
+    let mut far = load("plane-point");
+    far.point_lights[0].position = Vec3::new(1000.0, 1.0, 0.0);
+    recompute_bounds(&mut far);
+    assert_eq!(plan(&far).direct, DirectLighting::NextEvent);
     // An explicit choice is kept, probe or not.
     let nee = RenderSettings {
         direct: DirectLighting::NextEvent,

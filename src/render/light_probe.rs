@@ -4,11 +4,14 @@
 //! NEE's shadow rays treat every triangle as an occluder, glass and mirrors included, so a light
 //! whose every emitted ray first meets a specular surface (a bulb inside a glass lantern, a lamp
 //! behind a window) contributes nothing through NEE: each of its shadow rays is wasted and all
-//! of its light arrives through photons anyway. The probe traces rays from every light on the
-//! CPU, drawn from the light's own emission (cosine-weighted from the front of emissive
-//! triangles, over the sphere or the cone of punctual lights, from the scene's bounding disc for
-//! the sun and the environment), and reports whether any of them first hits a surface where a
-//! camera path does NEE (Lambert or the glTF BRDF).
+//! of its light arrives through photons anyway. The probe traces two kinds of rays on the CPU,
+//! alternately, for every light in turn, and reports whether any of them finds a surface where
+//! a camera path does NEE (Lambert or the glTF BRDF) lit directly by a light:
+//! - from the light, as it emits (from the front of emissive triangles, within the cone of a
+//!   spot, toward the triangles' bounding sphere from outside it, from the bounding disc for the
+//!   sun and the environment): does the first hit receive NEE?
+//! - from a point of a receiving triangle (by area), NEE's own shadow ray to a point of the light:
+//!   is it unoccluded? This one finds a far or grazing lamp whose rays mostly pass the scene.
 //!
 //! Either answer renders the same image in expectation: with no reaching ray the plan lets
 //! photons carry direct light too (`--direct photons`), which is consistent for every scene; a
@@ -107,54 +110,115 @@ pub fn probe_lights(scene: &Scene) -> LightProbe {
                 )
             })
     };
-    let (center, radius) = scene.bounding_sphere();
-    let radius = radius.max(1e-6);
+    // The sphere around the triangles (the scene's bounds also hold its punctual lights).
+    let (lo, hi) = scene.triangles.iter().flat_map(|t| t.positions).fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(p), hi.max(p)),
+    );
+    let (center, radius) = (
+        0.5 * (lo + hi),
+        (0.5 * (hi - lo).length()).max(f32::MIN_POSITIVE),
+    );
+    // Receiving triangles by area, for the shadow rays drawn from the surfaces' side.
+    let mut receiver_cdf = Vec::new();
+    let mut receiver_area = 0.0f64;
+    for (i, t) in scene.triangles.iter().enumerate() {
+        if receives_nee(i) && t.area() > 0.0 {
+            receiver_area += t.area() as f64;
+            receiver_cdf.push((receiver_area, i));
+        }
+    }
     let total = (PROBE_RAYS_PER_LIGHT * lights.len()).min(PROBE_RAYS_MAX);
     let mut rng = SplitMix64(0x9e37_79b9_7f4a_7c15);
     for ray_index in 0..total {
-        let light = &lights[ray_index % lights.len()];
+        let light = &lights[(ray_index / 2) % lights.len()];
         let u = [rng.unit(), rng.unit(), rng.unit(), rng.unit()];
-        let Some((origin, dir)) = emit(light, u, center, radius) else {
-            continue;
+        let reached = if ray_index % 2 == 0 {
+            // From the light: does its first hit receive NEE?
+            let Some((origin, dir)) = emit(light, u, center, radius) else {
+                continue;
+            };
+            // Emitter origins are already off their triangle (`emit`); others lie on no surface.
+            let ray = Ray::new(Vec3A::from(origin), Vec3A::from(dir), 0.0, f32::INFINITY);
+            let mut hit = RayHit::none();
+            probe.rays_traced += 1;
+            let found = bvh2.ray_traverse(ray, &mut hit, |ray, id| {
+                tris[bvh2.primitive_indices[id] as usize].intersect(ray)
+            });
+            found && receives_nee(bvh2.primitive_indices[hit.primitive_id as usize] as usize)
+        } else {
+            // From a receiving surface: is NEE's shadow ray to the light unoccluded? (This finds
+            // a far or grazing lamp whose rays toward the scene mostly pass beside it.)
+            let pick = rng.unit() as f64 * receiver_area;
+            let Some(&(_, receiver)) = receiver_cdf
+                .get(receiver_cdf.partition_point(|(c, _)| *c < pick))
+                .or(receiver_cdf.last())
+            else {
+                continue;
+            };
+            let Some((origin, dir, distance)) = shadow_ray(
+                &scene.triangles[receiver].positions,
+                light,
+                u,
+                center,
+                radius,
+            ) else {
+                continue;
+            };
+            let ray = Ray::new(Vec3A::from(origin), Vec3A::from(dir), 0.0, distance);
+            let mut hit = RayHit::none();
+            probe.rays_traced += 1;
+            !bvh2.ray_traverse(ray, &mut hit, |ray, id| {
+                tris[bvh2.primitive_indices[id] as usize].intersect(ray)
+            })
         };
-        // Emitter origins are already off their triangle (`emit`); the others lie on no surface.
-        let ray = Ray::new(Vec3A::from(origin), Vec3A::from(dir), 0.0, f32::INFINITY);
-        let mut hit = RayHit::none();
-        probe.rays_traced += 1;
-        let found = bvh2.ray_traverse(ray, &mut hit, |ray, id| {
-            let triangle = bvh2.primitive_indices[id] as usize;
-            tris[triangle].intersect(ray)
-        });
-        if found {
-            let triangle = bvh2.primitive_indices[hit.primitive_id as usize] as usize;
-            if receives_nee(triangle) {
-                probe.reaching_ray = Some(ray_index);
-                break;
-            }
+        if reached {
+            probe.reaching_ray = Some(ray_index);
+            break;
         }
     }
     probe
 }
 
-/// A ray leaving `light`, from four uniform numbers; None for a degenerate emitter.
+/// A ray leaving `light`, from four uniform numbers, toward the sphere (`center`, `radius`)
+/// around the triangles where the light is outside it (a far lamp would otherwise miss a small
+/// scene with every ray); None for a degenerate emitter or a direction the light does not emit.
 fn emit(light: &ProbeLight, u: [f32; 4], center: Vec3, radius: f32) -> Option<(Vec3, Vec3)> {
+    let toward_scene = |origin: Vec3, u: [f32; 2]| {
+        let to_center = center - origin;
+        let distance = to_center.length();
+        (distance > radius * 1.001).then(|| {
+            let sin_max = radius / distance;
+            let cos_max = (1.0 - sin_max * sin_max).max(0.0).sqrt();
+            uniform_cone(to_center / distance, cos_max, u)
+        })
+    };
     match *light {
         ProbeLight::Triangle([p0, p1, p2]) => {
             let n = (p1 - p0).cross(p2 - p0).try_normalize()?;
-            // Uniform point (Osada et al. 2002), cosine-weighted direction about the front normal.
+            // Uniform point (Osada et al. 2002), a direction in front of the triangle.
             let s = u[0].sqrt();
             let p = p0 * (1.0 - s) + p1 * (s * (1.0 - u[1])) + p2 * (s * u[1]);
-            let (t, b) = n.any_orthonormal_pair();
-            let r = u[2].sqrt();
-            let phi = 2.0 * PI * u[3];
-            let d = t * (r * phi.cos()) + b * (r * phi.sin()) + n * (1.0 - u[2]).max(0.0).sqrt();
+            let d = match toward_scene(p, [u[2], u[3]]) {
+                Some(d) => d,
+                None => uniform_cone(n, 0.0, [u[2], u[3]]),
+            };
+            if d.dot(n) <= 0.0 {
+                return None;
+            }
             // ray_epsilon of trace.glsl: 64 ulps of the triangle's vertex magnitudes.
             let scale = p0.abs().max(p1.abs()).max(p2.abs()).max_element();
-            Some((p + n * (RAY_EPSILON * scale), d.try_normalize()?))
+            Some((p + n * (RAY_EPSILON * scale), d))
         }
-        ProbeLight::Point(p) => Some((p, uniform_cone(Vec3::Z, -1.0, [u[0], u[1]]))),
+        ProbeLight::Point(p) => Some((
+            p,
+            toward_scene(p, [u[0], u[1]])
+                .unwrap_or_else(|| uniform_cone(Vec3::Z, -1.0, [u[0], u[1]])),
+        )),
         ProbeLight::Spot(p, axis, cos_outer) => {
-            Some((p, uniform_cone(axis, cos_outer, [u[0], u[1]])))
+            let d = toward_scene(p, [u[0], u[1]])
+                .unwrap_or_else(|| uniform_cone(axis, cos_outer, [u[0], u[1]]));
+            (d.dot(axis) >= cos_outer).then_some((p, d))
         }
         ProbeLight::Directional(d) => Some((disc_origin(d, center, radius, [u[0], u[1]]), d)),
         ProbeLight::Environment => {
@@ -162,6 +226,53 @@ fn emit(light: &ProbeLight, u: [f32; 4], center: Vec3, radius: f32) -> Option<(V
             Some((disc_origin(d, center, radius, [u[0], u[1]]), d))
         }
     }
+}
+
+/// NEE's shadow ray from a uniform point of the receiving triangle `corners` to a point of
+/// `light` (origin off the surface toward the light, direction, length short of the light);
+/// None where the light does not shine on that point.
+fn shadow_ray(
+    corners: &[Vec3; 3],
+    light: &ProbeLight,
+    u: [f32; 4],
+    center: Vec3,
+    radius: f32,
+) -> Option<(Vec3, Vec3, f32)> {
+    let [p0, p1, p2] = *corners;
+    let s = u[0].sqrt();
+    let x = p0 * (1.0 - s) + p1 * (s * (1.0 - u[1])) + p2 * (s * u[1]);
+    let n = (p1 - p0).cross(p2 - p0).try_normalize()?;
+    let scale = p0.abs().max(p1.abs()).max(p2.abs()).max_element();
+    let (to_light, distance) = match *light {
+        ProbeLight::Triangle([q0, q1, q2]) => {
+            let s = u[2].sqrt();
+            let y = q0 * (1.0 - s) + q1 * (s * (1.0 - u[3])) + q2 * (s * u[3]);
+            let light_normal = (q1 - q0).cross(q2 - q0);
+            // One-sided emission: x must lie in front of the emitter.
+            if light_normal.dot(x - y) <= 0.0 {
+                return None;
+            }
+            (y - x, (y - x).length())
+        }
+        ProbeLight::Point(p) => (p - x, (p - x).length()),
+        ProbeLight::Spot(p, axis, cos_outer) => {
+            if (x - p).normalize_or_zero().dot(axis) < cos_outer {
+                return None;
+            }
+            (p - x, (p - x).length())
+        }
+        ProbeLight::Directional(d) => (-d, 4.0 * radius + (x - center).length()),
+        // Any direction: the receiver's side facing it is chosen below.
+        ProbeLight::Environment => (
+            uniform_cone(Vec3::Z, -1.0, [u[2], u[3]]),
+            4.0 * radius + (x - center).length(),
+        ),
+    };
+    let dir = to_light.try_normalize()?;
+    // Two-sided receivers: leave from the side that faces the light.
+    let side = if n.dot(dir) >= 0.0 { n } else { -n };
+    let origin = x + side * (RAY_EPSILON * scale);
+    Some((origin, dir, distance * (1.0 - 1e-5)))
 }
 
 /// Uniform direction within the cone of half-angle acos(cos_max) about `axis` (cos_max = -1:

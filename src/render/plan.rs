@@ -240,7 +240,8 @@ impl RenderPlan {
         .to_string();
         match self.light_probe {
             Some(probe) if probe.some_light_reaches_nee_surfaces() => direct.push_str(&format!(
-                " (auto: probe ray {} of {} light(s) reached a diffuse or glossy surface)",
+                " (auto: {} probe ray(s) traced from {} light(s) until one reached a diffuse or \
+                 glossy surface)",
                 probe.rays_traced, probe.lights
             )),
             Some(probe) => direct.push_str(&format!(
