@@ -33,7 +33,6 @@ use ash::vk;
 use base64::Engine;
 use bytemuck::Zeroable;
 use glam::Vec3;
-use gpu_allocator::MemoryLocation;
 use sppm::gpu::{ComputePipeline, DescriptorBindings, GpuBuffer, GpuContext};
 use sppm::interface::*;
 use sppm::render::SceneData;
@@ -447,7 +446,6 @@ impl<'a> Harness<'a> {
     fn new(ctx: &'a GpuContext, environment: &EnvironmentMap) -> Harness<'a> {
         let kinds: Vec<vk::DescriptorType> = (0..BINDING_COUNT)
             .map(|b| match b {
-                BINDING_FRAME => vk::DescriptorType::UNIFORM_BUFFER,
                 BINDING_BVH_TEXELS => vk::DescriptorType::STORAGE_IMAGE,
                 _ => vk::DescriptorType::STORAGE_BUFFER,
             })
@@ -461,11 +459,9 @@ impl<'a> Harness<'a> {
         frame.sizes[1] = lights.len() as u32;
         frame.environment_map = sky.environment_map;
         let frame_buffer = ctx
-            .create_buffer(
+            .create_storage_buffer(
                 "sampling test frame",
                 std::mem::size_of::<FrameConstants>() as u64,
-                vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
-                MemoryLocation::GpuOnly,
             )
             .expect("frame buffer");
         ctx.upload(&frame_buffer, 0, bytemuck::bytes_of(&frame))
@@ -507,7 +503,7 @@ impl<'a> Harness<'a> {
         bindings.bind_buffer(
             ctx,
             BINDING_FRAME,
-            vk::DescriptorType::UNIFORM_BUFFER,
+            vk::DescriptorType::STORAGE_BUFFER,
             &frame_buffer,
         );
         bindings.bind_buffer(

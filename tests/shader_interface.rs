@@ -119,7 +119,7 @@ fn expected_resources() -> Vec<Resource> {
         resource(
             "BINDING_FRAME",
             Some(BINDING_FRAME),
-            Uniform,
+            Storage,
             "FrameBlock",
             Single(layout!(FrameConstants {
                 camera_origin,

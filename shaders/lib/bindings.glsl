@@ -3,7 +3,10 @@
 #define BINDINGS_GLSL
 #include "interface.glsl"
 
-layout(set = 0, binding = BINDING_FRAME, std140) uniform FrameBlock { FrameConstants frame; };
+// A storage buffer, not a uniform buffer: lavapipe (Mesa 22.3) inlines uniform-buffer values
+// into the shader at every pipeline bind and keeps each such copy until the pipeline is destroyed
+// (the camera pass grew the process by 650 KB an iteration; tests/memory_growth.rs).
+layout(set = 0, binding = BINDING_FRAME, std430) readonly buffer FrameBlock { FrameConstants frame; };
 layout(set = 0, binding = BINDING_TRIANGLES, std430) readonly buffer TriangleBuffer { GpuTriangle triangles[]; };
 // Texel i at (i % 4096, i / 4096): the triangles (BVH_TRIANGLE_TEXELS each, the same 48 bytes as
 // `triangles`) then the nodes (BVH_NODE_TEXELS each). Read with imageLoad in trace.glsl.

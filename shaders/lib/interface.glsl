@@ -6,7 +6,7 @@
 #define INTERFACE_GLSL
 
 // ---- descriptor set 0 bindings ----
-#define BINDING_FRAME           0  // uniform FrameConstants
+#define BINDING_FRAME           0  // FrameConstants (read-only storage buffer; see bindings.glsl)
 #define BINDING_TRIANGLES       1  // GpuTriangle[], in BVH order
 #define BINDING_BVH_TEXELS      2  // rgba32f image2D: GpuTriangle[] in BVH order, then BvhNode[]
 #define BINDING_MATERIALS       3  // GpuMaterial[]

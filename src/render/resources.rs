@@ -4,7 +4,6 @@
 
 use ash::vk;
 use glam::Vec3;
-use gpu_allocator::MemoryLocation;
 
 use crate::gpu::{DescriptorBindings, GpuBuffer, GpuContext, GpuError, GpuImage, TEXEL_BYTES};
 use crate::interface::*;
@@ -604,12 +603,14 @@ impl RenderBuffers {
     }
 }
 
+/// Every binding is a storage buffer but the BVH image. The frame constants too, not a uniform
+/// buffer: lavapipe (Mesa 22.3) inlines uniform-buffer values into a shader and keeps every
+/// such variant until the pipeline is destroyed, recompiling it at each bind (650 KB a camera
+/// pass; see `tests/memory_growth.rs`).
 pub fn descriptor_kinds() -> Vec<vk::DescriptorType> {
     (0..BINDING_COUNT)
         .map(|b| {
-            if b == BINDING_FRAME {
-                vk::DescriptorType::UNIFORM_BUFFER
-            } else if b == BINDING_BVH_TEXELS {
+            if b == BINDING_BVH_TEXELS {
                 vk::DescriptorType::STORAGE_IMAGE
             } else {
                 vk::DescriptorType::STORAGE_BUFFER
@@ -780,14 +781,7 @@ pub fn create_buffers(
     };
     let result = (|| {
         for (binding, name, size) in sizes {
-            let buffer = if binding == BINDING_FRAME {
-                Some(ctx.create_buffer(
-                    name,
-                    size,
-                    vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
-                    MemoryLocation::GpuOnly,
-                )?)
-            } else if binding == BINDING_BVH_TEXELS {
+            let buffer = if binding == BINDING_BVH_TEXELS {
                 let image = ctx.create_texel_image(name, BVH_TEXELS_WIDTH, bvh_rows)?;
                 let image = render_buffers.bvh_texels.insert(image);
                 ctx.upload_image(image, &scene.bvh_texels)?;
