@@ -1,7 +1,7 @@
 #version 460
 // grid_scatter: last step of the counting sort. Each visible point claims a slot in every bucket
-// it overlaps; grid_end starts as the exclusive scan and ends as each bucket's end, so bucket b
-// holds grid_entries[grid_end[b] - grid_count[b] .. grid_end[b]].
+// of its level that it overlaps; grid_end starts as the exclusive scan and ends as each bucket's
+// end, so bucket b holds grid_entries[grid_end[b] - grid_count[b] .. grid_end[b]].
 // Reads: frame, visible_points, pixel_stats (R^2), counters.max_radius_bits, grid_count.
 // Writes: grid_end, grid_entries.
 // Dispatch: one invocation per hit point.
@@ -15,9 +15,10 @@ void main() {
     if (visible_points[point].position_valid.w == 0.0) return;
     float radius = sqrt(pixel_stats[point].tau_radius_sq.a);
     uint buckets[GRID_MAX_CELLS_PER_POINT];
-    uint count = grid_buckets(visible_points[point].position_valid.xyz, radius, grid_cell_size(), buckets);
+    uint level = grid_level(radius);
+    uint count = grid_buckets(visible_points[point].position_valid.xyz, radius, level, buckets);
     for (uint i = 0u; i < count; ++i) {
         uint slot = atomicAdd(grid_end[buckets[i]], 1u);
-        grid_entries[slot] = point;
+        grid_entries[slot] = grid_entry(point, level);
     }
 }

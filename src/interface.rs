@@ -70,6 +70,8 @@ pub const SPEC_SAMPLING_ROUTINE: u32 = 16;
 pub const SPEC_HAS_LENS: u32 = 12;
 // modes
 pub const SPEC_FIXED_HIT_POINTS: u32 = 14;
+/// Hash-grid levels, 1 to [`GRID_LEVELS_MAX`] (cells of R_max, then R_max / 4^(l+1); shaders/lib/grid.glsl).
+pub const SPEC_GRID_LEVELS: u32 = 13;
 // ---- materials ----
 pub const SPEC_HAS_GLOSSY: u32 = 10;
 pub const SPEC_HAS_TEXTURES: u32 = 11;
@@ -102,6 +104,10 @@ pub const ENVIRONMENT_MAP: u32 = 2;
 /// Elements per workgroup of grid_scan; hash cell counts are multiples of it.
 pub const SCAN_BLOCK: u32 = 256;
 pub const GRID_MAX_CELLS_PER_POINT: u32 = 27;
+/// Grid entries hold the hit point in their low `GRID_LEVEL_SHIFT` bits, its level above.
+pub const GRID_LEVEL_SHIFT: u32 = 29;
+/// The most grid levels the entries' level bits and `Counters::grid_levels` hold.
+pub const GRID_LEVELS_MAX: u32 = 8;
 pub const BVH_STACK_SIZE: u32 = 64;
 /// The BVH image (`BINDING_BVH_TEXELS`, RGBA32F) is `1 << BVH_TEXELS_ROW_SHIFT` texels wide and holds
 /// the [`GpuTriangle`]s in BVH order (`BVH_TRIANGLE_TEXELS` texels each) followed by the
@@ -224,6 +230,7 @@ pub struct ErrorStats {
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct Counters {
     pub max_radius_bits: u32,
+    pub grid_levels: u32,
     pub camera_rays: u32,
     pub photon_rays: u32,
     pub grid_entries: u32,
@@ -233,8 +240,9 @@ pub struct Counters {
     pub photon_flux_cut_hi: u32,
     pub camera_paths_done: u32,
     pub photon_paths_done: u32,
+    pub grid_entries_scanned_lo: u32,
+    pub grid_entries_scanned_hi: u32,
     pub pad0: u32,
-    pub pad1: u32,
 }
 
 #[repr(C)]

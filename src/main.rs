@@ -247,7 +247,11 @@ struct BenchArgs {
     /// specialized one, and print the ratio of their median times per iteration.
     #[arg(long)]
     all_features: bool,
-    /// With --all-features: timed runs of --iterations each, per variant.
+    /// Also time the hash grid with one level of R_max cells, interleaved with the default
+    /// levels (R_max, then R_max / 4^(l+1)), and print the ratio and the grid entries scanned per photon path.
+    #[arg(long, conflicts_with = "all_features")]
+    one_grid_level: bool,
+    /// With --all-features or --one-grid-level: timed runs of --iterations each, per variant.
     #[arg(long, default_value_t = 5)]
     runs: u32,
     /// Instead of throughput: one long run of --iterations on the first scene (the stability
@@ -764,6 +768,10 @@ fn bench(args: &BenchArgs) -> CliResult {
             bench_all_features(&ctx, path, &scene, settings, args)?;
             continue;
         }
+        if args.one_grid_level {
+            bench_grid_levels(&ctx, path, &scene, settings, args)?;
+            continue;
+        }
         let mut renderer = Renderer::new(&ctx, &scene, settings)?;
         renderer.render(Some(1), None, |_| Ok(false))?; // warm-up: pipeline compilation, first touch
         let warm = renderer.stats.clone();
@@ -791,6 +799,10 @@ fn bench(args: &BenchArgs) -> CliResult {
         println!(
             "  iteration:      {:.1} ms (wall clock mean)",
             wall * 1e3 / args.iterations as f64
+        );
+        println!(
+            "  grid entries scanned per photon path: {:.1}",
+            (st.grid_entries_scanned - warm.grid_entries_scanned) as f64 / photons.max(1.0)
         );
         let mut total = 0.0;
         let mut medians = Vec::new();
@@ -928,22 +940,69 @@ fn bench_all_features(
             forced.join(", ")
         }
     );
-    let mut variants = [
-        (
-            "specialized",
-            Renderer::new(ctx, scene, settings)?,
-            Vec::new(),
-        ),
-        ("all features", Renderer::new(ctx, scene, all)?, Vec::new()),
-    ];
-    for (_, renderer, _) in variants.iter_mut() {
+    let medians = bench_interleaved(
+        ctx,
+        scene,
+        [("specialized", settings), ("all features", all)],
+        args,
+    )?;
+    println!(
+        "  specialized / all features: {:.3} (time per iteration)",
+        medians[0] / medians[1].max(1e-12)
+    );
+    Ok(())
+}
+
+/// The hash grid's levels (cells of R_max, then R_max / 4^(l+1)) against one level of R_max cells: time per
+/// iteration, interleaved, and the grid entries each photon path's deposits read.
+fn bench_grid_levels(
+    ctx: &GpuContext,
+    path: &str,
+    scene: &Scene,
+    settings: RenderSettings,
+    args: &BenchArgs,
+) -> CliResult {
+    println!(
+        "\n{path}: {}x{}, {:?}, {} photon paths; {} runs x {} iterations per variant, interleaved",
+        args.size, args.size, settings.mode, args.photons, args.runs, args.iterations
+    );
+    let one = RenderSettings {
+        grid_levels: 1,
+        ..settings.clone()
+    };
+    let levels = format!("{} levels", settings.grid_levels);
+    let medians = bench_interleaved(
+        ctx,
+        scene,
+        [(levels.as_str(), settings), ("one level", one)],
+        args,
+    )?;
+    println!(
+        "  {levels} / one level: {:.3} (time per iteration)",
+        medians[0] / medians[1].max(1e-12)
+    );
+    Ok(())
+}
+
+/// `runs` timed runs of `iterations` each per variant, interleaved so that drifts in machine
+/// load hit both alike; prints and returns each variant's median time per iteration (ms).
+fn bench_interleaved(
+    ctx: &GpuContext,
+    scene: &Scene,
+    variants: [(&str, RenderSettings); 2],
+    args: &BenchArgs,
+) -> Result<Vec<f64>, Box<dyn std::error::Error>> {
+    let mut runs = Vec::new();
+    for (name, settings) in variants {
+        let mut renderer = Renderer::new(ctx, scene, settings)?;
         renderer.render(Some(1), None, |_| Ok(false))?; // warm-up
+        runs.push((name, renderer, Vec::new()));
     }
     for run in 0..args.runs.max(1) {
         // Alternate which variant goes first, so neither always follows the other.
         let order = if run % 2 == 0 { [0, 1] } else { [1, 0] };
         for i in order {
-            let (_, renderer, times) = &mut variants[i];
+            let (_, renderer, times) = &mut runs[i];
             let target = renderer.stats.iterations + args.iterations;
             let start = Instant::now();
             renderer.render(Some(target), None, |_| Ok(false))?;
@@ -951,16 +1010,16 @@ fn bench_all_features(
         }
     }
     let mut medians = Vec::new();
-    for (name, _, times) in variants.iter_mut() {
+    for (name, renderer, times) in runs.iter_mut() {
         let m = median(times);
-        println!("  {name:<13} {m:9.2} ms per iteration (median; runs {times:.1?})");
+        let st = &renderer.stats;
+        println!(
+            "  {name:<13} {m:9.2} ms per iteration (median; runs {times:.1?}); {:.1} grid entries scanned per photon path",
+            st.grid_entries_scanned as f64 / st.photons_emitted.max(1) as f64
+        );
         medians.push(m);
     }
-    println!(
-        "  specialized / all features: {:.3} (time per iteration)",
-        medians[0] / medians[1].max(1e-12)
-    );
-    Ok(())
+    Ok(medians)
 }
 
 fn plot(paths: &[PathBuf], output: &Path, metric: MetricArg) -> CliResult {

@@ -278,6 +278,7 @@ fn expected_resources() -> Vec<Resource> {
             "CounterBuffer",
             Single(layout!(Counters {
                 max_radius_bits,
+                grid_levels,
                 camera_rays,
                 photon_rays,
                 grid_entries,
@@ -287,8 +288,9 @@ fn expected_resources() -> Vec<Resource> {
                 photon_flux_cut_hi,
                 camera_paths_done,
                 photon_paths_done,
-                pad0,
-                pad1
+                grid_entries_scanned_lo,
+                grid_entries_scanned_hi,
+                pad0
             })),
         ),
         resource(
@@ -412,6 +414,7 @@ const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
     ("SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
     ("HAS_LENS", SPEC_HAS_LENS),
     ("FIXED_HIT_POINTS", SPEC_FIXED_HIT_POINTS),
+    ("GRID_LEVELS", SPEC_GRID_LEVELS),
     ("HAS_GLOSSY", SPEC_HAS_GLOSSY),
     ("HAS_TEXTURES", SPEC_HAS_TEXTURES),
 ];
@@ -453,6 +456,7 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("SPEC_SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
     ("SPEC_HAS_LENS", SPEC_HAS_LENS),
     ("SPEC_FIXED_HIT_POINTS", SPEC_FIXED_HIT_POINTS),
+    ("SPEC_GRID_LEVELS", SPEC_GRID_LEVELS),
     ("SPEC_HAS_GLOSSY", SPEC_HAS_GLOSSY),
     ("SPEC_HAS_TEXTURES", SPEC_HAS_TEXTURES),
     ("KERNEL_BOX", KERNEL_BOX),
@@ -477,6 +481,8 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("ENVIRONMENT_MAP", ENVIRONMENT_MAP),
     ("SCAN_BLOCK", SCAN_BLOCK),
     ("GRID_MAX_CELLS_PER_POINT", GRID_MAX_CELLS_PER_POINT),
+    ("GRID_LEVEL_SHIFT", GRID_LEVEL_SHIFT),
+    ("GRID_LEVELS_MAX", GRID_LEVELS_MAX),
     ("BVH_STACK_SIZE", BVH_STACK_SIZE),
     ("BVH_TEXELS_ROW_SHIFT", BVH_TEXELS_ROW_SHIFT),
     ("BVH_TRIANGLE_TEXELS", BVH_TRIANGLE_TEXELS),
@@ -1346,7 +1352,7 @@ fn specialization_ids_match_rust_constants() {
                         }
                         // KERNEL and ENVIRONMENT pick one of KERNEL_* / ENVIRONMENT_*,
                         // SAMPLING_ROUTINE a test routine; every other named constant is a switch.
-                        let expected = if matches!(glsl, "KERNEL" | "ENVIRONMENT" | "SAMPLING_ROUTINE") { ScalarKind::Uint } else { ScalarKind::Bool };
+                        let expected = if matches!(glsl, "KERNEL" | "ENVIRONMENT" | "SAMPLING_ROUTINE" | "GRID_LEVELS") { ScalarKind::Uint } else { ScalarKind::Bool };
                         if !matches!(module.types[o.ty].inner, TypeInner::Scalar(s) if s.kind == expected) {
                             errors.push(format!("{name}: {glsl} is {}, expected {expected:?}", type_name(&module, o.ty)));
                         }

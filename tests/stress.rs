@@ -893,6 +893,61 @@ fn light_and_camera_at_grazing_angles() {
     assert_no_validation_messages(&ctx);
 }
 
+/// A plane 40 km wide seen from 1.6 m, toward its horizon: a far pixel's radius (its cone's
+/// width at its distance) is up to 10^4 times a near one's. With one grid level of R_max cells,
+/// most of the image shares a few cells and every deposit scans them; the levels (cells of
+/// R_max, then R_max / 4^(l+1); shaders/lib/grid.glsl) scan only points of about the cell's size
+/// and find the same photons, so the image is the same bit for bit.
+#[test]
+fn a_horizon_of_huge_radii_does_not_coarsen_the_hash_grid() {
+    let Some(ctx) = device() else { return };
+    let mut scene = load("plane-point");
+    for t in &mut scene.triangles {
+        t.positions = t.positions.map(|p| Vec3::new(p.x * 1e4, p.y, p.z * 1e4));
+    }
+    let eye = Vec3::new(0.0, 1.6, 0.0);
+    let forward = Vec3::new(0.0, -0.12, -1.0).normalize();
+    let right = forward.cross(Vec3::Y).normalize();
+    scene.camera.world_from_camera = Mat4::from_cols(
+        right.extend(0.0),
+        right.cross(forward).extend(0.0),
+        (-forward).extend(0.0),
+        eye.extend(1.0),
+    );
+    scene.point_lights[0].position = Vec3::new(0.0, 3.0, -4.0);
+    recompute_bounds(&mut scene);
+    let run = |grid_levels| {
+        let settings = RenderSettings {
+            grid_levels,
+            direct: DirectLighting::Photons,
+            ..settings(48, 32, 50_000)
+        };
+        render_with_stats(&ctx, &scene, settings, 4)
+    };
+    let (one, one_stats) = run(1);
+    let (levels, levels_stats) = run(sppm::interface::GRID_LEVELS_MAX);
+    assert_finite(&levels.image);
+    assert_radius_healthy(&levels);
+    let per_photon = |s: &RenderStats| s.grid_entries_scanned as f64 / s.photons_emitted as f64;
+    eprintln!(
+        "horizon: grid entries scanned per photon path {:.1} with one level, {:.1} with {}",
+        per_photon(&one_stats),
+        per_photon(&levels_stats),
+        sppm::interface::GRID_LEVELS_MAX
+    );
+    assert!(
+        one.image.pixels == levels.image.pixels,
+        "the grid levels changed the image"
+    );
+    assert!(
+        per_photon(&levels_stats) * 8.0 <= per_photon(&one_stats),
+        "the levels scan {:.1} entries per photon path, one level {:.1}",
+        per_photon(&levels_stats),
+        per_photon(&one_stats)
+    );
+    assert_no_validation_messages(&ctx);
+}
+
 // ---------------------------------------------------------------------------------------------
 // 9. radius extremes
 

@@ -45,6 +45,7 @@ layout(constant_id = SPEC_HAS_DIRECTIONAL_LIGHTS) const bool HAS_DIRECTIONAL_LIG
 layout(constant_id = SPEC_ENVIRONMENT) const uint ENVIRONMENT = ENVIRONMENT_CONSTANT;
 layout(constant_id = SPEC_HAS_LENS) const bool HAS_LENS = false;
 layout(constant_id = SPEC_FIXED_HIT_POINTS) const bool FIXED_HIT_POINTS = false;
+layout(constant_id = SPEC_GRID_LEVELS) const uint GRID_LEVELS = GRID_LEVELS_MAX;
 layout(constant_id = SPEC_HAS_GLOSSY) const bool HAS_GLOSSY = true;
 layout(constant_id = SPEC_HAS_TEXTURES) const bool HAS_TEXTURES = true;
 

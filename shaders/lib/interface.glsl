@@ -50,6 +50,7 @@
 #define SPEC_HAS_LENS          12  // camera: thin lens (aperture_radius > 0) present
 // modes (--mode): hit points are pixels in SPPM and PM, K per pixel in PPM
 #define SPEC_FIXED_HIT_POINTS  14  // 1: PPM, the camera pass runs once; direct_pass re-estimates L_direct
+#define SPEC_GRID_LEVELS       13  // hash-grid levels, 1 to 8 (cells R_max, R_max / 4^(l+1); lib/grid.glsl)
 // ---- materials ----
 #define SPEC_HAS_GLOSSY        10  // glTF reference BRDF or rough dielectric present
 #define SPEC_HAS_TEXTURES      11  // any material samples a texture (TEXCOORD_0 + atlas)
@@ -88,6 +89,8 @@
 
 #define SCAN_BLOCK 256u          // elements per workgroup in grid_scan (one per invocation)
 #define GRID_MAX_CELLS_PER_POINT 27u
+#define GRID_LEVEL_SHIFT 29u     // grid entries: hit point in the low 29 bits, level above
+#define GRID_LEVELS_MAX 8u       // levels the entries' 3 level bits hold
 #define BVH_STACK_SIZE 64
 #define BVH_TEXELS_ROW_SHIFT 12  // the BVH image is 1 << 12 = 4096 texels wide
 #define BVH_TRIANGLE_TEXELS 3    // texels per GpuTriangle in the BVH image
@@ -196,7 +199,9 @@ struct ErrorStats {
 };
 
 struct Counters {
-    uint max_radius_bits;    // floatBitsToUint of the largest visible-point radius this pass
+    // The grid's: kept from the iteration that builds it (a PPM grid lasts several).
+    uint max_radius_bits;    // floatBitsToUint of the largest visible-point radius
+    uint grid_levels;        // bit l: grid level l holds points (lib/grid.glsl)
     uint camera_rays;
     uint photon_rays;
     uint grid_entries;
@@ -212,8 +217,10 @@ struct Counters {
     // llvmpipe ends any loop after 65535 iterations, nested loops included).
     uint camera_paths_done;
     uint photon_paths_done;
+    // Grid entries the photon deposits read (the cost of the density estimation), 64 bits.
+    uint grid_entries_scanned_lo;
+    uint grid_entries_scanned_hi;
     uint pad0;
-    uint pad1;
 };
 
 struct FrameConstants {

@@ -107,6 +107,9 @@ pub struct RenderSettings {
     /// Tests and benchmarks only: PPM rebuilds its hash grid every iteration, as SPPM must
     /// (`Renderer::grid_rebuilt_in`); the image is the same bit for bit.
     pub rebuild_grid_every_iteration: bool,
+    /// Hash-grid levels, 1 to `GRID_LEVELS_MAX` (cells of R_max, then R_max / 4^(l+1); shaders/lib/grid.glsl).
+    /// Tests and benchmarks set 1, one level of R_max cells; the image is the same bit for bit.
+    pub grid_levels: u32,
 }
 
 impl Default for RenderSettings {
@@ -129,6 +132,7 @@ impl Default for RenderSettings {
             hit_points_per_pixel: 4,
             all_features: false,
             rebuild_grid_every_iteration: false,
+            grid_levels: GRID_LEVELS_MAX,
         }
     }
 }
@@ -203,8 +207,16 @@ impl RenderSettings {
                 self.hit_points_per_pixel
             ));
         }
-        // Hit point indices and grid entries (GRID_MAX_CELLS_PER_POINT each) are 32-bit.
-        let max_points = u32::MAX as u64 / GRID_MAX_CELLS_PER_POINT as u64;
+        if !(1..=GRID_LEVELS_MAX).contains(&self.grid_levels) {
+            return bad(format!(
+                "grid levels {} must be within 1..={GRID_LEVELS_MAX}",
+                self.grid_levels
+            ));
+        }
+        // Grid entries (GRID_MAX_CELLS_PER_POINT each) are 32-bit, of which the hit point index
+        // has GRID_LEVEL_SHIFT bits.
+        let max_points =
+            (u32::MAX as u64 / GRID_MAX_CELLS_PER_POINT as u64).min(1 << GRID_LEVEL_SHIFT);
         if self.hit_point_count() > max_points {
             return bad(format!(
                 "{}x{} pixels x {} hit points = {} hit points, more than the {max_points} the 32-bit grid indices hold; render a smaller image or use fewer --hit-points-per-pixel",
@@ -309,6 +321,8 @@ pub struct RenderStats {
     pub camera_rays: u64,
     pub photon_rays: u64,
     pub grid_entries: u64,
+    /// Grid entries the photon deposits read: the density estimation's cost.
+    pub grid_entries_scanned: u64,
     /// Camera paths the depth limit ended on a specular vertex (no visible point).
     pub camera_paths_cut: u64,
     /// Photon paths the depth limit ended while they still carried flux.
@@ -506,7 +520,7 @@ impl<'a> Renderer<'a> {
         let rebuild_grid = self.grid_rebuilt_in(iteration);
         if rebuild_grid {
             let counters = self.buffers().get(BINDING_COUNTERS);
-            rec.fill(counters, 0, 4, 0); // max_radius_bits
+            rec.fill(counters, 0, 8, 0); // max_radius_bits, grid_levels
             rec.fill(
                 self.buffers().get(BINDING_GRID_COUNT),
                 0,
@@ -561,11 +575,11 @@ impl<'a> Renderer<'a> {
             if let Some(t) = timer.as_mut() {
                 t.reset(rec);
             }
-            // Every counter but max_radius_bits (offset 0), which the grid's iteration sets and
-            // a PPM grid keeps across submissions.
+            // Every counter but max_radius_bits and grid_levels (offsets 0 and 4), which the
+            // grid's iteration sets and a PPM grid keeps across submissions.
             rec.fill(
                 self.buffers().get(BINDING_COUNTERS),
-                4,
+                8,
                 ash::vk::WHOLE_SIZE,
                 0,
             );
@@ -603,6 +617,8 @@ impl<'a> Renderer<'a> {
         self.stats.camera_rays += counters.camera_rays as u64;
         self.stats.photon_rays += counters.photon_rays as u64;
         self.stats.grid_entries += counters.grid_entries as u64;
+        self.stats.grid_entries_scanned += ((counters.grid_entries_scanned_hi as u64) << 32)
+            | counters.grid_entries_scanned_lo as u64;
         self.stats.camera_paths_cut += counters.camera_paths_cut as u64;
         self.stats.photon_paths_cut += counters.photon_paths_cut as u64;
         let flux_cut =

@@ -77,6 +77,8 @@ pub struct RenderPlan {
     pub distribution_effects: Vec<&'static str>,
     /// Every `SPEC_HAS_*` switch forced on (`sppm bench --all-features`).
     pub all_features: bool,
+    /// Hash-grid levels (cells of R_max, then R_max / 4^(l+1)).
+    pub grid_levels: u32,
 }
 
 impl RenderPlan {
@@ -141,6 +143,7 @@ impl RenderPlan {
             hit_points_per_pixel: settings.hit_points_per_pixel(),
             distribution_effects: distribution_effects(scene),
             all_features: settings.all_features,
+            grid_levels: settings.grid_levels,
         }
     }
 
@@ -176,6 +179,7 @@ impl RenderPlan {
             ),
             (SPEC_HAS_LENS, self.lens.is_some() as u32),
             (SPEC_FIXED_HIT_POINTS, (self.mode == Mode::Ppm) as u32),
+            (SPEC_GRID_LEVELS, self.grid_levels),
             (SPEC_HAS_GLOSSY, self.has_glossy as u32),
             (SPEC_HAS_TEXTURES, self.has_textures as u32),
         ];
