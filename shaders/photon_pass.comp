@@ -30,6 +30,7 @@
 // `levels`: the grid levels that hold points (counters.grid_levels); `scanned` counts the grid
 // entries read.
 void deposit(vec3 x, vec3 w_photon, vec3 flux, uint levels, inout uint scanned) {
+    vec3 flux_fixed = flux * frame.flux.x;  // Phi_p in fixed-point units, read once
     for (uint left = levels; left != 0u; left &= left - 1u) {
         uint level = uint(findLSB(left));
         uint bucket = grid_hash(grid_cell(x, grid_cell_size(level)), level);
@@ -47,7 +48,7 @@ void deposit(vec3 x, vec3 w_photon, vec3 flux, uint levels, inout uint scanned) 
             if (dist_sq > radius_sq) continue;
             Surface s = visible_point_surface(vp);
             vec3 f = reflection_f(s.kind, s, vp.normal_material.xyz, vp.w_o_alpha.xyz, w_photon);
-            vec3 phi = vp.beta.rgb * f * flux * frame.flux.x;
+            vec3 phi = vp.beta.rgb * f * flux_fixed;
             if (max_component(phi) <= 0.0) continue;
             float t_sq = dist_sq / radius_sq;
             if (kernel_is_biweight()) {
@@ -59,7 +60,7 @@ void deposit(vec3 x, vec3 w_photon, vec3 flux, uint levels, inout uint scanned) 
             ATOMIC_ADD_FIXED64(pass_accum[pixel].phi_g_lo, pass_accum[pixel].phi_g_hi, to_fixed64(phi.g));
             ATOMIC_ADD_FIXED64(pass_accum[pixel].phi_b_lo, pass_accum[pixel].phi_b_hi, to_fixed64(phi.b));
             if (ERROR_ESTIMATE) {
-                vec3 lap = vp.beta.rgb * f * flux * (frame.flux.x * 24.0 * (2.0 * t_sq - 1.0));
+                vec3 lap = vp.beta.rgb * f * flux_fixed * (24.0 * (2.0 * t_sq - 1.0));
                 ATOMIC_ADD_FIXED64(pass_accum[pixel].lap_r_lo, pass_accum[pixel].lap_r_hi, to_fixed64_signed(lap.r));
                 ATOMIC_ADD_FIXED64(pass_accum[pixel].lap_g_lo, pass_accum[pixel].lap_g_hi, to_fixed64_signed(lap.g));
                 ATOMIC_ADD_FIXED64(pass_accum[pixel].lap_b_lo, pass_accum[pixel].lap_b_hi, to_fixed64_signed(lap.b));

@@ -48,9 +48,9 @@ vec4 bvh_texel(uint texel) {
     return imageLoad(bvh_texels, ivec2(texel & ((1u << BVH_TEXELS_ROW_SHIFT) - 1u), texel >> BVH_TEXELS_ROW_SHIFT));
 }
 
-// Node `node` of the BVH image; the nodes follow the frame.sizes.x triangles.
-BvhNode bvh_node(uint node) {
-    uint texel = frame.sizes.x * BVH_TRIANGLE_TEXELS + node * BVH_NODE_TEXELS;
+// Node `node` of the BVH image; the nodes start at texel `nodes_base` (after the triangles).
+BvhNode bvh_node(uint nodes_base, uint node) {
+    uint texel = nodes_base + node * BVH_NODE_TEXELS;
     BvhNode n;
     n.left_min_index = bvh_texel(texel);
     n.left_max_count = bvh_texel(texel + 1u);
@@ -107,9 +107,12 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     hit.triangle = 0u;
     hit.barycentrics = vec2(0.0);
     hit.scale = 0.0;
-    if (frame.sizes.x == 0u) return false;  // no triangles, no nodes
+    // Read once: the frame constants are a storage buffer (bindings.glsl), loaded per access.
+    uint triangle_count = frame.sizes.x;
+    if (triangle_count == 0u) return false;  // no triangles, no nodes
+    uint nodes_base = triangle_count * BVH_TRIANGLE_TEXELS;
     while (true) {
-        BvhNode node = bvh_node(node_index);
+        BvhNode node = bvh_node(nodes_base, node_index);
         vec4 left_lo = node.left_min_index;
         vec4 left_hi = node.left_max_count;
         vec4 right_lo = node.right_min_index;
