@@ -953,8 +953,8 @@ fn bench_all_features(
     Ok(())
 }
 
-/// The hash grid's levels (cells of R_max, then R_max / 4^(l+1)) against one level of R_max cells: time per
-/// iteration, interleaved, and the grid entries each photon path's deposits read.
+/// The hash grid's levels (cells of R_max, then R_max / 4^(l+1)) against one level of R_max
+/// cells: time per iteration, interleaved, and the grid entries each photon path's deposits read.
 fn bench_grid_levels(
     ctx: &GpuContext,
     path: &str,
