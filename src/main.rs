@@ -248,7 +248,8 @@ struct BenchArgs {
     #[arg(long)]
     all_features: bool,
     /// Also time the hash grid with one level of R_max cells, interleaved with the default
-    /// levels (R_max, then R_max / 4^(l+1)), and print the ratio and the grid entries scanned per photon path.
+    /// levels (R_max, then R_max / 4^(l+1)), and print the ratio and the grid entries scanned
+    /// per photon path.
     #[arg(long, conflicts_with = "all_features")]
     one_grid_level: bool,
     /// With --all-features or --one-grid-level: timed runs of --iterations each, per variant.
