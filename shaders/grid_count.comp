@@ -14,8 +14,9 @@ void main() {
     if (visible_points[point].position_valid.w == 0.0) return;
     float radius = sqrt(pixel_stats[point].tau_radius_sq.a);
     uint buckets[GRID_MAX_CELLS_PER_POINT];
-    uint level = grid_level(radius);
-    uint count = grid_buckets(visible_points[point].position_valid.xyz, radius, level, buckets);
+    float r_max = grid_max_radius();
+    uint level = grid_level(r_max, radius);
+    uint count = grid_buckets(visible_points[point].position_valid.xyz, radius, r_max, level, buckets);
     for (uint i = 0u; i < count; ++i) atomicAdd(grid_count[buckets[i]], 1u);
     atomicAdd(counters.grid_entries, count);
     atomicOr(counters.grid_levels, 1u << level);

@@ -15,8 +15,9 @@ void main() {
     if (visible_points[point].position_valid.w == 0.0) return;
     float radius = sqrt(pixel_stats[point].tau_radius_sq.a);
     uint buckets[GRID_MAX_CELLS_PER_POINT];
-    uint level = grid_level(radius);
-    uint count = grid_buckets(visible_points[point].position_valid.xyz, radius, level, buckets);
+    float r_max = grid_max_radius();
+    uint level = grid_level(r_max, radius);
+    uint count = grid_buckets(visible_points[point].position_valid.xyz, radius, r_max, level, buckets);
     for (uint i = 0u; i < count; ++i) {
         uint slot = atomicAdd(grid_end[buckets[i]], 1u);
         grid_entries[slot] = grid_entry(point, level);

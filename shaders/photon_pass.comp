@@ -27,13 +27,13 @@
 // (K the density kernel, pi K = 1 for the box). With error estimation, the same contribution
 // weighted by pi R^4 times the biweight's Laplacian, 24 (2 t^2 - 1), goes to the Laplacian sums
 // (Hachisuka, Jarosz & Jensen 2010, §4: the bias is estimated from the Laplacian of L).
-// `levels`: the grid levels that hold points (counters.grid_levels); `scanned` counts the grid
-// entries read.
-void deposit(vec3 x, vec3 w_photon, vec3 flux, uint levels, inout uint scanned) {
+// `levels`: the grid levels that hold points (counters.grid_levels), `r_max` the grid's largest
+// radius; `scanned` counts the grid entries read.
+void deposit(vec3 x, vec3 w_photon, vec3 flux, uint levels, float r_max, inout uint scanned) {
     vec3 flux_fixed = flux * frame.flux.x;  // Phi_p in fixed-point units, read once
     for (uint left = levels; left != 0u; left &= left - 1u) {
         uint level = uint(findLSB(left));
-        uint bucket = grid_hash(grid_cell(x, grid_cell_size(level)), level);
+        uint bucket = grid_hash(grid_cell(x, grid_cell_size(r_max, level)), level);
         uint end = grid_end[bucket];
         uint begin = end - grid_count[bucket];
         scanned += end - begin;
@@ -125,6 +125,7 @@ void main() {
     uint stride = gl_NumWorkGroups.x * gl_WorkGroupSize.x;
     uint next_photon = gl_GlobalInvocationID.x;
     uint grid_levels = counters.grid_levels;
+    float r_max = grid_max_radius();
     bool any_visible_point = grid_levels != 0u;
     uint scanned = 0u;
 
@@ -164,7 +165,7 @@ void main() {
         bool specular = HAS_SPECULAR && (kind == MATERIAL_MIRROR || kind == MATERIAL_DIELECTRIC);
         bool rough_glass = HAS_GLOSSY && kind == MATERIAL_ROUGH_DIELECTRIC;
         if (!specular && !rough_glass) {
-            if (any_visible_point && (DIRECT_PHOTONS || depth > 0u)) deposit(x, -dir, flux, grid_levels, scanned);
+            if (any_visible_point && (DIRECT_PHOTONS || depth > 0u)) deposit(x, -dir, flux, grid_levels, r_max, scanned);
             vec3 n = dot(ng, dir) < 0.0 ? ng : -ng;
             if (!(HAS_GLOSSY && kind == MATERIAL_METALLIC_ROUGHNESS)) {
                 // Russian roulette with survival q = max albedo keeps every channel's flux <= its

@@ -70,7 +70,8 @@ pub const SPEC_SAMPLING_ROUTINE: u32 = 16;
 pub const SPEC_HAS_LENS: u32 = 12;
 // modes
 pub const SPEC_FIXED_HIT_POINTS: u32 = 14;
-/// Hash-grid levels, 1 to [`GRID_LEVELS_MAX`] (cells of R_max, then R_max / 4^(l+1); shaders/lib/grid.glsl).
+/// Hash-grid levels, 1 to [`GRID_LEVELS_MAX`] (cells of R_max, then R_max / 4^(l+1);
+/// shaders/lib/grid.glsl).
 pub const SPEC_GRID_LEVELS: u32 = 13;
 // ---- materials ----
 pub const SPEC_HAS_GLOSSY: u32 = 10;

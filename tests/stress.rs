@@ -32,6 +32,19 @@ fn render_with_stats(
     (renderer.resolve().expect("resolve"), renderer.stats.clone())
 }
 
+/// A glTF camera (looking down its -Z, +Y up) at `eye` looking along `forward`, level (its
+/// right axis horizontal).
+fn camera_looking(eye: Vec3, forward: Vec3) -> Mat4 {
+    let forward = forward.normalize();
+    let right = forward.cross(Vec3::Y).normalize();
+    Mat4::from_cols(
+        right.extend(0.0),
+        right.cross(forward).extend(0.0),
+        (-forward).extend(0.0),
+        eye.extend(1.0),
+    )
+}
+
 fn recompute_bounds(scene: &mut Scene) {
     let points = scene
         .triangles
@@ -880,14 +893,7 @@ fn light_and_camera_at_grazing_angles() {
     // The camera 89.9 degrees from the normal, 2 m from the centre, looking at it.
     let mut side = load("plane-point");
     let eye = Vec3::new(0.0, 2.0 * grazing.cos(), 2.0 * grazing.sin());
-    let forward = (Vec3::ZERO - eye).normalize();
-    let right = forward.cross(Vec3::Y).normalize();
-    side.camera.world_from_camera = Mat4::from_cols(
-        right.extend(0.0),
-        right.cross(forward).extend(0.0),
-        (-forward).extend(0.0),
-        eye.extend(1.0),
-    );
+    side.camera.world_from_camera = camera_looking(eye, Vec3::ZERO - eye);
     let out = render(&ctx, &side, settings(w, h, 20_000), 8);
     assert_finite(&out.image);
     assert_no_validation_messages(&ctx);
@@ -906,14 +912,7 @@ fn a_horizon_of_huge_radii_does_not_coarsen_the_hash_grid() {
         t.positions = t.positions.map(|p| Vec3::new(p.x * 1e4, p.y, p.z * 1e4));
     }
     let eye = Vec3::new(0.0, 1.6, 0.0);
-    let forward = Vec3::new(0.0, -0.12, -1.0).normalize();
-    let right = forward.cross(Vec3::Y).normalize();
-    scene.camera.world_from_camera = Mat4::from_cols(
-        right.extend(0.0),
-        right.cross(forward).extend(0.0),
-        (-forward).extend(0.0),
-        eye.extend(1.0),
-    );
+    scene.camera.world_from_camera = camera_looking(eye, Vec3::new(0.0, -0.12, -1.0));
     scene.point_lights[0].position = Vec3::new(0.0, 3.0, -4.0);
     recompute_bounds(&mut scene);
     let run = |grid_levels| {

@@ -15,16 +15,17 @@ float grid_max_radius() {
     return r_max > 0.0 ? r_max : 1.0;
 }
 
-// Cell edge of `level`: R_max, then R_max / 16, / 64, ...: exact power-of-two scalings, the
-// same in every pass.
-float grid_cell_size(uint level) {
-    return level == 0u ? grid_max_radius() : ldexp(grid_max_radius(), -2 * int(level + 1u));
+// Cell edge of `level` for the largest radius `r_max` (grid_max_radius(), read once per
+// invocation): R_max, then R_max / 16, / 64, ...: exact power-of-two scalings, the same in
+// every pass.
+float grid_cell_size(float r_max, uint level) {
+    return level == 0u ? r_max : ldexp(r_max, -2 * int(level + 1u));
 }
 
 // The level of a point of radius `radius`: the deepest whose cells are still at least `radius`.
-uint grid_level(float radius) {
+uint grid_level(float r_max, float radius) {
     uint level = 0u;
-    while (level + 1u < GRID_LEVELS && grid_cell_size(level + 1u) >= radius) ++level;
+    while (level + 1u < GRID_LEVELS && grid_cell_size(r_max, level + 1u) >= radius) ++level;
     return level;
 }
 
@@ -50,8 +51,8 @@ uint grid_entry_level(uint entry) { return entry >> GRID_LEVEL_SHIFT; }
 
 // The distinct hash buckets of `level` that a sphere (center, radius <= that level's cell)
 // overlaps; returns their count.
-uint grid_buckets(vec3 center, float radius, uint level, out uint buckets[GRID_MAX_CELLS_PER_POINT]) {
-    float cell_size = grid_cell_size(level);
+uint grid_buckets(vec3 center, float radius, float r_max, uint level, out uint buckets[GRID_MAX_CELLS_PER_POINT]) {
+    float cell_size = grid_cell_size(r_max, level);
     ivec3 lo = grid_cell(center - vec3(radius), cell_size);
     ivec3 hi = min(grid_cell(center + vec3(radius), cell_size), lo + ivec3(2));
     uint count = 0u;

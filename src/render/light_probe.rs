@@ -196,9 +196,8 @@ fn emit(light: &ProbeLight, u: [f32; 4], center: Vec3, radius: f32) -> Option<(V
     match *light {
         ProbeLight::Triangle([p0, p1, p2]) => {
             let n = (p1 - p0).cross(p2 - p0).try_normalize()?;
-            // Uniform point (Osada et al. 2002), a direction in front of the triangle.
-            let s = u[0].sqrt();
-            let p = p0 * (1.0 - s) + p1 * (s * (1.0 - u[1])) + p2 * (s * u[1]);
+            // A uniform point and a direction in front of the triangle.
+            let p = triangle_point(&[p0, p1, p2], [u[0], u[1]]);
             let d = match toward_scene(p, [u[2], u[3]]) {
                 Some(d) => d,
                 None => uniform_cone(n, 0.0, [u[2], u[3]]),
@@ -206,9 +205,7 @@ fn emit(light: &ProbeLight, u: [f32; 4], center: Vec3, radius: f32) -> Option<(V
             if d.dot(n) <= 0.0 {
                 return None;
             }
-            // ray_epsilon of trace.glsl: 64 ulps of the triangle's vertex magnitudes.
-            let scale = p0.abs().max(p1.abs()).max(p2.abs()).max_element();
-            Some((p + n * (RAY_EPSILON * scale), d))
+            Some((p + n * ray_epsilon(&[p0, p1, p2]), d))
         }
         ProbeLight::Point(p) => Some((
             p,
@@ -239,14 +236,12 @@ fn shadow_ray(
     radius: f32,
 ) -> Option<(Vec3, Vec3, f32)> {
     let [p0, p1, p2] = *corners;
-    let s = u[0].sqrt();
-    let x = p0 * (1.0 - s) + p1 * (s * (1.0 - u[1])) + p2 * (s * u[1]);
+    let x = triangle_point(corners, [u[0], u[1]]);
     let n = (p1 - p0).cross(p2 - p0).try_normalize()?;
-    let scale = p0.abs().max(p1.abs()).max(p2.abs()).max_element();
     let (to_light, distance) = match *light {
-        ProbeLight::Triangle([q0, q1, q2]) => {
-            let s = u[2].sqrt();
-            let y = q0 * (1.0 - s) + q1 * (s * (1.0 - u[3])) + q2 * (s * u[3]);
+        ProbeLight::Triangle(emitter) => {
+            let y = triangle_point(&emitter, [u[2], u[3]]);
+            let [q0, q1, q2] = emitter;
             let light_normal = (q1 - q0).cross(q2 - q0);
             // One-sided emission: x must lie in front of the emitter.
             if light_normal.dot(x - y) <= 0.0 {
@@ -271,8 +266,21 @@ fn shadow_ray(
     let dir = to_light.try_normalize()?;
     // Two-sided receivers: leave from the side that faces the light.
     let side = if n.dot(dir) >= 0.0 { n } else { -n };
-    let origin = x + side * (RAY_EPSILON * scale);
+    let origin = x + side * ray_epsilon(corners);
     Some((origin, dir, distance * (1.0 - 1e-5)))
+}
+
+/// A uniform point of the triangle `corners` (square-root map, Osada et al. 2002).
+fn triangle_point(corners: &[Vec3; 3], u: [f32; 2]) -> Vec3 {
+    let [p0, p1, p2] = *corners;
+    let s = u[0].sqrt();
+    p0 * (1.0 - s) + p1 * (s * (1.0 - u[1])) + p2 * (s * u[1])
+}
+
+/// trace.glsl's `ray_epsilon`: 64 ulps of the triangle's largest vertex coordinate magnitude.
+fn ray_epsilon(corners: &[Vec3; 3]) -> f32 {
+    let [p0, p1, p2] = *corners;
+    RAY_EPSILON * p0.abs().max(p1.abs()).max(p2.abs()).max_element()
 }
 
 /// Uniform direction within the cone of half-angle acos(cos_max) about `axis` (cos_max = -1:

@@ -107,8 +107,9 @@ pub struct RenderSettings {
     /// Tests and benchmarks only: PPM rebuilds its hash grid every iteration, as SPPM must
     /// (`Renderer::grid_rebuilt_in`); the image is the same bit for bit.
     pub rebuild_grid_every_iteration: bool,
-    /// Hash-grid levels, 1 to `GRID_LEVELS_MAX` (cells of R_max, then R_max / 4^(l+1); shaders/lib/grid.glsl).
-    /// Tests and benchmarks set 1, one level of R_max cells; the image is the same bit for bit.
+    /// Hash-grid levels, 1 to `GRID_LEVELS_MAX` (cells of R_max, then R_max / 4^(l+1);
+    /// shaders/lib/grid.glsl). Tests and benchmarks set 1, one level of R_max cells; the image
+    /// is the same bit for bit.
     pub grid_levels: u32,
 }
 
