@@ -9,7 +9,7 @@
 //        atlas_texels (textures).
 // Writes: visible_points, direct_accum (emission seen + NEE; PPM: visible_points.emitted only,
 //         direct_pass adds L_direct every iteration), pixel_stats (initial R^2),
-//         counters.max_radius_bits, camera_rays, camera_paths_cut and camera_paths_done.
+//         counters.grid_level_mask (or max_radius_bits), camera_rays, camera_paths_cut and camera_paths_done.
 // Dispatch: one invocation per hit point, ceil(hit_points / workgroup) x 1 x 1.
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"
@@ -23,6 +23,7 @@
 #include "lib/lights.glsl"
 #include "lib/camera.glsl"
 #include "lib/direct_light.glsl"
+#include "lib/grid.glsl"
 
 void main() {
     uint point = gl_GlobalInvocationID.x;
@@ -146,7 +147,7 @@ void main() {
             radius_sq = max(r0 * r0, 1e-30);
             pixel_stats[point].tau_radius_sq.a = radius_sq;
         }
-        atomicMax(counters.max_radius_bits, floatBitsToUint(sqrt(radius_sq)));
+        grid_note_radius(sqrt(radius_sq));
     }
 
     if (FIXED_HIT_POINTS) {

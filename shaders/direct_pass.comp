@@ -3,10 +3,10 @@
 // re-estimated every iteration with new light samples at the same points (converging to the
 // hit point's direct light as the photon part converges to its indirect light): the emission
 // the camera path saw (constant, stored by camera_pass) plus one NEE sample with MIS. It also
-// reports the largest radius, which camera_pass does in SPPM, for the grid's cell size.
+// reports each hit point's grid level, which camera_pass does in SPPM (lib/grid.glsl).
 // Reads: frame, triangles, bvh_texels, materials, lights, visible_points (with the textured
 //        surface camera_pass stored), pixel_stats (R^2).
-// Writes: direct_accum, counters.max_radius_bits and camera_rays.
+// Writes: direct_accum, counters.grid_level_mask (or max_radius_bits) and camera_rays.
 // Dispatch: one invocation per hit point.
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"
@@ -19,6 +19,7 @@
 #include "lib/light_sampling.glsl"
 #include "lib/lights.glsl"
 #include "lib/direct_light.glsl"
+#include "lib/grid.glsl"
 
 void main() {
     uint point = gl_GlobalInvocationID.x;
@@ -34,7 +35,7 @@ void main() {
             radiance += vp.beta.rgb * estimate_direct(vp.position_valid.xyz, vp.beta.w, vp.normal_material.xyz,
                                                       vp.w_o_alpha.xyz, visible_point_surface(vp), rng, rays);
         }
-        atomicMax(counters.max_radius_bits, floatBitsToUint(sqrt(pixel_stats[point].tau_radius_sq.a)));
+        grid_note_radius(sqrt(pixel_stats[point].tau_radius_sq.a));
     }
     accumulate_direct(point, radiance);
     atomicAdd(counters.camera_rays, rays);

@@ -4,7 +4,8 @@
 //   0: each workgroup scans SCAN_BLOCK counts, writes the exclusive scan and its block total;
 //   1: one workgroup scans the block totals in place, SCAN_BLOCK at a time with a carry;
 //   2: every element adds its block's offset.
-// Reads/writes: grid_count (read), grid_end, scan_blocks.
+// Reads/writes: grid_count (read), grid_end, scan_blocks; phase 1 adds the total to
+// counters.grid_entries and grid_entries_peak.
 // Dispatch: phases 0 and 2: hash_cells / SCAN_BLOCK workgroups; phase 1: one workgroup.
 // The workgroup size must be SCAN_BLOCK (the host sets it so for this pass).
 #extension GL_GOOGLE_include_directive : require
@@ -45,6 +46,12 @@ void main() {
             if (i < blocks) scan_blocks[i] = carry + inclusive - value;
             carry += scratch[SCAN_BLOCK - 1u];
             barrier();
+        }
+        // carry: the pass's photon-grid entries; past photon_grid.y photon_scatter stores none
+        // and the host grows the buffer and runs the submission again.
+        if (lane == 0u) {
+            atomicMax(counters.grid_entries_peak, carry);
+            atomicAdd(counters.grid_entries, carry);
         }
     } else {
         uint i = gl_GlobalInvocationID.x;

@@ -1,13 +1,13 @@
 #version 460
 // photon_pass: emit one photon path per invocation from a light chosen by power, trace it with
-// Russian roulette, and at every non-specular hit (Lambert or glTF BRDF) deposit it into the
-// pass statistics of the visible points within their radius (SPPM, Hachisuka & Jensen 2009 §4; the per-pass M and Phi of
-// Hachisuka et al. 2008 eq. 5-6). Depth-0 hits are skipped when NEE handles direct light.
-// Reads: frame, triangles, bvh_texels, materials, lights, visible_points, pixel_stats (R^2),
-//        triangle_uvs and atlas_texels (textures),
-//        grid_count, grid_end, grid_entries, counters.max_radius_bits and grid_levels.
-// Writes: pass_accum (atomic M and fixed-point Phi), counters.photon_rays, the paths and flux
-//         cut by the depth limit, and the grid entries scanned.
+// Russian roulette, and at every non-specular hit (Lambert or glTF BRDF) store the photon for
+// the gather (SPPM, Hachisuka & Jensen 2009 §4: photon_gather.comp sums them into the per-pass
+// M and Phi of Hachisuka et al. 2008 eq. 5-6). Depth-0 hits are skipped when NEE handles
+// direct light, and nothing is stored when no camera path found a surface.
+// Reads: frame, triangles, bvh_texels, materials, lights, triangle_uvs and atlas_texels
+//        (textures), counters.grid_level_mask (or max_radius_bits).
+// Writes: photons, counters.photons_stored, photon_rays, photon_paths_done, and the paths and
+//         flux cut by the depth limit.
 // Dispatch: photon_invocations (src/render/photon_pass.rs) invocations, each tracing every
 //           stride-th photon path.
 #extension GL_GOOGLE_include_directive : require
@@ -23,50 +23,15 @@
 #include "lib/fixed_point.glsl"
 #include "lib/grid.glsl"
 
-// Phi += pi K(d / R) * beta_vp * f_r(x, w_o, w_p) * Phi_p for every visible point within R of x
-// (K the density kernel, pi K = 1 for the box). With error estimation, the same contribution
-// weighted by pi R^4 times the biweight's Laplacian, 24 (2 t^2 - 1), goes to the Laplacian sums
-// (Hachisuka, Jarosz & Jensen 2010, §4: the bias is estimated from the Laplacian of L).
-// `levels`: the grid levels that hold points (counters.grid_levels), `r_max` the grid's largest
-// radius; `scanned` counts the grid entries read.
-void deposit(vec3 x, vec3 w_photon, vec3 flux, uint levels, float r_max, inout uint scanned) {
-    vec3 flux_fixed = flux * frame.flux.x;  // Phi_p in fixed-point units, read once
-    for (uint left = levels; left != 0u; left &= left - 1u) {
-        uint level = uint(findLSB(left));
-        uint bucket = grid_hash(grid_cell(x, grid_cell_size(r_max, level)), level);
-        uint end = grid_end[bucket];
-        uint begin = end - grid_count[bucket];
-        scanned += end - begin;
-        for (uint e = begin; e < end; ++e) {
-            uint entry = grid_entries[e];
-            if (grid_entry_level(entry) != level) continue;
-            uint pixel = grid_entry_point(entry);
-            VisiblePoint vp = visible_points[pixel];
-            vec3 d = x - vp.position_valid.xyz;
-            float radius_sq = pixel_stats[pixel].tau_radius_sq.a;
-            float dist_sq = dot(d, d);
-            if (dist_sq > radius_sq) continue;
-            Surface s = visible_point_surface(vp);
-            vec3 f = reflection_f(s.kind, s, vp.normal_material.xyz, vp.w_o_alpha.xyz, w_photon);
-            vec3 phi = vp.beta.rgb * f * flux_fixed;
-            if (max_component(phi) <= 0.0) continue;
-            float t_sq = dist_sq / radius_sq;
-            if (kernel_is_biweight()) {
-                float k = 1.0 - t_sq;
-                phi *= 3.0 * k * k;
-            }
-            atomicAdd(pass_accum[pixel].photon_count, 1u);
-            ATOMIC_ADD_FIXED64(pass_accum[pixel].phi_r_lo, pass_accum[pixel].phi_r_hi, to_fixed64(phi.r));
-            ATOMIC_ADD_FIXED64(pass_accum[pixel].phi_g_lo, pass_accum[pixel].phi_g_hi, to_fixed64(phi.g));
-            ATOMIC_ADD_FIXED64(pass_accum[pixel].phi_b_lo, pass_accum[pixel].phi_b_hi, to_fixed64(phi.b));
-            if (ERROR_ESTIMATE) {
-                vec3 lap = vp.beta.rgb * f * flux_fixed * (24.0 * (2.0 * t_sq - 1.0));
-                ATOMIC_ADD_FIXED64(pass_accum[pixel].lap_r_lo, pass_accum[pixel].lap_r_hi, to_fixed64_signed(lap.r));
-                ATOMIC_ADD_FIXED64(pass_accum[pixel].lap_g_lo, pass_accum[pixel].lap_g_hi, to_fixed64_signed(lap.g));
-                ATOMIC_ADD_FIXED64(pass_accum[pixel].lap_b_lo, pass_accum[pixel].lap_b_hi, to_fixed64_signed(lap.b));
-            }
-        }
-    }
+// Stores the photon (x, w_p, Phi_p) for photon_gather.comp. Past the buffer's capacity the
+// photon is only counted; the host sees photons_peak above the capacity, grows the buffers and
+// runs the submission again (Renderer::run_batch), so no photon is ever lost.
+void store_photon(vec3 x, vec3 w_photon, vec3 flux) {
+    uint slot = atomicAdd(counters.photons_stored, 1u);
+    if (slot >= frame.photon_grid.x) return;
+    vec3 flux_fixed = flux * frame.flux.x;  // Phi_p in fixed-point units
+    photons[slot] = PhotonHit(x.x, x.y, x.z, w_photon.x, w_photon.y, w_photon.z,
+                              flux_fixed.r, flux_fixed.g, flux_fixed.b);
 }
 
 // Starts photon path `photon`: Phi_p = Le * pi * A / p_select for a cosine-distributed
@@ -124,10 +89,7 @@ void main() {
     // now: llvmpipe's loop limit).
     uint stride = gl_NumWorkGroups.x * gl_WorkGroupSize.x;
     uint next_photon = gl_GlobalInvocationID.x;
-    uint grid_levels = counters.grid_levels;
-    float r_max = grid_max_radius();
-    bool any_visible_point = grid_levels != 0u;
-    uint scanned = 0u;
+    bool any_visible_point = grid_any_level();
 
     uvec4 rng;
     vec3 origin;
@@ -165,7 +127,7 @@ void main() {
         bool specular = HAS_SPECULAR && (kind == MATERIAL_MIRROR || kind == MATERIAL_DIELECTRIC);
         bool rough_glass = HAS_GLOSSY && kind == MATERIAL_ROUGH_DIELECTRIC;
         if (!specular && !rough_glass) {
-            if (any_visible_point && (DIRECT_PHOTONS || depth > 0u)) deposit(x, -dir, flux, grid_levels, r_max, scanned);
+            if (any_visible_point && (DIRECT_PHOTONS || depth > 0u)) store_photon(x, -dir, flux);
             vec3 n = dot(ng, dir) < 0.0 ? ng : -ng;
             if (!(HAS_GLOSSY && kind == MATERIAL_METALLIC_ROUGHNESS)) {
                 // Russian roulette with survival q = max albedo keeps every channel's flux <= its
@@ -230,5 +192,4 @@ void main() {
     }
     atomicAdd(counters.photon_rays, rays);
     atomicAdd(counters.photon_paths_done, paths_done);
-    ATOMIC_ADD_FIXED64(counters.grid_entries_scanned_lo, counters.grid_entries_scanned_hi, uvec2(scanned, 0u));
 }

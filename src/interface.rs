@@ -50,7 +50,9 @@ pub const BINDING_ENVIRONMENT_CDF: u32 = 18;
 // ---- materials ----
 pub const BINDING_TEXCOORDS: u32 = 19;
 pub const BINDING_TEXTURE_ATLAS: u32 = 20;
-pub const BINDING_COUNT: u32 = 21;
+// ---- photon gather ----
+pub const BINDING_PHOTONS: u32 = 21;
+pub const BINDING_COUNT: u32 = 22;
 
 // ---- specialization constant ids (SPEC_*) ----
 pub const SPEC_WORKGROUP_SIZE: u32 = 0;
@@ -70,8 +72,8 @@ pub const SPEC_SAMPLING_ROUTINE: u32 = 16;
 pub const SPEC_HAS_LENS: u32 = 12;
 // modes
 pub const SPEC_FIXED_HIT_POINTS: u32 = 14;
-/// Hash-grid levels, 1 to [`GRID_LEVELS_MAX`] (cells of R_max, then R_max / 4^(l+1);
-/// shaders/lib/grid.glsl).
+/// Photon-grid levels: 1, one level of cells above R_max; more, one level per float exponent
+/// of the radii (shaders/lib/grid.glsl).
 pub const SPEC_GRID_LEVELS: u32 = 13;
 // ---- materials ----
 pub const SPEC_HAS_GLOSSY: u32 = 10;
@@ -105,9 +107,14 @@ pub const ENVIRONMENT_MAP: u32 = 2;
 /// Elements per workgroup of grid_scan; hash cell counts are multiples of it.
 pub const SCAN_BLOCK: u32 = 256;
 pub const GRID_MAX_CELLS_PER_POINT: u32 = 27;
-/// Grid entries hold the hit point in their low `GRID_LEVEL_SHIFT` bits, its level above.
-pub const GRID_LEVEL_SHIFT: u32 = 29;
-/// The most grid levels the entries' level bits and `Counters::grid_levels` hold.
+/// Words of `Counters::grid_level_mask`: one bit per float exponent (shaders/lib/grid.glsl).
+pub const GRID_LEVEL_WORDS: u32 = 8;
+/// Photon grid entries hold the photon in their low `GRID_ENTRY_LEVEL_SHIFT` bits, its level above.
+pub const GRID_ENTRY_LEVEL_SHIFT: u32 = 24;
+/// The first words of [`Counters`], zeroed before every iteration.
+pub const COUNTERS_PER_ITERATION: u32 = 10;
+/// The largest `SPEC_GRID_LEVELS`: 1 is one photon-grid level of R_max cells, any more a level
+/// per float exponent of the radius (shaders/lib/grid.glsl).
 pub const GRID_LEVELS_MAX: u32 = 8;
 pub const BVH_STACK_SIZE: u32 = 64;
 /// The BVH image (`BINDING_BVH_TEXELS`, RGBA32F) is `1 << BVH_TEXELS_ROW_SHIFT` texels wide and holds
@@ -231,7 +238,10 @@ pub struct ErrorStats {
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct Counters {
     pub max_radius_bits: u32,
-    pub grid_levels: u32,
+    pub photons_stored: u32,
+    pub grid_level_mask: [u32; GRID_LEVEL_WORDS as usize],
+    pub photons_peak: u32,
+    pub grid_entries_peak: u32,
     pub camera_rays: u32,
     pub photon_rays: u32,
     pub grid_entries: u32,
@@ -243,7 +253,24 @@ pub struct Counters {
     pub photon_paths_done: u32,
     pub grid_entries_scanned_lo: u32,
     pub grid_entries_scanned_hi: u32,
+    pub gather_points_done: u32,
     pub pad0: u32,
+    pub pad1: u32,
+}
+
+/// A photon stored by the photon pass for the gather (shaders/lib/interface.glsl `PhotonHit`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct PhotonHit {
+    pub position_x: f32,
+    pub position_y: f32,
+    pub position_z: f32,
+    pub direction_x: f32,
+    pub direction_y: f32,
+    pub direction_z: f32,
+    pub flux_r: f32,
+    pub flux_g: f32,
+    pub flux_b: f32,
 }
 
 #[repr(C)]
@@ -271,6 +298,8 @@ pub struct FrameConstants {
     // modes
     /// x: hit point count (pixels * K); y: hit points per pixel K (1 in SPPM and PM).
     pub hit_points: [u32; 4],
+    /// x: `PhotonHit` capacity; y: photon-grid entry capacity; zw: unused.
+    pub photon_grid: [u32; 4],
 }
 
 #[repr(C)]

@@ -247,9 +247,9 @@ struct BenchArgs {
     /// specialized one, and print the ratio of their median times per iteration.
     #[arg(long)]
     all_features: bool,
-    /// Also time the hash grid with one level of R_max cells, interleaved with the default
-    /// levels (R_max, then R_max / 4^(l+1)), and print the ratio and the grid entries scanned
-    /// per photon path.
+    /// Also time the photon grid with one level of cells above R_max, interleaved with the
+    /// default levels (one per float exponent of the radii), and print the ratio and the grid
+    /// entries scanned per photon path.
     #[arg(long, conflicts_with = "all_features")]
     one_grid_level: bool,
     /// With --all-features or --one-grid-level: timed runs of --iterations each, per variant.
@@ -954,8 +954,9 @@ fn bench_all_features(
     Ok(())
 }
 
-/// The hash grid's levels (cells of R_max, then R_max / 4^(l+1)) against one level of R_max
-/// cells: time per iteration, interleaved, and the grid entries each photon path's deposits read.
+/// The photon grid's levels (one per float exponent of the radii) against one level of cells
+/// above R_max: time per iteration, interleaved, and the grid entries the gathers read per
+/// photon path.
 fn bench_grid_levels(
     ctx: &GpuContext,
     path: &str,

@@ -73,7 +73,7 @@ fn auto_mode_picks_fixed_hit_points_only_without_distribution_effects() {
         "mode: ppm (progressive photon mapping, 4 fixed hit points per pixel)",
         "distribution effects: none: fixed hit points suffice",
         "camera_pass: once (first iteration)",
-        "grid_scatter: iterations 0, 1, 2, 4, 8, ...",
+        "photon_gather: every iteration",
     ] {
         assert!(
             cornell.contains(expected),

@@ -210,49 +210,6 @@ fn ppm_traces_the_camera_once_and_repeats_itself_bit_for_bit() {
     common::assert_no_validation_messages(&ctx);
 }
 
-/// PPM keeps its hash grid between the rebuilds of iterations 0, 1, 2, 4, 8 (its hit points stay
-/// put and their radii only shrink): the image is the one that rebuilding every iteration gives,
-/// bit for bit, and the grid passes ran 5 times in 12 iterations instead of 12.
-#[test]
-fn ppm_reuses_its_hash_grid_without_changing_a_bit() {
-    let Some(ctx) = common::device() else { return };
-    let scene = common::load("cornell-spheres");
-    let run = |rebuild_grid_every_iteration| {
-        let settings = RenderSettings {
-            mode: Mode::Ppm,
-            hit_points_per_pixel: 2,
-            rebuild_grid_every_iteration,
-            ..common::settings(24, 24, 3000)
-        };
-        let mut renderer = Renderer::new(&ctx, &scene, settings).expect("renderer");
-        renderer
-            .render(Some(12), None, |_| Ok(false))
-            .expect("render");
-        let builds = renderer
-            .stats
-            .pass_ms
-            .iter()
-            .find(|(l, _)| *l == "grid_scatter")
-            .map(|(_, v)| v.len());
-        (renderer.resolve().expect("resolve"), builds)
-    };
-    let (reused, reused_builds) = run(false);
-    let (rebuilt, rebuilt_builds) = run(true);
-    if reused_builds.is_some() {
-        assert_eq!((reused_builds, rebuilt_builds), (Some(5), Some(12)));
-    }
-    assert!(
-        reused.photon_count.iter().any(|c| *c > 0),
-        "no photons found"
-    );
-    assert!(
-        reused.image.pixels == rebuilt.image.pixels,
-        "a reused grid changed the image"
-    );
-    assert!(reused.photon_count == rebuilt.photon_count);
-    common::assert_no_validation_messages(&ctx);
-}
-
 #[test]
 fn pm_update_leaves_the_radius_unchanged_and_sums_the_flux() {
     // alpha = 1 (what --mode pm uses): R'^2 = R^2 (C + M) / (C + M) = R^2 for every pass, so

@@ -139,6 +139,8 @@ fn expected_resources() -> Vec<Resource> {
                 lens_right_focus,
                 lens_up_time,
                 hit_points,
+                // photon gather
+                photon_grid,
             })),
         ),
         resource(
@@ -278,7 +280,10 @@ fn expected_resources() -> Vec<Resource> {
             "CounterBuffer",
             Single(layout!(Counters {
                 max_radius_bits,
-                grid_levels,
+                photons_stored,
+                grid_level_mask,
+                photons_peak,
+                grid_entries_peak,
                 camera_rays,
                 photon_rays,
                 grid_entries,
@@ -290,7 +295,9 @@ fn expected_resources() -> Vec<Resource> {
                 photon_paths_done,
                 grid_entries_scanned_lo,
                 grid_entries_scanned_hi,
-                pad0
+                gather_points_done,
+                pad0,
+                pad1
             })),
         ),
         resource(
@@ -343,6 +350,23 @@ fn expected_resources() -> Vec<Resource> {
             Storage,
             "TextureAtlasBuffer",
             PlainArray(Plain::Uint),
+        ),
+        resource(
+            "BINDING_PHOTONS",
+            Some(BINDING_PHOTONS),
+            Storage,
+            "PhotonBuffer",
+            StructArray(layout!(PhotonHit {
+                position_x,
+                position_y,
+                position_z,
+                direction_x,
+                direction_y,
+                direction_z,
+                flux_r,
+                flux_g,
+                flux_b
+            })),
         ),
         resource(
             "push constants",
@@ -442,6 +466,7 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("BINDING_ENVIRONMENT_CDF", BINDING_ENVIRONMENT_CDF),
     ("BINDING_TEXCOORDS", BINDING_TEXCOORDS),
     ("BINDING_TEXTURE_ATLAS", BINDING_TEXTURE_ATLAS),
+    ("BINDING_PHOTONS", BINDING_PHOTONS),
     ("BINDING_COUNT", BINDING_COUNT),
     ("SPEC_WORKGROUP_SIZE", SPEC_WORKGROUP_SIZE),
     ("SPEC_HAS_SPECULAR", SPEC_HAS_SPECULAR),
@@ -481,7 +506,9 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("ENVIRONMENT_MAP", ENVIRONMENT_MAP),
     ("SCAN_BLOCK", SCAN_BLOCK),
     ("GRID_MAX_CELLS_PER_POINT", GRID_MAX_CELLS_PER_POINT),
-    ("GRID_LEVEL_SHIFT", GRID_LEVEL_SHIFT),
+    ("GRID_ENTRY_LEVEL_SHIFT", GRID_ENTRY_LEVEL_SHIFT),
+    ("GRID_LEVEL_WORDS", GRID_LEVEL_WORDS),
+    ("COUNTERS_PER_ITERATION", COUNTERS_PER_ITERATION),
     ("GRID_LEVELS_MAX", GRID_LEVELS_MAX),
     ("BVH_STACK_SIZE", BVH_STACK_SIZE),
     ("BVH_TEXELS_ROW_SHIFT", BVH_TEXELS_ROW_SHIFT),

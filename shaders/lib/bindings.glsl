@@ -32,6 +32,9 @@ layout(set = 0, binding = BINDING_ENVIRONMENT_CDF, std430) readonly buffer Envir
 layout(set = 0, binding = BINDING_TEXCOORDS, std430) readonly buffer TexcoordBuffer { GpuTriangleUv triangle_uvs[]; };
 layout(set = 0, binding = BINDING_TEXTURE_ATLAS, std430) readonly buffer TextureAtlasBuffer { uint atlas_texels[]; };
 
+// ---- photon gather ----
+layout(set = 0, binding = BINDING_PHOTONS, std430) buffer PhotonBuffer { PhotonHit photons[]; };
+
 layout(push_constant, std430) uniform PushBlock { PushConstants push; };
 
 layout(constant_id = SPEC_HAS_SPECULAR) const bool HAS_SPECULAR = true;

@@ -1,32 +1,66 @@
-// Spatial hash grid over visible points (pbrt-v3 SPPM style): a point of radius R is listed in
-// every cell its bounding box touches, in one of GRID_LEVELS levels: at the deepest level whose
-// cells are at least R, so in at most 27 cells of it. Level 0 has cells of edge R_max; level
-// l >= 1 has cells of R_max / 4^(l+1). A photon looks up one bucket per occupied level and scans
-// only points of about that level's cell size. One level of R_max cells (pbrt-v3 uses 2 R_max)
-// lets a few far pixels with huge radii (a horizon) put the whole image into a few cells; the
-// levels cost one bucket lookup more per occupied level. Level 0 spans radii down to R_max / 16
-// (not R_max / 4), because one lookup costs more than scanning the extra points that span adds
-// on the bundled scenes (`sppm bench --one-grid-level`).
+// Spatial hash grid over the photons of one pass (the gather side of DESIGN.md §3 step 4, as in
+// SmallVCM's hash grid and LuisaRender's megapm: photons are stored, sorted into cells, and each
+// hit point sums the photons within its radius without atomics).
+//
+// Hit-point radii differ by orders of magnitude across an image (a horizon), so the grid has
+// levels by radius: a hit point of radius R belongs to the level of R's float exponent
+// (GRID_LEVEL_SPACING_LOG2 exponents per level), whose cells are the power of two just above R,
+// so its sphere touches at most 3 x 3 x 3 cells. Every photon is listed once in every level that
+// holds a hit point (Counters.grid_level_mask); a hit point scans only its own level. With
+// GRID_LEVELS = 1 every hit point takes the level of the largest radius (pbrt-v3's single grid
+// of R_max cells; `sppm bench --one-grid-level`). Cell sizes are exact powers of two and cells
+// count from the world origin, the same in every pass.
 #ifndef GRID_GLSL
 #define GRID_GLSL
 
-float grid_max_radius() {
-    float r_max = uintBitsToFloat(counters.max_radius_bits);
-    return r_max > 0.0 ? r_max : 1.0;
+// log2 of the float exponents a level spans: 0, levels of cells 2^k (R < cell <= 2R).
+#define GRID_LEVEL_SPACING_LOG2 0u
+
+// The level of radius `radius` (> 0): its biased float exponent, GRID_LEVEL_SPACING_LOG2 bits
+// dropped. A level-l cell (grid_cell_size) is then larger than every radius of level l.
+uint grid_level_of(float radius) {
+    return (floatBitsToUint(max(radius, 1.17549435e-38)) >> 23u) >> GRID_LEVEL_SPACING_LOG2;
 }
 
-// Cell edge of `level` for the largest radius `r_max` (grid_max_radius(), read once per
-// invocation): R_max, then R_max / 16, / 64, ...: exact power-of-two scalings, the same in
-// every pass.
-float grid_cell_size(float r_max, uint level) {
-    return level == 0u ? r_max : ldexp(r_max, -2 * int(level + 1u));
+float grid_cell_size(uint level) {
+    return ldexp(1.0, int((level + 1u) << GRID_LEVEL_SPACING_LOG2) - 127);
 }
 
-// The level of a point of radius `radius`: the deepest whose cells are still at least `radius`.
-uint grid_level(float r_max, float radius) {
-    uint level = 0u;
-    while (level + 1u < GRID_LEVELS && grid_cell_size(r_max, level + 1u) >= radius) ++level;
-    return level;
+bool grid_one_level() {
+    uint levels = GRID_LEVELS;
+    return levels == 1u;
+}
+
+// The level a hit point of radius `radius` scans (its own, or with one level that of R_max).
+uint grid_level(float radius) {
+    return grid_level_of(grid_one_level() ? uintBitsToFloat(counters.max_radius_bits) : radius);
+}
+
+// Records, in the camera (or direct) pass, that a hit point of radius `radius` exists.
+void grid_note_radius(float radius) {
+    if (grid_one_level()) {
+        atomicMax(counters.max_radius_bits, floatBitsToUint(radius));
+    } else {
+        uint level = grid_level_of(radius);
+        atomicOr(counters.grid_level_mask[level >> 5u], 1u << (level & 31u));
+    }
+}
+
+// Word `word` of the set of levels that hold hit points (read once per invocation).
+uint grid_level_word(uint word) {
+    if (grid_one_level()) {
+        uint r_max_bits = counters.max_radius_bits;
+        if (r_max_bits == 0u) return 0u;
+        uint level = grid_level_of(uintBitsToFloat(r_max_bits));
+        return (level >> 5u) == word ? 1u << (level & 31u) : 0u;
+    }
+    return counters.grid_level_mask[word];
+}
+
+bool grid_any_level() {
+    uint any = 0u;
+    for (uint w = 0u; w < GRID_LEVEL_WORDS; ++w) any |= grid_level_word(w);
+    return any != 0u;
 }
 
 ivec3 grid_cell(vec3 p, float cell_size) {
@@ -36,23 +70,19 @@ ivec3 grid_cell(vec3 p, float cell_size) {
     return ivec3(clamp(c, vec3(-1e9), vec3(1e9)));
 }
 
-// Teschner et al. 2003 spatial hash, with the level as a fourth coordinate (level 0 hashes as
-// the three-coordinate hash); hash_cells is a power of two.
+// Teschner et al. 2003 spatial hash, with the level as a fourth coordinate; hash_cells
+// (frame.image.w) is a power of two.
 uint grid_hash(ivec3 c, uint level) {
     uint h = (uint(c.x) * 73856093u) ^ (uint(c.y) * 19349663u) ^ (uint(c.z) * 83492791u) ^ (level * 2654435761u);
     return h & (frame.image.w - 1u);
 }
 
-// A grid entry: the hit point and, in the top bits, its level. Levels share the buckets, so a
-// photon scanning level l's bucket takes only level-l entries (a point is in one level).
-uint grid_entry(uint point, uint level) { return point | (level << GRID_LEVEL_SHIFT); }
-uint grid_entry_point(uint entry) { return entry & ((1u << GRID_LEVEL_SHIFT) - 1u); }
-uint grid_entry_level(uint entry) { return entry >> GRID_LEVEL_SHIFT; }
-
-// The distinct hash buckets of `level` that a sphere (center, radius <= that level's cell)
-// overlaps; returns their count.
-uint grid_buckets(vec3 center, float radius, float r_max, uint level, out uint buckets[GRID_MAX_CELLS_PER_POINT]) {
-    float cell_size = grid_cell_size(r_max, level);
+// The distinct hash buckets of `level` that a sphere (center, radius below that level's cell)
+// overlaps; returns their count. Two cells may share a bucket: each bucket is listed once, or
+// its photons would be counted twice (a photon within the radius lies in one of these cells,
+// so the others' photons in a shared bucket fail the distance test).
+uint grid_buckets(vec3 center, float radius, uint level, out uint buckets[GRID_MAX_CELLS_PER_POINT]) {
+    float cell_size = grid_cell_size(level);
     ivec3 lo = grid_cell(center - vec3(radius), cell_size);
     ivec3 hi = min(grid_cell(center + vec3(radius), cell_size), lo + ivec3(2));
     uint count = 0u;
@@ -60,12 +90,23 @@ uint grid_buckets(vec3 center, float radius, float r_max, uint level, out uint b
     for (int y = lo.y; y <= hi.y; ++y)
     for (int x = lo.x; x <= hi.x; ++x) {
         uint h = grid_hash(ivec3(x, y, z), level);
-        // Two cells may share a bucket: list the point there once, or a photon would count it twice.
         bool seen = false;
         for (uint i = 0u; i < count; ++i) seen = seen || buckets[i] == h;
         if (!seen) buckets[count++] = h;
     }
     return count;
+}
+
+// A grid entry: the photon and, in the top bits, the level it was listed for. Levels share the
+// buckets, and every photon is listed in every level, so a hit point takes only its own
+// level's entries (or it would count a photon twice where two levels' cells share a bucket).
+uint grid_entry(uint photon, uint level) { return photon | (level << GRID_ENTRY_LEVEL_SHIFT); }
+uint grid_entry_photon(uint entry) { return entry & ((1u << GRID_ENTRY_LEVEL_SHIFT) - 1u); }
+uint grid_entry_level(uint entry) { return entry >> GRID_ENTRY_LEVEL_SHIFT; }
+
+// Only the position of a stored photon: each member read is a load of its own.
+vec3 photon_position(uint index) {
+    return vec3(photons[index].position_x, photons[index].position_y, photons[index].position_z);
 }
 
 #endif

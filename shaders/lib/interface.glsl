@@ -15,11 +15,11 @@
 #define BINDING_PIXEL_STATS     6  // PixelStats[hit point]: N (as photon count C), R^2, tau
 #define BINDING_PASS_ACCUM      7  // PassAccum[hit point]: M and Phi of the current photon pass
 #define BINDING_DIRECT_ACCUM    8  // DirectAccum[hit point]: compensated sum of L_direct
-#define BINDING_GRID_COUNT      9  // uint[hash_size]: visible points per hash cell
-#define BINDING_GRID_END       10  // uint[hash_size]: exclusive scan, then cell end after scatter
-#define BINDING_GRID_ENTRIES   11  // uint[GRID_MAX_CELLS_PER_POINT * hit points]: hit points by bucket
+#define BINDING_GRID_COUNT      9  // uint[hash_size]: photon grid entries per hash bucket
+#define BINDING_GRID_END       10  // uint[hash_size]: exclusive scan, then bucket end after scatter
+#define BINDING_GRID_ENTRIES   11  // uint[photon_grid.y]: photon indices by bucket
 #define BINDING_SCAN_BLOCKS    12  // uint[hash_size / SCAN_BLOCK]: per-block sums of the scan
-#define BINDING_COUNTERS       13  // Counters: max radius, ray counts, paths cut by the depth limit
+#define BINDING_COUNTERS       13  // Counters: grid levels, photons stored, ray counts, paths cut
 #define BINDING_OUTPUT         14  // vec4[pixel]: resolved radiance (rgb), radius (a)
 #define BINDING_ERROR_STATS    15  // ErrorStats[hit point] (only with error estimation)
 #define BINDING_ERROR_OUTPUT   16  // vec4[pixel]: bias, noise bound, error bound, unused
@@ -31,7 +31,9 @@
 // ---- materials ----
 #define BINDING_TEXCOORDS      19  // GpuTriangleUv[], BVH order (16 bytes when the scene has no textures)
 #define BINDING_TEXTURE_ATLAS  20  // uint[]: every texture's RGBA8 texels, row by row (GpuMaterial.*_texture)
-#define BINDING_COUNT          21
+// ---- photon gather ----
+#define BINDING_PHOTONS        21  // PhotonHit[photon_grid.x]: the photon pass's deposits, in any order
+#define BINDING_COUNT          22
 
 // ---- specialization constants (DESIGN.md §4: only what the scene needs) ----
 #define SPEC_WORKGROUP_SIZE     0  // local_size_x
@@ -50,7 +52,7 @@
 #define SPEC_HAS_LENS          12  // camera: thin lens (aperture_radius > 0) present
 // modes (--mode): hit points are pixels in SPPM and PM, K per pixel in PPM
 #define SPEC_FIXED_HIT_POINTS  14  // 1: PPM, the camera pass runs once; direct_pass re-estimates L_direct
-#define SPEC_GRID_LEVELS       13  // hash-grid levels, 1 to 8 (cells R_max, R_max / 4^(l+1); lib/grid.glsl)
+#define SPEC_GRID_LEVELS       13  // 1: one photon-grid level (R_max cells); more: a level per radius exponent (lib/grid.glsl)
 // ---- materials ----
 #define SPEC_HAS_GLOSSY        10  // glTF reference BRDF or rough dielectric present
 #define SPEC_HAS_TEXTURES      11  // any material samples a texture (TEXCOORD_0 + atlas)
@@ -89,8 +91,10 @@
 
 #define SCAN_BLOCK 256u          // elements per workgroup in grid_scan (one per invocation)
 #define GRID_MAX_CELLS_PER_POINT 27u
-#define GRID_LEVEL_SHIFT 29u     // grid entries: hit point in the low 29 bits, level above
-#define GRID_LEVELS_MAX 8u       // levels the entries' 3 level bits hold
+#define GRID_LEVELS_MAX 8u       // the largest SPEC_GRID_LEVELS (any value above 1 means every level)
+#define GRID_LEVEL_WORDS 8u      // Counters.grid_level_mask: one bit per float exponent
+#define GRID_ENTRY_LEVEL_SHIFT 24u  // photon grid entries: photon in the low 24 bits, level above
+#define COUNTERS_PER_ITERATION 10u  // the first words of Counters, zeroed before every iteration
 #define BVH_STACK_SIZE 64
 #define BVH_TEXELS_ROW_SHIFT 12  // the BVH image is 1 << 12 = 4096 texels wide
 #define BVH_TRIANGLE_TEXELS 3    // texels per GpuTriangle in the BVH image
@@ -199,9 +203,13 @@ struct ErrorStats {
 };
 
 struct Counters {
-    // The grid's: kept from the iteration that builds it (a PPM grid lasts several).
-    uint max_radius_bits;    // floatBitsToUint of the largest visible-point radius
-    uint grid_levels;        // bit l: grid level l holds points (lib/grid.glsl)
+    // Zeroed before every iteration (COUNTERS_PER_ITERATION words):
+    uint max_radius_bits;    // floatBitsToUint of the largest hit-point radius (one-level grid)
+    uint photons_stored;     // photon hits of this pass; past photon_grid.x counted, not stored
+    uint grid_level_mask[GRID_LEVEL_WORDS];  // bit l % 32 of word l / 32: level l holds hit points
+    // Zeroed once per submission:
+    uint photons_peak;       // largest photons_stored of the submission's passes
+    uint grid_entries_peak;  // largest photon-grid entry count of the submission's passes
     uint camera_rays;
     uint photon_rays;
     uint grid_entries;
@@ -217,10 +225,27 @@ struct Counters {
     // llvmpipe ends any loop after 65535 iterations, nested loops included).
     uint camera_paths_done;
     uint photon_paths_done;
-    // Grid entries the photon deposits read (the cost of the density estimation), 64 bits.
+    // Grid entries the gathers read (the cost of the density estimation), 64 bits.
     uint grid_entries_scanned_lo;
     uint grid_entries_scanned_hi;
+    // Hit points whose gather reached its end (like the paths done above).
+    uint gather_points_done;
     uint pad0;
+    uint pad1;
+};
+
+// A photon stored where the photon pass met a diffuse or glossy surface (one per bounce), for
+// the gather (photon_gather.comp). Scalars only: 36 bytes, no vec3 padding.
+struct PhotonHit {
+    float position_x;    // hit point x (world)
+    float position_y;
+    float position_z;
+    float direction_x;   // w_p: unit direction toward where the photon came from
+    float direction_y;
+    float direction_z;
+    float flux_r;        // Phi_p times the fixed-point scale (FrameConstants.flux.x)
+    float flux_g;
+    float flux_b;
 };
 
 struct FrameConstants {
@@ -248,6 +273,8 @@ struct FrameConstants {
     // modes: hit points are the unit of the statistics (SPPM, PM: one per pixel, its index the
     // pixel's; PPM: K per pixel, hit point p belongs to pixel p / K).
     uvec4 hit_points;        // x: hit point count (pixels * K); y: hit points per pixel K; zw: unused
+    // photon gather: buffer capacities (the host grows them when a pass needs more)
+    uvec4 photon_grid;       // x: PhotonHit capacity; y: grid entry capacity; zw: unused
 };
 
 struct PushConstants {

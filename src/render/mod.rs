@@ -2,9 +2,10 @@
 //! pass. One iteration, top to bottom (`record_iteration`):
 //!
 //! 1. `camera_pass`: a new jittered camera path per pixel to its visible point; emission + NEE;
-//! 2. `grid_build`: hash grid over visible points by counting sort (count, scan, scatter);
-//! 3. `photon_pass`: photon paths from the lights, deposited into per-pass M and Phi (atomics);
-//! 4. `update_stats`: the per-pixel N/R/tau update;
+//! 2. `photon_pass`: photon paths from the lights, every diffuse or glossy hit stored;
+//! 3. `photon_grid`: hash grid over the stored photons by counting sort (count, scan, scatter);
+//! 4. `photon_gather`: each hit point sums the photons within its radius into M and Phi;
+//! 5. `update_stats`: the per-pixel N/R/tau update;
 //!
 //! and `resolve` turns the statistics into radiance whenever an image is wanted.
 //!
@@ -14,8 +15,9 @@
 
 mod camera_pass;
 mod direct_pass;
-mod grid_build;
 pub mod light_probe;
+mod photon_gather;
+mod photon_grid;
 mod photon_pass;
 pub mod plan;
 mod resolve;
@@ -35,6 +37,7 @@ use crate::scene::Scene;
 use crate::shaders;
 use crate::stats::{two_sided_t, Kernel};
 
+use photon_grid::PhotonCapacity;
 pub use plan::RenderPlan;
 pub use resources::flux_to_fixed_scale;
 use resources::RenderBuffers;
@@ -104,12 +107,9 @@ pub struct RenderSettings {
     pub hit_points_per_pixel: u32,
     /// Benchmarking only: every `SPEC_HAS_*` feature switch on, whatever the scene needs.
     pub all_features: bool,
-    /// Tests and benchmarks only: PPM rebuilds its hash grid every iteration, as SPPM must
-    /// (`Renderer::grid_rebuilt_in`); the image is the same bit for bit.
-    pub rebuild_grid_every_iteration: bool,
-    /// Hash-grid levels, 1 to `GRID_LEVELS_MAX` (cells of R_max, then R_max / 4^(l+1);
-    /// shaders/lib/grid.glsl). Tests and benchmarks set 1, one level of R_max cells; the image
-    /// is the same bit for bit.
+    /// Photon-grid levels: 1 is one level of cells just above R_max, any more (up to
+    /// `GRID_LEVELS_MAX`) a level per float exponent of the radius (shaders/lib/grid.glsl).
+    /// Tests and benchmarks set 1; the image is the same bit for bit.
     pub grid_levels: u32,
 }
 
@@ -132,7 +132,6 @@ impl Default for RenderSettings {
             mode: Mode::Sppm,
             hit_points_per_pixel: 4,
             all_features: false,
-            rebuild_grid_every_iteration: false,
             grid_levels: GRID_LEVELS_MAX,
         }
     }
@@ -214,10 +213,8 @@ impl RenderSettings {
                 self.grid_levels
             ));
         }
-        // Grid entries (GRID_MAX_CELLS_PER_POINT each) are 32-bit, of which the hit point index
-        // has GRID_LEVEL_SHIFT bits.
-        let max_points =
-            (u32::MAX as u64 / GRID_MAX_CELLS_PER_POINT as u64).min(1 << GRID_LEVEL_SHIFT);
+        // Hit point indices and the per-hit-point dispatches are 32-bit, with room to spare.
+        let max_points = 1u64 << 29;
         if self.hit_point_count() > max_points {
             return bad(format!(
                 "{}x{} pixels x {} hit points = {} hit points, more than the {max_points} the 32-bit grid indices hold; render a smaller image or use fewer --hit-points-per-pixel",
@@ -243,10 +240,11 @@ type PassSource<'a> = (&'static str, &'a [u8], u32, &'a [(u32, u32)]);
 struct Pipelines {
     camera_pass: ComputePipeline,
     direct_pass: ComputePipeline,
-    grid_count: ComputePipeline,
-    grid_scan: ComputePipeline,
-    grid_scatter: ComputePipeline,
     photon_pass: ComputePipeline,
+    photon_count: ComputePipeline,
+    grid_scan: ComputePipeline,
+    photon_scatter: ComputePipeline,
+    photon_gather: ComputePipeline,
     update_stats: ComputePipeline,
     resolve: ComputePipeline,
 }
@@ -261,13 +259,14 @@ impl Pipelines {
         let mut scan_spec = spec.clone();
         scan_spec[0] = (SPEC_WORKGROUP_SIZE, SCAN_BLOCK);
         let wg = plan.workgroup_size;
-        let passes: [PassSource; 8] = [
+        let passes: [PassSource; 9] = [
             ("camera_pass", shaders::CAMERA_PASS, wg, &spec),
             ("direct_pass", shaders::DIRECT_PASS, wg, &spec),
-            ("grid_count", shaders::GRID_COUNT, wg, &spec),
-            ("grid_scan", shaders::GRID_SCAN, SCAN_BLOCK, &scan_spec),
-            ("grid_scatter", shaders::GRID_SCATTER, wg, &spec),
             ("photon_pass", shaders::PHOTON_PASS, wg, &spec),
+            ("photon_count", shaders::PHOTON_COUNT, wg, &spec),
+            ("grid_scan", shaders::GRID_SCAN, SCAN_BLOCK, &scan_spec),
+            ("photon_scatter", shaders::PHOTON_SCATTER, wg, &spec),
+            ("photon_gather", shaders::PHOTON_GATHER, wg, &spec),
             ("update_stats", shaders::UPDATE_STATS, wg, &spec),
             ("resolve", shaders::RESOLVE, wg, &spec),
         ];
@@ -283,15 +282,16 @@ impl Pipelines {
                 }
             }
         }
-        let [camera_pass, direct_pass, grid_count, grid_scan, grid_scatter, photon_pass, update_stats, resolve]: [ComputePipeline; 8] =
+        let [camera_pass, direct_pass, photon_pass, photon_count, grid_scan, photon_scatter, photon_gather, update_stats, resolve]: [ComputePipeline; 9] =
             built.try_into().map_err(|_| GpuError::Other("pipeline list out of step with Pipelines".into()))?;
         Ok(Pipelines {
             camera_pass,
             direct_pass,
-            grid_count,
-            grid_scan,
-            grid_scatter,
             photon_pass,
+            photon_count,
+            grid_scan,
+            photon_scatter,
+            photon_gather,
             update_stats,
             resolve,
         })
@@ -301,10 +301,11 @@ impl Pipelines {
         for p in [
             &self.resolve,
             &self.update_stats,
-            &self.photon_pass,
-            &self.grid_scatter,
+            &self.photon_gather,
+            &self.photon_scatter,
             &self.grid_scan,
-            &self.grid_count,
+            &self.photon_count,
+            &self.photon_pass,
             &self.direct_pass,
             &self.camera_pass,
         ] {
@@ -395,11 +396,16 @@ pub struct Renderer<'a> {
     /// A scene with motion, re-posed before every iteration (then one iteration per submission);
     /// None for a static scene.
     moving_scene: Option<Scene>,
+    /// Room in the photon and grid buffers (grown when a pass needs more).
+    capacity: PhotonCapacity,
+    /// Wall-clock time and pass timings of the last submission.
+    batch_elapsed: Duration,
+    batch_timings: Option<Vec<(&'static str, f64)>>,
 }
 
-/// Dispatches per iteration: camera, grid count, 3 scan phases, scatter, photons, update (PPM:
-/// direct instead of camera, and camera once more in the first iteration).
-const DISPATCHES_PER_ITERATION: u32 = 9;
+/// Dispatches per iteration: camera, photons, count, 3 scan phases, scatter, gather, update
+/// (PPM: direct instead of camera, and camera once more in the first iteration).
+const DISPATCHES_PER_ITERATION: u32 = 10;
 const MAX_BATCH: u32 = 64;
 
 impl<'a> Renderer<'a> {
@@ -413,7 +419,9 @@ impl<'a> Renderer<'a> {
         let plan = RenderPlan::new(scene, &settings);
         let data = SceneData::new(scene)?;
         let start_time = scene.motion.as_ref().map_or(0.0, |m| m.shutter[0]);
-        let frame = frame_constants(scene, &settings, &data, start_time);
+        let capacity =
+            PhotonCapacity::initial(&settings, ctx.limits.max_storage_buffer_range as u64);
+        let frame = frame_constants(scene, &settings, &data, start_time, capacity);
         let bindings = DescriptorBindings::new(
             ctx,
             &resources::descriptor_kinds(),
@@ -441,6 +449,9 @@ impl<'a> Renderer<'a> {
             },
             batch: 1,
             moving_scene: scene.motion.is_some().then(|| scene.clone()),
+            capacity,
+            batch_elapsed: Duration::ZERO,
+            batch_timings: None,
         };
         // From here on Drop releases whatever was created.
         renderer.buffers = Some(resources::create_buffers(
@@ -518,18 +529,15 @@ impl<'a> Renderer<'a> {
     /// re-estimated at its fixed hit points).
     fn record_iteration(&self, rec: &mut Recorder, iteration: u32, timer: &mut Option<PassTimer>) {
         let push = self.push(iteration, 0);
-        let rebuild_grid = self.grid_rebuilt_in(iteration);
-        if rebuild_grid {
-            let counters = self.buffers().get(BINDING_COUNTERS);
-            rec.fill(counters, 0, 8, 0); // max_radius_bits, grid_levels
-            rec.fill(
-                self.buffers().get(BINDING_GRID_COUNT),
-                0,
-                ash::vk::WHOLE_SIZE,
-                0,
-            );
-            rec.barrier();
-        }
+        let buffers = self.buffers();
+        rec.fill(
+            buffers.get(BINDING_COUNTERS),
+            0,
+            COUNTERS_PER_ITERATION as u64 * 4,
+            0,
+        );
+        rec.fill(buffers.get(BINDING_GRID_COUNT), 0, ash::vk::WHOLE_SIZE, 0);
+        rec.barrier();
         if self.settings.mode == Mode::Ppm {
             if iteration == 0 {
                 self.camera_pass(rec, &push, timer.as_mut());
@@ -540,30 +548,32 @@ impl<'a> Renderer<'a> {
             self.camera_pass(rec, &push, timer.as_mut());
         }
         rec.barrier();
-        if rebuild_grid {
-            self.grid_build(rec, iteration, timer);
-        }
         self.photon_pass(rec, &push, timer.as_mut());
+        rec.barrier();
+        self.photon_grid(rec, iteration, timer);
+        self.photon_gather(rec, &push, timer.as_mut());
         rec.barrier();
         self.update_stats(rec, &push, timer.as_mut());
         rec.barrier();
     }
 
-    /// Whether `iteration` rebuilds the hash grid. SPPM and PM trace new visible points every
-    /// iteration. PPM's hit points stay put and their radii only shrink, so a grid built with
-    /// cells of the R_max of its iteration (`max_radius_bits`, kept until the next build) still
-    /// finds every point within its radius; it is rebuilt in iterations 0, 1, 2, 4, 8, ... to
-    /// follow the shrinking R_max (R ~ i^((alpha - 1) / 2) in the 2008 paper's limit, so between
-    /// two builds the cells are at most 2^(1/6) too large at alpha = 2/3).
-    fn grid_rebuilt_in(&self, iteration: u32) -> bool {
-        self.settings.mode != Mode::Ppm
-            || self.settings.rebuild_grid_every_iteration
-            || iteration.is_power_of_two()
-            || iteration == 0
+    /// Runs `count` iterations in one submission and waits for them. A submission whose photons
+    /// did not fit their buffers is run again, from the state it started with, with larger ones.
+    fn run_batch(&mut self, count: u32) -> Result<(), RenderError> {
+        loop {
+            let counters = self.submit_batch(count)?;
+            if self
+                .capacity
+                .holds(counters.photons_peak, counters.grid_entries_peak)
+            {
+                return self.finish_batch(count, &counters);
+            }
+            self.restore_and_grow(counters.photons_peak, counters.grid_entries_peak)?;
+        }
     }
 
-    /// Runs `count` iterations in one submission and waits for them.
-    fn run_batch(&mut self, count: u32) -> Result<(), RenderError> {
+    /// Records and waits for `count` iterations; returns the counters they left.
+    fn submit_batch(&mut self, count: u32) -> Result<Counters, RenderError> {
         let first = self.stats.iterations;
         let start = Instant::now();
         if self.moving_scene.is_some() {
@@ -576,11 +586,10 @@ impl<'a> Renderer<'a> {
             if let Some(t) = timer.as_mut() {
                 t.reset(rec);
             }
-            // Every counter but max_radius_bits and grid_levels (offsets 0 and 4), which the
-            // grid's iteration sets and a PPM grid keeps across submissions.
+            self.buffers().record_snapshot(rec, false);
             rec.fill(
                 self.buffers().get(BINDING_COUNTERS),
-                8,
+                0,
                 ash::vk::WHOLE_SIZE,
                 0,
             );
@@ -589,29 +598,68 @@ impl<'a> Renderer<'a> {
                 self.record_iteration(rec, first + i, &mut timer);
             }
         });
-        let elapsed = start.elapsed();
-        if let Some(t) = &timer {
-            if result.is_ok() {
-                for (label, ms) in t.read(self.ctx)? {
-                    self.stats.record_pass(label, ms);
-                }
-            }
-        }
+        self.batch_elapsed = start.elapsed();
+        let timings = match (&timer, &result) {
+            (Some(t), Ok(())) => Some(t.read(self.ctx)?),
+            _ => None,
+        };
         self.timer = timer;
         result?;
-        let counters: Counters = *bytemuck::from_bytes(
+        self.batch_timings = timings;
+        Ok(*bytemuck::from_bytes(
             &self.ctx.download(self.buffers().get(BINDING_COUNTERS))?
                 [..std::mem::size_of::<Counters>()],
-        );
+        ))
+    }
+
+    /// Puts back the state the last submission started from and makes room for `photons`
+    /// photons and `entries` grid entries per pass.
+    fn restore_and_grow(&mut self, photons: u32, entries: u32) -> Result<(), RenderError> {
+        self.ctx.submit_and_wait(
+            "restoring the state before an overflowed submission",
+            |rec| {
+                self.buffers().record_snapshot(rec, true);
+            },
+        )?;
+        let max_range = self.ctx.limits.max_storage_buffer_range as u64;
+        self.capacity = self.capacity.grown(photons, entries, max_range)?;
+        self.frame.image[3] = self.capacity.hash_cells;
+        self.frame.photon_grid = [self.capacity.photons, self.capacity.entries, 0, 0];
+        let sizes = resources::photon_buffer_sizes(&self.frame);
+        let ctx = self.ctx;
+        let bindings = &self.bindings;
+        let buffers = self
+            .buffers
+            .as_mut()
+            .expect("buffers exist for the renderer's whole life");
+        buffers.resize_photon_buffers(ctx, bindings, &sizes)?;
+        ctx.upload(
+            buffers.get(BINDING_FRAME),
+            0,
+            bytemuck::bytes_of(&self.frame),
+        )?;
+        Ok(())
+    }
+
+    /// Adds a finished submission's counters and timings to the render's totals.
+    fn finish_batch(&mut self, count: u32, counters: &Counters) -> Result<(), RenderError> {
+        let first = self.stats.iterations;
+        if let Some(timings) = self.batch_timings.take() {
+            for (label, ms) in timings {
+                self.stats.record_pass(label, ms);
+            }
+        }
+        let elapsed = self.batch_elapsed;
         // Camera paths launched: every hit point each iteration, or in PPM once, in iteration 0.
         let camera_passes = match self.settings.mode {
             Mode::Ppm => (first == 0) as u64,
             Mode::Sppm | Mode::Pm => count as u64,
         };
         check_paths_done(
-            &counters,
+            counters,
             camera_passes * self.settings.hit_point_count(),
             count as u64 * self.settings.photons_per_iteration as u64,
+            count as u64 * self.settings.hit_point_count(),
         )?;
         self.stats.iterations += count;
         self.stats.photons_emitted += count as u64 * self.settings.photons_per_iteration as u64;
@@ -751,7 +799,8 @@ pub fn memory_plan(
 ) -> Result<(BufferSizes, u32), RenderError> {
     settings.validate()?;
     let data = SceneData::new(scene)?;
-    let frame = frame_constants(scene, settings, &data, 0.0);
+    let capacity = PhotonCapacity::initial(settings, u32::MAX as u64);
+    let frame = frame_constants(scene, settings, &data, 0.0, capacity);
     let plan = resources::buffer_plan(&data, &frame, &RenderPlan::new(scene, settings))
         .into_iter()
         .map(|(_, name, bytes)| (name, bytes))
@@ -770,7 +819,9 @@ fn check_dispatch_limits(ctx: &GpuContext, settings: &RenderSettings) -> Result<
         ),
         (
             "grid_scan",
-            hash_cells(points as u32) as u64 / SCAN_BLOCK as u64,
+            PhotonCapacity::initial(settings, ctx.limits.max_storage_buffer_range as u64).hash_cells
+                as u64
+                / SCAN_BLOCK as u64,
         ),
         (
             "photon_pass",
@@ -790,11 +841,25 @@ fn check_dispatch_limits(ctx: &GpuContext, settings: &RenderSettings) -> Result<
 /// Every camera and photon path launched in a submission must have reached an end. A device
 /// that stops long shader loops (Mesa's llvmpipe ends any loop after 65535 iterations, inner
 /// loops included) would otherwise drop light without a trace.
-fn check_paths_done(counters: &Counters, camera: u64, photons: u64) -> Result<(), RenderError> {
-    let (camera_done, photons_done) = (
+fn check_paths_done(
+    counters: &Counters,
+    camera: u64,
+    photons: u64,
+    gathers: u64,
+) -> Result<(), RenderError> {
+    let (camera_done, photons_done, gathers_done) = (
         counters.camera_paths_done as u64,
         counters.photon_paths_done as u64,
+        counters.gather_points_done as u64,
     );
+    if gathers_done != gathers {
+        return Err(RenderError::Incomplete(format!(
+            "the device ended {} of {gathers} photon gathers early (shader loops stopped before \
+             the hit points had read their photons; llvmpipe stops any loop after 65535 \
+             iterations): lower --photons per iteration, or render on another device",
+            gathers - gathers_done.min(gathers)
+        )));
+    }
     if camera_done == camera && photons_done == photons {
         return Ok(());
     }
@@ -807,17 +872,13 @@ fn check_paths_done(counters: &Counters, camera: u64, photons: u64) -> Result<()
     )))
 }
 
-/// Number of hash-grid buckets: the hit point count rounded up to a power of two (>= SCAN_BLOCK).
-pub fn hash_cells(hit_points: u32) -> u32 {
-    hit_points.next_power_of_two().max(SCAN_BLOCK)
-}
-
 /// The frame constants of `scene` as posed at shutter time `time` (0 without motion).
 fn frame_constants(
     scene: &Scene,
     settings: &RenderSettings,
     data: &SceneData,
     time: f32,
+    capacity: PhotonCapacity,
 ) -> FrameConstants {
     let m = scene.camera.world_from_camera;
     let origin = m.w_axis.truncate();
@@ -839,7 +900,7 @@ fn frame_constants(
         camera_right: v4(right * tan_x, 0.0),
         camera_up: v4(up * tan_y, 0.0),
         camera_forward: v4(forward, 0.0),
-        image: [settings.width, settings.height, pixels, hash_cells(points)],
+        image: [settings.width, settings.height, pixels, capacity.hash_cells],
         sizes: [
             data.triangles.len() as u32,
             data.lights.len() as u32,
@@ -867,5 +928,6 @@ fn frame_constants(
         lens_right_focus: v4(right * aperture, focus),
         lens_up_time: v4(up * aperture, time),
         hit_points: [points, settings.hit_points_per_pixel(), 0, 0],
+        photon_grid: [capacity.photons, capacity.entries, 0, 0],
     }
 }

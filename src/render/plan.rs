@@ -77,7 +77,7 @@ pub struct RenderPlan {
     pub distribution_effects: Vec<&'static str>,
     /// Every `SPEC_HAS_*` switch forced on (`sppm bench --all-features`).
     pub all_features: bool,
-    /// Hash-grid levels (cells of R_max, then R_max / 4^(l+1)).
+    /// Photon-grid levels: 1, or more for one per float exponent of the radii.
     pub grid_levels: u32,
 }
 
@@ -214,15 +214,21 @@ impl RenderPlan {
                 "every iteration, one new sample per pixel".to_string(),
             )],
         };
-        let grid = match self.mode {
-            Mode::Ppm => "iterations 0, 1, 2, 4, 8, ... (fixed hit points, shrinking R_max)",
-            Mode::Sppm | Mode::Pm => "every iteration",
-        };
         passes.extend([
-            ("grid_count", grid.to_string()),
-            ("grid_scan", format!("{grid}, 3 phases")),
-            ("grid_scatter", grid.to_string()),
-            ("photon_pass", per_iteration.clone()),
+            (
+                "photon_pass",
+                "every iteration, photons stored at diffuse and glossy hits".to_string(),
+            ),
+            (
+                "photon_count",
+                "every iteration, one entry per photon and occupied grid level".to_string(),
+            ),
+            ("grid_scan", "every iteration, 3 phases".to_string()),
+            ("photon_scatter", per_iteration.clone()),
+            (
+                "photon_gather",
+                "every iteration, each hit point sums its photons (no atomics)".to_string(),
+            ),
             ("update_stats", per_iteration),
             (
                 "resolve",

@@ -5,7 +5,9 @@
 use ash::vk;
 use glam::Vec3;
 
-use crate::gpu::{DescriptorBindings, GpuBuffer, GpuContext, GpuError, GpuImage, TEXEL_BYTES};
+use crate::gpu::{
+    DescriptorBindings, GpuBuffer, GpuContext, GpuError, GpuImage, Recorder, TEXEL_BYTES,
+};
 use crate::interface::*;
 use crate::scene::{bvh, MaterialKind, Scene, Texture, Wrap};
 
@@ -572,6 +574,8 @@ pub struct RenderBuffers {
     /// Indexed by binding; `None` only at `BINDING_BVH_TEXELS`, which is `bvh_texels`.
     pub buffers: Vec<Option<GpuBuffer>>,
     pub bvh_texels: Option<GpuImage>,
+    /// Copies of the `SNAPSHOT_BINDINGS` buffers, in that order.
+    pub snapshots: Vec<GpuBuffer>,
 }
 
 impl RenderBuffers {
@@ -583,8 +587,45 @@ impl RenderBuffers {
         }
     }
 
+    /// Records copies of the lasting state into the snapshots (`restore` copies them back).
+    pub fn record_snapshot(&self, rec: &mut Recorder, restore: bool) {
+        for (binding, copy) in SNAPSHOT_BINDINGS.iter().zip(&self.snapshots) {
+            let live = self.get(*binding);
+            if restore {
+                rec.copy_buffer(copy, 0, live, 0, live.size);
+            } else {
+                rec.copy_buffer(live, 0, copy, 0, live.size);
+            }
+        }
+    }
+
+    /// Replaces the photon and grid buffers with ones of the sizes in `sizes` (a buffer plan)
+    /// and points their bindings at them. The device must be idle.
+    pub fn resize_photon_buffers(
+        &mut self,
+        ctx: &GpuContext,
+        bindings: &DescriptorBindings,
+        sizes: &[(u32, &'static str, u64)],
+    ) -> Result<(), GpuError> {
+        for (binding, name, size) in sizes {
+            if !PHOTON_GRID_BINDINGS.contains(binding) {
+                continue;
+            }
+            let slot = &mut self.buffers[*binding as usize];
+            if let Some(old) = slot.take() {
+                ctx.destroy_buffer(old);
+            }
+            let buffer = slot.insert(ctx.create_storage_buffer(name, *size)?);
+            bindings.bind_buffer(ctx, *binding, vk::DescriptorType::STORAGE_BUFFER, buffer);
+        }
+        Ok(())
+    }
+
     /// Destroys everything in reverse binding order.
     pub fn destroy(self, ctx: &GpuContext) {
+        for snapshot in self.snapshots.into_iter().rev() {
+            ctx.destroy_buffer(snapshot);
+        }
         let mut image = self.bvh_texels;
         for buffer in self.buffers.into_iter().rev() {
             match buffer {
@@ -683,12 +724,12 @@ pub fn buffer_plan(
             "direct light sums",
             bytes(points, std::mem::size_of::<DirectAccum>()),
         ),
-        (BINDING_GRID_COUNT, "grid cell counts", bytes(cells, 4)),
-        (BINDING_GRID_END, "grid cell ends", bytes(cells, 4)),
+        (BINDING_GRID_COUNT, "photon grid counts", bytes(cells, 4)),
+        (BINDING_GRID_END, "photon grid ends", bytes(cells, 4)),
         (
             BINDING_GRID_ENTRIES,
-            "grid entries",
-            bytes(points * GRID_MAX_CELLS_PER_POINT as u64, 4),
+            "photon grid entries",
+            bytes(frame.photon_grid[1] as u64, 4),
         ),
         (
             BINDING_SCAN_BLOCKS,
@@ -747,8 +788,59 @@ pub fn buffer_plan(
             "texture atlas",
             bytes(scene.atlas_texels.len() as u64, 4).max(16),
         ),
+        // photon gather
+        (
+            BINDING_PHOTONS,
+            "photons",
+            bytes(
+                frame.photon_grid[0] as u64,
+                std::mem::size_of::<PhotonHit>(),
+            ),
+        ),
     ]
 }
+
+/// (binding, debug name, bytes) of the buffers whose size follows the photon capacity
+/// (`frame.photon_grid` and the hash cells `frame.image[3]`).
+pub fn photon_buffer_sizes(frame: &FrameConstants) -> Vec<(u32, &'static str, u64)> {
+    let cells = frame.image[3] as u64;
+    vec![
+        (BINDING_GRID_COUNT, "photon grid counts", cells * 4),
+        (BINDING_GRID_END, "photon grid ends", cells * 4),
+        (
+            BINDING_GRID_ENTRIES,
+            "photon grid entries",
+            frame.photon_grid[1] as u64 * 4,
+        ),
+        (
+            BINDING_SCAN_BLOCKS,
+            "scan block sums",
+            (cells / SCAN_BLOCK as u64).max(1) * 4,
+        ),
+        (
+            BINDING_PHOTONS,
+            "photons",
+            frame.photon_grid[0] as u64 * std::mem::size_of::<PhotonHit>() as u64,
+        ),
+    ]
+}
+
+/// The buffers whose size follows the photon capacity (`PhotonCapacity`).
+pub const PHOTON_GRID_BINDINGS: [u32; 5] = [
+    BINDING_GRID_COUNT,
+    BINDING_GRID_END,
+    BINDING_GRID_ENTRIES,
+    BINDING_SCAN_BLOCKS,
+    BINDING_PHOTONS,
+];
+
+/// The state that lasts across iterations, copied aside at the start of every submission so
+/// that one whose photons overflowed their buffers can be run again from the same state.
+pub const SNAPSHOT_BINDINGS: [u32; 3] = [
+    BINDING_PIXEL_STATS,
+    BINDING_DIRECT_ACCUM,
+    BINDING_ERROR_STATS,
+];
 
 /// Allocates and fills every buffer and points the descriptor set at them.
 pub fn create_buffers(
@@ -778,6 +870,7 @@ pub fn create_buffers(
     let mut render_buffers = RenderBuffers {
         buffers: Vec::with_capacity(sizes.len()),
         bvh_texels: None,
+        snapshots: Vec::new(),
     };
     let result = (|| {
         for (binding, name, size) in sizes {
@@ -790,6 +883,11 @@ pub fn create_buffers(
                 Some(ctx.create_storage_buffer(name, size)?)
             };
             render_buffers.buffers.push(buffer);
+        }
+        for binding in SNAPSHOT_BINDINGS {
+            let size = render_buffers.get(binding).size;
+            let snapshot = ctx.create_storage_buffer("state snapshot", size)?;
+            render_buffers.snapshots.push(snapshot);
         }
         let buffers = &render_buffers;
         ctx.upload(buffers.get(BINDING_FRAME), 0, bytemuck::bytes_of(frame))?;

@@ -27,7 +27,7 @@ impl Renderer<'_> {
         })?;
         // `posed` is static, so the image is padded here to the size allocated for the motion.
         data.pad_bvh_image(scene)?;
-        let frame = frame_constants(&posed, &self.settings, &data, time);
+        let frame = frame_constants(&posed, &self.settings, &data, time, self.capacity);
         let buffers = self.buffers();
         self.ctx
             .upload(buffers.get(BINDING_FRAME), 0, bytemuck::bytes_of(&frame))?;

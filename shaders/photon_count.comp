@@ -1,0 +1,23 @@
+#version 460
+// photon_count: first step of the photon grid's counting sort (lib/grid.glsl). Each stored
+// photon adds 1 to its bucket in every level that holds hit points.
+// Reads: frame, photons, counters.photons_stored and grid_level_mask (or max_radius_bits).
+// Writes: grid_count (zeroed by the host before), counters.photons_peak.
+// Dispatch: one invocation per photon the buffer can hold (photon_grid.x).
+#extension GL_GOOGLE_include_directive : require
+#include "lib/bindings.glsl"
+#include "lib/grid.glsl"
+
+void main() {
+    uint photon = gl_GlobalInvocationID.x;
+    uint stored = counters.photons_stored;
+    if (photon == 0u) atomicMax(counters.photons_peak, stored);
+    if (photon >= min(stored, frame.photon_grid.x)) return;
+    vec3 x = photon_position(photon);
+    for (uint w = 0u; w < GRID_LEVEL_WORDS; ++w) {
+        for (uint left = grid_level_word(w); left != 0u; left &= left - 1u) {
+            uint level = w * 32u + uint(findLSB(left));
+            atomicAdd(grid_count[grid_hash(grid_cell(x, grid_cell_size(level)), level)], 1u);
+        }
+    }
+}

@@ -1,0 +1,28 @@
+#version 460
+// photon_scatter: last step of the photon grid's counting sort. Each stored photon claims a
+// slot in its bucket of every level that holds hit points; grid_end starts as the exclusive
+// scan and ends as each bucket's end, so bucket b lists photons
+// grid_entries[grid_end[b] - grid_count[b] .. grid_end[b]] (in no particular order: the gather's
+// fixed-point sums do not depend on it).
+// Reads: frame, photons, counters.photons_stored and grid_level_mask (or max_radius_bits),
+//        grid_count.
+// Writes: grid_end, grid_entries (none past photon_grid.y; the host then runs the submission
+//         again with more room).
+// Dispatch: one invocation per photon the buffer can hold (photon_grid.x).
+#extension GL_GOOGLE_include_directive : require
+#include "lib/bindings.glsl"
+#include "lib/grid.glsl"
+
+void main() {
+    uint photon = gl_GlobalInvocationID.x;
+    if (photon >= min(counters.photons_stored, frame.photon_grid.x)) return;
+    vec3 x = photon_position(photon);
+    uint capacity = frame.photon_grid.y;
+    for (uint w = 0u; w < GRID_LEVEL_WORDS; ++w) {
+        for (uint left = grid_level_word(w); left != 0u; left &= left - 1u) {
+            uint level = w * 32u + uint(findLSB(left));
+            uint slot = atomicAdd(grid_end[grid_hash(grid_cell(x, grid_cell_size(level)), level)], 1u);
+            if (slot < capacity) grid_entries[slot] = grid_entry(photon, level);
+        }
+    }
+}
