@@ -24,10 +24,11 @@
 #include "lib/grid.glsl"
 
 // sum += value as 64-bit two's complement (the non-atomic twin of ATOMIC_ADD_FIXED64).
+// (A comparison, not uaddCarry: naga's SPIR-V reader does not take OpIAddCarry.)
 void add_fixed64(inout uvec2 sum, uvec2 value) {
-    uint carry;
-    sum.x = uaddCarry(sum.x, value.x, carry);
-    sum.y += value.y + carry;
+    uint lo = sum.x + value.x;
+    sum.y += value.y + (lo < value.x ? 1u : 0u);
+    sum.x = lo;
 }
 
 void main() {

@@ -405,10 +405,12 @@ fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
             "SPEC_FIXED_HIT_POINTS (14) = 0",
             "camera_pass: every iteration",
             "hit points: 1024 (1 per pixel)",
-            // 1024 hit points x 96 bytes; grid entries 27 x 4 bytes each; error statistics
+            // 1024 hit points x 96 bytes; room for 4 photons of 36 bytes per photon path and 2
+            // grid entries of 4 bytes per photon before anything is measured; error statistics
             // not allocated (16 bytes: a binding must point at some buffer).
             "visible points: 98304 bytes",
-            "grid entries: 110592 bytes",
+            "photons: 144000 bytes",
+            "photon grid entries: 32000 bytes",
             "error statistics: 16 bytes",
         ],
         &["direct_pass"],
@@ -431,7 +433,8 @@ fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
             "hit points: 4096 (4 per pixel)",
             "visible points: 393216 bytes",
             "pixel statistics: 131072 bytes",
-            "grid entries: 442368 bytes",
+            // The photon buffers follow the photons, not the hit points.
+            "photon grid entries: 32000 bytes",
             "error statistics: 131072 bytes",
             // Per pixel, whatever the mode.
             "resolved image: 16384 bytes",

@@ -801,9 +801,16 @@ pub fn memory_plan(
     let data = SceneData::new(scene)?;
     let capacity = PhotonCapacity::initial(settings, u32::MAX as u64);
     let frame = frame_constants(scene, settings, &data, 0.0, capacity);
-    let plan = resources::buffer_plan(&data, &frame, &RenderPlan::new(scene, settings))
+    let buffers = resources::buffer_plan(&data, &frame, &RenderPlan::new(scene, settings));
+    let snapshots: Vec<(&'static str, u64)> = resources::SNAPSHOT_BINDINGS
+        .iter()
+        .filter_map(|b| buffers.iter().find(|(binding, _, _)| binding == b))
+        .map(|(_, _, bytes)| ("state snapshot", *bytes))
+        .collect();
+    let plan = buffers
         .into_iter()
         .map(|(_, name, bytes)| (name, bytes))
+        .chain(snapshots)
         .collect();
     Ok((plan, data.bvh_depth))
 }
