@@ -44,24 +44,33 @@ void main() {
         float radius_sq = pixel_stats[point].tau_radius_sq.a;
         float radius = sqrt(radius_sq);
         uint level = grid_level(radius);
-        uint buckets[GRID_MAX_CELLS_PER_POINT];
-        uint bucket_count = grid_buckets(center, radius, level, buckets);
+        float cell_size = grid_cell_size(level);
+        ivec3 lo, hi;
+        grid_cell_range(center, radius, cell_size, lo, hi);
         Surface s = visible_point_surface(vp);
         uint capacity = frame.photon_grid.y;
-        for (uint b = 0u; b < bucket_count; ++b) {
-            uint end = grid_end[buckets[b]];
-            uint begin = end - grid_count[buckets[b]];
+        for (int z = lo.z; z <= hi.z; ++z)
+        for (int y = lo.y; y <= hi.y; ++y)
+        for (int x = lo.x; x <= hi.x; ++x) {
+            ivec3 cell = ivec3(x, y, z);
+            uint bucket = grid_hash(cell, level);
+            uint end = grid_end[bucket];
+            uint begin = end - grid_count[bucket];
             end = min(end, capacity);  // an overflowed pass is run again (photon_scatter.comp)
             scanned += end - min(begin, end);
             for (uint e = begin; e < end; ++e) {
-                // The position first: most photons of the buckets lie outside the radius, and
-                // every member read is a gather across the lanes.
                 uint entry = grid_entries[e];
                 if (grid_entry_level(entry) != level) continue;
+                // The position first: most photons of the buckets lie outside the radius, and
+                // every member read is a gather across the lanes.
                 uint index = grid_entry_photon(entry);
-                vec3 d = photon_position(index) - center;
+                vec3 position = photon_position(index);
+                vec3 d = position - center;
                 float dist_sq = dot(d, d);
                 if (dist_sq > radius_sq) continue;
+                // Two of the cells may share a bucket: a photon counts only from its own cell,
+                // so once (every photon within the radius lies in one of the cells).
+                if (grid_cell(position, cell_size) != cell) continue;
                 vec3 w_photon = vec3(photons[index].direction_x, photons[index].direction_y, photons[index].direction_z);
                 vec3 flux_fixed = vec3(photons[index].flux_r, photons[index].flux_g, photons[index].flux_b);
                 vec3 f = reflection_f(s.kind, s, vp.normal_material.xyz, vp.w_o_alpha.xyz, w_photon);

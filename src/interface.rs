@@ -106,7 +106,6 @@ pub const ENVIRONMENT_MAP: u32 = 2;
 
 /// Elements per workgroup of grid_scan; hash cell counts are multiples of it.
 pub const SCAN_BLOCK: u32 = 256;
-pub const GRID_MAX_CELLS_PER_POINT: u32 = 27;
 /// Words of `Counters::grid_level_mask`: one bit per float exponent (shaders/lib/grid.glsl).
 pub const GRID_LEVEL_WORDS: u32 = 8;
 /// Photon grid entries hold the photon in their low `GRID_ENTRY_LEVEL_SHIFT` bits, its level above.

@@ -123,9 +123,11 @@ struct CommonArgs {
     /// Image height in pixels.
     #[arg(long)]
     height: Option<u32>,
-    /// Photon paths emitted per iteration.
-    #[arg(long, default_value_t = 1 << 18)]
-    photons: u32,
+    /// Photon paths emitted per iteration [default: one per hit point, i.e. width x height, times
+    /// --hit-points-per-pixel in PPM: the rule that gave the lowest equal-time error,
+    /// docs/balance.md].
+    #[arg(long)]
+    photons: Option<u32>,
     /// Radius reduction parameter alpha in (0, 1] [default: 2/3; --mode pm: 1].
     #[arg(long)]
     alpha: Option<f32>,
@@ -283,10 +285,10 @@ fn settings_from(
     }
     let defaults = RenderSettings::default();
     let (width, height) = scene.image_size(common.width, common.height);
-    Ok(RenderSettings {
+    let mut settings = RenderSettings {
         width,
         height,
-        photons_per_iteration: common.photons,
+        photons_per_iteration: common.photons.unwrap_or(0),
         alpha: common.alpha.unwrap_or(defaults.alpha),
         initial_radius: common.radius,
         seed: common.seed,
@@ -307,7 +309,11 @@ fn settings_from(
             .hit_points_per_pixel
             .unwrap_or(defaults.hit_points_per_pixel),
         ..defaults
-    })
+    };
+    if common.photons.is_none() {
+        settings.photons_per_iteration = settings.balanced_photons();
+    }
+    Ok(settings)
 }
 
 type CliResult = Result<(), Box<dyn std::error::Error>>;

@@ -77,24 +77,11 @@ uint grid_hash(ivec3 c, uint level) {
     return h & (frame.image.w - 1u);
 }
 
-// The distinct hash buckets of `level` that a sphere (center, radius below that level's cell)
-// overlaps; returns their count. Two cells may share a bucket: each bucket is listed once, or
-// its photons would be counted twice (a photon within the radius lies in one of these cells,
-// so the others' photons in a shared bucket fail the distance test).
-uint grid_buckets(vec3 center, float radius, uint level, out uint buckets[GRID_MAX_CELLS_PER_POINT]) {
-    float cell_size = grid_cell_size(level);
-    ivec3 lo = grid_cell(center - vec3(radius), cell_size);
-    ivec3 hi = min(grid_cell(center + vec3(radius), cell_size), lo + ivec3(2));
-    uint count = 0u;
-    for (int z = lo.z; z <= hi.z; ++z)
-    for (int y = lo.y; y <= hi.y; ++y)
-    for (int x = lo.x; x <= hi.x; ++x) {
-        uint h = grid_hash(ivec3(x, y, z), level);
-        bool seen = false;
-        for (uint i = 0u; i < count; ++i) seen = seen || buckets[i] == h;
-        if (!seen) buckets[count++] = h;
-    }
-    return count;
+// The cells of `level` that a sphere (center, radius below that level's cell) overlaps: lo .. hi
+// per axis, at most 3.
+void grid_cell_range(vec3 center, float radius, float cell_size, out ivec3 lo, out ivec3 hi) {
+    lo = grid_cell(center - vec3(radius), cell_size);
+    hi = min(grid_cell(center + vec3(radius), cell_size), lo + ivec3(2));
 }
 
 // A grid entry: the photon and, in the top bits, the level it was listed for. Levels share the

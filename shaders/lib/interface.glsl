@@ -90,7 +90,6 @@
 #define ENVIRONMENT_MAP      2u
 
 #define SCAN_BLOCK 256u          // elements per workgroup in grid_scan (one per invocation)
-#define GRID_MAX_CELLS_PER_POINT 27u
 #define GRID_LEVELS_MAX 8u       // the largest SPEC_GRID_LEVELS (any value above 1 means every level)
 #define GRID_LEVEL_WORDS 8u      // Counters.grid_level_mask: one bit per float exponent
 #define GRID_ENTRY_LEVEL_SHIFT 24u  // photon grid entries: photon in the low 24 bits, level above

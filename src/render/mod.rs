@@ -155,6 +155,14 @@ impl RenderSettings {
     }
 
     /// The alpha the update uses: 1 in PM (the radius never shrinks), else `alpha`.
+    /// The default photon paths per iteration: one per hit point. Of the rules measured at equal
+    /// time (docs/balance.md: 0.25 to 4 paths per hit point, 64^2 to 512^2 pixels), one per hit
+    /// point came out lowest or within the noise of the lowest; it keeps the photon part of an
+    /// iteration about as costly as its per-pixel part (camera pass, gather, update).
+    pub fn balanced_photons(&self) -> u32 {
+        self.hit_point_count().clamp(1, 1 << 24) as u32
+    }
+
     pub fn effective_alpha(&self) -> f32 {
         match self.mode {
             Mode::Pm => 1.0,
