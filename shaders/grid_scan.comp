@@ -1,12 +1,15 @@
 #version 460
 // grid_scan: exclusive prefix sum of grid_count into grid_end, in three phases
 // (push.phase; Blelloch 1990 two-level scan with Hillis-Steele inside a workgroup):
-//   0: each workgroup scans SCAN_BLOCK counts, writes the exclusive scan and its block total;
+//   0: each workgroup scans SCAN_BLOCK * SCAN_ITEMS counts (each invocation SCAN_ITEMS in turn,
+//      then one workgroup scan of their sums: lavapipe runs every barrier as a switch between
+//      all of a workgroup's SIMD batches, so fewer rounds per count is what makes it cheap),
+//      writes the exclusive scan and its block total;
 //   1: one workgroup scans the block totals in place, SCAN_BLOCK at a time with a carry;
 //   2: every element adds its block's offset.
 // Reads/writes: grid_count (read), grid_end, scan_blocks; phase 1 adds the total to
 // counters.grid_entries and grid_entries_peak.
-// Dispatch: phases 0 and 2: hash_cells / SCAN_BLOCK workgroups; phase 1: one workgroup.
+// Dispatch: phases 0 and 2: hash_cells / (SCAN_BLOCK * SCAN_ITEMS) workgroups; phase 1: one.
 // The workgroup size must be SCAN_BLOCK (the host sets it so for this pass).
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"
@@ -30,14 +33,22 @@ uint workgroup_inclusive_scan(uint value) {
 void main() {
     uint lane = gl_LocalInvocationID.x;
     uint cells = frame.image.w;
+    uint first = gl_GlobalInvocationID.x * SCAN_ITEMS;
     if (push.phase == 0u) {
-        uint i = gl_GlobalInvocationID.x;
-        uint value = i < cells ? grid_count[i] : 0u;
-        uint inclusive = workgroup_inclusive_scan(value);
-        if (i < cells) grid_end[i] = inclusive - value;
+        uint before[SCAN_ITEMS];
+        uint sum = 0u;
+        for (uint k = 0u; k < SCAN_ITEMS; ++k) {
+            before[k] = sum;
+            sum += first + k < cells ? grid_count[first + k] : 0u;
+        }
+        uint inclusive = workgroup_inclusive_scan(sum);
+        uint offset = inclusive - sum;
+        for (uint k = 0u; k < SCAN_ITEMS; ++k) {
+            if (first + k < cells) grid_end[first + k] = offset + before[k];
+        }
         if (lane == SCAN_BLOCK - 1u) scan_blocks[gl_WorkGroupID.x] = inclusive;
     } else if (push.phase == 1u) {
-        uint blocks = (cells + SCAN_BLOCK - 1u) / SCAN_BLOCK;
+        uint blocks = (cells + SCAN_BLOCK * SCAN_ITEMS - 1u) / (SCAN_BLOCK * SCAN_ITEMS);
         uint carry = 0u;
         for (uint base = 0u; base < blocks; base += SCAN_BLOCK) {
             uint i = base + lane;
@@ -54,7 +65,9 @@ void main() {
             atomicAdd(counters.grid_entries, carry);
         }
     } else {
-        uint i = gl_GlobalInvocationID.x;
-        if (i < cells) grid_end[i] += scan_blocks[gl_WorkGroupID.x];
+        uint offset = scan_blocks[gl_WorkGroupID.x];
+        for (uint k = 0u; k < SCAN_ITEMS; ++k) {
+            if (first + k < cells) grid_end[first + k] += offset;
+        }
     }
 }

@@ -104,8 +104,12 @@ pub const ENVIRONMENT_NONE: u32 = 0;
 pub const ENVIRONMENT_CONSTANT: u32 = 1;
 pub const ENVIRONMENT_MAP: u32 = 2;
 
-/// Elements per workgroup of grid_scan; hash cell counts are multiples of it.
+/// Invocations per workgroup of grid_scan.
 pub const SCAN_BLOCK: u32 = 256;
+/// Consecutive counts each grid_scan invocation sums in turn.
+pub const SCAN_ITEMS: u32 = 16;
+/// Counts per grid_scan workgroup; hash cell counts are multiples of it.
+pub const SCAN_TILE: u32 = SCAN_BLOCK * SCAN_ITEMS;
 /// Words of `Counters::grid_level_mask`: one bit per float exponent (shaders/lib/grid.glsl).
 pub const GRID_LEVEL_WORDS: u32 = 8;
 /// Photon grid entries hold the photon in their low `GRID_ENTRY_LEVEL_SHIFT` bits, its level above.

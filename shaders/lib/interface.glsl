@@ -18,7 +18,7 @@
 #define BINDING_GRID_COUNT      9  // uint[hash_size]: photon grid entries per hash bucket
 #define BINDING_GRID_END       10  // uint[hash_size]: exclusive scan, then bucket end after scatter
 #define BINDING_GRID_ENTRIES   11  // uint[photon_grid.y]: photon indices by bucket
-#define BINDING_SCAN_BLOCKS    12  // uint[hash_size / SCAN_BLOCK]: per-block sums of the scan
+#define BINDING_SCAN_BLOCKS    12  // uint[hash_size / (SCAN_BLOCK * SCAN_ITEMS)]: per-workgroup sums of the scan
 #define BINDING_COUNTERS       13  // Counters: grid levels, photons stored, ray counts, paths cut
 #define BINDING_OUTPUT         14  // vec4[pixel]: resolved radiance (rgb), radius (a)
 #define BINDING_ERROR_STATS    15  // ErrorStats[hit point] (only with error estimation)
@@ -89,7 +89,8 @@
 #define ENVIRONMENT_CONSTANT 1u
 #define ENVIRONMENT_MAP      2u
 
-#define SCAN_BLOCK 256u          // elements per workgroup in grid_scan (one per invocation)
+#define SCAN_BLOCK 256u          // invocations per workgroup in grid_scan
+#define SCAN_ITEMS 16u           // consecutive counts each grid_scan invocation sums in turn
 #define GRID_LEVELS_MAX 8u       // the largest SPEC_GRID_LEVELS (any value above 1 means every level)
 #define GRID_LEVEL_WORDS 8u      // Counters.grid_level_mask: one bit per float exponent
 #define GRID_ENTRY_LEVEL_SHIFT 24u  // photon grid entries: photon in the low 24 bits, level above

@@ -836,7 +836,7 @@ fn check_dispatch_limits(ctx: &GpuContext, settings: &RenderSettings) -> Result<
             "grid_scan",
             PhotonCapacity::initial(settings, ctx.limits.max_storage_buffer_range as u64).hash_cells
                 as u64
-                / SCAN_BLOCK as u64,
+                / SCAN_TILE as u64,
         ),
         (
             "photon_pass",

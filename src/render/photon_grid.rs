@@ -4,7 +4,7 @@
 //! of the photon and grid buffers, which follow what the passes need.
 
 use crate::gpu::{PassTimer, Recorder};
-use crate::interface::{PhotonHit, GRID_ENTRY_LEVEL_SHIFT, SCAN_BLOCK};
+use crate::interface::{PhotonHit, GRID_ENTRY_LEVEL_SHIFT, SCAN_TILE};
 
 use super::{RenderError, RenderSettings, Renderer};
 
@@ -15,13 +15,16 @@ use super::{RenderError, RenderSettings, Renderer};
 pub struct PhotonCapacity {
     pub photons: u32,
     pub entries: u32,
-    /// Hash buckets, a power of two (about four entries each: the scan's cost follows them).
+    /// Hash buckets, a power of two (`HASH_ENTRIES_PER_CELL` entries of the capacity each).
     pub hash_cells: u32,
 }
 
 /// Photons a pass may store before it is measured: this many per photon path (the bundled
 /// scenes store 1.5 to 3), unless the paths' depth limit allows fewer.
 const INITIAL_PHOTONS_PER_PATH: u64 = 4;
+/// Entries of the capacity per hash bucket: a gather scans a bucket's every entry, the scan
+/// every bucket.
+const HASH_ENTRIES_PER_CELL: u32 = 2;
 /// Headroom over the measured need when the buffers grow.
 const GROWTH: f64 = 1.5;
 
@@ -40,11 +43,11 @@ impl PhotonCapacity {
         let entry_limit = max_range / 4;
         let photons = photons.min(photon_limit).max(1) as u32;
         let entries = entries.min(entry_limit).max(1) as u32;
-        let hash_cells = (entries / 4)
-            .max(SCAN_BLOCK)
+        let hash_cells = (entries / HASH_ENTRIES_PER_CELL)
+            .max(SCAN_TILE)
             .checked_next_power_of_two()
             .unwrap_or(1 << 31)
-            .min((entry_limit as u32).next_power_of_two().max(SCAN_BLOCK));
+            .min((entry_limit as u32).next_power_of_two().max(SCAN_TILE));
         PhotonCapacity {
             photons,
             entries,
@@ -105,7 +108,7 @@ impl Renderer<'_> {
         );
         rec.barrier();
         let scan = &self.pipelines.grid_scan;
-        for (phase, groups) in [(0, cells / SCAN_BLOCK), (1, 1), (2, cells / SCAN_BLOCK)] {
+        for (phase, groups) in [(0, cells / SCAN_TILE), (1, 1), (2, cells / SCAN_TILE)] {
             rec.dispatch(
                 scan,
                 bindings,

@@ -734,7 +734,7 @@ pub fn buffer_plan(
         (
             BINDING_SCAN_BLOCKS,
             "scan block sums",
-            bytes((cells / SCAN_BLOCK as u64).max(1), 4),
+            bytes((cells / SCAN_TILE as u64).max(1), 4),
         ),
         (
             BINDING_COUNTERS,
@@ -815,7 +815,7 @@ pub fn photon_buffer_sizes(frame: &FrameConstants) -> Vec<(u32, &'static str, u6
         (
             BINDING_SCAN_BLOCKS,
             "scan block sums",
-            (cells / SCAN_BLOCK as u64).max(1) * 4,
+            (cells / SCAN_TILE as u64).max(1) * 4,
         ),
         (
             BINDING_PHOTONS,
