@@ -72,7 +72,7 @@ pub const SPEC_SAMPLING_ROUTINE: u32 = 16;
 pub const SPEC_HAS_LENS: u32 = 12;
 // modes
 pub const SPEC_FIXED_HIT_POINTS: u32 = 14;
-/// Photon-grid levels: 1, one level of cells above R_max; more, one level per float exponent
+/// Photon-grid levels: 1, one level of cells above R_max; more, one level per two float exponents
 /// of the radii (shaders/lib/grid.glsl).
 pub const SPEC_GRID_LEVELS: u32 = 13;
 // ---- materials ----
@@ -110,14 +110,14 @@ pub const SCAN_BLOCK: u32 = 256;
 pub const SCAN_ITEMS: u32 = 16;
 /// Counts per grid_scan workgroup; hash cell counts are multiples of it.
 pub const SCAN_TILE: u32 = SCAN_BLOCK * SCAN_ITEMS;
-/// Words of `Counters::grid_level_mask`: one bit per float exponent (shaders/lib/grid.glsl).
+/// Words of `Counters::grid_level_mask`: one bit per level (shaders/lib/grid.glsl).
 pub const GRID_LEVEL_WORDS: u32 = 8;
 /// Photon grid entries hold the photon in their low `GRID_ENTRY_LEVEL_SHIFT` bits, its level above.
 pub const GRID_ENTRY_LEVEL_SHIFT: u32 = 24;
 /// The first words of [`Counters`], zeroed before every iteration.
 pub const COUNTERS_PER_ITERATION: u32 = 10;
 /// The largest `SPEC_GRID_LEVELS`: 1 is one photon-grid level of R_max cells, any more a level
-/// per float exponent of the radius (shaders/lib/grid.glsl).
+/// per two float exponents of the radius (shaders/lib/grid.glsl).
 pub const GRID_LEVELS_MAX: u32 = 8;
 pub const BVH_STACK_SIZE: u32 = 64;
 /// The BVH image (`BINDING_BVH_TEXELS`, RGBA32F) is `1 << BVH_TEXELS_ROW_SHIFT` texels wide and holds

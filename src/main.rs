@@ -250,7 +250,7 @@ struct BenchArgs {
     #[arg(long)]
     all_features: bool,
     /// Also time the photon grid with one level of cells above R_max, interleaved with the
-    /// default levels (one per float exponent of the radii), and print the ratio and the grid
+    /// default levels (one per two float exponents of the radii), and print the ratio and the grid
     /// entries scanned per photon path.
     #[arg(long, conflicts_with = "all_features")]
     one_grid_level: bool,
@@ -960,7 +960,7 @@ fn bench_all_features(
     Ok(())
 }
 
-/// The photon grid's levels (one per float exponent of the radii) against one level of cells
+/// The photon grid's levels (one per two float exponents of the radii) against one level of cells
 /// above R_max: time per iteration, interleaved, and the grid entries the gathers read per
 /// photon path.
 fn bench_grid_levels(

@@ -902,7 +902,7 @@ fn light_and_camera_at_grazing_angles() {
 /// A plane 40 km wide seen from 1.6 m, toward its horizon: a far pixel's radius (its cone's
 /// width at its distance) is up to 10^4 times a near one's. With one photon-grid level of cells
 /// just above R_max, most photons share a few cells and every gather scans them; the levels (one
-/// per radius exponent; shaders/lib/grid.glsl) scan only photons in cells of about the hit
+/// per two radius exponents; shaders/lib/grid.glsl) scan only photons in cells of about the hit
 /// point's radius and find the same photons, so the image is the same bit for bit.
 #[test]
 fn a_horizon_of_huge_radii_does_not_coarsen_the_hash_grid() {

@@ -4,17 +4,20 @@
 //
 // Hit-point radii differ by orders of magnitude across an image (a horizon), so the grid has
 // levels by radius: a hit point of radius R belongs to the level of R's float exponent
-// (GRID_LEVEL_SPACING_LOG2 exponents per level), whose cells are the power of two just above R,
-// so its sphere touches at most 3 x 3 x 3 cells. Every photon is listed once in every level that
-// holds a hit point (Counters.grid_level_mask); a hit point scans only its own level. With
-// GRID_LEVELS = 1 every hit point takes the level of the largest radius (pbrt-v3's single grid
-// of R_max cells; `sppm bench --one-grid-level`). Cell sizes are exact powers of two and cells
+// (2^GRID_LEVEL_SPACING_LOG2 exponents per level), whose cells are a power of two above R (at
+// most 4R), so its sphere touches at most 3 x 3 x 3 cells. Every photon is listed once in every
+// level that holds a hit point (Counters.grid_level_mask); a hit point scans only its own level.
+// With GRID_LEVELS = 1 every hit point takes the level of the largest radius (pbrt-v3's single
+// grid of R_max cells; `sppm bench --one-grid-level`). Cell sizes are exact powers of two and cells
 // count from the world origin, the same in every pass.
 #ifndef GRID_GLSL
 #define GRID_GLSL
 
-// log2 of the float exponents a level spans: 0, levels of cells 2^k (R < cell <= 2R).
-#define GRID_LEVEL_SPACING_LOG2 0u
+// log2 of the float exponents a level spans: 1, two exponents per level (R < cell <= 4R).
+// Against one exponent per level (R < cell <= 2R), interleaved medians of 3 `sppm bench` runs:
+// 0.584 against 0.512 M photon paths/s on cornell, 0.354 against 0.303 M on cornell-spheres
+// (fewer levels, so fewer grid entries per photon, outweigh the larger cells' extra scanning).
+#define GRID_LEVEL_SPACING_LOG2 1u
 
 // The level of radius `radius` (> 0): its biased float exponent, GRID_LEVEL_SPACING_LOG2 bits
 // dropped. A level-l cell (grid_cell_size) is then larger than every radius of level l.

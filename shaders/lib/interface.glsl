@@ -92,7 +92,7 @@
 #define SCAN_BLOCK 256u          // invocations per workgroup in grid_scan
 #define SCAN_ITEMS 16u           // consecutive counts each grid_scan invocation sums in turn
 #define GRID_LEVELS_MAX 8u       // the largest SPEC_GRID_LEVELS (any value above 1 means every level)
-#define GRID_LEVEL_WORDS 8u      // Counters.grid_level_mask: one bit per float exponent
+#define GRID_LEVEL_WORDS 8u      // Counters.grid_level_mask: one bit per grid level
 #define GRID_ENTRY_LEVEL_SHIFT 24u  // photon grid entries: photon in the low 24 bits, level above
 #define COUNTERS_PER_ITERATION 10u  // the first words of Counters, zeroed before every iteration
 #define BVH_STACK_SIZE 64

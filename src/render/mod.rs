@@ -108,7 +108,7 @@ pub struct RenderSettings {
     /// Benchmarking only: every `SPEC_HAS_*` feature switch on, whatever the scene needs.
     pub all_features: bool,
     /// Photon-grid levels: 1 is one level of cells just above R_max, any more (up to
-    /// `GRID_LEVELS_MAX`) a level per float exponent of the radius (shaders/lib/grid.glsl).
+    /// `GRID_LEVELS_MAX`) a level per two float exponents of the radius (shaders/lib/grid.glsl).
     /// Tests and benchmarks set 1; the image is the same bit for bit.
     pub grid_levels: u32,
 }

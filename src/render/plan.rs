@@ -77,7 +77,7 @@ pub struct RenderPlan {
     pub distribution_effects: Vec<&'static str>,
     /// Every `SPEC_HAS_*` switch forced on (`sppm bench --all-features`).
     pub all_features: bool,
-    /// Photon-grid levels: 1, or more for one per float exponent of the radii.
+    /// Photon-grid levels: 1, or more for one per two float exponents of the radii.
     pub grid_levels: u32,
 }
 
