@@ -37,7 +37,7 @@ use crate::scene::Scene;
 use crate::shaders;
 use crate::stats::{two_sided_t, Kernel};
 
-use photon_grid::PhotonCapacity;
+use photon_grid::{PhotonCapacity, PhotonLimits};
 pub use plan::RenderPlan;
 pub use resources::flux_to_fixed_scale;
 use resources::RenderBuffers;
@@ -427,8 +427,7 @@ impl<'a> Renderer<'a> {
         let plan = RenderPlan::new(scene, &settings);
         let data = SceneData::new(scene)?;
         let start_time = scene.motion.as_ref().map_or(0.0, |m| m.shutter[0]);
-        let capacity =
-            PhotonCapacity::initial(&settings, ctx.limits.max_storage_buffer_range as u64);
+        let capacity = PhotonCapacity::initial(&settings, photon_limits(ctx, &settings));
         let frame = frame_constants(scene, &settings, &data, start_time, capacity);
         let bindings = DescriptorBindings::new(
             ctx,
@@ -629,8 +628,9 @@ impl<'a> Renderer<'a> {
                 self.buffers().record_snapshot(rec, true);
             },
         )?;
-        let max_range = self.ctx.limits.max_storage_buffer_range as u64;
-        self.capacity = self.capacity.grown(photons, entries, max_range)?;
+        self.capacity =
+            self.capacity
+                .grown(photons, entries, photon_limits(self.ctx, &self.settings))?;
         self.frame.image[3] = self.capacity.hash_cells;
         self.frame.photon_grid = [self.capacity.photons, self.capacity.entries, 0, 0];
         let sizes = resources::photon_buffer_sizes(&self.frame);
@@ -807,7 +807,11 @@ pub fn memory_plan(
 ) -> Result<(BufferSizes, u32), RenderError> {
     settings.validate()?;
     let data = SceneData::new(scene)?;
-    let capacity = PhotonCapacity::initial(settings, u32::MAX as u64);
+    let unlimited = PhotonLimits {
+        max_range: u32::MAX as u64,
+        max_invocations: u64::MAX,
+    };
+    let capacity = PhotonCapacity::initial(settings, unlimited);
     let frame = frame_constants(scene, settings, &data, 0.0, capacity);
     let buffers = resources::buffer_plan(&data, &frame, &RenderPlan::new(scene, settings));
     let snapshots: Vec<(&'static str, u64)> = resources::SNAPSHOT_BINDINGS
@@ -823,6 +827,15 @@ pub fn memory_plan(
     Ok((plan, data.bvh_depth))
 }
 
+/// The device's bounds on the photon buffers.
+fn photon_limits(ctx: &GpuContext, settings: &RenderSettings) -> PhotonLimits {
+    PhotonLimits {
+        max_range: ctx.limits.max_storage_buffer_range as u64,
+        max_invocations: ctx.limits.max_compute_work_group_count[0] as u64
+            * settings.workgroup_size as u64,
+    }
+}
+
 /// Every dispatch must fit maxComputeWorkGroupCount[0] (65535 on many devices).
 fn check_dispatch_limits(ctx: &GpuContext, settings: &RenderSettings) -> Result<(), RenderError> {
     let limit = ctx.limits.max_compute_work_group_count[0] as u64;
@@ -834,8 +847,7 @@ fn check_dispatch_limits(ctx: &GpuContext, settings: &RenderSettings) -> Result<
         ),
         (
             "grid_scan",
-            PhotonCapacity::initial(settings, ctx.limits.max_storage_buffer_range as u64).hash_cells
-                as u64
+            PhotonCapacity::initial(settings, photon_limits(ctx, settings)).hash_cells as u64
                 / SCAN_TILE as u64,
         ),
         (

@@ -28,19 +28,37 @@ const HASH_ENTRIES_PER_CELL: u32 = 2;
 /// Headroom over the measured need when the buffers grow.
 const GROWTH: f64 = 1.5;
 
+/// What bounds the photon buffers on a device.
+#[derive(Clone, Copy, Debug)]
+pub struct PhotonLimits {
+    /// maxStorageBufferRange, bytes.
+    pub max_range: u64,
+    /// Invocations one dispatch of photon_count or photon_scatter can have
+    /// (maxComputeWorkGroupCount[0] times the workgroup size).
+    pub max_invocations: u64,
+}
+
+impl PhotonLimits {
+    /// Photons the buffers may hold: a buffer's range, a dispatch's invocations, and the
+    /// GRID_ENTRY_LEVEL_SHIFT bits of a grid entry's photon index.
+    fn max_photons(&self) -> u64 {
+        (self.max_range / std::mem::size_of::<PhotonHit>() as u64)
+            .min(self.max_invocations)
+            .min((1 << GRID_ENTRY_LEVEL_SHIFT) - 1)
+    }
+}
+
 impl PhotonCapacity {
-    /// Capacity for `settings` before anything is measured, within `max_range` bytes per buffer.
-    pub fn initial(settings: &RenderSettings, max_range: u64) -> PhotonCapacity {
+    /// Capacity for `settings` before anything is measured, within `limits`.
+    pub fn initial(settings: &RenderSettings, limits: PhotonLimits) -> PhotonCapacity {
         let paths = settings.photons_per_iteration as u64;
         let photons = (paths * INITIAL_PHOTONS_PER_PATH.min(settings.max_depth as u64)).max(1024);
-        PhotonCapacity::holding(photons, 2 * photons, max_range)
+        PhotonCapacity::holding(photons, 2 * photons, limits)
     }
 
-    fn holding(photons: u64, entries: u64, max_range: u64) -> PhotonCapacity {
-        // Grid entries keep the photon index in GRID_ENTRY_LEVEL_SHIFT bits.
-        let photon_limit =
-            (max_range / std::mem::size_of::<PhotonHit>() as u64).min(1 << GRID_ENTRY_LEVEL_SHIFT);
-        let entry_limit = max_range / 4;
+    fn holding(photons: u64, entries: u64, limits: PhotonLimits) -> PhotonCapacity {
+        let photon_limit = limits.max_photons();
+        let entry_limit = limits.max_range / 4;
         let photons = photons.min(photon_limit).max(1) as u32;
         let entries = entries.min(entry_limit).max(1) as u32;
         let hash_cells = (entries / HASH_ENTRIES_PER_CELL)
@@ -61,28 +79,29 @@ impl PhotonCapacity {
     }
 
     /// A capacity that holds `photons` and `entries` with headroom, or an error when one buffer
-    /// would pass the device's `max_range`.
+    /// would pass the device's limits.
     pub fn grown(
         &self,
         photons: u32,
         entries: u32,
-        max_range: u64,
+        limits: PhotonLimits,
     ) -> Result<PhotonCapacity, RenderError> {
+        let max_range = limits.max_range;
         let want = |need: u32, have: u32| ((need as f64 * GROWTH) as u64).max(have as u64);
         let photon_bytes = photons as u64 * std::mem::size_of::<PhotonHit>() as u64;
         let entry_bytes = entries as u64 * 4;
         if photon_bytes > max_range
             || entry_bytes > max_range
-            || photons >= 1 << GRID_ENTRY_LEVEL_SHIFT
+            || photons as u64 > limits.max_photons()
         {
             return Err(RenderError::Settings(format!(
-                "one photon pass stored {photons} photons ({photon_bytes} bytes) in {entries} grid entries ({entry_bytes} bytes), more than the device's maxStorageBufferRange of {max_range} bytes; use fewer --photons per iteration"
+                "one photon pass stored {photons} photons ({photon_bytes} bytes) in {entries} grid entries ({entry_bytes} bytes), more than one buffer or dispatch of this device holds (maxStorageBufferRange {max_range} bytes, {} photons); use fewer --photons per iteration", limits.max_photons()
             )));
         }
         Ok(PhotonCapacity::holding(
             want(photons, self.photons),
             want(entries, self.entries),
-            max_range,
+            limits,
         ))
     }
 }
@@ -127,5 +146,54 @@ impl Renderer<'_> {
             timer.as_mut(),
         );
         rec.barrier();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LIMITS: PhotonLimits = PhotonLimits {
+        max_range: 128 << 20,
+        max_invocations: 65535 * 64,
+    };
+
+    #[test]
+    fn initial_capacity_holds_four_photons_per_path_unless_the_depth_allows_fewer() {
+        let settings = RenderSettings {
+            photons_per_iteration: 10_000,
+            ..RenderSettings::default()
+        };
+        let c = PhotonCapacity::initial(&settings, LIMITS);
+        assert_eq!((c.photons, c.entries), (40_000, 80_000));
+        assert!(c.hash_cells.is_power_of_two() && c.hash_cells % SCAN_TILE == 0);
+        let shallow = RenderSettings {
+            max_depth: 2,
+            ..settings
+        };
+        assert_eq!(PhotonCapacity::initial(&shallow, LIMITS).photons, 20_000);
+    }
+
+    #[test]
+    fn grown_capacity_holds_the_need_and_refuses_what_no_buffer_holds() {
+        let settings = RenderSettings {
+            photons_per_iteration: 1000,
+            ..RenderSettings::default()
+        };
+        let c = PhotonCapacity::initial(&settings, LIMITS);
+        let grown = c.grown(123_456, 400_000, LIMITS).expect("fits");
+        assert!(grown.holds(123_456, 400_000));
+        assert!(!c.holds(123_456, 400_000));
+        // Never smaller than before.
+        let same = c.grown(10, 10, LIMITS).expect("fits");
+        assert!(same.photons >= c.photons && same.entries >= c.entries);
+        let err = c
+            .grown(LIMITS.max_photons() as u32 + 1, 10, LIMITS)
+            .unwrap_err();
+        assert!(err.to_string().contains("--photons"), "{err}");
+        let err = c
+            .grown(10, (LIMITS.max_range / 4 + 1) as u32, LIMITS)
+            .unwrap_err();
+        assert!(err.to_string().contains("maxStorageBufferRange"), "{err}");
     }
 }
