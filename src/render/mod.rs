@@ -154,15 +154,16 @@ impl RenderSettings {
         self.width as u64 * self.height as u64 * self.hit_points_per_pixel() as u64
     }
 
-    /// The alpha the update uses: 1 in PM (the radius never shrinks), else `alpha`.
     /// The default photon paths per iteration: one per hit point. Of the rules measured at equal
-    /// time (docs/balance.md: 0.25 to 4 paths per hit point, 64^2 to 512^2 pixels), one per hit
-    /// point came out lowest or within the noise of the lowest; it keeps the photon part of an
-    /// iteration about as costly as its per-pixel part (camera pass, gather, update).
+    /// time (docs/balance.md: 0.5, 1 and 2 paths per hit point and a fixed 262144, at 64^2,
+    /// 128^2 and 256^2 pixels), one per hit point had the lowest geometric-mean error, and was
+    /// lowest or within the seed-to-seed noise of the lowest in every case. It depends on the
+    /// image only, never on measured times, so a seed still gives the same bits.
     pub fn balanced_photons(&self) -> u32 {
         self.hit_point_count().clamp(1, 1 << 24) as u32
     }
 
+    /// The alpha the update uses: 1 in PM (the radius never shrinks), else `alpha`.
     pub fn effective_alpha(&self) -> f32 {
         match self.mode {
             Mode::Pm => 1.0,
@@ -575,6 +576,8 @@ impl<'a> Renderer<'a> {
             {
                 return self.finish_batch(count, &counters);
             }
+            // The wasted submission still counts against --time.
+            self.stats.elapsed += self.batch_elapsed;
             self.restore_and_grow(counters.photons_peak, counters.grid_entries_peak)?;
         }
     }
