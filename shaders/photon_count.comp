@@ -17,7 +17,7 @@ void main() {
     for (uint w = 0u; w < GRID_LEVEL_WORDS; ++w) {
         for (uint left = grid_level_word(w); left != 0u; left &= left - 1u) {
             uint level = w * 32u + uint(findLSB(left));
-            atomicAdd(grid_count[grid_hash(grid_cell(x, grid_cell_size(level)), level)], 1u);
+            atomicAdd(grid_count[grid_bucket_of(x, level)], 1u);
         }
     }
 }

@@ -80,6 +80,10 @@ uint grid_hash(ivec3 c, uint level) {
     return h & (frame.image.w - 1u);
 }
 
+// The bucket of the level-`level` cell that holds point `x` (a photon's, in photon_count and
+// photon_scatter).
+uint grid_bucket_of(vec3 x, uint level) { return grid_hash(grid_cell(x, grid_cell_size(level)), level); }
+
 // The cells of `level` that a sphere (center, radius below that level's cell) overlaps: lo .. hi
 // per axis, at most 3.
 void grid_cell_range(vec3 center, float radius, float cell_size, out ivec3 lo, out ivec3 hi) {

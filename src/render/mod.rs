@@ -636,14 +636,13 @@ impl<'a> Renderer<'a> {
                 .grown(photons, entries, photon_limits(self.ctx, &self.settings))?;
         self.frame.image[3] = self.capacity.hash_cells;
         self.frame.photon_grid = [self.capacity.photons, self.capacity.entries, 0, 0];
-        let sizes = resources::photon_buffer_sizes(&self.frame);
         let ctx = self.ctx;
         let bindings = &self.bindings;
         let buffers = self
             .buffers
             .as_mut()
             .expect("buffers exist for the renderer's whole life");
-        buffers.resize_photon_buffers(ctx, bindings, &sizes)?;
+        buffers.resize_photon_buffers(ctx, bindings, &self.frame)?;
         ctx.upload(
             buffers.get(BINDING_FRAME),
             0,

@@ -158,12 +158,16 @@ mod tests {
         max_invocations: 65535 * 64,
     };
 
+    fn paths(photons_per_iteration: u32) -> RenderSettings {
+        RenderSettings {
+            photons_per_iteration,
+            ..RenderSettings::default()
+        }
+    }
+
     #[test]
     fn initial_capacity_holds_four_photons_per_path_unless_the_depth_allows_fewer() {
-        let settings = RenderSettings {
-            photons_per_iteration: 10_000,
-            ..RenderSettings::default()
-        };
+        let settings = paths(10_000);
         let c = PhotonCapacity::initial(&settings, LIMITS);
         assert_eq!((c.photons, c.entries), (40_000, 80_000));
         assert!(c.hash_cells.is_power_of_two() && c.hash_cells % SCAN_TILE == 0);
@@ -176,11 +180,7 @@ mod tests {
 
     #[test]
     fn grown_capacity_holds_the_need_and_refuses_what_no_buffer_holds() {
-        let settings = RenderSettings {
-            photons_per_iteration: 1000,
-            ..RenderSettings::default()
-        };
-        let c = PhotonCapacity::initial(&settings, LIMITS);
+        let c = PhotonCapacity::initial(&paths(1000), LIMITS);
         let grown = c.grown(123_456, 400_000, LIMITS).expect("fits");
         assert!(grown.holds(123_456, 400_000));
         assert!(!c.holds(123_456, 400_000));

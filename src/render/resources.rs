@@ -599,18 +599,15 @@ impl RenderBuffers {
         }
     }
 
-    /// Replaces the photon and grid buffers with ones of the sizes in `sizes` (a buffer plan)
-    /// and points their bindings at them. The device must be idle.
+    /// Replaces the photon and grid buffers with ones of the sizes `photon_buffer_sizes(frame)`
+    /// gives and points their bindings at them. The device must be idle.
     pub fn resize_photon_buffers(
         &mut self,
         ctx: &GpuContext,
         bindings: &DescriptorBindings,
-        sizes: &[(u32, &'static str, u64)],
+        frame: &FrameConstants,
     ) -> Result<(), GpuError> {
-        for (binding, name, size) in sizes {
-            if !PHOTON_GRID_BINDINGS.contains(binding) {
-                continue;
-            }
+        for (binding, name, size) in &photon_buffer_sizes(frame) {
             let slot = &mut self.buffers[*binding as usize];
             if let Some(old) = slot.take() {
                 ctx.destroy_buffer(old);
@@ -670,9 +667,8 @@ pub fn buffer_plan(
     let pixels = frame.image[2] as u64;
     // The statistics are per hit point: one per pixel, K per pixel in PPM.
     let points = frame.hit_points[0] as u64;
-    let cells = frame.image[3] as u64;
     let bytes = |count: u64, size: usize| count * size as u64;
-    vec![
+    let mut plan = vec![
         (
             BINDING_FRAME,
             "frame constants",
@@ -723,18 +719,6 @@ pub fn buffer_plan(
             BINDING_DIRECT_ACCUM,
             "direct light sums",
             bytes(points, std::mem::size_of::<DirectAccum>()),
-        ),
-        (BINDING_GRID_COUNT, "photon grid counts", bytes(cells, 4)),
-        (BINDING_GRID_END, "photon grid ends", bytes(cells, 4)),
-        (
-            BINDING_GRID_ENTRIES,
-            "photon grid entries",
-            bytes(frame.photon_grid[1] as u64, 4),
-        ),
-        (
-            BINDING_SCAN_BLOCKS,
-            "scan block sums",
-            bytes((cells / SCAN_TILE as u64).max(1), 4),
         ),
         (
             BINDING_COUNTERS,
@@ -788,16 +772,12 @@ pub fn buffer_plan(
             "texture atlas",
             bytes(scene.atlas_texels.len() as u64, 4).max(16),
         ),
-        // photon gather
-        (
-            BINDING_PHOTONS,
-            "photons",
-            bytes(
-                frame.photon_grid[0] as u64,
-                std::mem::size_of::<PhotonHit>(),
-            ),
-        ),
-    ]
+    ];
+    // The photon grid's buffers, whose sizes follow the photon capacity; the plan is in binding
+    // order (`RenderBuffers::buffers` is indexed by binding).
+    plan.extend(photon_buffer_sizes(frame));
+    plan.sort_by_key(|(binding, _, _)| *binding);
+    plan
 }
 
 /// (binding, debug name, bytes) of the buffers whose size follows the photon capacity
@@ -824,15 +804,6 @@ pub fn photon_buffer_sizes(frame: &FrameConstants) -> Vec<(u32, &'static str, u6
         ),
     ]
 }
-
-/// The buffers whose size follows the photon capacity (`PhotonCapacity`).
-pub const PHOTON_GRID_BINDINGS: [u32; 5] = [
-    BINDING_GRID_COUNT,
-    BINDING_GRID_END,
-    BINDING_GRID_ENTRIES,
-    BINDING_SCAN_BLOCKS,
-    BINDING_PHOTONS,
-];
 
 /// The state that lasts across iterations, copied aside at the start of every submission so
 /// that one whose photons overflowed their buffers can be run again from the same state.
