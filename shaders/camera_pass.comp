@@ -9,6 +9,7 @@
 //        atlas_texels (textures).
 // Writes: visible_points, direct_accum (emission seen + NEE; PPM: visible_points.emitted only,
 //         direct_pass adds L_direct every iteration), pixel_stats (initial R^2),
+//         error_stats.branches (the Fresnel choices, with error estimation; not PPM),
 //         counters.grid_level_mask (or max_radius_bits), camera_rays, camera_paths_cut and camera_paths_done.
 // Dispatch: one invocation per hit point, ceil(hit_points / workgroup) x 1 x 1.
 #extension GL_GOOGLE_include_directive : require
@@ -69,6 +70,12 @@ void main() {
     // Set after NEE at a near-specular glTF-BRDF vertex, whose estimate already covers the
     // emission the next hit could see (both MIS strategies): that emission is not added again.
     bool direct_done = false;
+    // Fresnel-choice evidence of this pass (ErrorStats.branches): per level (the first branching
+    // vertex, the later ones) the probability that one of its vertices takes its less likely
+    // branch, 1 - prod(1 - m), and whether one did.
+    vec2 no_minority = vec2(1.0);
+    vec2 drew_minority = vec2(0.0);
+    uint branching_vertices = 0u;
     uint depth = 0u;
     for (; depth < frame.sizes.w; ++depth) {
         Hit hit;
@@ -112,8 +119,9 @@ void main() {
             }
             break;
         }
+        vec2 branch = vec2(0.0);
         if (specular) {
-            dir = scatter_specular(material, s.base_color, ng, dir, rng_next(rng), true, beta);
+            dir = scatter_specular(material, s.base_color, ng, dir, rng_next(rng), true, beta, branch);
         } else {
             if (kind == MATERIAL_METALLIC_ROUGHNESS) {
                 if (DIRECT_PHOTONS) {
@@ -125,13 +133,24 @@ void main() {
             }
             vec3 u = vec3(rng_next2(rng), rng_next(rng));
             vec3 scattered;
-            if (!scatter_glossy(s, ng, dir, u, true, beta, scattered)) break;
+            bool goes_on = scatter_glossy(s, ng, dir, u, true, beta, scattered, branch);
             dir = scattered;
+            if (!goes_on) break;
+        }
+        if (branch.x > 0.0) {
+            uint level = min(branching_vertices, 1u);
+            no_minority[level] *= 1.0 - branch.x;
+            drew_minority[level] = max(drew_minority[level], branch.y);
+            branching_vertices += 1u;
         }
         origin = offset_ray_origin(x, hit.scale, ng, dir);
         if (max_component(beta) <= 0.0) break;
     }
     if (FIXED_HIT_POINTS) vp.emitted = vec4(all_finite(radiance) ? radiance : vec3(0.0), 0.0);
+    if (ERROR_ESTIMATE && !FIXED_HIT_POINTS && branching_vertices > 0u) {
+        error_stats[point].branches += vec4(1.0 - no_minority.x, drew_minority.x,
+                                            1.0 - no_minority.y, drew_minority.y);
+    }
     visible_points[point] = vp;
     // Every exit above breaks out before the increment: only the depth limit ends here.
     if (depth == frame.sizes.w) atomicAdd(counters.camera_paths_cut, 1u);

@@ -151,7 +151,8 @@ void main() {
                 vec3 throughput = vec3(1.0);
                 vec3 u = vec3(rng_next2(rng), rng_next(rng));
                 vec3 scattered;
-                bool ok = scatter_glossy(s, ng, dir, u, false, throughput, scattered);
+                vec2 branch;
+                bool ok = scatter_glossy(s, ng, dir, u, false, throughput, scattered, branch);
                 float q = ok ? min(1.0, max_component(throughput)) : 0.0;
                 if (!(q > 0.0) || rng_next(rng) >= q) {
                     alive = false;
@@ -163,7 +164,8 @@ void main() {
             origin = offset_ray_origin(x, hit.scale, n, n);
         } else if (specular) {
             vec3 throughput = vec3(1.0);
-            dir = scatter_specular(material, s.base_color, ng, dir, rng_next(rng), false, throughput);
+            vec2 branch;
+            dir = scatter_specular(material, s.base_color, ng, dir, rng_next(rng), false, throughput, branch);
             flux *= throughput;
             origin = offset_ray_origin(x, hit.scale, ng, dir);
         } else {
@@ -172,7 +174,8 @@ void main() {
             vec3 throughput = vec3(1.0);
             vec3 u = vec3(rng_next2(rng), rng_next(rng));
             vec3 scattered;
-            if (!scatter_glossy(s, ng, dir, u, false, throughput, scattered)) {
+            vec2 branch;
+            if (!scatter_glossy(s, ng, dir, u, false, throughput, scattered, branch)) {
                 alive = false;
                 continue;
             }

@@ -8,6 +8,8 @@
 //          per-pass bias estimates B_i) counts toward the error: noise is not bias;
 //   noise  t_{1-beta/2, i-1} sqrt(V / i), V the sample variance of the per-pass estimates L_i;
 //   bound  max(|B| - noise_B, 0) + noise.
+// The host then widens the noise where the passes have not shown enough (src/render/error_bound.rs:
+// neighbourhood pooling, Fresnel branches never drawn) and recomputes the bound.
 // Reads: frame, pixel_stats, direct_accum, error_stats, push (N_e, iterations, t factor).
 // Writes: output_pixels, error_pixels.
 // Dispatch: one invocation per pixel.
@@ -63,7 +65,8 @@ void main() {
         vec2 bound = t_factor * sqrt(max(variance, vec2(0.0)) / max(passes, 1.0));
         float bias = bias_sum / k_count;
         float noise = bound.x;
-        vec4 e = vec4(bias, noise, max(abs(bias) - bound.y, 0.0) + noise, bound.y);
+        float bias_excess = max(abs(bias) - bound.y, 0.0);
+        vec4 e = vec4(bias, noise, bias_excess + noise, bias_excess);
         error_pixels[pixel] = mix(e, vec4(0.0), isnan(e));
     }
 }

@@ -22,8 +22,9 @@ fn percentile(sorted: &[f32], q: f64) -> f64 {
     sorted[i.min(sorted.len() - 1)] as f64
 }
 
-/// Mean and percentiles of the estimated bound, and the fraction of pixels whose bound is at
-/// most `threshold` (1 when no threshold is given and every bound is finite).
+/// Mean and percentiles of the estimated bound, and the fraction of pixels
+/// [bounded](ErrorEstimate::bounded) at `threshold` (without one: the pixels with the evidence
+/// to count and a finite bound).
 pub fn summarize(error: &ErrorEstimate, threshold: Option<f32>) -> ErrorSummary {
     let mut bounds: Vec<f32> = error
         .bound
@@ -34,7 +35,10 @@ pub fn summarize(error: &ErrorEstimate, threshold: Option<f32>) -> ErrorSummary 
     let n = bounds.len().max(1) as f64;
     let mean = bounds.iter().map(|b| *b as f64).sum::<f64>() / n;
     let limit = threshold.unwrap_or(f32::MAX);
-    let bounded = bounds.iter().filter(|b| **b <= limit).count() as f64 / n;
+    let bounded = (0..error.bound.len())
+        .filter(|&i| error.bounded(i, limit) && error.bound[i].is_finite())
+        .count() as f64
+        / n;
     ErrorSummary {
         mean,
         p50: percentile(&bounds, 0.5),
@@ -75,12 +79,12 @@ pub fn fraction_within_bound(image: &Image, reference: &Image, bound: &[f32]) ->
     inside as f64 / a.len().max(1) as f64
 }
 
-/// The bounded-pixels picture of Hachisuka, Jarosz & Jensen 2010, figure 1: pixels whose bound
-/// is at most `threshold` keep their colour, the others are red.
-pub fn bounded_pixels_image(image: &Image, bound: &[f32], threshold: f32) -> Image {
+/// The bounded-pixels picture of Hachisuka, Jarosz & Jensen 2010, figure 1: pixels
+/// [bounded](ErrorEstimate::bounded) at `threshold` keep their colour, the others are red.
+pub fn bounded_pixels_image(image: &Image, error: &ErrorEstimate, threshold: f32) -> Image {
     let mut out = Image::new(image.width, image.height);
-    for ((dst, src), e) in out.pixels.iter_mut().zip(&image.pixels).zip(bound) {
-        *dst = if *e <= threshold {
+    for (i, (dst, src)) in out.pixels.iter_mut().zip(&image.pixels).enumerate() {
+        *dst = if error.bounded(i, threshold) {
             *src
         } else {
             [1.0, 0.0, 0.0]

@@ -235,6 +235,9 @@ pub struct DirectAccum {
 pub struct ErrorStats {
     pub laplacian: [f32; 4],
     pub welford: [f32; 4],
+    /// Fresnel-choice evidence of the camera paths, `[exposure, draws]` of the first branching
+    /// vertex, then of the later ones (lib/interface.glsl, [`crate::stats::BranchEvidence`]).
+    pub branches: [f32; 4],
 }
 
 #[repr(C)]

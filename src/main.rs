@@ -158,6 +158,15 @@ struct CommonArgs {
     /// Confidence 1 - beta of the estimated noise bound.
     #[arg(long, default_value_t = 0.9)]
     confidence: f64,
+    /// Window radius in pixels over which the noise variance of pixels whose camera paths cross
+    /// glass is pooled (a rare branch a neighbour drew counts for the pixel too); 0: off.
+    #[arg(long, default_value_t = sppm::stats::POOLING_RADIUS)]
+    variance_pooling: u32,
+    /// Passes a pixel needs before it counts as bounded (--target-error, --fraction, the
+    /// bounded-pixels picture); pixels whose camera paths cross glass also need each Fresnel
+    /// branch drawn once.
+    #[arg(long, default_value_t = sppm::stats::MIN_BOUNDED_PASSES)]
+    min_passes: u32,
     /// Invocations per workgroup of the per-pixel and per-photon passes (power of two).
     #[arg(long, default_value_t = 64)]
     workgroup_size: u32,
@@ -304,6 +313,8 @@ fn settings_from(
             KernelArg::Biweight => Kernel::Biweight,
         },
         confidence: common.confidence,
+        variance_pooling: common.variance_pooling,
+        min_bounded_passes: common.min_passes,
         mode,
         hit_points_per_pixel: common
             .hit_points_per_pixel
@@ -372,6 +383,8 @@ fn save(args: &RenderArgs, ctx: &GpuContext, renderer: &Renderer, out: &RenderOu
         ("hitPointsPerPixel", s.hit_points_per_pixel().to_string()),
         ("kernel", format!("{:?}", s.kernel)),
         ("confidence", s.confidence.to_string()),
+        ("variancePooling", s.variance_pooling.to_string()),
+        ("minPasses", s.min_bounded_passes.to_string()),
         ("device", ctx.info.name.clone()),
         ("driver", ctx.info.driver.clone()),
         ("renderSeconds", format!("{:.3}", st.elapsed.as_secs_f64())),
@@ -526,7 +539,7 @@ fn render(args: &RenderArgs) -> CliResult {
     if let (Some(path), Some(t), Some(e)) = (&args.bounded_png, threshold, &out.error) {
         write_png(
             path,
-            &convergence::bounded_pixels_image(&out.image, &e.bound, t),
+            &convergence::bounded_pixels_image(&out.image, e, t),
             args.exposure,
         )?;
     }

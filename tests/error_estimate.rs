@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use sppm::convergence::{fraction_within_bound, pixel_values};
+use sppm::convergence::{fraction_within_bound, pixel_values, summarize};
 use sppm::render::{DirectLighting, RenderSettings, Renderer};
 use sppm::stats::Kernel;
 
@@ -142,29 +142,24 @@ fn target_error_run_stops_and_meets_the_target() {
     renderer
         .render(Some(cap), None, |r| {
             let out = r.resolve()?;
-            let bound = out.error.expect("error estimate").bound;
-            let bounded =
-                bound.iter().filter(|b| **b <= target).count() as f64 / bound.len() as f64;
-            Ok(r.stats.iterations >= 2 && bounded >= 0.98)
+            let e = out.error.expect("error estimate");
+            Ok(r.stats.iterations >= 2 && summarize(&e, Some(target)).bounded_fraction >= 0.98)
         })
         .expect("render");
     let iterations = renderer.stats.iterations;
     let out = renderer.resolve().expect("resolve");
-    let bound = out.error.expect("error estimate").bound;
+    let error = out.error.expect("error estimate");
     let (image, truth) = (pixel_values(&out.image), pixel_values(&reference));
     // The actual error of the pixels the estimate declares within the target.
-    let squared: Vec<f64> = image
-        .iter()
-        .zip(&truth)
-        .zip(&bound)
-        .filter(|(_, b)| **b <= target)
-        .map(|((a, t), _)| ((a - t) as f64).powi(2))
+    let squared: Vec<f64> = (0..image.len())
+        .filter(|&i| error.bounded(i, target))
+        .map(|i| ((image[i] - truth[i]) as f64).powi(2))
         .collect();
     let rmse = (squared.iter().sum::<f64>() / squared.len().max(1) as f64).sqrt();
     eprintln!(
         "target {target}: stopped after {iterations} iterations; {} of {} pixels bounded, their actual RMSE {rmse:.4e}",
         squared.len(),
-        bound.len()
+        error.bound.len()
     );
     assert!(
         iterations < cap,

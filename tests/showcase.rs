@@ -122,12 +122,21 @@ fn each_showcase_scene_plans_the_feature_it_shows() {
     assert!(!env.has_area_lights && !env.has_point_lights && !env.has_directional_lights);
 }
 
-/// The committed scenes are exactly what the generator writes (so it stays the source).
+/// The rare-event scenes of tests/rare_events.rs, from tools/scenes/make_rare_events.py.
+const RARE_EVENTS: [&str; 2] = ["glass-cube-light", "glass-sphere-light"];
+
+/// The committed scenes are exactly what the generators write (so they stay the source).
 #[test]
-fn generator_rewrites_the_committed_scenes_byte_for_byte() {
+fn generators_rewrite_the_committed_scenes_byte_for_byte() {
+    rewrites("make_showcase.py", &SHOWCASE);
+    rewrites("make_rare_events.py", &RARE_EVENTS);
+}
+
+fn rewrites(generator: &str, scenes: &[&str]) {
     let dir = TempDir::new("generator");
-    let script =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/scenes/make_showcase.py");
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tools/scenes")
+        .join(generator);
     let run = match Command::new("python3")
         .arg(&script)
         .arg(dir.path(""))
@@ -147,7 +156,7 @@ fn generator_rewrites_the_committed_scenes_byte_for_byte() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
-    for name in SHOWCASE {
+    for name in scenes {
         let generated = dir.path(name);
         let mut files: Vec<String> = std::fs::read_dir(&generated)
             .expect("generated folder")

@@ -22,7 +22,7 @@
 #define BINDING_COUNTERS       13  // Counters: grid levels, photons stored, ray counts, paths cut
 #define BINDING_OUTPUT         14  // vec4[pixel]: resolved radiance (rgb), radius (a)
 #define BINDING_ERROR_STATS    15  // ErrorStats[hit point] (only with error estimation)
-#define BINDING_ERROR_OUTPUT   16  // vec4[pixel]: bias, noise bound, error bound, unused
+#define BINDING_ERROR_OUTPUT   16  // vec4[pixel]: bias, noise bound, error bound, max(|bias| - its noise, 0)
 // lights
 #define BINDING_ENVIRONMENT_TEXELS 17  // vec4[width * height] of the environment map: rgb radiance
                                        // (times strength), a: pdf over the unit square (u, v)
@@ -200,6 +200,9 @@ struct DirectAccum {
 struct ErrorStats {
     vec4 laplacian;  // rgb: accumulated Laplacian flux (scaled by R'^2/R^2 like tau)
     vec4 welford;    // x: mean of L_i; y: M2 of L_i; z: mean of B_i; w: M2 of B_i
+    vec4 branches;   // the camera paths' Fresnel choices (camera_pass.comp; SPPM, PM): at the
+                     // first branching vertex x: sum over passes of the probability of its less
+                     // likely branch, y: passes that drew it; z, w: the same for later vertices
 };
 
 struct Counters {

@@ -27,10 +27,14 @@ float fresnel_dielectric(float cos_i, float eta) {
 
 // Specular scattering for mirror and dielectric. `dir_in` points toward the surface;
 // `base_color` is the reflectance / tint at the hit (textures applied, surface_at).
+// `branch` = (probability of the less likely of reflection and refraction, 1 if that one was
+// drawn): the evidence the error estimate needs before it trusts a camera path's variance
+// (Fresnel's discrete choice, src/stats.rs unseen_branch_variance); (0, 0) for a mirror.
 // Camera paths carry radiance: at a refraction beta is scaled by (eta_i / eta_t)^2, photon flux
 // is not (Veach 1997, §5.2, non-symmetric scattering due to refraction). The outside medium is air.
-vec3 scatter_specular(uint material, vec3 base_color, vec3 ng, vec3 dir_in, float u, bool carries_radiance, inout vec3 beta) {
+vec3 scatter_specular(uint material, vec3 base_color, vec3 ng, vec3 dir_in, float u, bool carries_radiance, inout vec3 beta, out vec2 branch) {
     uint kind = material_kind(material);
+    branch = vec2(0.0);
     if (kind == MATERIAL_MIRROR) {
         beta *= base_color;
         return reflect(dir_in, ng);
@@ -41,7 +45,9 @@ vec3 scatter_specular(uint material, vec3 base_color, vec3 ng, vec3 dir_in, floa
     float eta = entering ? ior : 1.0 / ior;
     float cos_i = min(1.0, -dot(dir_in, n));
     float reflectance = fresnel_dielectric(cos_i, eta);
-    if (u < reflectance) {
+    bool reflects = u < reflectance;
+    branch = vec2(min(reflectance, 1.0 - reflectance), reflects == (reflectance < 0.5) ? 1.0 : 0.0);
+    if (reflects) {
         return reflect(dir_in, n);
     }
     vec3 dir_out = refract(dir_in, n, 1.0 / eta);
@@ -197,12 +203,16 @@ float reflection_pdf(uint kind, Surface s, vec3 n, vec3 w_o, vec3 w_i) {
 // Rough dielectric (Walter et al. 2007) sampled through the visible normals: pick h from
 // D_{w_o}, then reflection with probability F(w_o . h), else refraction through h. Both give
 // f |cos| / pdf = G2 / G1(w_o) (Heitz 2018 §2 with Walter eq. 38-41), at most 1, times the
-// tint on refraction. `eta` = eta_t / eta_i on the side of w_o (local, w_o.z > 0).
-bool rough_dielectric_sample(float alpha, float eta, vec3 w_o, vec3 u, out vec3 w_i, out float weight, out bool refracted) {
+// tint on refraction. `eta` = eta_t / eta_i on the side of w_o (local, w_o.z > 0). `branch` as
+// in scatter_specular, for the choice given h.
+bool rough_dielectric_sample(float alpha, float eta, vec3 w_o, vec3 u, out vec3 w_i, out float weight, out bool refracted, out vec2 branch) {
     vec3 h = sample_ggx_vndf(w_o, alpha, u.xy);
     float cos_oh = dot(w_o, h);
     refracted = false;
-    if (u.z < fresnel_dielectric(cos_oh, eta)) {
+    float reflectance = fresnel_dielectric(cos_oh, eta);
+    bool reflects = u.z < reflectance;
+    branch = vec2(min(reflectance, 1.0 - reflectance), reflects == (reflectance < 0.5) ? 1.0 : 0.0);
+    if (reflects) {
         w_i = reflect(-w_o, h);
     } else {
         w_i = refract(-w_o, h, 1.0 / eta);
@@ -219,8 +229,9 @@ bool rough_dielectric_sample(float alpha, float eta, vec3 w_o, vec3 u, out vec3 
 
 // BSDF sampling at a glTF-BRDF or rough-dielectric vertex. `dir_in` points toward the surface;
 // returns false when the path ends. beta *= f |cos| / pdf; camera paths (carries_radiance)
-// also take (eta_i / eta_t)^2 on refraction, photon flux does not (Veach 1997 §5.2).
-bool scatter_glossy(Surface s, vec3 ng, vec3 dir_in, vec3 u, bool carries_radiance, inout vec3 beta, out vec3 dir_out) {
+// also take (eta_i / eta_t)^2 on refraction, photon flux does not (Veach 1997 §5.2). `branch` as
+// in scatter_specular (rough dielectric; (0, 0) for the glTF BRDF, whose lobes are continuous).
+bool scatter_glossy(Surface s, vec3 ng, vec3 dir_in, vec3 u, bool carries_radiance, inout vec3 beta, out vec3 dir_out, out vec2 branch) {
     bool entering = dot(dir_in, ng) < 0.0;
     vec3 n = entering ? ng : -ng;
     vec3 t, b;
@@ -230,11 +241,12 @@ bool scatter_glossy(Surface s, vec3 ng, vec3 dir_in, vec3 u, bool carries_radian
     w_o = normalize(w_o);
     vec3 w_i;
     dir_out = vec3(0.0);
+    branch = vec2(0.0);
     if (s.kind == MATERIAL_ROUGH_DIELECTRIC) {
         float eta = entering ? s.ior : 1.0 / s.ior;
         float weight;
         bool refracted;
-        if (!rough_dielectric_sample(s.alpha, eta, w_o, u, w_i, weight, refracted)) return false;
+        if (!rough_dielectric_sample(s.alpha, eta, w_o, u, w_i, weight, refracted, branch)) return false;
         beta *= weight;
         if (refracted) {
             beta *= s.base_color;

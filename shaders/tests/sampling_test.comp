@@ -160,8 +160,9 @@ vec4 draw(uint routine, inout uvec4 rng) {
         vec3 w_i;
         float weight;
         bool refracted;
+        vec2 branch;
         vec2 u = rng_next2(rng);
-        bool goes_on = rough_dielectric_sample(param(0u).w, param(1u).x, param(0u).xyz, vec3(u, rng_next(rng)), w_i, weight, refracted);
+        bool goes_on = rough_dielectric_sample(param(0u).w, param(1u).x, param(0u).xyz, vec3(u, rng_next(rng)), w_i, weight, refracted, branch);
         return vec4(w_i, goes_on ? weight : -1.0);
     }
     case ROUTINE_SPOT_CONE:

@@ -15,6 +15,7 @@
 
 mod camera_pass;
 mod direct_pass;
+mod error_bound;
 pub mod light_probe;
 mod photon_gather;
 mod photon_grid;
@@ -35,7 +36,7 @@ use crate::interface::*;
 use crate::output::Image;
 use crate::scene::Scene;
 use crate::shaders;
-use crate::stats::{two_sided_t, Kernel};
+use crate::stats::{two_sided_t, BranchEvidence, Kernel};
 
 use photon_grid::{PhotonCapacity, PhotonLimits};
 pub use plan::RenderPlan;
@@ -102,6 +103,11 @@ pub struct RenderSettings {
     pub error_estimate: bool,
     /// Confidence 1 - beta of the noise bound.
     pub confidence: f64,
+    /// Window radius in pixels over which the noise variance of pixels whose camera paths
+    /// branch is pooled (src/render/error_bound.rs); 0: off.
+    pub variance_pooling: u32,
+    /// Passes before a pixel counts as bounded ([`ErrorEstimate::counted`]).
+    pub min_bounded_passes: u32,
     pub mode: Mode,
     /// PPM's fixed hit points per pixel (stratified in the pixel); SPPM and PM use one.
     pub hit_points_per_pixel: u32,
@@ -129,6 +135,8 @@ impl Default for RenderSettings {
             kernel: Kernel::Box,
             error_estimate: false,
             confidence: 0.9,
+            variance_pooling: crate::stats::POOLING_RADIUS,
+            min_bounded_passes: crate::stats::MIN_BOUNDED_PASSES,
             mode: Mode::Sppm,
             hit_points_per_pixel: 4,
             all_features: false,
@@ -375,8 +383,19 @@ pub struct ErrorEstimate {
     pub bias: Vec<f32>,
     /// Noise bound t_{1-beta/2, i-1} sqrt(V / i) at the render's confidence.
     pub noise: Vec<f32>,
-    /// |bias| + noise.
+    /// Bias beyond its own noise plus the noise bound (src/render/error_bound.rs).
     pub bound: Vec<f32>,
+    /// Whether the pixel has the evidence to count as bounded: `min_bounded_passes` passes, and
+    /// each Fresnel branch of its camera paths drawn or absent.
+    pub counted: Vec<bool>,
+}
+
+impl ErrorEstimate {
+    /// Whether the pixel counts as bounded at `threshold`: enough evidence and a bound at most
+    /// `threshold`.
+    pub fn bounded(&self, pixel: usize, threshold: f32) -> bool {
+        self.counted[pixel] && self.bound[pixel] <= threshold
+    }
 }
 
 /// The resolved image and its per-pixel statistics.
@@ -479,9 +498,13 @@ impl<'a> Renderer<'a> {
             .expect("buffers exist for the renderer's whole life")
     }
 
+    /// `t_{1-beta/2, i-1}` of the noise bound (resolve.comp, error_bound.rs); 0 before two passes.
+    fn t_factor(&self) -> f64 {
+        two_sided_t(self.settings.confidence, self.stats.iterations).unwrap_or(0.0)
+    }
+
     fn push(&self, iteration: u32, phase: u32) -> PushConstants {
-        // t_{1-beta/2, i-1} of the noise bound (resolve.comp), once per resolve.
-        let t_factor = two_sided_t(self.settings.confidence, self.stats.iterations).unwrap_or(0.0);
+        let t_factor = self.t_factor();
         PushConstants {
             iteration,
             phase,
@@ -762,12 +785,31 @@ impl<'a> Renderer<'a> {
             let raw = self
                 .ctx
                 .download(self.buffers().get(BINDING_ERROR_OUTPUT))?;
-            let e: &[[f32; 4]] = bytemuck::cast_slice(&raw[..(w * h) as usize * 16]);
-            Some(ErrorEstimate {
-                bias: e.iter().map(|p| p[0]).collect(),
-                noise: e.iter().map(|p| p[1]).collect(),
-                bound: e.iter().map(|p| p[2]).collect(),
-            })
+            let layers: &[[f32; 4]] = bytemuck::cast_slice(&raw[..(w * h) as usize * 16]);
+            // SPPM and PM: one hit point per pixel, re-traced every pass (PPM's are traced once).
+            let branches = if self.settings.mode == Mode::Ppm {
+                None
+            } else {
+                let raw = self.ctx.download(self.buffers().get(BINDING_ERROR_STATS))?;
+                let stats: &[ErrorStats] = bytemuck::cast_slice(
+                    &raw[..(w * h) as usize * std::mem::size_of::<ErrorStats>()],
+                );
+                Some(
+                    stats
+                        .iter()
+                        .map(|s| BranchEvidence::from_branches(s.branches))
+                        .collect::<Vec<_>>(),
+                )
+            };
+            Some(error_bound::error_estimate(&error_bound::BoundInputs {
+                layers,
+                branches: branches.as_deref(),
+                image: &image,
+                passes: self.stats.iterations,
+                t_factor: self.t_factor(),
+                pooling: self.settings.variance_pooling,
+                min_passes: self.settings.min_bounded_passes,
+            }))
         } else {
             None
         };
