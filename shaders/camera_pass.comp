@@ -147,9 +147,13 @@ void main() {
         if (max_component(beta) <= 0.0) break;
     }
     if (FIXED_HIT_POINTS) vp.emitted = vec4(all_finite(radiance) ? radiance : vec3(0.0), 0.0);
-    if (ERROR_ESTIMATE && !FIXED_HIT_POINTS && branching_vertices > 0u) {
-        error_stats[point].branches += vec4(1.0 - no_minority.x, drew_minority.x,
-                                            1.0 - no_minority.y, drew_minority.y);
+    if (ERROR_ESTIMATE) {
+        if (FIXED_HIT_POINTS) {
+            // PPM: the hit points are traced once; their branches are not re-drawn per pass
+        } else if (branching_vertices > 0u) {
+            error_stats[point].branches += vec4(1.0 - no_minority.x, drew_minority.x,
+                                                1.0 - no_minority.y, drew_minority.y);
+        }
     }
     visible_points[point] = vp;
     // Every exit above breaks out before the increment: only the depth limit ends here.

@@ -435,7 +435,7 @@ fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
             "pixel statistics: 131072 bytes",
             // The photon buffers follow the photons, not the hit points.
             "photon grid entries: 32000 bytes",
-            "error statistics: 131072 bytes",
+            "error statistics: 196608 bytes",
             // Per pixel, whatever the mode.
             "resolved image: 16384 bytes",
         ],

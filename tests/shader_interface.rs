@@ -312,7 +312,11 @@ fn expected_resources() -> Vec<Resource> {
             Some(BINDING_ERROR_STATS),
             Storage,
             "ErrorStatsBuffer",
-            StructArray(layout!(ErrorStats { laplacian, welford })),
+            StructArray(layout!(ErrorStats {
+                laplacian,
+                welford,
+                branches
+            })),
         ),
         resource(
             "BINDING_ERROR_OUTPUT",
