@@ -37,7 +37,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Render a glTF scene to a linear EXR (and optionally a PNG preview).
-    Render(RenderArgs),
+    Render(Box<RenderArgs>),
     /// Print what the scene holds and the render plan chosen for it.
     Info {
         scene: PathBuf,
@@ -131,9 +131,13 @@ struct CommonArgs {
     /// Radius reduction parameter alpha in (0, 1] [default: 2/3; --mode pm: 1].
     #[arg(long)]
     alpha: Option<f32>,
-    /// Initial radius in scene units (default: 2 pixel footprints at the visible point).
+    /// Initial radius in scene units (default: --radius-pixels pixel footprints at the visible point).
     #[arg(long)]
     radius: Option<f32>,
+    /// Initial radius in pixel footprints at the visible point, where --radius is not given
+    /// [default: 2].
+    #[arg(long)]
+    radius_pixels: Option<f32>,
     /// RNG seed: the same seed on the same device gives the same image.
     #[arg(long, default_value_t = 0)]
     seed: u32,
@@ -185,6 +189,10 @@ struct RenderArgs {
     /// Output EXR path.
     #[arg(short, long)]
     output: PathBuf,
+    /// Write a Chrome trace-event JSON (Perfetto, chrome://tracing) of every pass of every
+    /// iteration (GPU timestamps) and the host's submissions and resolves.
+    #[arg(long)]
+    profile: Option<PathBuf>,
     /// Number of iterations (each: one camera pass and one photon pass); a cap with --time
     /// or --target-error.
     #[arg(long)]
@@ -272,6 +280,9 @@ struct BenchArgs {
     /// `sppm bench scenes/cornell/scene.gltf --long-run --size 16 --photons 256 --iterations 1000000`.
     #[arg(long)]
     long_run: bool,
+    /// Write a Chrome trace-event JSON of the timed iterations (as `render --profile`).
+    #[arg(long)]
+    profile: Option<PathBuf>,
 }
 
 fn settings_from(
@@ -300,6 +311,7 @@ fn settings_from(
         photons_per_iteration: common.photons.unwrap_or(0),
         alpha: common.alpha.unwrap_or(defaults.alpha),
         initial_radius: common.radius,
+        radius_pixels: common.radius_pixels.unwrap_or(defaults.radius_pixels),
         seed: common.seed,
         max_depth: common.max_depth,
         direct: match common.direct {
@@ -440,7 +452,8 @@ fn render(args: &RenderArgs) -> CliResult {
         std::iter::once(&args.output)
             .chain(&args.png)
             .chain(&args.bounded_png)
-            .chain(&args.report),
+            .chain(&args.report)
+            .chain(&args.profile),
     )?;
     if !(args.fraction > 0.0 && args.fraction <= 1.0) {
         return Err(format!("--fraction {} must be in (0, 1]", args.fraction).into());
@@ -476,6 +489,9 @@ fn render(args: &RenderArgs) -> CliResult {
     };
     let ctx = open_device(args.common.device.as_deref(), args.common.validation)?;
     let mut renderer = Renderer::new(&ctx, &scene, settings)?;
+    if args.profile.is_some() {
+        renderer.enable_profile();
+    }
     let time = args.time.map(Duration::from_secs_f64);
     let iterations = match (args.iterations, time, args.target_error) {
         (None, None, None) => Some(64),
@@ -536,6 +552,9 @@ fn render(args: &RenderArgs) -> CliResult {
     bar.finish();
     let out = renderer.resolve()?;
     save(args, &ctx, &renderer, &out)?;
+    if let (Some(path), Some(trace)) = (&args.profile, renderer.profile_trace()) {
+        trace.write(path)?;
+    }
     if let (Some(path), Some(t), Some(e)) = (&args.bounded_png, threshold, &out.error) {
         write_png(
             path,
@@ -768,6 +787,9 @@ fn median(values: &mut [f64]) -> f64 {
 }
 
 fn bench(args: &BenchArgs) -> CliResult {
+    if args.profile.is_some() && args.scenes.len() != 1 {
+        return Err("--profile traces one scene: give exactly one".into());
+    }
     let ctx = open_device(args.device.as_deref(), false)?;
     println!("device: {} ({})", ctx.info.name, ctx.info.driver);
     for path in &args.scenes {
@@ -794,6 +816,9 @@ fn bench(args: &BenchArgs) -> CliResult {
         }
         let mut renderer = Renderer::new(&ctx, &scene, settings)?;
         renderer.render(Some(1), None, |_| Ok(false))?; // warm-up: pipeline compilation, first touch
+        if args.profile.is_some() {
+            renderer.enable_profile();
+        }
         let warm = renderer.stats.clone();
         let start = Instant::now();
         renderer.render(Some(1 + args.iterations), None, |_| Ok(false))?;
@@ -820,9 +845,16 @@ fn bench(args: &BenchArgs) -> CliResult {
             "  iteration:      {:.1} ms (wall clock mean)",
             wall * 1e3 / args.iterations as f64
         );
+        // Work counters (Counters in lib/interface.glsl), per photon path.
         println!(
-            "  grid entries scanned per photon path: {:.1}",
+            "  per photon path: {:.2} photon rays, {:.2} grid entries written, {:.1} scanned by the gather",
+            (st.photon_rays - warm.photon_rays) as f64 / photons.max(1.0),
+            (st.grid_entries - warm.grid_entries) as f64 / photons.max(1.0),
             (st.grid_entries_scanned - warm.grid_entries_scanned) as f64 / photons.max(1.0)
+        );
+        println!(
+            "  per hit point: {:.2} camera rays",
+            (st.camera_rays - warm.camera_rays) as f64 / camera.max(1.0)
         );
         let mut total = 0.0;
         let mut medians = Vec::new();
@@ -853,6 +885,10 @@ fn bench(args: &BenchArgs) -> CliResult {
             allocated as f64 / 1048576.0,
             blocks as f64 / 1048576.0
         );
+        if let (Some(path), Some(trace)) = (&args.profile, renderer.profile_trace()) {
+            trace.write(path)?;
+            println!("  profile trace: {}", path.display());
+        }
     }
     Ok(())
 }

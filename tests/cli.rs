@@ -187,3 +187,97 @@ fn render_writes_exr_with_metadata_and_png_and_nothing_else() {
         "every pixel of the plane has a radius"
     );
 }
+
+/// `render --profile`: a trace-event JSON that Perfetto and chrome://tracing read: complete
+/// events with times, every iteration a GPU span that holds its passes, every GPU span inside
+/// the host submission that ran it.
+#[test]
+fn profile_trace_parses_and_its_spans_nest() {
+    if common::device().is_none() {
+        return;
+    }
+    let dir = TempDir::new("profile");
+    let exr = dir.path("c.exr");
+    let trace = dir.path("trace.json");
+    let iterations = 5u64;
+    let out = sppm(&[
+        "render",
+        &scene("cornell"),
+        "-o",
+        exr.to_str().expect("utf-8"),
+        "--profile",
+        trace.to_str().expect("utf-8"),
+        "--width",
+        "16",
+        "--height",
+        "16",
+        "--iterations",
+        &iterations.to_string(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(dir.entries(), ["c.exr", "trace.json"]);
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&trace).expect("trace")).expect("trace is JSON");
+    let events = json["traceEvents"].as_array().expect("traceEvents");
+    // (name, tid, start, end, iteration) of the complete events.
+    let spans: Vec<(String, u64, f64, f64, Option<u64>)> = events
+        .iter()
+        .filter(|e| e["ph"] == "X")
+        .map(|e| {
+            let (ts, dur) = (
+                e["ts"].as_f64().expect("ts"),
+                e["dur"].as_f64().expect("dur"),
+            );
+            assert!(ts >= 0.0 && dur >= 0.0, "{e}");
+            let name = e["name"].as_str().expect("name").to_string();
+            (
+                name,
+                e["tid"].as_u64().expect("tid"),
+                ts,
+                ts + dur,
+                e["args"]["iteration"].as_u64(),
+            )
+        })
+        .collect();
+    let host: Vec<_> = spans.iter().filter(|s| s.1 == 1).collect();
+    let gpu: Vec<_> = spans.iter().filter(|s| s.1 == 2).collect();
+    assert!(
+        host.iter().any(|s| s.0.starts_with("submit and wait")),
+        "{host:?}"
+    );
+    assert!(host.iter().any(|s| s.0 == "resolve"), "{host:?}");
+    // A little slack for the microsecond rounding of the JSON numbers.
+    let inside = |inner: &(String, u64, f64, f64, Option<u64>),
+                  outer: &(String, u64, f64, f64, Option<u64>)| {
+        inner.2 >= outer.2 - 1.0 && inner.3 <= outer.3 + 1.0
+    };
+    for i in 0..iterations {
+        let span = gpu
+            .iter()
+            .find(|s| s.0 == format!("iteration {i}"))
+            .unwrap_or_else(|| panic!("no GPU span of iteration {i}"));
+        let passes: Vec<_> = gpu
+            .iter()
+            .filter(|s| s.4 == Some(i) && !s.0.starts_with("iteration"))
+            .collect();
+        for pass in [
+            "camera_pass",
+            "photon_pass",
+            "photon_gather",
+            "update_stats",
+        ] {
+            assert!(
+                passes.iter().any(|s| s.0 == pass),
+                "iteration {i} lacks {pass}"
+            );
+        }
+        for p in &passes {
+            assert!(inside(p, span), "{p:?} outside {span:?}");
+        }
+        assert!(
+            host.iter()
+                .any(|h| h.0.starts_with("submit and wait") && inside(span, h)),
+            "{span:?} in no host submission"
+        );
+    }
+}

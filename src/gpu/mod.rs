@@ -11,4 +11,4 @@ pub use commands::Recorder;
 pub use context::{list_devices, DeviceInfo, GpuContext, GpuError, Validation};
 pub use memory::{GpuBuffer, GpuImage, TEXEL_BYTES};
 pub use pipeline::{ComputePipeline, DescriptorBindings};
-pub use timing::PassTimer;
+pub use timing::{PassTime, PassTimer};

@@ -5,11 +5,23 @@ use ash::vk;
 use super::commands::Recorder;
 use super::context::{vk_err, GpuContext, GpuError};
 
+/// One timed dispatch of a submission.
+#[derive(Clone, Copy, Debug)]
+pub struct PassTime {
+    pub label: &'static str,
+    pub iteration: u32,
+    /// From the submission's first timestamp to this dispatch's start.
+    pub start_ms: f64,
+    pub ms: f64,
+}
+
 /// A pool of begin/end timestamp pairs, one pair per timed dispatch, read after the submit.
 pub struct PassTimer {
     pool: vk::QueryPool,
     capacity: u32,
-    labels: Vec<&'static str>,
+    /// Label and iteration of each timed dispatch since the reset.
+    labels: Vec<(&'static str, u32)>,
+    iteration: u32,
     period_ns: f64,
     /// timestampValidBits of the queue, as a mask (counters wrap at that width).
     valid_mask: u64,
@@ -31,6 +43,7 @@ impl PassTimer {
             pool,
             capacity: pairs,
             labels: Vec::new(),
+            iteration: 0,
             period_ns,
             valid_mask: ctx.timestamp_valid_mask,
         }))
@@ -46,12 +59,17 @@ impl PassTimer {
         };
     }
 
+    /// The iteration the dispatches recorded from now on belong to (the profile trace's spans).
+    pub(crate) fn set_iteration(&mut self, iteration: u32) {
+        self.iteration = iteration;
+    }
+
     pub(crate) fn begin(&mut self, rec: &mut Recorder, label: &'static str) {
         let index = self.labels.len() as u32;
         if index >= self.capacity {
             return;
         }
-        self.labels.push(label);
+        self.labels.push((label, self.iteration));
         // BOTTOM_OF_PIPE: the start is taken once earlier work has finished, so a pass's time
         // does not include the tail of the one before it.
         unsafe {
@@ -79,8 +97,8 @@ impl PassTimer {
         };
     }
 
-    /// (label, milliseconds) of every timed dispatch since the last reset, in recording order.
-    pub fn read(&self, ctx: &GpuContext) -> Result<Vec<(&'static str, f64)>, GpuError> {
+    /// Every timed dispatch since the last reset, in recording order.
+    pub fn read(&self, ctx: &GpuContext) -> Result<Vec<PassTime>, GpuError> {
         if self.labels.is_empty() {
             return Ok(Vec::new());
         }
@@ -94,17 +112,18 @@ impl PassTimer {
             )
         }
         .map_err(vk_err("reading pass timestamps"))?;
+        let to_ms = |from: u64, to: u64| {
+            (to.wrapping_sub(from) & self.valid_mask) as f64 * self.period_ns * 1e-6
+        };
         Ok(self
             .labels
             .iter()
             .enumerate()
-            .map(|(i, label)| {
-                (
-                    *label,
-                    (ticks[2 * i + 1].wrapping_sub(ticks[2 * i]) & self.valid_mask) as f64
-                        * self.period_ns
-                        * 1e-6,
-                )
+            .map(|(i, (label, iteration))| PassTime {
+                label,
+                iteration: *iteration,
+                start_ms: to_ms(ticks[0], ticks[2 * i]),
+                ms: to_ms(ticks[2 * i], ticks[2 * i + 1]),
             })
             .collect())
     }

@@ -20,6 +20,8 @@ pub enum Operation {
     ReadReport,
     /// [`plot_reports`](super::plot_reports), SVG or PNG.
     WritePlot,
+    /// [`Trace::write`](super::Trace::write), the `--profile` trace.
+    WriteTrace,
 }
 
 impl fmt::Display for Operation {
@@ -33,6 +35,7 @@ impl fmt::Display for Operation {
             Operation::WriteReport => "writing report",
             Operation::ReadReport => "reading report",
             Operation::WritePlot => "writing plot",
+            Operation::WriteTrace => "writing profile trace",
         })
     }
 }

@@ -8,6 +8,7 @@
 //! - [`box_downsample`], [`downsample_to`], [`compare`]: the comparison of scenes/README.md.
 //! - [`Report`], [`ReportSample`], [`LogSchedule`]: the convergence report as JSON or CSV.
 //! - [`plot_reports`]: error against run time, log-log, as SVG or PNG.
+//! - [`Trace`]: the `--profile` Chrome trace-event JSON of passes and host steps.
 //!
 //! Nothing here writes a NaN or infinity: the writers refuse images that contain one.
 
@@ -19,6 +20,7 @@ mod metrics;
 mod plot;
 mod png_preview;
 mod report;
+mod trace;
 
 pub use error::{Operation, OutputError};
 pub use exr_io::{read_exr, read_exr_layer, read_exr_metadata, read_reference, write_exr};
@@ -27,3 +29,4 @@ pub use metrics::{box_downsample, compare, downsample_to, Metrics, REL_MSE_EPSIL
 pub use plot::{plot_reports, PlotMetric, PLOT_SIZE};
 pub use png_preview::{encode_srgb8, write_png};
 pub use report::{ActualError, ErrorSummary, LogSchedule, Report, ReportSample, CSV_COLUMNS};
+pub use trace::{Span, Trace, Track};

@@ -57,17 +57,18 @@ pub(super) fn error_estimate(inputs: &BoundInputs) -> ErrorEstimate {
     for (i, layer) in inputs.layers.iter().enumerate() {
         let evidence = inputs.branches.map(|b| b[i]).unwrap_or_default();
         let mean = inputs.image.pixels[i].iter().sum::<f32>() as f64 / 3.0;
-        let floor =
+        // In the units of noise^2, t^2 V / i, like noise_sq.
+        let floor_sq =
             per_pass * unseen_branch_variance(evidence.unseen_probability(passes), mean, scale);
         // Pooled only where the camera paths branch: elsewhere the pixel's own passes show all
         // it can take, and pooling would only spread the overstated variance of the edges
         // (resolve.comp, stratified jitter) into their neighbours.
-        let variance = if evidence.branches() {
+        let pixel_noise_sq = if evidence.branches() {
             pooled[i]
         } else {
             noise_sq[i]
         };
-        let noise = (variance as f64).max(floor).sqrt() as f32;
+        let noise = (pixel_noise_sq as f64).max(floor_sq).sqrt() as f32;
         let bound = layer[3] + noise;
         estimate.bias.push(layer[0]);
         estimate

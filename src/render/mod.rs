@@ -27,13 +27,16 @@ mod scene_motion;
 pub mod update_math;
 mod update_stats;
 
+use std::cell::RefCell;
 use std::time::{Duration, Instant};
 
 use glam::Vec3;
 
-use crate::gpu::{ComputePipeline, DescriptorBindings, GpuContext, GpuError, PassTimer, Recorder};
+use crate::gpu::{
+    ComputePipeline, DescriptorBindings, GpuContext, GpuError, PassTime, PassTimer, Recorder,
+};
 use crate::interface::*;
-use crate::output::Image;
+use crate::output::{Image, Span, Trace, Track};
 use crate::scene::Scene;
 use crate::shaders;
 use crate::stats::{two_sided_t, BranchEvidence, Kernel};
@@ -428,7 +431,66 @@ pub struct Renderer<'a> {
     capacity: PhotonCapacity,
     /// Wall-clock time and pass timings of the last submission.
     batch_elapsed: Duration,
-    batch_timings: Option<Vec<(&'static str, f64)>>,
+    batch_timings: Option<Vec<PassTime>>,
+    /// The `--profile` trace, when asked for ([`Renderer::enable_profile`]).
+    profile: RefCell<Option<Profile>>,
+}
+
+/// A render's trace and the instant its times count from.
+struct Profile {
+    origin: Instant,
+    trace: Trace,
+}
+
+impl Profile {
+    fn host_span(&mut self, name: &str, start: Instant, iteration: Option<u32>) -> f64 {
+        let start_us = start.saturating_duration_since(self.origin).as_secs_f64() * 1e6;
+        self.trace.push(Span {
+            name: name.to_string(),
+            track: Track::Host,
+            start_us,
+            duration_us: start.elapsed().as_secs_f64() * 1e6,
+            iteration,
+        });
+        start_us
+    }
+
+    /// A submission's GPU spans, placed from its host start (output/trace.rs), each iteration a
+    /// span around its passes.
+    fn gpu_spans(&mut self, submitted_us: f64, timings: &[PassTime]) {
+        let mut iterations: Vec<(u32, f64, f64)> = Vec::new();
+        for t in timings {
+            let (start, end) = (
+                submitted_us + t.start_ms * 1e3,
+                submitted_us + (t.start_ms + t.ms) * 1e3,
+            );
+            match iterations.last_mut() {
+                Some((i, lo, hi)) if *i == t.iteration => {
+                    *lo = lo.min(start);
+                    *hi = hi.max(end);
+                }
+                _ => iterations.push((t.iteration, start, end)),
+            }
+        }
+        for (iteration, start, end) in iterations {
+            self.trace.push(Span {
+                name: format!("iteration {iteration}"),
+                track: Track::Gpu,
+                start_us: start,
+                duration_us: end - start,
+                iteration: Some(iteration),
+            });
+        }
+        for t in timings {
+            self.trace.push(Span {
+                name: t.label.to_string(),
+                track: Track::Gpu,
+                start_us: submitted_us + t.start_ms * 1e3,
+                duration_us: t.ms * 1e3,
+                iteration: Some(t.iteration),
+            });
+        }
+    }
 }
 
 /// Dispatches per iteration: camera, photons, count, 3 scan phases, scatter, gather, update
@@ -479,6 +541,7 @@ impl<'a> Renderer<'a> {
             capacity,
             batch_elapsed: Duration::ZERO,
             batch_timings: None,
+            profile: RefCell::new(None),
         };
         // From here on Drop releases whatever was created.
         renderer.buffers = Some(resources::create_buffers(
@@ -560,6 +623,9 @@ impl<'a> Renderer<'a> {
     /// re-estimated at its fixed hit points).
     fn record_iteration(&self, rec: &mut Recorder, iteration: u32, timer: &mut Option<PassTimer>) {
         let push = self.push(iteration, 0);
+        if let Some(t) = timer.as_mut() {
+            t.set_iteration(iteration);
+        }
         let buffers = self.buffers();
         rec.fill(
             buffers.get(BINDING_COUNTERS),
@@ -638,6 +704,11 @@ impl<'a> Renderer<'a> {
         };
         self.timer = timer;
         result?;
+        if let Some(profile) = self.profile.get_mut() {
+            let name = format!("submit and wait: {count} iteration(s)");
+            let submitted_us = profile.host_span(&name, start, Some(first));
+            profile.gpu_spans(submitted_us, timings.as_deref().unwrap_or(&[]));
+        }
         self.batch_timings = timings;
         Ok(*bytemuck::from_bytes(
             &self.ctx.download(self.buffers().get(BINDING_COUNTERS))?
@@ -648,6 +719,7 @@ impl<'a> Renderer<'a> {
     /// Puts back the state the last submission started from and makes room for `photons`
     /// photons and `entries` grid entries per pass.
     fn restore_and_grow(&mut self, photons: u32, entries: u32) -> Result<(), RenderError> {
+        let start = Instant::now();
         self.ctx.submit_and_wait(
             "restoring the state before an overflowed submission",
             |rec| {
@@ -671,6 +743,9 @@ impl<'a> Renderer<'a> {
             0,
             bytemuck::bytes_of(&self.frame),
         )?;
+        if let Some(profile) = self.profile.get_mut() {
+            profile.host_span("restore and grow the photon buffers", start, None);
+        }
         Ok(())
     }
 
@@ -678,8 +753,8 @@ impl<'a> Renderer<'a> {
     fn finish_batch(&mut self, count: u32, counters: &Counters) -> Result<(), RenderError> {
         let first = self.stats.iterations;
         if let Some(timings) = self.batch_timings.take() {
-            for (label, ms) in timings {
-                self.stats.record_pass(label, ms);
+            for t in timings {
+                self.stats.record_pass(t.label, t.ms);
             }
         }
         let elapsed = self.batch_elapsed;
@@ -756,6 +831,29 @@ impl<'a> Renderer<'a> {
 
     /// The current estimate (DESIGN.md §3 step 5).
     pub fn resolve(&self) -> Result<RenderOutput, RenderError> {
+        let start = Instant::now();
+        let output = self.resolve_now();
+        if let Some(profile) = self.profile.borrow_mut().as_mut() {
+            profile.host_span("resolve", start, None);
+        }
+        output
+    }
+
+    /// Starts recording the `--profile` trace: every submission, its passes and the resolves
+    /// from now on.
+    pub fn enable_profile(&mut self) {
+        *self.profile.get_mut() = Some(Profile {
+            origin: Instant::now(),
+            trace: Trace::default(),
+        });
+    }
+
+    /// The trace recorded since [`Renderer::enable_profile`].
+    pub fn profile_trace(&self) -> Option<Trace> {
+        self.profile.borrow().as_ref().map(|p| p.trace.clone())
+    }
+
+    fn resolve_now(&self) -> Result<RenderOutput, RenderError> {
         self.ctx.submit_and_wait("resolve", |rec| {
             self.resolve_pass(rec, &self.push(0, 0));
         })?;
