@@ -118,10 +118,11 @@ fn target_error_does_not_stop_on_luck_through_a_glass_sphere() {
 
 /// After 200 passes a 90% bound is almost never exceeded five times over: fewer than 0.1% of
 /// the pixels of the glass cube (19 of 4096 with the pooling off, as the test prints; the same
-/// without the floor and the evidence rule too). On the glass sphere the bar is not met (README "Where it fails"): pixels on its rim
-/// see the light through internal reflections with a probability of about 0.003 per pass, and
-/// where neither they nor their neighbours have drawn it in 200 passes no variance shows it; the
-/// figure is printed, not asserted; the coverage of the 90% bound is asserted for both.
+/// without the floor and the evidence rule too). On the glass sphere the bar is not met (README
+/// "Where it fails"): pixels on its rim see the light through internal reflections with a
+/// probability of about 0.003 per pass, and where neither they nor their neighbours have drawn
+/// it in 200 passes no variance shows it; the figure is printed, not asserted; the coverage of
+/// the 90% bound is asserted for both.
 #[test]
 fn few_pixels_exceed_five_times_their_bound_after_200_passes() {
     let Some(ctx) = device() else { return };
