@@ -2,6 +2,8 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -341,6 +343,59 @@ fn settings_from(
 
 type CliResult = Result<(), Box<dyn std::error::Error>>;
 
+/// SIGINT and SIGTERM end a render after the submission in flight (a quarter second of work or
+/// one iteration) with every output it was asked for written; a second signal exits at once
+/// with status 128 + signal, leaving every file whole (each output is written to a temporary
+/// file and renamed).
+struct StopSignals {
+    received: Arc<AtomicUsize>,
+}
+
+impl StopSignals {
+    const SIGNALS: [i32; 2] = [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM];
+
+    fn install() -> Result<StopSignals, std::io::Error> {
+        let received = Arc::new(AtomicUsize::new(0));
+        let stopping = Arc::new(AtomicBool::new(false));
+        for signal in Self::SIGNALS {
+            // Registered first, so it sees `stopping` as the previous signal left it.
+            signal_hook::flag::register_conditional_shutdown(
+                signal,
+                128 + signal,
+                Arc::clone(&stopping),
+            )?;
+            signal_hook::flag::register(signal, Arc::clone(&stopping))?;
+            signal_hook::flag::register_usize(signal, Arc::clone(&received), signal as usize)?;
+        }
+        Ok(StopSignals { received })
+    }
+
+    /// The signal that asked the render to stop, if one did.
+    fn received(&self) -> Option<i32> {
+        match self.received.load(Ordering::Relaxed) {
+            0 => None,
+            signal => Some(signal as i32),
+        }
+    }
+}
+
+/// A render stopped by a signal after writing its outputs: exits with status 128 + signal.
+#[derive(Debug)]
+struct Interrupted(i32);
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let name = match self.0 {
+            signal_hook::consts::SIGINT => "SIGINT",
+            signal_hook::consts::SIGTERM => "SIGTERM",
+            _ => "a signal",
+        };
+        write!(f, "stopped by {name}")
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
 fn open_device(
     selector: Option<&str>,
     validation: bool,
@@ -467,6 +522,8 @@ fn render(args: &RenderArgs) -> CliResult {
     if args.bounded_png.is_some() && threshold.is_none() {
         return Err("--bounded-png needs --threshold or --target-error".into());
     }
+    let signals = StopSignals::install()
+        .map_err(|e| format!("installing the SIGINT/SIGTERM handlers: {e}"))?;
     let scene = Scene::load(&args.scene, args.common.camera.as_deref())?;
     let mut settings = settings_from(&args.common, &scene)?;
     let effects = distribution_effects(&scene);
@@ -547,7 +604,7 @@ fn render(args: &RenderArgs) -> CliResult {
             }
         }
         bar.set_message(message);
-        Ok(reached)
+        Ok(reached || signals.received().is_some())
     })?;
     bar.finish();
     let out = renderer.resolve()?;
@@ -630,6 +687,14 @@ fn render(args: &RenderArgs) -> CliResult {
         renderer.stats.elapsed.as_secs_f64(),
         ctx.info.name
     );
+    if let Some(signal) = signals.received() {
+        let stop = Interrupted(signal);
+        eprintln!(
+            "sppm: {stop} after {} iterations; every output asked for is written",
+            renderer.stats.iterations
+        );
+        return Err(stop.into());
+    }
     Ok(())
 }
 
@@ -1133,6 +1198,10 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<Interrupted>() => match e.downcast_ref::<Interrupted>() {
+            Some(Interrupted(signal)) => ExitCode::from((128 + signal) as u8),
+            None => ExitCode::FAILURE,
+        },
         Err(e) => {
             eprintln!("sppm: error: {e}");
             ExitCode::FAILURE

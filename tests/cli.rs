@@ -281,3 +281,88 @@ fn profile_trace_parses_and_its_spans_nest() {
         );
     }
 }
+
+/// Starts a 60 s render of cornell at 32x32 with an EXR and a PNG, lets it run for `after`,
+/// sends SIGTERM `signals` times 50 ms apart, and returns its status, stderr and the folder.
+fn render_then_sigterm(
+    name: &str,
+    after: std::time::Duration,
+    signals: u32,
+) -> (std::process::ExitStatus, String, TempDir) {
+    let dir = TempDir::new(name);
+    let exr = dir.path("c.exr");
+    let png = dir.path("c.png");
+    let child = Command::new(env!("CARGO_BIN_EXE_sppm"))
+        .args([
+            "render",
+            &scene("cornell"),
+            "-o",
+            exr.to_str().expect("utf-8"),
+            "--png",
+            png.to_str().expect("utf-8"),
+            "--width",
+            "32",
+            "--height",
+            "32",
+            "--time",
+            "60",
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("sppm starts");
+    std::thread::sleep(after);
+    for _ in 0..signals {
+        // SAFETY: kill(2) on the child's pid, which has not been waited for, so is not reused.
+        assert_eq!(
+            unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) },
+            0
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let start = std::time::Instant::now();
+    let out = child.wait_with_output().expect("sppm ends");
+    assert!(
+        start.elapsed().as_secs_f64() < 30.0,
+        "sppm took {:.1} s to stop after SIGTERM",
+        start.elapsed().as_secs_f64()
+    );
+    (out.status, stderr(&out), dir)
+}
+
+/// SIGTERM ends a render with the image of the iterations done, status 143 (128 + 15).
+#[test]
+fn sigterm_writes_the_image_so_far_and_exits_143() {
+    if common::device().is_none() {
+        return;
+    }
+    let (status, err, dir) = render_then_sigterm("sigterm", std::time::Duration::from_secs(3), 1);
+    assert_eq!(status.code(), Some(143), "{err}");
+    assert!(err.contains("stopped by SIGTERM"), "{err}");
+    assert_eq!(dir.entries(), ["c.exr", "c.png"]);
+    let image = sppm::output::read_exr(&dir.path("c.exr")).expect("EXR reads");
+    assert_eq!(image.non_finite_count(), 0);
+    let metadata = sppm::output::read_exr_metadata(&dir.path("c.exr")).expect("metadata");
+    let iterations: u32 = metadata
+        .iter()
+        .find(|(n, _)| n == "iterations")
+        .map(|(_, v)| v.parse().expect("a count"))
+        .expect("iterations");
+    assert!(iterations >= 1, "{iterations} iterations");
+    assert!(image.mean_all() > 0.0, "a lit image");
+}
+
+/// A second SIGTERM exits at once, with status 143, and leaves no half-written output: the
+/// EXR is either absent or whole.
+#[test]
+fn a_second_sigterm_exits_at_once_leaving_files_whole() {
+    if common::device().is_none() {
+        return;
+    }
+    let (status, err, dir) =
+        render_then_sigterm("sigterm-twice", std::time::Duration::from_secs(3), 2);
+    assert_eq!(status.code(), Some(143), "{err}");
+    let exr = dir.path("c.exr");
+    if exr.exists() {
+        sppm::output::read_exr(&exr).expect("an EXR that exists is whole");
+    }
+}
