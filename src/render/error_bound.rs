@@ -12,6 +12,7 @@
 //!   drawn or absent ([`BranchEvidence::complete`]).
 
 use super::ErrorEstimate;
+use crate::convergence::pixel_values;
 use crate::output::Image;
 use crate::stats::{pooled_variance, unseen_branch_variance, BranchEvidence};
 
@@ -36,11 +37,11 @@ pub(super) fn error_estimate(inputs: &BoundInputs) -> ErrorEstimate {
     // noise = t sqrt(V / i) for every pixel with the same t and i: pooling noise^2 pools V.
     let noise_sq: Vec<f32> = inputs.layers.iter().map(|p| p[1] * p[1]).collect();
     let pooled = pooled_variance(&noise_sq, w, h, inputs.pooling as usize);
-    let scale = inputs
-        .image
-        .pixels
+    // The channel mean, the scalar the bound is for; its largest value scales an unseen branch.
+    let values = pixel_values(inputs.image);
+    let scale = values
         .iter()
-        .map(|p| (p[0] + p[1] + p[2]) as f64 / 3.0)
+        .map(|v| *v as f64)
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
     let per_pass = if passes > 0 {
@@ -56,7 +57,7 @@ pub(super) fn error_estimate(inputs: &BoundInputs) -> ErrorEstimate {
     };
     for (i, layer) in inputs.layers.iter().enumerate() {
         let evidence = inputs.branches.map(|b| b[i]).unwrap_or_default();
-        let mean = inputs.image.pixels[i].iter().sum::<f32>() as f64 / 3.0;
+        let mean = values[i] as f64;
         // In the units of noise^2, t^2 V / i, like noise_sq.
         let floor_sq =
             per_pass * unseen_branch_variance(evidence.unseen_probability(passes), mean, scale);
