@@ -12,8 +12,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use sppm::convergence;
 use sppm::gpu::{list_devices, GpuContext, Validation};
 use sppm::output::{
-    compare, plot_reports, read_exr, read_reference, write_exr, write_png, Image, LogSchedule,
-    PlotMetric, Report, ReportSample,
+    compare, pixel_squared_errors, plot_reports, read_exr, read_reference,
+    worst_pixels_error_share, write_exr, write_png, Image, LogSchedule, PlotMetric, Report,
+    ReportSample,
 };
 use sppm::render::plan::{
     distribution_effects, feature_spec_ids, scene_features, spec_constant_names,
@@ -54,7 +55,13 @@ enum Command {
     /// Throughput benchmark: photon and camera paths per second, per-pass GPU times.
     Bench(BenchArgs),
     /// Error metrics of an image against a reference (box-downsampled to the image's size).
-    Compare { image: PathBuf, reference: PathBuf },
+    Compare {
+        image: PathBuf,
+        reference: PathBuf,
+        /// Also write the per-pixel squared error (summed over the channels) as an EXR here.
+        #[arg(long)]
+        error_image: Option<PathBuf>,
+    },
     /// Error against run time (log-log) of one or more --report files; estimated error dashed.
     Plot {
         reports: Vec<PathBuf>,
@@ -1161,7 +1168,7 @@ fn plot(paths: &[PathBuf], output: &Path, metric: MetricArg) -> CliResult {
     Ok(())
 }
 
-fn compare_images(image: &Path, reference: &Path) -> CliResult {
+fn compare_images(image: &Path, reference: &Path, error_image: Option<&Path>) -> CliResult {
     let image = read_exr(image)?;
     let reference = read_reference(reference, image.width, image.height)?;
     let m = compare(&image, &reference)?;
@@ -1175,6 +1182,16 @@ fn compare_images(image: &Path, reference: &Path) -> CliResult {
         m.mean_image / m.mean_reference
     );
     println!("max abs error {:.6e}", m.max_abs_error);
+    let share = |fraction| worst_pixels_error_share(&image, &reference, fraction);
+    println!(
+        "squared error in the worst 1% of pixels {:.3}, in the worst 10% {:.3}",
+        share(0.01)?,
+        share(0.1)?
+    );
+    if let Some(path) = error_image {
+        write_exr(path, &pixel_squared_errors(&image, &reference)?, &[], &[])?;
+        eprintln!("wrote {}", path.display());
+    }
     Ok(())
 }
 
@@ -1189,7 +1206,11 @@ fn main() -> ExitCode {
         } => info(scene, *error, common),
         Command::Devices => devices(),
         Command::Bench(args) => bench(args),
-        Command::Compare { image, reference } => compare_images(image, reference),
+        Command::Compare {
+            image,
+            reference,
+            error_image,
+        } => compare_images(image, reference, error_image.as_deref()),
         Command::Plot {
             reports,
             output,

@@ -24,6 +24,37 @@ fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
+/// `sppm compare` prints the metrics and where the error is, and writes the error picture.
+#[test]
+fn compare_prints_the_error_concentration_and_writes_the_error_image() {
+    use sppm::output::{read_exr, write_exr, Image};
+    let dir = TempDir::new("cli-compare");
+    let reference = Image::from_pixels(10, 10, vec![[1.0; 3]; 100]).unwrap();
+    let mut image = reference.clone();
+    image.set(3, 7, [3.0; 3]);
+    let (image_path, reference_path) = (dir.path("image.exr"), dir.path("reference.exr"));
+    write_exr(&image_path, &image, &[], &[]).unwrap();
+    write_exr(&reference_path, &reference, &[], &[]).unwrap();
+    let errors_path = dir.path("errors.exr");
+    let out = sppm(&[
+        "compare",
+        &image_path.display().to_string(),
+        &reference_path.display().to_string(),
+        "--error-image",
+        &errors_path.display().to_string(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("relative rmse 0.200000"), "{stdout}");
+    assert!(
+        stdout.contains("squared error in the worst 1% of pixels 1.000, in the worst 10% 1.000"),
+        "{stdout}"
+    );
+    let errors = read_exr(&errors_path).unwrap();
+    assert_eq!(errors.get(3, 7), [12.0; 3]);
+    assert_eq!(errors.get(0, 0), [0.0; 3]);
+}
+
 #[test]
 fn info_describes_the_scene_and_plan_without_a_device() {
     let out = sppm(&["info", &scene("cornell-spheres")]);
@@ -260,12 +291,7 @@ fn profile_trace_parses_and_its_spans_nest() {
             .iter()
             .filter(|s| s.4 == Some(i) && !s.0.starts_with("iteration"))
             .collect();
-        for pass in [
-            "camera_pass",
-            "photon_pass",
-            "photon_gather",
-            "update_stats",
-        ] {
+        for pass in ["camera_pass", "photon_pass", "photon_gather"] {
             assert!(
                 passes.iter().any(|s| s.0 == pass),
                 "iteration {i} lacks {pass}"

@@ -8,8 +8,9 @@ use std::path::{Path, PathBuf};
 use common::TempDir;
 
 use sppm::output::{
-    box_downsample, compare, downsample_to, encode_srgb8, read_exr, read_exr_layer,
-    read_exr_metadata, read_reference, write_exr, write_png, Image, OutputError, REL_MSE_EPSILON,
+    box_downsample, compare, downsample_to, encode_srgb8, pixel_squared_errors, read_exr,
+    read_exr_layer, read_exr_metadata, read_reference, worst_pixels_error_share, write_exr,
+    write_png, Image, OutputError, REL_MSE_EPSILON,
 };
 
 fn scenes_dir() -> PathBuf {
@@ -591,6 +592,35 @@ fn compare_by_hand() {
         message.contains("comparing a 4x3 image with a 8x5 reference"),
         "{message}"
     );
+}
+
+/// 100 pixels, one off by 3 in every channel and nine off by 1 in one: the squared errors are
+/// 27 and 1 each, so the worst 1% (one pixel) hold 27/36 and the worst 10% all of it.
+#[test]
+fn error_concentration_by_hand() {
+    let reference = Image::from_pixels(10, 10, vec![[1.0; 3]; 100]).unwrap();
+    let mut image = reference.clone();
+    image.set(4, 4, [4.0; 3]);
+    for x in 0..9 {
+        image.set(x, 0, [2.0, 1.0, 1.0]);
+    }
+    let errors = pixel_squared_errors(&image, &reference).unwrap();
+    assert_eq!(errors.get(4, 4), [27.0; 3]);
+    assert_eq!(errors.get(0, 0), [1.0; 3]);
+    assert_eq!(errors.get(9, 9), [0.0; 3]);
+    let share = |f| worst_pixels_error_share(&image, &reference, f).unwrap();
+    assert!((share(0.01) - 27.0 / 36.0).abs() < 1e-12, "{}", share(0.01));
+    assert!((share(0.05) - 31.0 / 36.0).abs() < 1e-12, "{}", share(0.05));
+    assert_eq!(share(0.1), 1.0);
+    assert_eq!(
+        worst_pixels_error_share(&reference, &reference, 0.01).unwrap(),
+        0.0
+    );
+    let small = Image::from_pixels(2, 2, vec![[1.0; 3]; 4]).unwrap();
+    let message = pixel_squared_errors(&small, &reference)
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("the sizes differ"), "{message}");
 }
 
 // ---------------------------------------------------------------------------------------------

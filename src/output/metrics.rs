@@ -147,3 +147,58 @@ pub fn compare(image: &Image, reference: &Image) -> Result<Metrics, OutputError>
         max_abs_error,
     })
 }
+
+/// How concentrated the squared error of `image` against `reference` (same size) is: the share of
+/// the total squared error held by the `fraction` of pixels with the largest squared error (a
+/// pixel's error summed over its channels). 1/fraction-fold concentration means a few pixels
+/// (fireflies, an aliased edge) make the RMSE. 0 when there is no error; an error on a size mismatch.
+pub fn worst_pixels_error_share(
+    image: &Image,
+    reference: &Image,
+    fraction: f64,
+) -> Result<f64, OutputError> {
+    let errors = pixel_squared_errors(image, reference)?;
+    let mut sorted = errors
+        .pixels
+        .iter()
+        .map(|p| f64::from(p[0]))
+        .collect::<Vec<_>>();
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    let total: f64 = sorted.iter().sum();
+    if !(total > 0.0) {
+        return Ok(0.0);
+    }
+    let count = ((sorted.len() as f64 * fraction).ceil() as usize).clamp(1, sorted.len());
+    Ok(sorted[..count].iter().sum::<f64>() / total)
+}
+
+/// Per pixel, the squared error summed over the channels, `sum_c (img_c - ref_c)^2`, in all three
+/// channels of the result (a grey picture of where the error is).
+pub fn pixel_squared_errors(image: &Image, reference: &Image) -> Result<Image, OutputError> {
+    let operation = format!(
+        "comparing a {}x{} image with a {}x{} reference",
+        image.width, image.height, reference.width, reference.height
+    );
+    image.check_len(&operation)?;
+    reference.check_len(&operation)?;
+    if (image.width, image.height) != (reference.width, reference.height) {
+        return Err(OutputError::Image {
+            operation,
+            message: "the sizes differ (downsample the reference first)".to_string(),
+        });
+    }
+    let mut out = Image::new(image.width, image.height);
+    for (o, (a, b)) in out
+        .pixels
+        .iter_mut()
+        .zip(image.pixels.iter().zip(&reference.pixels))
+    {
+        let sq: f64 = a
+            .iter()
+            .zip(b)
+            .map(|(&a, &b)| (f64::from(a) - f64::from(b)).powi(2))
+            .sum();
+        *o = [sq as f32; 3];
+    }
+    Ok(out)
+}

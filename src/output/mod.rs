@@ -25,7 +25,10 @@ mod trace;
 pub use error::{Operation, OutputError};
 pub use exr_io::{read_exr, read_exr_layer, read_exr_metadata, read_reference, write_exr};
 pub use image::Image;
-pub use metrics::{box_downsample, compare, downsample_to, Metrics, REL_MSE_EPSILON};
+pub use metrics::{
+    box_downsample, compare, downsample_to, pixel_squared_errors, worst_pixels_error_share,
+    Metrics, REL_MSE_EPSILON,
+};
 pub use plot::{plot_reports, PlotMetric, PLOT_SIZE};
 pub use png_preview::{encode_srgb8, write_png};
 pub use report::{ActualError, ErrorSummary, LogSchedule, Report, ReportSample, CSV_COLUMNS};
