@@ -26,6 +26,19 @@
 #include "lib/direct_light.glsl"
 #include "lib/grid.glsl"
 
+// The emission a ray from `origin` along `dir` sees at its first hit: a front-facing emitter's, or
+// the environment's where it escapes.
+vec3 emission_seen(vec3 origin, vec3 dir, inout uint rays) {
+    Hit hit;
+    rays += 1u;
+    if (!trace_ray(origin, dir, RAY_T_MAX, false, hit)) return has_environment() ? environment_radiance(dir) : vec3(0.0);
+    vec3 emission = vec3(0.0);
+    if (HAS_AREA_LIGHTS) {
+        if (dot(triangle_normal(hit.triangle), dir) < 0.0) emission = surface_at(triangle_material(hit.triangle), hit.triangle, hit.barycentrics).emission;
+    }
+    return emission;
+}
+
 void main() {
     uint point = gl_GlobalInvocationID.x;
     if (point >= frame.hit_points.x) return;
@@ -70,6 +83,9 @@ void main() {
     // Set after NEE at a near-specular glTF-BRDF vertex, whose estimate already covers the
     // emission the next hit could see (both MIS strategies): that emission is not added again.
     bool direct_done = false;
+    // The share of the next vertex's emission the path itself carries: after a smooth dielectric
+    // vertex, the probability of the branch it took (the other branch's is added at the vertex).
+    float emission_share = 1.0;
     // Fresnel-choice evidence of this pass (ErrorStats.branches): per level (the first branching
     // vertex, the later ones) the probability that one of its vertices takes its less likely
     // branch, 1 - prod(1 - m), and whether one did.
@@ -83,7 +99,7 @@ void main() {
         if (!trace_ray(origin, dir, RAY_T_MAX, false, hit)) {
             // Escaped: the environment seen directly or through specular vertices (after NEE at
             // a near-specular vertex, that NEE's MIS already counted it).
-            if (has_environment() && !direct_done) radiance += beta * environment_radiance(dir);
+            if (has_environment() && !direct_done) radiance += beta * (emission_share * environment_radiance(dir));
             break;
         }
         vec3 x = hit_position(hit);
@@ -94,8 +110,9 @@ void main() {
         Surface s = surface_at(material, hit.triangle, hit.barycentrics);
 
         // Emission seen directly or through specular vertices (one-sided, CCW normal).
-        if (HAS_AREA_LIGHTS && dot(ng, w_o) > 0.0 && !direct_done) radiance += beta * s.emission;
+        if (HAS_AREA_LIGHTS && dot(ng, w_o) > 0.0 && !direct_done) radiance += beta * (emission_share * s.emission);
         direct_done = false;
+        emission_share = 1.0;
 
         uint kind = s.kind;
         bool specular = HAS_SPECULAR && (kind == MATERIAL_MIRROR || kind == MATERIAL_DIELECTRIC);
@@ -120,7 +137,27 @@ void main() {
             break;
         }
         vec2 branch = vec2(0.0);
-        if (specular) {
+        if (specular && kind == MATERIAL_DIELECTRIC) {
+            // Splitting (Arvo & Kirk 1990, §4) of the next vertex's emission over both Fresnel
+            // branches: the branch not taken is traced to its first hit only and adds its
+            // emission times its probability; the path goes on along the branch drawn (with
+            // probability p) and counts the emission it meets next times p. The expectation is
+            // unchanged, and a light seen in glass (a highlight, its 4% reflection, a lamp
+            // behind a pane) is no longer a rare event among the passes.
+            vec3 beta_in = beta;
+            float u = rng_next(rng);
+            DielectricBranches b = dielectric_branches(material, s.base_color, ng, dir, true);
+            dir = choose_dielectric_branch(b, u, beta, branch);
+            if (dielectric_refracts(b)) {
+                bool reflected = u < b.reflectance;
+                float p_other = reflected ? 1.0 - b.reflectance : b.reflectance;
+                vec3 other = reflected ? b.refracted : b.reflected;
+                vec3 other_weight = reflected ? b.refracted_weight : vec3(1.0);
+                vec3 seen = emission_seen(offset_ray_origin(x, hit.scale, ng, other), other, rays);
+                radiance += beta_in * other_weight * (p_other * seen);
+                emission_share = 1.0 - p_other;
+            }
+        } else if (specular) {
             dir = scatter_specular(material, s.base_color, ng, dir, rng_next(rng), true, beta, branch);
         } else {
             if (kind == MATERIAL_METALLIC_ROUGHNESS) {

@@ -117,9 +117,9 @@ fn target_error_does_not_stop_on_luck_through_a_glass_sphere() {
 }
 
 /// After 200 passes a 90% bound is almost never exceeded five times over: fewer than 0.1% of
-/// the pixels of the glass cube (19 of 4096 with the pooling off, as the test prints; the same
-/// without the floor and the evidence rule too). On the glass sphere the bar is not met (README
-/// "Where it fails"): pixels on its rim see the light through internal reflections with a
+/// the pixels of the glass cube (6 of 4096 with the pooling off, as the test prints). On the glass
+/// sphere the bar is not met (12 of 4096; README "Where it fails"): pixels on its rim see the
+/// light through internal reflections with a
 /// probability of about 0.003 per pass, and where neither they nor their neighbours have drawn
 /// it in 200 passes no variance shows it; the figure is printed, not asserted; the coverage of
 /// the 90% bound is asserted for both.

@@ -618,6 +618,68 @@ fn a_camera_inside_glass_sees_the_furnace_scaled_by_eta_squared() {
     assert_no_validation_messages(&ctx);
 }
 
+/// A light seen only in a glass surface's reflection, at 45 degrees (a highlight): each pixel is
+/// F(theta) L, F the Fresnel reflectance. A camera path draws reflection with probability F
+/// (5%), so without splitting the emission over both Fresnel branches a pass gives a pixel 0
+/// or L; with it every pass gives F L for its jittered ray, and 64 passes leave only the
+/// variation of F across a pixel (0.3% from edge to centre, stratified by the R2 jitter). The
+/// glass is a slab 20 deep, so the light that enters it leaves far from the lamp and adds nothing.
+#[test]
+fn a_light_seen_in_glass_is_exact_after_64_passes() {
+    let Some(ctx) = device() else { return };
+    let mut scene = load("furnace");
+    let mut lamp = scene.materials[0].clone();
+    lamp.base_color = Vec3::ZERO;
+    let radiance = f64::from(lamp.emission.x);
+    let glass = material(
+        &lamp,
+        "glass",
+        MaterialKind::Dielectric { ior: 1.5 },
+        Vec3::ONE,
+    );
+    scene.materials = vec![lamp, glass];
+    scene.triangles = boxed(
+        Vec3::new(-50.0, -20.0, -50.0),
+        Vec3::new(50.0, 0.0, 50.0),
+        1,
+    );
+    // A 4 x 4 lamp 4.2 m from the origin along the mirror direction (0, 1, -1), facing it.
+    let u = Vec3::X * 4.0;
+    let v = Vec3::new(0.0, 1.0, 1.0).normalize() * 4.0;
+    let centre = Vec3::new(0.0, 3.0, -3.0);
+    scene
+        .triangles
+        .extend(quad(centre - 0.5 * (u + v), u, v, 0));
+    scene.environment = None;
+    let eye = Vec3::new(0.0, 2.0, 2.0);
+    scene.camera.world_from_camera = camera_looking(eye, -eye);
+    scene.camera.yfov = 0.1;
+    scene.camera.aspect_ratio = Some(1.0);
+    scene.camera.lens = None;
+    recompute_bounds(&mut scene);
+
+    let size = 16;
+    let out = render(&ctx, &scene, settings(size, size, 1000), 64);
+    assert_finite(&out.image);
+    let m = scene.camera.world_from_camera;
+    let tan_half = f64::from((0.5 * scene.camera.yfov).tan());
+    let mut worst = 0.0f64;
+    for y in 0..size {
+        for x in 0..size {
+            let ndc_x = (2.0 * (f64::from(x) + 0.5) / f64::from(size) - 1.0) * tan_half;
+            let ndc_y = (1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(size)) * tan_half;
+            let dir = m
+                .transform_vector3(Vec3::new(ndc_x as f32, ndc_y as f32, -1.0))
+                .normalize();
+            let expected = fresnel_dielectric(f64::from(-dir.y), 1.5) * radiance;
+            worst = worst.max((channel_mean(out.image.get(x, y)) / expected - 1.0).abs());
+        }
+    }
+    eprintln!("light seen in glass: worst pixel {worst:.2e} off F L after 64 passes");
+    assert!(worst <= 1e-3, "worst pixel {worst:.2e} off F(theta) L");
+    assert_no_validation_messages(&ctx);
+}
+
 /// A camera looking at nothing, and a scene of one emissive triangle: clear images, no NaN.
 #[test]
 fn a_camera_looking_at_nothing_and_a_one_triangle_scene() {

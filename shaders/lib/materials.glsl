@@ -25,6 +25,44 @@ float fresnel_dielectric(float cos_i, float eta) {
     return 0.5 * (r_parl * r_parl + r_perp * r_perp);
 }
 
+// The two branches of a smooth dielectric vertex (`dir_in` toward the surface): the Fresnel
+// reflectance F, the probability of reflecting; the mirror direction; the refracted direction
+// (vec3(0) where refract() rounds to total internal reflection, which fresnel_dielectric() may
+// not have) and its weight, the tint and, for radiance, (eta_i / eta_t)^2.
+struct DielectricBranches {
+    float reflectance;
+    vec3 reflected;
+    vec3 refracted;
+    vec3 refracted_weight;
+};
+
+DielectricBranches dielectric_branches(uint material, vec3 base_color, vec3 ng, vec3 dir_in, bool carries_radiance) {
+    float ior = materials[material].emission_ior.a;
+    bool entering = dot(dir_in, ng) < 0.0;
+    vec3 n = entering ? ng : -ng;
+    float eta = entering ? ior : 1.0 / ior;
+    float cos_i = min(1.0, -dot(dir_in, n));
+    DielectricBranches b;
+    b.reflectance = fresnel_dielectric(cos_i, eta);
+    b.reflected = reflect(dir_in, n);
+    vec3 refracted = refract(dir_in, n, 1.0 / eta);
+    b.refracted = dot(refracted, refracted) == 0.0 ? vec3(0.0) : normalize(refracted);
+    b.refracted_weight = carries_radiance ? base_color * (1.0 / (eta * eta)) : base_color;
+    return b;
+}
+
+bool dielectric_refracts(DielectricBranches b) { return dot(b.refracted, b.refracted) > 0.0; }
+
+// Reflects when u < F (or under total internal reflection), else refracts with beta *= its
+// weight; `branch` as in scatter_specular.
+vec3 choose_dielectric_branch(DielectricBranches b, float u, inout vec3 beta, out vec2 branch) {
+    bool reflects = u < b.reflectance;
+    branch = vec2(min(b.reflectance, 1.0 - b.reflectance), reflects == (b.reflectance < 0.5) ? 1.0 : 0.0);
+    if (reflects || !dielectric_refracts(b)) return b.reflected;
+    beta *= b.refracted_weight;
+    return b.refracted;
+}
+
 // Specular scattering for mirror and dielectric. `dir_in` points toward the surface;
 // `base_color` is the reflectance / tint at the hit (textures applied, surface_at).
 // `branch` = (probability of the less likely of reflection and refraction, 1 if that one was
@@ -39,24 +77,7 @@ vec3 scatter_specular(uint material, vec3 base_color, vec3 ng, vec3 dir_in, floa
         beta *= base_color;
         return reflect(dir_in, ng);
     }
-    float ior = materials[material].emission_ior.a;
-    bool entering = dot(dir_in, ng) < 0.0;
-    vec3 n = entering ? ng : -ng;
-    float eta = entering ? ior : 1.0 / ior;
-    float cos_i = min(1.0, -dot(dir_in, n));
-    float reflectance = fresnel_dielectric(cos_i, eta);
-    bool reflects = u < reflectance;
-    branch = vec2(min(reflectance, 1.0 - reflectance), reflects == (reflectance < 0.5) ? 1.0 : 0.0);
-    if (reflects) {
-        return reflect(dir_in, n);
-    }
-    vec3 dir_out = refract(dir_in, n, 1.0 / eta);
-    // At the critical angle refract() may round to total internal reflection (returns 0)
-    // where fresnel_dielectric() did not.
-    if (dot(dir_out, dir_out) == 0.0) return reflect(dir_in, n);
-    beta *= base_color;
-    if (carries_radiance) beta *= 1.0 / (eta * eta);
-    return normalize(dir_out);
+    return choose_dielectric_branch(dielectric_branches(material, base_color, ng, dir_in, carries_radiance), u, beta, branch);
 }
 
 // ---- glossy materials ----
