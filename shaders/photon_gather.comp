@@ -6,10 +6,11 @@
 // With error estimation, the same contributions weighted by pi R^4 times the biweight's
 // Laplacian, 24 (2 t^2 - 1), give the Laplacian sums (Hachisuka, Jarosz & Jensen 2010, §4: the
 // bias is estimated from the Laplacian of L). Sums are 64-bit fixed point, so they do not
-// depend on the order the photons were stored or sorted in.
-// Reads: frame, visible_points, pixel_stats (R^2), photons, grid_count, grid_end,
-//        grid_entries, counters.grid_level_mask (or max_radius_bits).
-// Writes: pass_accum (every field, every hit point), counters.grid_entries_scanned and
+// depend on the order the photons were stored or sorted in. Each hit point then takes its
+// progressive update (lib/progressive_update.glsl) in the same invocation.
+// Reads: frame, visible_points, pixel_stats, direct_accum.last, photons, grid_count, grid_end,
+//        grid_entries, counters.grid_level_mask (or max_radius_bits), error_stats.
+// Writes: pixel_stats, error_stats (with error estimation), counters.grid_entries_scanned and
 //         gather_points_done.
 // Dispatch: one invocation per hit point.
 #extension GL_GOOGLE_include_directive : require
@@ -22,6 +23,7 @@
 #include "lib/materials.glsl"
 #include "lib/fixed_point.glsl"
 #include "lib/grid.glsl"
+#include "lib/progressive_update.glsl"
 
 // sum += value as 64-bit two's complement (the non-atomic twin of ATOMIC_ADD_FIXED64).
 // (A comparison, not uaddCarry: naga's SPIR-V reader does not take OpIAddCarry.)
@@ -49,11 +51,29 @@ void main() {
         grid_cell_range(center, radius, cell_size, lo, hi);
         Surface s = visible_point_surface(vp);
         uint capacity = frame.photon_grid.y;
-        for (int z = lo.z; z <= hi.z; ++z)
-        for (int y = lo.y; y <= hi.y; ++y)
-        for (int x = lo.x; x <= hi.x; ++x) {
-            ivec3 cell = ivec3(x, y, z);
-            uint bucket = grid_hash(cell, level);
+        // One loop over the cells (x fastest) rather than three nested ones: lavapipe runs every
+        // loop level as its own masked SIMD loop.
+        ivec3 cell = lo;
+        for (bool more = true; more; ) {
+            ivec3 this_cell = cell;
+            cell.x += 1;
+            if (cell.x > hi.x) {
+                cell.x = lo.x;
+                cell.y += 1;
+                if (cell.y > hi.y) {
+                    cell.y = lo.y;
+                    cell.z += 1;
+                    more = cell.z <= hi.z;
+                }
+            }
+            // A cell whose box lies farther than R from the hit point holds no photon within R
+            // (the corners and edges of a 3 x 3 x 3 block, mostly). Cell bounds are exact (powers
+            // of two), and the margin keeps the test conservative under rounding, so no photon
+            // the distance test below would take is skipped.
+            vec3 cell_lo = vec3(this_cell) * cell_size;
+            vec3 gap = center - clamp(center, cell_lo, cell_lo + vec3(cell_size));
+            if (dot(gap, gap) > radius_sq * 1.001) continue;
+            uint bucket = grid_hash(this_cell, level);
             uint end = grid_end[bucket];
             uint begin = end - grid_count[bucket];
             end = min(end, capacity);  // an overflowed pass is run again (photon_scatter.comp)
@@ -70,7 +90,7 @@ void main() {
                 if (dist_sq > radius_sq) continue;
                 // Two of the cells may share a bucket: a photon counts only from its own cell,
                 // so once (every photon within the radius lies in one of the cells).
-                if (grid_cell(position, cell_size) != cell) continue;
+                if (grid_cell(position, cell_size) != this_cell) continue;
                 vec3 w_photon = vec3(photons[index].direction_x, photons[index].direction_y, photons[index].direction_z);
                 vec3 flux_fixed = vec3(photons[index].flux_r, photons[index].flux_g, photons[index].flux_b);
                 vec3 f = reflection_f(s.kind, s, vp.normal_material.xyz, vp.w_o_alpha.xyz, w_photon);
@@ -94,24 +114,18 @@ void main() {
             }
         }
     }
-    PassAccum acc;
-    acc.photon_count = m;
-    acc.phi_r_lo = phi_r.x;
-    acc.phi_g_lo = phi_g.x;
-    acc.phi_b_lo = phi_b.x;
-    acc.pad = 0u;
-    acc.phi_r_hi = phi_r.y;
-    acc.phi_g_hi = phi_g.y;
-    acc.phi_b_hi = phi_b.y;
-    acc.lap_r_lo = lap_r.x;
-    acc.lap_g_lo = lap_g.x;
-    acc.lap_b_lo = lap_b.x;
-    acc.pad1 = 0u;
-    acc.lap_r_hi = lap_r.y;
-    acc.lap_g_hi = lap_g.y;
-    acc.lap_b_hi = lap_b.y;
-    acc.pad2 = 0u;
-    pass_accum[point] = acc;
+    // The pass is complete for this hit point: the progressive update follows at once.
+    float fixed_to_flux = frame.flux.y;
+    vec3 phi = vec3(from_fixed64(phi_r.x, phi_r.y, fixed_to_flux),
+                    from_fixed64(phi_g.x, phi_g.y, fixed_to_flux),
+                    from_fixed64(phi_b.x, phi_b.y, fixed_to_flux));
+    vec3 lap = vec3(0.0);
+    if (ERROR_ESTIMATE) {
+        lap = vec3(from_fixed64_signed(lap_r.x, lap_r.y, fixed_to_flux),
+                   from_fixed64_signed(lap_g.x, lap_g.y, fixed_to_flux),
+                   from_fixed64_signed(lap_b.x, lap_b.y, fixed_to_flux));
+    }
+    progressive_update(point, m, phi, lap);
     if (scanned != 0u) ATOMIC_ADD_FIXED64(counters.grid_entries_scanned_lo, counters.grid_entries_scanned_hi, uvec2(scanned, 0u));
     atomicAdd(counters.gather_points_done, 1u);
 }

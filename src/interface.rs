@@ -34,25 +34,24 @@ pub const BINDING_MATERIALS: u32 = 3;
 pub const BINDING_LIGHTS: u32 = 4;
 pub const BINDING_VISIBLE_POINTS: u32 = 5;
 pub const BINDING_PIXEL_STATS: u32 = 6;
-pub const BINDING_PASS_ACCUM: u32 = 7;
-pub const BINDING_DIRECT_ACCUM: u32 = 8;
-pub const BINDING_GRID_COUNT: u32 = 9;
-pub const BINDING_GRID_END: u32 = 10;
-pub const BINDING_GRID_ENTRIES: u32 = 11;
-pub const BINDING_SCAN_BLOCKS: u32 = 12;
-pub const BINDING_COUNTERS: u32 = 13;
-pub const BINDING_OUTPUT: u32 = 14;
-pub const BINDING_ERROR_STATS: u32 = 15;
-pub const BINDING_ERROR_OUTPUT: u32 = 16;
+pub const BINDING_DIRECT_ACCUM: u32 = 7;
+pub const BINDING_GRID_COUNT: u32 = 8;
+pub const BINDING_GRID_END: u32 = 9;
+pub const BINDING_GRID_ENTRIES: u32 = 10;
+pub const BINDING_SCAN_BLOCKS: u32 = 11;
+pub const BINDING_COUNTERS: u32 = 12;
+pub const BINDING_OUTPUT: u32 = 13;
+pub const BINDING_ERROR_STATS: u32 = 14;
+pub const BINDING_ERROR_OUTPUT: u32 = 15;
 // lights
-pub const BINDING_ENVIRONMENT_TEXELS: u32 = 17;
-pub const BINDING_ENVIRONMENT_CDF: u32 = 18;
+pub const BINDING_ENVIRONMENT_TEXELS: u32 = 16;
+pub const BINDING_ENVIRONMENT_CDF: u32 = 17;
 // ---- materials ----
-pub const BINDING_TEXCOORDS: u32 = 19;
-pub const BINDING_TEXTURE_ATLAS: u32 = 20;
+pub const BINDING_TEXCOORDS: u32 = 18;
+pub const BINDING_TEXTURE_ATLAS: u32 = 19;
 // ---- photon gather ----
-pub const BINDING_PHOTONS: u32 = 21;
-pub const BINDING_COUNT: u32 = 22;
+pub const BINDING_PHOTONS: u32 = 20;
+pub const BINDING_COUNT: u32 = 21;
 
 // ---- specialization constant ids (SPEC_*) ----
 pub const SPEC_WORKGROUP_SIZE: u32 = 0;
@@ -199,27 +198,6 @@ pub struct VisiblePoint {
 pub struct PixelStats {
     pub tau_radius_sq: [f32; 4],
     pub photon_count: [u32; 4],
-}
-
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct PassAccum {
-    pub photon_count: u32,
-    pub phi_r_lo: u32,
-    pub phi_g_lo: u32,
-    pub phi_b_lo: u32,
-    pub pad: u32,
-    pub phi_r_hi: u32,
-    pub phi_g_hi: u32,
-    pub phi_b_hi: u32,
-    pub lap_r_lo: u32,
-    pub lap_g_lo: u32,
-    pub lap_b_lo: u32,
-    pub pad1: u32,
-    pub lap_r_hi: u32,
-    pub lap_g_hi: u32,
-    pub lap_b_hi: u32,
-    pub pad2: u32,
 }
 
 #[repr(C)]

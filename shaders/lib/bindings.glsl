@@ -15,7 +15,6 @@ layout(set = 0, binding = BINDING_MATERIALS, std430) readonly buffer MaterialBuf
 layout(set = 0, binding = BINDING_LIGHTS, std430) readonly buffer LightBuffer { GpuLight lights[]; };
 layout(set = 0, binding = BINDING_VISIBLE_POINTS, std430) buffer VisiblePointBuffer { VisiblePoint visible_points[]; };
 layout(set = 0, binding = BINDING_PIXEL_STATS, std430) buffer PixelStatsBuffer { PixelStats pixel_stats[]; };
-layout(set = 0, binding = BINDING_PASS_ACCUM, std430) buffer PassAccumBuffer { PassAccum pass_accum[]; };
 layout(set = 0, binding = BINDING_DIRECT_ACCUM, std430) buffer DirectAccumBuffer { DirectAccum direct_accum[]; };
 layout(set = 0, binding = BINDING_GRID_COUNT, std430) buffer GridCountBuffer { uint grid_count[]; };
 layout(set = 0, binding = BINDING_GRID_END, std430) buffer GridEndBuffer { uint grid_end[]; };

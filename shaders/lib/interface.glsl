@@ -13,27 +13,26 @@
 #define BINDING_LIGHTS          4  // GpuLight[], with the power CDF for light selection
 #define BINDING_VISIBLE_POINTS  5  // VisiblePoint[hit point], rewritten by every camera pass (PPM: once)
 #define BINDING_PIXEL_STATS     6  // PixelStats[hit point]: N (as photon count C), R^2, tau
-#define BINDING_PASS_ACCUM      7  // PassAccum[hit point]: M and Phi of the current photon pass
-#define BINDING_DIRECT_ACCUM    8  // DirectAccum[hit point]: compensated sum of L_direct
-#define BINDING_GRID_COUNT      9  // uint[hash_size]: photon grid entries per hash bucket
-#define BINDING_GRID_END       10  // uint[hash_size]: exclusive scan, then bucket end after scatter
-#define BINDING_GRID_ENTRIES   11  // uint[photon_grid.y]: photon indices by bucket
-#define BINDING_SCAN_BLOCKS    12  // uint[hash_size / (SCAN_BLOCK * SCAN_ITEMS)]: per-workgroup sums of the scan
-#define BINDING_COUNTERS       13  // Counters: grid levels, photons stored, ray counts, paths cut
-#define BINDING_OUTPUT         14  // vec4[pixel]: resolved radiance (rgb), radius (a)
-#define BINDING_ERROR_STATS    15  // ErrorStats[hit point] (only with error estimation)
-#define BINDING_ERROR_OUTPUT   16  // vec4[pixel]: bias, noise bound, error bound, max(|bias| - its noise, 0)
+#define BINDING_DIRECT_ACCUM    7  // DirectAccum[hit point]: compensated sum of L_direct
+#define BINDING_GRID_COUNT      8  // uint[hash_size]: photon grid entries per hash bucket
+#define BINDING_GRID_END        9  // uint[hash_size]: exclusive scan, then bucket end after scatter
+#define BINDING_GRID_ENTRIES   10  // uint[photon_grid.y]: photon indices by bucket
+#define BINDING_SCAN_BLOCKS    11  // uint[hash_size / (SCAN_BLOCK * SCAN_ITEMS)]: per-workgroup sums of the scan
+#define BINDING_COUNTERS       12  // Counters: grid levels, photons stored, ray counts, paths cut
+#define BINDING_OUTPUT         13  // vec4[pixel]: resolved radiance (rgb), radius (a)
+#define BINDING_ERROR_STATS    14  // ErrorStats[hit point] (only with error estimation)
+#define BINDING_ERROR_OUTPUT   15  // vec4[pixel]: bias, noise bound, error bound, max(|bias| - its noise, 0)
 // lights
-#define BINDING_ENVIRONMENT_TEXELS 17  // vec4[width * height] of the environment map: rgb radiance
+#define BINDING_ENVIRONMENT_TEXELS 16  // vec4[width * height] of the environment map: rgb radiance
                                        // (times strength), a: pdf over the unit square (u, v)
-#define BINDING_ENVIRONMENT_CDF    18  // float[height * width + height]: each row's CDF over its
+#define BINDING_ENVIRONMENT_CDF    17  // float[height * width + height]: each row's CDF over its
                                        // columns, then the marginal CDF over rows (inclusive)
 // ---- materials ----
-#define BINDING_TEXCOORDS      19  // GpuTriangleUv[], BVH order (16 bytes when the scene has no textures)
-#define BINDING_TEXTURE_ATLAS  20  // uint[]: every texture's RGBA8 texels, row by row (GpuMaterial.*_texture)
+#define BINDING_TEXCOORDS      18  // GpuTriangleUv[], BVH order (16 bytes when the scene has no textures)
+#define BINDING_TEXTURE_ATLAS  19  // uint[]: every texture's RGBA8 texels, row by row (GpuMaterial.*_texture)
 // ---- photon gather ----
-#define BINDING_PHOTONS        21  // PhotonHit[photon_grid.x]: the photon pass's deposits, in any order
-#define BINDING_COUNT          22
+#define BINDING_PHOTONS        20  // PhotonHit[photon_grid.x]: the photon pass's deposits, in any order
+#define BINDING_COUNT          21
 
 // ---- specialization constants (DESIGN.md §4: only what the scene needs) ----
 #define SPEC_WORKGROUP_SIZE     0  // local_size_x
@@ -163,28 +162,6 @@ struct VisiblePoint {
 struct PixelStats {
     vec4 tau_radius_sq;    // rgb: accumulated flux tau; a: R^2 (0 until the first hit)
     uvec4 photon_count;    // xy: C, the raw photon count as 64 bits (lo, hi); N = alpha * C
-};
-
-// Phi as 64-bit fixed point (FrameConstants.flux_to_fixed) split in 32-bit halves: integer adds
-// commute, so the sums do not depend on thread order and no float atomics are needed. The
-// Laplacian sums (error estimation) are signed, in two's complement.
-struct PassAccum {
-    uint photon_count;     // M
-    uint phi_r_lo;
-    uint phi_g_lo;
-    uint phi_b_lo;
-    uint pad;
-    uint phi_r_hi;
-    uint phi_g_hi;
-    uint phi_b_hi;
-    uint lap_r_lo;
-    uint lap_g_lo;
-    uint lap_b_lo;
-    uint pad1;
-    uint lap_r_hi;
-    uint lap_g_hi;
-    uint lap_b_hi;
-    uint pad2;
 };
 
 struct DirectAccum {

@@ -4,8 +4,8 @@
 //! 1. `camera_pass`: a new jittered camera path per pixel to its visible point; emission + NEE;
 //! 2. `photon_pass`: photon paths from the lights, every diffuse or glossy hit stored;
 //! 3. `photon_grid`: hash grid over the stored photons by counting sort (count, scan, scatter);
-//! 4. `photon_gather`: each hit point sums the photons within its radius into M and Phi;
-//! 5. `update_stats`: the per-pixel N/R/tau update;
+//! 4. `photon_gather`: each hit point sums the photons within its radius into M and Phi, then
+//!    takes the progressive N/R/tau update (shaders/lib/progressive_update.glsl);
 //!
 //! and `resolve` turns the statistics into radiance whenever an image is wanted.
 //!
@@ -25,7 +25,6 @@ mod resolve;
 mod resources;
 mod scene_motion;
 pub mod update_math;
-mod update_stats;
 
 use std::cell::RefCell;
 use std::time::{Duration, Instant};
@@ -265,7 +264,6 @@ struct Pipelines {
     grid_scan: ComputePipeline,
     photon_scatter: ComputePipeline,
     photon_gather: ComputePipeline,
-    update_stats: ComputePipeline,
     resolve: ComputePipeline,
 }
 
@@ -279,7 +277,7 @@ impl Pipelines {
         let mut scan_spec = spec.clone();
         scan_spec[0] = (SPEC_WORKGROUP_SIZE, SCAN_BLOCK);
         let wg = plan.workgroup_size;
-        let passes: [PassSource; 9] = [
+        let passes: [PassSource; 8] = [
             ("camera_pass", shaders::CAMERA_PASS, wg, &spec),
             ("direct_pass", shaders::DIRECT_PASS, wg, &spec),
             ("photon_pass", shaders::PHOTON_PASS, wg, &spec),
@@ -287,7 +285,6 @@ impl Pipelines {
             ("grid_scan", shaders::GRID_SCAN, SCAN_BLOCK, &scan_spec),
             ("photon_scatter", shaders::PHOTON_SCATTER, wg, &spec),
             ("photon_gather", shaders::PHOTON_GATHER, wg, &spec),
-            ("update_stats", shaders::UPDATE_STATS, wg, &spec),
             ("resolve", shaders::RESOLVE, wg, &spec),
         ];
         let mut built = Vec::with_capacity(passes.len());
@@ -302,7 +299,7 @@ impl Pipelines {
                 }
             }
         }
-        let [camera_pass, direct_pass, photon_pass, photon_count, grid_scan, photon_scatter, photon_gather, update_stats, resolve]: [ComputePipeline; 9] =
+        let [camera_pass, direct_pass, photon_pass, photon_count, grid_scan, photon_scatter, photon_gather, resolve]: [ComputePipeline; 8] =
             built.try_into().map_err(|_| GpuError::Other("pipeline list out of step with Pipelines".into()))?;
         Ok(Pipelines {
             camera_pass,
@@ -312,7 +309,6 @@ impl Pipelines {
             grid_scan,
             photon_scatter,
             photon_gather,
-            update_stats,
             resolve,
         })
     }
@@ -320,7 +316,6 @@ impl Pipelines {
     fn destroy(&self, ctx: &GpuContext) {
         for p in [
             &self.resolve,
-            &self.update_stats,
             &self.photon_gather,
             &self.photon_scatter,
             &self.grid_scan,
@@ -649,8 +644,6 @@ impl<'a> Renderer<'a> {
         rec.barrier();
         self.photon_grid(rec, iteration, timer);
         self.photon_gather(rec, &push, timer.as_mut());
-        rec.barrier();
-        self.update_stats(rec, &push, timer.as_mut());
         rec.barrier();
     }
 

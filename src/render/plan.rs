@@ -229,7 +229,6 @@ impl RenderPlan {
                 "photon_gather",
                 "every iteration, each hit point sums its photons (no atomics)".to_string(),
             ),
-            ("update_stats", per_iteration),
             (
                 "resolve",
                 "per image written (and per error check)".to_string(),

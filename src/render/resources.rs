@@ -711,11 +711,6 @@ pub fn buffer_plan(
             bytes(points, std::mem::size_of::<PixelStats>()),
         ),
         (
-            BINDING_PASS_ACCUM,
-            "pass accumulators",
-            bytes(points, std::mem::size_of::<PassAccum>()),
-        ),
-        (
             BINDING_DIRECT_ACCUM,
             "direct light sums",
             bytes(points, std::mem::size_of::<DirectAccum>()),
@@ -905,7 +900,6 @@ pub fn create_buffers(
         ctx.submit_and_wait("clearing per-pixel state", |rec| {
             for b in [
                 BINDING_PIXEL_STATS,
-                BINDING_PASS_ACCUM,
                 BINDING_DIRECT_ACCUM,
                 BINDING_VISIBLE_POINTS,
                 BINDING_COUNTERS,

@@ -11,7 +11,7 @@ use super::{frame_constants, RenderError, Renderer, SceneData};
 impl Renderer<'_> {
     /// Poses the moving scene at the time of `iteration` and uploads what changed. The fixed-point
     /// flux scale follows that instant's largest photon flux: each iteration's sums are converted
-    /// back to float by update_stats with the same frame's scale, so it is valid at every time.
+    /// back to float by photon_gather with the same frame's scale, so it is valid at every time.
     pub(super) fn pose_for_iteration(&mut self, iteration: u32) -> Result<(), RenderError> {
         let Some(scene) = &self.moving_scene else {
             return Ok(());

@@ -1,4 +1,4 @@
-//! The progressive statistics update of shaders/update_stats.comp, on the CPU, for tests and
+//! The progressive statistics update of shaders/lib/progressive_update.glsl, on the CPU, for tests and
 //! for reasoning about long runs (Hachisuka et al. 2008 eq. 6-7, integer form of DESIGN.md §2).
 
 /// Per-pixel state: raw photon count C (N = alpha C), squared radius, accumulated flux tau.
