@@ -227,7 +227,8 @@ impl RenderPlan {
             ("photon_scatter", per_iteration.clone()),
             (
                 "photon_gather",
-                "every iteration, each hit point sums its photons (no atomics)".to_string(),
+                "every iteration, each hit point sums its photons (no atomics), then its update"
+                    .to_string(),
             ),
             (
                 "resolve",
