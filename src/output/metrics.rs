@@ -150,8 +150,9 @@ pub fn compare(image: &Image, reference: &Image) -> Result<Metrics, OutputError>
 
 /// How concentrated the squared error of `image` against `reference` (same size) is: the share of
 /// the total squared error held by the `fraction` of pixels with the largest squared error (a
-/// pixel's error summed over its channels). 1/fraction-fold concentration means a few pixels
-/// (fireflies, an aliased edge) make the RMSE. 0 when there is no error; an error on a size mismatch.
+/// pixel's error summed over its channels). A share far above `fraction` means a few pixels
+/// (fireflies, an aliased edge) make the RMSE. 0 when there is no error, NaN when a pixel is NaN;
+/// an error on a size mismatch.
 pub fn worst_pixels_error_share(
     image: &Image,
     reference: &Image,
@@ -165,7 +166,10 @@ pub fn worst_pixels_error_share(
         .collect::<Vec<_>>();
     sorted.sort_by(|a, b| b.total_cmp(a));
     let total: f64 = sorted.iter().sum();
-    if !(total > 0.0) {
+    if total.is_nan() {
+        return Ok(f64::NAN); // a NaN pixel stays visible, as in `compare`
+    }
+    if total <= 0.0 {
         return Ok(0.0);
     }
     let count = ((sorted.len() as f64 * fraction).ceil() as usize).clamp(1, sorted.len());
