@@ -1,0 +1,184 @@
+//! The GPU's progressive update (shaders/lib/progressive_update.glsl, run by photon_gather) held
+//! against its CPU mirror src/render/update_math.rs on the same states and pass sums, from the
+//! first pass to photon counts past 2^32. Device tier.
+
+mod common;
+
+use ash::vk;
+use bytemuck::Zeroable;
+use sppm::gpu::{ComputePipeline, DescriptorBindings, GpuContext};
+use sppm::interface::*;
+use sppm::render::update_math::{update, PixelState};
+
+const WORKGROUP: u32 = 64;
+
+/// Runs update_test.comp once over `states` with `passes` (M, Phi) at `alpha`; the states after.
+fn gpu_update(
+    ctx: &GpuContext,
+    alpha: f32,
+    states: &[PixelState],
+    passes: &[(u32, [f32; 3])],
+) -> Vec<PixelState> {
+    let kinds: Vec<vk::DescriptorType> = (0..BINDING_COUNT)
+        .map(|b| match b {
+            BINDING_BVH_TEXELS => vk::DescriptorType::STORAGE_IMAGE,
+            _ => vk::DescriptorType::STORAGE_BUFFER,
+        })
+        .collect();
+    let bindings =
+        DescriptorBindings::new(ctx, &kinds, std::mem::size_of::<PushConstants>() as u32)
+            .expect("descriptor bindings");
+    let mut frame = FrameConstants::zeroed();
+    frame.radius[2] = alpha;
+    let stats: Vec<PixelStats> = states
+        .iter()
+        .map(|s| PixelStats {
+            tau_radius_sq: [s.tau[0], s.tau[1], s.tau[2], s.radius_sq],
+            photon_count: [s.count as u32, (s.count >> 32) as u32, 0, 0],
+        })
+        .collect();
+    let sums: Vec<[f32; 4]> = passes
+        .iter()
+        .map(|(m, phi)| [f32::from_bits(*m), phi[0], phi[1], phi[2]])
+        .collect();
+    // The error-estimation buffers are read only with ERROR_ESTIMATE, off here, but the kernel
+    // names them: they are bound, zeroed.
+    let direct = vec![DirectAccum::zeroed(); states.len()];
+    let error = vec![ErrorStats::zeroed(); states.len()];
+    let uploads: [(u32, &str, &[u8]); 5] = [
+        (
+            BINDING_FRAME,
+            "update test frame",
+            bytemuck::bytes_of(&frame),
+        ),
+        (
+            BINDING_PIXEL_STATS,
+            "update test pixel stats",
+            bytemuck::cast_slice(&stats),
+        ),
+        (
+            BINDING_ERROR_OUTPUT,
+            "update test pass sums",
+            bytemuck::cast_slice(&sums),
+        ),
+        (
+            BINDING_DIRECT_ACCUM,
+            "update test direct sums",
+            bytemuck::cast_slice(&direct),
+        ),
+        (
+            BINDING_ERROR_STATS,
+            "update test error stats",
+            bytemuck::cast_slice(&error),
+        ),
+    ];
+    let mut buffers = Vec::new();
+    for (binding, name, bytes) in uploads {
+        let buffer = ctx
+            .create_storage_buffer(name, bytes.len() as u64)
+            .expect("buffer");
+        ctx.upload(&buffer, 0, bytes).expect("upload");
+        bindings.bind_buffer(ctx, binding, vk::DescriptorType::STORAGE_BUFFER, &buffer);
+        buffers.push(buffer);
+    }
+    let pipeline = ComputePipeline::new(
+        ctx,
+        &bindings,
+        "update_test",
+        sppm::shaders::UPDATE_TEST,
+        WORKGROUP,
+        &[(SPEC_WORKGROUP_SIZE, WORKGROUP)],
+    )
+    .expect("update_test pipeline");
+    let push = PushConstants {
+        emitted_lo: states.len() as u32,
+        ..PushConstants::default()
+    };
+    ctx.submit_and_wait("update_test", |rec| {
+        rec.barrier();
+        rec.dispatch(
+            &pipeline,
+            &bindings,
+            bytemuck::bytes_of(&push),
+            pipeline.groups_for(states.len() as u32),
+            None,
+        );
+    })
+    .expect("update_test dispatch");
+    let bytes = ctx.download(&buffers[1]).expect("pixel stats download");
+    let after = bytemuck::cast_slice::<u8, PixelStats>(&bytes[..std::mem::size_of_val(&stats[..])])
+        .iter()
+        .map(|p| PixelState {
+            count: u64::from(p.photon_count[0]) | (u64::from(p.photon_count[1]) << 32),
+            radius_sq: p.tau_radius_sq[3],
+            tau: [p.tau_radius_sq[0], p.tau_radius_sq[1], p.tau_radius_sq[2]],
+        })
+        .collect();
+    pipeline.destroy(ctx);
+    bindings.destroy(ctx);
+    for b in buffers {
+        ctx.destroy_buffer(b);
+    }
+    after
+}
+
+/// Relative difference, with `floor` as the scale below which values count as equal.
+fn relative(a: f32, b: f32, floor: f32) -> f32 {
+    (a - b).abs() / b.abs().max(floor)
+}
+
+/// Every state, from an untouched pixel to counts of 2^40 (a long render's), with passes of 0 to
+/// 10^6 photons, at alpha 0.05, 2/3 and 1: the count exactly as the CPU's, R^2 and tau to 4e-7
+/// relative (0 on lavapipe; another device may fuse a multiply-add, divide to its own precision
+/// or round a count above 2^32 in two steps where the CPU rounds it once; a wrong formula is off
+/// by far more).
+#[test]
+fn gpu_update_matches_the_cpu_mirror() {
+    let Some(ctx) = common::device() else { return };
+    let counts = [
+        0u64,
+        1,
+        7,
+        1000,
+        1 << 24,
+        (1 << 24) + 3,
+        123_456_789,
+        1 << 32,
+        (1 << 40) + 12_345,
+    ];
+    let photons = [0u32, 1, 3, 100, 65_536, 1_000_000];
+    let mut states = Vec::new();
+    let mut passes = Vec::new();
+    for (i, &count) in counts.iter().enumerate() {
+        for (j, &m) in photons.iter().enumerate() {
+            let k = (i * photons.len() + j) as f32;
+            states.push(PixelState {
+                count,
+                radius_sq: 0.25 + 0.01 * k,
+                tau: [1.5 + k, 0.5 * k, 1e-3 * k],
+            });
+            passes.push((m, [0.75 * m as f32, 2.0, 1e-4 * k]));
+        }
+    }
+    for alpha in [0.05f32, 2.0 / 3.0, 1.0] {
+        let gpu = gpu_update(&ctx, alpha, &states, &passes);
+        let mut worst = 0.0f32;
+        for ((state, &(m, phi)), got) in states.iter().zip(&passes).zip(&gpu) {
+            let want = update(*state, alpha, m, phi);
+            assert_eq!(
+                got.count, want.count,
+                "alpha {alpha}, {state:?} + {m} photons"
+            );
+            worst = worst.max(relative(got.radius_sq, want.radius_sq, 1e-30));
+            for c in 0..3 {
+                worst = worst.max(relative(got.tau[c], want.tau[c], 1e-30));
+            }
+        }
+        eprintln!("alpha {alpha}: GPU against CPU update, worst relative difference {worst:.2e}");
+        assert!(
+            worst <= 4e-7,
+            "alpha {alpha}: GPU and CPU updates differ by {worst:.2e}"
+        );
+    }
+    common::assert_no_validation_messages(&ctx);
+}
