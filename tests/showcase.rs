@@ -137,19 +137,11 @@ fn rewrites(generator: &str, scenes: &[&str]) {
     let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tools/scenes")
         .join(generator);
-    let run = match Command::new("python3")
-        .arg(&script)
-        .arg(dir.path(""))
-        .output()
-    {
-        Ok(run) => run,
-        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
-            panic!("CI=true and python3 cannot run: {e}")
-        }
-        Err(e) => {
-            eprintln!("skipping: python3 cannot run: {e}");
-            return;
-        }
+    let Some(run) = python(&[
+        &script.display().to_string(),
+        &dir.path("").display().to_string(),
+    ]) else {
+        return;
     };
     assert!(
         run.status.success(),
@@ -176,6 +168,94 @@ fn rewrites(generator: &str, scenes: &[&str]) {
                 want == got,
                 "{name}/{file} differs from the generator's output"
             );
+        }
+    }
+}
+
+/// tools/scenes/make_dense_spheres.py (the benchmark's large scene, not committed) keeps
+/// cornell-spheres' room, camera and materials and puts every vertex of its two spheres on the
+/// committed spheres (centre and radius from their meshes), facing outward, with 2 S (S/2 - 1)
+/// triangles each.
+#[test]
+fn dense_spheres_generator_keeps_the_room_and_retessellates_the_spheres() {
+    let dir = TempDir::new("dense-spheres");
+    let segments = 48;
+    let Some(run) = python(&[
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tools/scenes/make_dense_spheres.py")
+            .display()
+            .to_string(),
+        &dir.path("").display().to_string(),
+        &segments.to_string(),
+    ]) else {
+        return;
+    };
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let committed = load("cornell-spheres");
+    let dense = Scene::load(&dir.path("cornell-spheres-dense/scene.gltf"), None).expect("loads");
+    let walls = committed.triangles.len() - 2 * 2880;
+    assert_eq!(
+        dense.triangles.len(),
+        walls + 2 * (segments * segments - 2 * segments)
+    );
+    assert_eq!(dense.materials.len(), committed.materials.len());
+    assert_eq!(
+        dense.camera.world_from_camera,
+        committed.camera.world_from_camera
+    );
+    assert_eq!(
+        (dense.bounds_min, dense.bounds_max),
+        (committed.bounds_min, committed.bounds_max)
+    );
+    for material in ["mirror", "glass"] {
+        let (lo, hi) = material_bounds(&committed, material);
+        let centre = 0.5 * (lo + hi);
+        let radius = committed
+            .triangles
+            .iter()
+            .filter(|t| committed.materials[t.material as usize].name == material)
+            .flat_map(|t| t.positions)
+            .map(|p| p.distance(centre))
+            .fold(0.0f32, f32::max);
+        let off = dense
+            .triangles
+            .iter()
+            .filter(|t| dense.materials[t.material as usize].name == material)
+            .flat_map(|t| t.positions)
+            .map(|p| (p.distance(centre) - radius).abs())
+            .fold(0.0f32, f32::max);
+        assert!(
+            off <= 1e-5 * radius.max(1.0),
+            "{material}: a vertex {off} off the sphere"
+        );
+        // Counter-clockwise seen from outside: glass tells entering from leaving by it.
+        let inward = dense
+            .triangles
+            .iter()
+            .filter(|t| dense.materials[t.material as usize].name == material)
+            .filter(|t| {
+                let [a, b, c] = t.positions;
+                (b - a).cross(c - a).dot((a + b + c) / 3.0 - centre) <= 0.0
+            })
+            .count();
+        assert_eq!(inward, 0, "{material}: triangles facing inward");
+    }
+}
+
+/// Runs python3 with `args`; None (the test skipped) where python3 cannot start, unless CI=true.
+fn python(args: &[&str]) -> Option<std::process::Output> {
+    match Command::new("python3").args(args).output() {
+        Ok(run) => Some(run),
+        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
+            panic!("CI=true and python3 cannot run: {e}")
+        }
+        Err(e) => {
+            eprintln!("skipping: python3 cannot run: {e}");
+            None
         }
     }
 }
