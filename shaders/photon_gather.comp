@@ -41,9 +41,10 @@ void main() {
     uvec2 lap_r = uvec2(0u), lap_g = uvec2(0u), lap_b = uvec2(0u);
     uint scanned = 0u;
     VisiblePoint vp = visible_points[point];
+    PixelStats stats = pixel_stats[point];
     if (vp.position_valid.w > 0.0) {
         vec3 center = vp.position_valid.xyz;
-        float radius_sq = pixel_stats[point].tau_radius_sq.a;
+        float radius_sq = stats.tau_radius_sq.a;
         float radius = sqrt(radius_sq);
         uint level = grid_level(radius);
         float cell_size = grid_cell_size(level);
@@ -125,7 +126,7 @@ void main() {
                    from_fixed64_signed(lap_g.x, lap_g.y, fixed_to_flux),
                    from_fixed64_signed(lap_b.x, lap_b.y, fixed_to_flux));
     }
-    progressive_update(point, m, phi, lap);
+    progressive_update(point, stats, m, phi, lap);
     if (scanned != 0u) ATOMIC_ADD_FIXED64(counters.grid_entries_scanned_lo, counters.grid_entries_scanned_hi, uvec2(scanned, 0u));
     atomicAdd(counters.gather_points_done, 1u);
 }

@@ -6,7 +6,7 @@ mod common;
 
 use ash::vk;
 use bytemuck::Zeroable;
-use sppm::gpu::{ComputePipeline, DescriptorBindings, GpuContext};
+use sppm::gpu::{ComputePipeline, GpuContext};
 use sppm::interface::*;
 use sppm::render::update_math::{update, PixelState};
 
@@ -19,15 +19,7 @@ fn gpu_update(
     states: &[PixelState],
     passes: &[(u32, [f32; 3])],
 ) -> Vec<PixelState> {
-    let kinds: Vec<vk::DescriptorType> = (0..BINDING_COUNT)
-        .map(|b| match b {
-            BINDING_BVH_TEXELS => vk::DescriptorType::STORAGE_IMAGE,
-            _ => vk::DescriptorType::STORAGE_BUFFER,
-        })
-        .collect();
-    let bindings =
-        DescriptorBindings::new(ctx, &kinds, std::mem::size_of::<PushConstants>() as u32)
-            .expect("descriptor bindings");
+    let bindings = common::kernel_bindings(ctx);
     let mut frame = FrameConstants::zeroed();
     frame.radius[2] = alpha;
     let stats: Vec<PixelStats> = states

@@ -773,15 +773,7 @@ const MAX_VALUES: usize = 1 << 20;
 
 impl<'a> Harness<'a> {
     fn new(ctx: &'a GpuContext, environment: &EnvironmentMap) -> Harness<'a> {
-        let kinds: Vec<vk::DescriptorType> = (0..BINDING_COUNT)
-            .map(|b| match b {
-                BINDING_BVH_TEXELS => vk::DescriptorType::STORAGE_IMAGE,
-                _ => vk::DescriptorType::STORAGE_BUFFER,
-            })
-            .collect();
-        let bindings =
-            DescriptorBindings::new(ctx, &kinds, std::mem::size_of::<PushConstants>() as u32)
-                .expect("descriptor bindings");
+        let bindings = common::kernel_bindings(ctx);
         let lights = test_lights();
         let sky = environment_data(environment);
         let mut frame = FrameConstants::zeroed();

@@ -132,13 +132,10 @@ fn generators_rewrite_the_committed_scenes_byte_for_byte() {
     rewrites("make_rare_events.py", &RARE_EVENTS);
 }
 
-fn rewrites(generator: &str, scenes: &[&str]) {
+fn rewrites(script: &str, scenes: &[&str]) {
     let dir = TempDir::new("generator");
-    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tools/scenes")
-        .join(generator);
     let Some(run) = python(&[
-        &script.display().to_string(),
+        &generator(script).display().to_string(),
         &dir.path("").display().to_string(),
     ]) else {
         return;
@@ -181,10 +178,7 @@ fn dense_spheres_generator_keeps_the_room_and_retessellates_the_spheres() {
     let dir = TempDir::new("dense-spheres");
     let segments = 48;
     let Some(run) = python(&[
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("tools/scenes/make_dense_spheres.py")
-            .display()
-            .to_string(),
+        &generator("make_dense_spheres.py").display().to_string(),
         &dir.path("").display().to_string(),
         &segments.to_string(),
     ]) else {
@@ -244,6 +238,13 @@ fn dense_spheres_generator_keeps_the_room_and_retessellates_the_spheres() {
             .count();
         assert_eq!(inward, 0, "{material}: triangles facing inward");
     }
+}
+
+/// A scene generator of tools/scenes.
+fn generator(script: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tools/scenes")
+        .join(script)
 }
 
 /// Runs python3 with `args`; None (the test skipped) where python3 cannot start, unless CI=true.

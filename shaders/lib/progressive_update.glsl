@@ -15,10 +15,10 @@
 #ifndef PROGRESSIVE_UPDATE_GLSL
 #define PROGRESSIVE_UPDATE_GLSL
 
-// Hit point `point` took `m` photons of this pass with flux sum `phi` (and, with error
+// Hit point `point`, whose statistics before this pass are `stats` (pixel_stats[point], read
+// once by the caller), took `m` photons of this pass with flux sum `phi` (and, with error
 // estimation, Laplacian-weighted sum `lap`).
-void progressive_update(uint point, uint m, vec3 phi, vec3 lap) {
-    PixelStats stats = pixel_stats[point];
+void progressive_update(uint point, PixelStats stats, uint m, vec3 phi, vec3 lap) {
 
     if (ERROR_ESTIMATE) {
         float radius_sq = stats.tau_radius_sq.a;

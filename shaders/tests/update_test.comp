@@ -14,5 +14,5 @@ void main() {
     uint point = gl_GlobalInvocationID.x;
     if (point >= push.emitted_lo) return;
     vec4 pass_sums = error_pixels[point];
-    progressive_update(point, floatBitsToUint(pass_sums.x), pass_sums.yzw, vec3(0.0));
+    progressive_update(point, pixel_stats[point], floatBitsToUint(pass_sums.x), pass_sums.yzw, vec3(0.0));
 }

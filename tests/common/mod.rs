@@ -3,7 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use sppm::gpu::{GpuContext, Validation};
+use ash::vk;
+use sppm::gpu::{DescriptorBindings, GpuContext, Validation};
+use sppm::interface::{PushConstants, BINDING_BVH_TEXELS, BINDING_COUNT};
 use sppm::output::{compare, read_reference, Image, Metrics};
 use sppm::render::{RenderOutput, RenderSettings, Renderer};
 use sppm::scene::Scene;
@@ -21,6 +23,19 @@ pub fn device() -> Option<GpuContext> {
             None
         }
     }
+}
+
+/// The renderer's descriptor set layout (every binding a storage buffer, the BVH a storage
+/// image) and push-constant block, for a test kernel dispatched on its own.
+pub fn kernel_bindings(ctx: &GpuContext) -> DescriptorBindings {
+    let kinds: Vec<vk::DescriptorType> = (0..BINDING_COUNT)
+        .map(|b| match b {
+            BINDING_BVH_TEXELS => vk::DescriptorType::STORAGE_IMAGE,
+            _ => vk::DescriptorType::STORAGE_BUFFER,
+        })
+        .collect();
+    DescriptorBindings::new(ctx, &kinds, std::mem::size_of::<PushConstants>() as u32)
+        .expect("descriptor bindings")
 }
 
 pub fn scene_path(name: &str) -> PathBuf {
