@@ -134,17 +134,9 @@ fn generators_rewrite_the_committed_scenes_byte_for_byte() {
 
 fn rewrites(script: &str, scenes: &[&str]) {
     let dir = TempDir::new("generator");
-    let Some(run) = python(&[
-        &generator(script).display().to_string(),
-        &dir.path("").display().to_string(),
-    ]) else {
+    if !run_generator(script, &dir, &[]) {
         return;
-    };
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    }
     for name in scenes {
         let generated = dir.path(name);
         let mut files: Vec<String> = std::fs::read_dir(&generated)
@@ -177,18 +169,9 @@ fn rewrites(script: &str, scenes: &[&str]) {
 fn dense_spheres_generator_keeps_the_room_and_retessellates_the_spheres() {
     let dir = TempDir::new("dense-spheres");
     let segments = 48;
-    let Some(run) = python(&[
-        &generator("make_dense_spheres.py").display().to_string(),
-        &dir.path("").display().to_string(),
-        &segments.to_string(),
-    ]) else {
+    if !run_generator("make_dense_spheres.py", &dir, &[&segments.to_string()]) {
         return;
-    };
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    }
     let committed = load("cornell-spheres");
     let dense = Scene::load(&dir.path("cornell-spheres-dense/scene.gltf"), None).expect("loads");
     let walls = committed.triangles.len() - 2 * 2880;
@@ -240,25 +223,34 @@ fn dense_spheres_generator_keeps_the_room_and_retessellates_the_spheres() {
     }
 }
 
-/// A scene generator of tools/scenes.
-fn generator(script: &str) -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+/// Runs the generator `script` of tools/scenes with python3 into `dir` (then `args`) and asserts
+/// it succeeded; false (the test skipped) where python3 cannot start, unless CI=true.
+fn run_generator(script: &str, dir: &TempDir, args: &[&str]) -> bool {
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tools/scenes")
-        .join(script)
-}
-
-/// Runs python3 with `args`; None (the test skipped) where python3 cannot start, unless CI=true.
-fn python(args: &[&str]) -> Option<std::process::Output> {
-    match Command::new("python3").args(args).output() {
-        Ok(run) => Some(run),
+        .join(script);
+    let run = match Command::new("python3")
+        .arg(&script)
+        .arg(dir.path(""))
+        .args(args)
+        .output()
+    {
+        Ok(run) => run,
         Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
             panic!("CI=true and python3 cannot run: {e}")
         }
         Err(e) => {
             eprintln!("skipping: python3 cannot run: {e}");
-            None
+            return false;
         }
-    }
+    };
+    assert!(
+        run.status.success(),
+        "{}: {}",
+        script.display(),
+        String::from_utf8_lossy(&run.stderr)
+    );
+    true
 }
 
 /// Device tier: each scene renders at 32x32 for 2 iterations with a finite image that is not
