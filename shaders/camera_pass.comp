@@ -47,13 +47,13 @@ vec3 emission_seen(vec3 origin, vec3 dir, vec3 sigma_a, inout uint rays) {
 
 void main() {
     uint point = push.first_invocation + gl_GlobalInvocationID.x;
-    if (point >= frame.hit_points.x) return;
-    uint hit_points_per_pixel = frame.hit_points.y;
+    if (point >= frame.hit_point_count) return;
+    uint hit_points_per_pixel = frame.hit_points_per_pixel;
     uint pixel = point / hit_points_per_pixel;
     // SPPM: sample `iteration` of the pixel; PPM: its K fixed hit points are samples 0 .. K-1.
     uint sample_index = FIXED_HIT_POINTS ? point % hit_points_per_pixel : push.iteration;
-    uint width = frame.image.x;
-    uvec4 rng = rng_seed(frame.seed.x, sample_index, pixel, STREAM_CAMERA);
+    uint width = frame.width;
+    uvec4 rng = rng_seed(frame.seed, sample_index, pixel, STREAM_CAMERA);
 
     // Camera ray through a jittered point of the pixel (box filter). Across iterations the
     // points follow the R2 sequence (Roberts 2018) with a per-pixel random rotation
@@ -61,12 +61,12 @@ void main() {
     // than with independent jitter, and the estimate stays unbiased. (The error estimate's
     // variance assumes independent passes, so it overstates the noise where the stratified
     // jitter matters most: pixels straddling a bright edge.)
-    uvec4 pixel_rng = rng_seed(frame.seed.x, 0u, pixel, STREAM_JITTER);
+    uvec4 pixel_rng = rng_seed(frame.seed, 0u, pixel, STREAM_JITTER);
     vec2 rotation = rng_next2(pixel_rng);
     // Step (1/phi_2, 1/phi_2^2) in 0.32 fixed point: exact modulo 1 for any iteration count.
     uvec2 r2 = sample_index * uvec2(3242174890u, 2447445414u);
     vec2 jitter = fract(rotation + vec2(r2 >> 8u) * (1.0 / 16777216.0));
-    vec2 film = (vec2(pixel % width, pixel / width) + jitter) / vec2(frame.image.xy);
+    vec2 film = (vec2(pixel % width, pixel / width) + jitter) / vec2(uvec2(frame.width, frame.height));
     vec2 ndc = vec2(2.0 * film.x - 1.0, 1.0 - 2.0 * film.y);
     // The lens point: its own rotation from the same per-pixel stream (lib/camera.glsl).
     vec2 lens_u = HAS_LENS ? lens_sample(sample_index, rng_next2(pixel_rng)) : vec2(0.5);
@@ -101,7 +101,7 @@ void main() {
     // KHR_materials_volume: the absorption coefficient of the medium the path is in.
     vec3 sigma_a = vec3(0.0);
     uint depth = 0u;
-    for (; depth < frame.sizes.w; ++depth) {
+    for (; depth < frame.max_path_depth; ++depth) {
         Hit hit;
         rays += 1u;
         if (!trace_ray(origin, dir, RAY_T_MAX, false, hit)) {
@@ -210,7 +210,7 @@ void main() {
     }
     visible_points[point] = vp;
     // Every exit above breaks out before the increment: only the depth limit ends here.
-    if (depth == frame.sizes.w) atomicAdd(counters.camera_paths_cut, 1u);
+    if (depth == frame.max_path_depth) atomicAdd(counters.camera_paths_cut, 1u);
     atomicAdd(counters.camera_paths_done, 1u);
 
     if (vp.position_valid.w > 0.0) {
@@ -219,7 +219,7 @@ void main() {
         // by at most the aperture radius, so the footprint stays that of one pixel's cone.
         float radius_sq = pixel_stats[point].tau_radius_sq.a;
         if (radius_sq == 0.0) {
-            float r0 = frame.radius.x > 0.0 ? frame.radius.x : frame.radius.y * frame.radius.w * path_length;
+            float r0 = frame.initial_radius > 0.0 ? frame.initial_radius : frame.initial_radius_pixels * frame.pixel_angle * path_length;
             radius_sq = max(r0 * r0, 1e-30);
             pixel_stats[point].tau_radius_sq.a = radius_sq;
         }

@@ -24,7 +24,7 @@
 
 void main() {
     uint point = push.first_invocation + gl_GlobalInvocationID.x;
-    if (point >= frame.hit_points.x) return;
+    if (point >= frame.hit_point_count) return;
     VisiblePoint vp = visible_points[point];
     vec3 radiance = vp.emitted.rgb;
     uint rays = 0u;
@@ -32,7 +32,7 @@ void main() {
         if (DIRECT_PHOTONS) {
             // photons carry direct light too
         } else {
-            uvec4 rng = rng_seed(frame.seed.x, push.iteration, point, STREAM_DIRECT);
+            uvec4 rng = rng_seed(frame.seed, push.iteration, point, STREAM_DIRECT);
             vec3 n = vp.normal_material.xyz;
             vec3 ns = n;
             if (HAS_SHADING_NORMALS) ns = unpack_visible_point_normal(vp.emitted.w);

@@ -32,7 +32,7 @@ uint workgroup_inclusive_scan(uint value) {
 
 void main() {
     uint lane = gl_LocalInvocationID.x;
-    uint cells = frame.image.w;
+    uint cells = frame.hash_cells;
     uint first = gl_GlobalInvocationID.x * SCAN_ITEMS;
     if (push.phase == 0u) {
         uint before[SCAN_ITEMS];
@@ -58,7 +58,7 @@ void main() {
             carry += scratch[SCAN_BLOCK - 1u];
             barrier();
         }
-        // carry: the pass's photon-grid entries; past photon_grid.y photon_scatter stores none
+        // carry: the pass's photon-grid entries; past grid_entry_capacity photon_scatter stores none
         // and the host grows the buffer and runs the submission again.
         if (lane == 0u) {
             atomicMax(counters.grid_entries_peak, carry);

@@ -3,7 +3,7 @@
 // photon adds 1 to its bucket in every level that holds hit points.
 // Reads: frame, photons, counters.photons_stored and grid_level_mask (or max_radius_bits).
 // Writes: grid_count (zeroed by the host before), counters.photons_peak.
-// Dispatch: one invocation per photon the buffer can hold (photon_grid.x).
+// Dispatch: one invocation per photon the buffer can hold (photon_capacity).
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"
 #include "lib/grid.glsl"
@@ -12,7 +12,7 @@ void main() {
     uint photon = gl_GlobalInvocationID.x;
     uint stored = counters.photons_stored;
     if (photon == 0u) atomicMax(counters.photons_peak, stored);
-    if (photon >= min(stored, frame.photon_grid.x)) return;
+    if (photon >= min(stored, frame.photon_capacity)) return;
     vec3 x = photon_position(photon);
     for (uint w = 0u; w < GRID_LEVEL_WORDS; ++w) {
         for (uint left = grid_level_word(w); left != 0u; left &= left - 1u) {

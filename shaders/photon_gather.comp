@@ -40,7 +40,7 @@ void add_fixed64(inout uvec2 sum, uvec2 value) {
 
 void main() {
     uint point = push.first_invocation + gl_GlobalInvocationID.x;
-    if (point >= frame.hit_points.x) return;
+    if (point >= frame.hit_point_count) return;
     uint m = 0u;
     uvec2 phi_r = uvec2(0u), phi_g = uvec2(0u), phi_b = uvec2(0u);
     uvec2 lap_r = uvec2(0u), lap_g = uvec2(0u), lap_b = uvec2(0u);
@@ -59,7 +59,7 @@ void main() {
         vec3 n = vp.normal_material.xyz;
         vec3 ns = n;
         if (HAS_SHADING_NORMALS) ns = unpack_visible_point_normal(vp.emitted.w);
-        uint capacity = frame.photon_grid.y;
+        uint capacity = frame.grid_entry_capacity;
         // One loop over the cells (x fastest) rather than three nested ones: lavapipe runs every
         // loop level as its own masked SIMD loop.
         ivec3 cell = lo;
@@ -126,7 +126,7 @@ void main() {
         }
     }
     // The pass is complete for this hit point: the progressive update follows at once.
-    float fixed_to_flux = frame.flux.y;
+    float fixed_to_flux = frame.fixed_to_flux;
     vec3 phi = vec3(from_fixed64(phi_r.x, phi_r.y, fixed_to_flux),
                     from_fixed64(phi_g.x, phi_g.y, fixed_to_flux),
                     from_fixed64(phi_b.x, phi_b.y, fixed_to_flux));

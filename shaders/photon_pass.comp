@@ -33,8 +33,8 @@
 // runs the submission again (Renderer::run_batch), so no photon is ever lost.
 void store_photon(vec3 x, vec3 w_photon, vec3 flux) {
     uint slot = atomicAdd(counters.photons_stored, 1u);
-    if (slot >= frame.photon_grid.x) return;
-    vec3 flux_fixed = flux * frame.flux.x;  // Phi_p in fixed-point units
+    if (slot >= frame.photon_capacity) return;
+    vec3 flux_fixed = flux * frame.flux_to_fixed;  // Phi_p in fixed-point units
     photons[slot] = PhotonHit(x.x, x.y, x.z, w_photon.x, w_photon.y, w_photon.z,
                               flux_fixed.r, flux_fixed.g, flux_fixed.b);
 }
@@ -46,7 +46,7 @@ void store_photon(vec3 x, vec3 w_photon, vec3 flux) {
 // environment (L 4 pi pi r^2 / p_select when constant), from a disc of the scene's bounding radius
 // r outside it.
 void emit_photon(uint photon, out uvec4 rng, out vec3 origin, out vec3 dir, out vec3 flux) {
-    rng = rng_seed(frame.seed.x, push.iteration, photon, STREAM_PHOTON);
+    rng = rng_seed(frame.seed, push.iteration, photon, STREAM_PHOTON);
     uint light = select_light(rng_next_bits(rng));
     float p_select = max(light_selection_pdf(light), 1e-30);
     vec2 u_pos = rng_next2(rng);
@@ -64,17 +64,17 @@ void emit_photon(uint photon, out uvec4 rng, out vec3 origin, out vec3 dir, out 
         float falloff = spot_falloff(local.z, l.e2.x, l.e2.y);
         flux = l.emission.rgb * (falloff / (spot_cone_pdf(cos_outer) * p_select));
     } else if (HAS_DIRECTIONAL_LIGHTS && light_kind(light) == LIGHT_DIRECTIONAL) {
-        float r = frame.scene_sphere.w;
+        float r = frame.scene_sphere_radius;
         dir = lights[light].p0_kind.xyz;
-        origin = sample_bounding_disc(frame.scene_sphere.xyz, r, dir, u_pos);
+        origin = sample_bounding_disc(frame.scene_sphere_centre.xyz, r, dir, u_pos);
         flux = lights[light].emission.rgb * (PI * r * r / p_select);
     } else if (has_environment() && light_kind(light) == LIGHT_ENVIRONMENT) {
         // Toward the scene from a sky direction w: Phi = L(w) pi r^2 / (pdf_w(w) p_select).
-        float r = frame.scene_sphere.w;
+        float r = frame.scene_sphere_radius;
         float pdf_env_w;
         vec3 w_sky = sample_environment(u_dir, pdf_env_w);
         dir = -w_sky;
-        origin = sample_bounding_disc(frame.scene_sphere.xyz, r, dir, u_pos);
+        origin = sample_bounding_disc(frame.scene_sphere_centre.xyz, r, dir, u_pos);
         flux = pdf_env_w > 0.0 ? environment_radiance(w_sky) * (PI * r * r / (pdf_env_w * p_select)) : vec3(0.0);
     } else {
         vec3 light_n;
@@ -112,7 +112,7 @@ void main() {
         if (!alive) {
             if (started) paths_done += 1u;  // the previous path ended (a loop cut short does not get here)
             started = false;
-            if (next_photon >= frame.sizes.z) break;
+            if (next_photon >= frame.photons_per_pass) break;
             started = true;
             emit_photon(next_photon, rng, origin, dir, flux);
             emitted_flux = flux;
@@ -214,12 +214,12 @@ void main() {
         }
         depth += 1u;
         alive = max_component(flux) > 0.0;
-        if (alive && depth == frame.sizes.w) {
+        if (alive && depth == frame.max_path_depth) {
             // The depth limit ends a path that still carries flux: count the energy lost.
             alive = false;
             atomicAdd(counters.photon_paths_cut, 1u);
             ATOMIC_ADD_FIXED64(counters.photon_flux_cut_lo, counters.photon_flux_cut_hi,
-                               to_fixed64(mean_component(flux) * frame.flux.x));
+                               to_fixed64(mean_component(flux) * frame.flux_to_fixed));
         }
     }
     atomicAdd(counters.photon_rays, rays);

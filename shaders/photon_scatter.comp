@@ -6,18 +6,18 @@
 // fixed-point sums do not depend on it).
 // Reads: frame, photons, counters.photons_stored and grid_level_mask (or max_radius_bits),
 //        grid_count.
-// Writes: grid_end, grid_entries (none past photon_grid.y; the host then runs the submission
+// Writes: grid_end, grid_entries (none past grid_entry_capacity; the host then runs the submission
 //         again with more room).
-// Dispatch: one invocation per photon the buffer can hold (photon_grid.x).
+// Dispatch: one invocation per photon the buffer can hold (photon_capacity).
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"
 #include "lib/grid.glsl"
 
 void main() {
     uint photon = gl_GlobalInvocationID.x;
-    if (photon >= min(counters.photons_stored, frame.photon_grid.x)) return;
+    if (photon >= min(counters.photons_stored, frame.photon_capacity)) return;
     vec3 x = photon_position(photon);
-    uint capacity = frame.photon_grid.y;
+    uint capacity = frame.grid_entry_capacity;
     for (uint w = 0u; w < GRID_LEVEL_WORDS; ++w) {
         for (uint left = grid_level_word(w); left != 0u; left &= left - 1u) {
             uint level = w * 32u + uint(findLSB(left));

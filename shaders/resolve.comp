@@ -20,12 +20,12 @@
 
 void main() {
     uint pixel = gl_GlobalInvocationID.x;
-    if (pixel >= frame.image.z) return;
+    if (pixel >= frame.pixel_count) return;
     float emitted = float(push.emitted_hi) * 4294967296.0 + float(push.emitted_lo);
     float passes = float(push.iterations_done);
     float t_factor = uintBitsToFloat(push.t_factor_bits);
     // The pixel is the mean of its K hit points (SPPM, PM: K = 1, the pixel itself).
-    uint hit_points_per_pixel = frame.hit_points.y;
+    uint hit_points_per_pixel = frame.hit_points_per_pixel;
     vec3 radiance_sum = vec3(0.0);
     float radius_sum = 0.0;
     vec2 variance_sum = vec2(0.0);
@@ -48,7 +48,7 @@ void main() {
             variance_sum += passes > 1.0 ? w.yw / (passes - 1.0) : vec2(0.0);
             if (radius_sq > 0.0 && emitted > 0.0) {
                 float laplacian = mean_component(err.laplacian.rgb) / (emitted * PI * radius_sq * radius_sq);
-                bias_sum += 0.5 * radius_sq * frame.flux.w * laplacian;
+                bias_sum += 0.5 * radius_sq * frame.kernel_second_moment * laplacian;
             }
         }
     }

@@ -59,42 +59,41 @@ pub const BINDING_VERTEX_COLORS: u32 = 22;
 pub const BINDING_TANGENTS: u32 = 23;
 pub const BINDING_COUNT: u32 = 24;
 
-// ---- specialization constant ids (SPEC_*) ----
+// ---- specialization constant ids (SPEC_*), in order ----
 pub const SPEC_WORKGROUP_SIZE: u32 = 0;
-pub const SPEC_HAS_SPECULAR: u32 = 1;
-pub const SPEC_HAS_AREA_LIGHTS: u32 = 2;
-pub const SPEC_HAS_POINT_LIGHTS: u32 = 3;
-pub const SPEC_DIRECT_PHOTONS: u32 = 4;
-pub const SPEC_KERNEL: u32 = 5;
-pub const SPEC_ERROR_ESTIMATE: u32 = 6;
-// lights
-pub const SPEC_HAS_SPOT_LIGHTS: u32 = 7;
-pub const SPEC_HAS_DIRECTIONAL_LIGHTS: u32 = 8;
-pub const SPEC_ENVIRONMENT: u32 = 9;
-// sampling harness: the routine of shaders/tests/sampling_test.comp (test shader only)
-pub const SPEC_SAMPLING_ROUTINE: u32 = 16;
-/// camera: a thin lens is present (aperture_radius > 0).
-pub const SPEC_HAS_LENS: u32 = 12;
-// modes
-pub const SPEC_FIXED_HIT_POINTS: u32 = 14;
+// ---- modes and estimators ----
+pub const SPEC_DIRECT_PHOTONS: u32 = 1;
+pub const SPEC_KERNEL: u32 = 2;
+pub const SPEC_ERROR_ESTIMATE: u32 = 3;
+pub const SPEC_FIXED_HIT_POINTS: u32 = 4;
 /// Photon-grid levels: 1, one level of cells above R_max; more, one level per two float exponents
 /// of the radii (shaders/lib/grid.glsl).
-pub const SPEC_GRID_LEVELS: u32 = 13;
+pub const SPEC_GRID_LEVELS: u32 = 5;
+// ---- lights ----
+pub const SPEC_HAS_AREA_LIGHTS: u32 = 6;
+pub const SPEC_HAS_POINT_LIGHTS: u32 = 7;
+pub const SPEC_HAS_SPOT_LIGHTS: u32 = 8;
+pub const SPEC_HAS_DIRECTIONAL_LIGHTS: u32 = 9;
+pub const SPEC_ENVIRONMENT: u32 = 10;
+// ---- camera ----
+/// A thin lens is present (aperture_radius > 0).
+pub const SPEC_HAS_LENS: u32 = 11;
 // ---- materials ----
-pub const SPEC_HAS_GLOSSY: u32 = 10;
-pub const SPEC_HAS_TEXTURES: u32 = 11;
-// ---- shading normals ----
-pub const SPEC_HAS_SHADING_NORMALS: u32 = 15;
-// ---- texture coordinates, vertex colours, alpha ----
-/// Some material is alphaMode MASK or BLEND: every ray tests alpha (shaders/lib/alpha_test.glsl).
-pub const SPEC_HAS_ALPHA: u32 = 17;
-/// Some mesh has COLOR_0 ([`BINDING_VERTEX_COLORS`]).
-pub const SPEC_HAS_VERTEX_COLORS: u32 = 18;
-// ---- normal maps and volumes ----
-/// Some material has a normalTexture (the plan then turns shading normals and textures on too).
-pub const SPEC_HAS_NORMAL_MAPS: u32 = 19;
+pub const SPEC_HAS_SPECULAR: u32 = 12;
+pub const SPEC_HAS_GLOSSY: u32 = 13;
+pub const SPEC_HAS_TEXTURES: u32 = 14;
 /// Some dielectric has KHR_materials_volume absorption.
-pub const SPEC_HAS_VOLUME: u32 = 20;
+pub const SPEC_HAS_VOLUME: u32 = 15;
+// ---- geometry: normals, alpha, vertex colours ----
+pub const SPEC_HAS_SHADING_NORMALS: u32 = 16;
+/// Some material has a normalTexture (the plan then turns shading normals and textures on too).
+pub const SPEC_HAS_NORMAL_MAPS: u32 = 17;
+/// Some material is alphaMode MASK or BLEND: every ray tests alpha (shaders/lib/alpha_test.glsl).
+pub const SPEC_HAS_ALPHA: u32 = 18;
+/// Some mesh has COLOR_0 ([`BINDING_VERTEX_COLORS`]).
+pub const SPEC_HAS_VERTEX_COLORS: u32 = 19;
+// ---- test shaders only: the routine of shaders/tests/sampling_test.comp ----
+pub const SPEC_SAMPLING_ROUTINE: u32 = 20;
 
 pub const KERNEL_BOX: u32 = 0;
 pub const KERNEL_BIWEIGHT: u32 = 1;
@@ -333,33 +332,69 @@ pub struct PhotonHit {
     pub flux_b: f32,
 }
 
+/// Per-render constants, one named field each, grouped by topic as `FrameConstants` in
+/// interface.glsl (vectors xyz with w 0, then scalars; 240 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct FrameConstants {
+    // ---- camera ----
     pub camera_origin: [f32; 4],
+    /// right * tan(xfov / 2).
     pub camera_right: [f32; 4],
+    /// up * tan(yfov / 2).
     pub camera_up: [f32; 4],
     pub camera_forward: [f32; 4],
-    pub image: [u32; 4],
-    pub sizes: [u32; 4],
-    pub scene_min_extent: [f32; 4],
-    pub radius: [f32; 4],
-    pub flux: [f32; 4],
-    pub seed: [u32; 4],
+    /// Camera right (unit) * aperture radius (m).
+    pub lens_right: [f32; 4],
+    /// Camera up (unit) * aperture radius (m).
+    pub lens_up: [f32; 4],
     // ---- lights ----
-    pub scene_sphere: [f32; 4],
-    pub environment: [f32; 4],
-    pub environment_map: [u32; 4],
-    // camera: lens and time
-    /// xyz: camera right (unit) * aperture radius (m); w: focus distance (m).
-    pub lens_right_focus: [f32; 4],
-    /// xyz: camera up (unit) * aperture radius (m); w: this iteration's shutter time (s).
-    pub lens_up_time: [f32; 4],
-    // modes
-    /// x: hit point count (pixels * K); y: hit points per pixel K (1 in SPPM and PM).
-    pub hit_points: [u32; 4],
-    /// x: `PhotonHit` capacity; y: photon-grid entry capacity; zw: unused.
-    pub photon_grid: [u32; 4],
+    pub scene_sphere_centre: [f32; 4],
+    /// Constant environment radiance (rgb), 0 without one.
+    pub environment_radiance: [f32; 4],
+    // ---- camera, scalars ----
+    pub focus_distance: f32,
+    /// This iteration's shutter time (s).
+    pub shutter_time: f32,
+    /// A pixel's height seen from the camera (rad).
+    pub pixel_angle: f32,
+    pub seed: u32,
+    // ---- lights, scalars ----
+    pub scene_sphere_radius: f32,
+    pub total_light_power: f32,
+    pub light_count: u32,
+    /// The environment's index in the light list.
+    pub environment_light: u32,
+    /// 0 without a map.
+    pub environment_map_width: u32,
+    pub environment_map_height: u32,
+    // ---- image, hit points and paths ----
+    pub width: u32,
+    pub height: u32,
+    pub pixel_count: u32,
+    /// Pixels * K.
+    pub hit_point_count: u32,
+    /// K (1 in SPPM and PM).
+    pub hit_points_per_pixel: u32,
+    pub max_path_depth: u32,
+    pub triangle_count: u32,
+    // ---- photons, the grid and its buffers ----
+    pub photons_per_pass: u32,
+    /// `PhotonHit` slots.
+    pub photon_capacity: u32,
+    pub grid_entry_capacity: u32,
+    /// A power of two.
+    pub hash_cells: u32,
+    pub flux_to_fixed: f32,
+    pub fixed_to_flux: f32,
+    // ---- radius and statistics ----
+    /// Fixed initial radius; 0: from the pixel footprint.
+    pub initial_radius: f32,
+    pub initial_radius_pixels: f32,
+    pub alpha: f32,
+    /// k2 of the density kernel (error estimation).
+    pub kernel_second_moment: f32,
+    pub pad0: u32,
 }
 
 #[repr(C)]

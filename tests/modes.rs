@@ -396,6 +396,19 @@ fn assert_lines(text: &str, expected: &[&str], absent: &[&str]) {
 fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
     let size = ["--width", "32", "--height", "32", "--photons", "1000"];
     let sppm = info(&size);
+    let spec = |name: &str, id: u32, value: u32| format!("{name} ({id}) = {value}");
+    let sppm_spec = [
+        spec("SPEC_HAS_SPECULAR", SPEC_HAS_SPECULAR, 0),
+        spec("SPEC_HAS_AREA_LIGHTS", SPEC_HAS_AREA_LIGHTS, 1),
+        spec("SPEC_HAS_POINT_LIGHTS", SPEC_HAS_POINT_LIGHTS, 0),
+        spec("SPEC_ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE, 0),
+        spec("SPEC_FIXED_HIT_POINTS", SPEC_FIXED_HIT_POINTS, 0),
+    ];
+    assert_lines(
+        &sppm,
+        &sppm_spec.iter().map(String::as_str).collect::<Vec<_>>(),
+        &[],
+    );
     assert_lines(
         &sppm,
         &[
@@ -403,11 +416,6 @@ fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
             "light kinds: area (emissive triangles) x2",
             "camera effects: none",
             "mode: sppm",
-            "SPEC_HAS_SPECULAR (1) = 0",
-            "SPEC_HAS_AREA_LIGHTS (2) = 1",
-            "SPEC_HAS_POINT_LIGHTS (3) = 0",
-            "SPEC_ERROR_ESTIMATE (6) = 0",
-            "SPEC_FIXED_HIT_POINTS (14) = 0",
             "camera_pass: every iteration",
             "hit points: 1024 (1 per pixel)",
             // 1024 hit points x 96 bytes; room for 4 photons of 36 bytes per photon path and 2
@@ -431,8 +439,8 @@ fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
         &ppm,
         &[
             "mode: ppm (progressive photon mapping, 4 fixed hit points per pixel)",
-            "SPEC_FIXED_HIT_POINTS (14) = 1",
-            "SPEC_ERROR_ESTIMATE (6) = 1",
+            &spec("SPEC_FIXED_HIT_POINTS", SPEC_FIXED_HIT_POINTS, 1),
+            &spec("SPEC_ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE, 1),
             "camera_pass: once",
             "direct_pass: every iteration",
             "hit points: 4096 (4 per pixel)",

@@ -21,7 +21,7 @@ fn gpu_update(
 ) -> Vec<PixelState> {
     let bindings = common::kernel_bindings(ctx);
     let mut frame = FrameConstants::zeroed();
-    frame.radius[2] = alpha;
+    frame.alpha = alpha;
     let stats: Vec<PixelStats> = states
         .iter()
         .map(|s| PixelStats {

@@ -777,8 +777,9 @@ impl<'a> Harness<'a> {
         let lights = test_lights();
         let sky = environment_data(environment);
         let mut frame = FrameConstants::zeroed();
-        frame.sizes[1] = lights.len() as u32;
-        frame.environment_map = sky.environment_map;
+        frame.light_count = lights.len() as u32;
+        frame.environment_map_width = sky.environment_map[0];
+        frame.environment_map_height = sky.environment_map[1];
         let frame_buffer = ctx
             .create_storage_buffer(
                 "sampling test frame",

@@ -122,25 +122,49 @@ fn expected_resources() -> Vec<Resource> {
             Storage,
             "FrameBlock",
             Single(layout!(FrameConstants {
+                // camera
                 camera_origin,
                 camera_right,
                 camera_up,
                 camera_forward,
-                image,
-                sizes,
-                scene_min_extent,
-                radius,
-                flux,
-                seed,
+                lens_right,
+                lens_up,
                 // lights
-                scene_sphere,
-                environment,
-                environment_map,
-                lens_right_focus,
-                lens_up_time,
-                hit_points,
-                // photon gather
-                photon_grid,
+                scene_sphere_centre,
+                environment_radiance,
+                // camera, scalars
+                focus_distance,
+                shutter_time,
+                pixel_angle,
+                seed,
+                // lights, scalars
+                scene_sphere_radius,
+                total_light_power,
+                light_count,
+                environment_light,
+                environment_map_width,
+                environment_map_height,
+                // image, hit points and paths
+                width,
+                height,
+                pixel_count,
+                hit_point_count,
+                hit_points_per_pixel,
+                max_path_depth,
+                triangle_count,
+                // photons, the grid and its buffers
+                photons_per_pass,
+                photon_capacity,
+                grid_entry_capacity,
+                hash_cells,
+                flux_to_fixed,
+                fixed_to_flux,
+                // radius and statistics
+                initial_radius,
+                initial_radius_pixels,
+                alpha,
+                kernel_second_moment,
+                pad0,
             })),
         ),
         resource(
@@ -451,30 +475,26 @@ fn bvh_node_lanes() -> Vec<(&'static str, &'static str, &'static str, usize, usi
 
 /// GLSL specialization constant name -> Rust `SPEC_*` id. `local_size_x_id` has no name.
 const NAMED_SPEC_CONSTANTS: &[(&str, u32)] = &[
-    ("HAS_SPECULAR", SPEC_HAS_SPECULAR),
-    ("HAS_AREA_LIGHTS", SPEC_HAS_AREA_LIGHTS),
-    ("HAS_POINT_LIGHTS", SPEC_HAS_POINT_LIGHTS),
     ("DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
     ("KERNEL", SPEC_KERNEL),
     ("ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
-    // lights
+    ("FIXED_HIT_POINTS", SPEC_FIXED_HIT_POINTS),
+    ("GRID_LEVELS", SPEC_GRID_LEVELS),
+    ("HAS_AREA_LIGHTS", SPEC_HAS_AREA_LIGHTS),
+    ("HAS_POINT_LIGHTS", SPEC_HAS_POINT_LIGHTS),
     ("HAS_SPOT_LIGHTS", SPEC_HAS_SPOT_LIGHTS),
     ("HAS_DIRECTIONAL_LIGHTS", SPEC_HAS_DIRECTIONAL_LIGHTS),
     ("ENVIRONMENT", SPEC_ENVIRONMENT),
-    ("SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
     ("HAS_LENS", SPEC_HAS_LENS),
-    ("FIXED_HIT_POINTS", SPEC_FIXED_HIT_POINTS),
-    ("GRID_LEVELS", SPEC_GRID_LEVELS),
+    ("HAS_SPECULAR", SPEC_HAS_SPECULAR),
     ("HAS_GLOSSY", SPEC_HAS_GLOSSY),
     ("HAS_TEXTURES", SPEC_HAS_TEXTURES),
-    // ---- shading normals ----
+    ("HAS_VOLUME", SPEC_HAS_VOLUME),
     ("HAS_SHADING_NORMALS", SPEC_HAS_SHADING_NORMALS),
-    // ---- texture coordinates, vertex colours, alpha ----
+    ("HAS_NORMAL_MAPS", SPEC_HAS_NORMAL_MAPS),
     ("HAS_ALPHA", SPEC_HAS_ALPHA),
     ("HAS_VERTEX_COLORS", SPEC_HAS_VERTEX_COLORS),
-    // ---- normal maps and volumes ----
-    ("HAS_NORMAL_MAPS", SPEC_HAS_NORMAL_MAPS),
-    ("HAS_VOLUME", SPEC_HAS_VOLUME),
+    ("SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
 ];
 
 /// Every `#define NAME <number>` of interface.glsl and its Rust constant.
@@ -505,26 +525,26 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("BINDING_TANGENTS", BINDING_TANGENTS),
     ("BINDING_COUNT", BINDING_COUNT),
     ("SPEC_WORKGROUP_SIZE", SPEC_WORKGROUP_SIZE),
-    ("SPEC_HAS_SPECULAR", SPEC_HAS_SPECULAR),
-    ("SPEC_HAS_AREA_LIGHTS", SPEC_HAS_AREA_LIGHTS),
-    ("SPEC_HAS_POINT_LIGHTS", SPEC_HAS_POINT_LIGHTS),
     ("SPEC_DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
     ("SPEC_KERNEL", SPEC_KERNEL),
     ("SPEC_ERROR_ESTIMATE", SPEC_ERROR_ESTIMATE),
+    ("SPEC_FIXED_HIT_POINTS", SPEC_FIXED_HIT_POINTS),
+    ("SPEC_GRID_LEVELS", SPEC_GRID_LEVELS),
+    ("SPEC_HAS_AREA_LIGHTS", SPEC_HAS_AREA_LIGHTS),
+    ("SPEC_HAS_POINT_LIGHTS", SPEC_HAS_POINT_LIGHTS),
     ("SPEC_HAS_SPOT_LIGHTS", SPEC_HAS_SPOT_LIGHTS),
     ("SPEC_HAS_DIRECTIONAL_LIGHTS", SPEC_HAS_DIRECTIONAL_LIGHTS),
     ("SPEC_ENVIRONMENT", SPEC_ENVIRONMENT),
-    ("SPEC_SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
     ("SPEC_HAS_LENS", SPEC_HAS_LENS),
-    ("SPEC_FIXED_HIT_POINTS", SPEC_FIXED_HIT_POINTS),
-    ("SPEC_GRID_LEVELS", SPEC_GRID_LEVELS),
+    ("SPEC_HAS_SPECULAR", SPEC_HAS_SPECULAR),
     ("SPEC_HAS_GLOSSY", SPEC_HAS_GLOSSY),
     ("SPEC_HAS_TEXTURES", SPEC_HAS_TEXTURES),
+    ("SPEC_HAS_VOLUME", SPEC_HAS_VOLUME),
     ("SPEC_HAS_SHADING_NORMALS", SPEC_HAS_SHADING_NORMALS),
+    ("SPEC_HAS_NORMAL_MAPS", SPEC_HAS_NORMAL_MAPS),
     ("SPEC_HAS_ALPHA", SPEC_HAS_ALPHA),
     ("SPEC_HAS_VERTEX_COLORS", SPEC_HAS_VERTEX_COLORS),
-    ("SPEC_HAS_NORMAL_MAPS", SPEC_HAS_NORMAL_MAPS),
-    ("SPEC_HAS_VOLUME", SPEC_HAS_VOLUME),
+    ("SPEC_SAMPLING_ROUTINE", SPEC_SAMPLING_ROUTINE),
     ("KERNEL_BOX", KERNEL_BOX),
     ("KERNEL_BIWEIGHT", KERNEL_BIWEIGHT),
     ("MATERIAL_LAMBERT", MATERIAL_LAMBERT),
@@ -1496,4 +1516,14 @@ fn interface_glsl_defines_match_rust_constants() {
         }
     }
     fail_on(errors);
+}
+
+/// The SPEC ids run 0, 1, 2, ... down interface.glsl (grouped by topic), so the header reads in
+/// order and a new switch takes the next free id.
+#[test]
+fn specialization_ids_run_in_order_down_the_header() {
+    let names = sppm::render::plan::spec_constant_names();
+    let ids: Vec<u32> = names.iter().map(|&(_, id)| id).collect();
+    let in_order: Vec<u32> = (0..ids.len() as u32).collect();
+    assert_eq!(ids, in_order, "SPEC ids out of order: {names:?}");
 }

@@ -32,7 +32,7 @@ float stochastic_alpha_draw(vec3 origin, vec3 dir, uint triangle) {
     uvec4 o = floatBitsToUint(vec4(origin, 0.0));
     uvec4 d = floatBitsToUint(vec4(dir, 0.0));
     uvec4 ray = pcg4d(uvec4(o.x ^ d.y, o.y ^ d.z, o.z ^ d.x, triangle));
-    uvec4 bits = pcg4d(ray ^ uvec4(frame.seed.x, push.iteration, STREAM_ALPHA, 0u));
+    uvec4 bits = pcg4d(ray ^ uvec4(frame.seed, push.iteration, STREAM_ALPHA, 0u));
     return float(bits.x >> 8u) * (1.0 / 16777216.0);
 }
 

@@ -44,25 +44,25 @@ layout(set = 0, binding = BINDING_TANGENTS, std430) readonly buffer TangentBuffe
 
 layout(push_constant, std430) uniform PushBlock { PushConstants push; };
 
-layout(constant_id = SPEC_HAS_SPECULAR) const bool HAS_SPECULAR = true;
-layout(constant_id = SPEC_HAS_AREA_LIGHTS) const bool HAS_AREA_LIGHTS = true;
-layout(constant_id = SPEC_HAS_POINT_LIGHTS) const bool HAS_POINT_LIGHTS = true;
 layout(constant_id = SPEC_DIRECT_PHOTONS) const bool DIRECT_PHOTONS = false;
 layout(constant_id = SPEC_KERNEL) const uint KERNEL = KERNEL_BOX;
 layout(constant_id = SPEC_ERROR_ESTIMATE) const bool ERROR_ESTIMATE = false;
+layout(constant_id = SPEC_FIXED_HIT_POINTS) const bool FIXED_HIT_POINTS = false;
+layout(constant_id = SPEC_GRID_LEVELS) const uint GRID_LEVELS = GRID_LEVELS_MAX;
+layout(constant_id = SPEC_HAS_AREA_LIGHTS) const bool HAS_AREA_LIGHTS = true;
+layout(constant_id = SPEC_HAS_POINT_LIGHTS) const bool HAS_POINT_LIGHTS = true;
 layout(constant_id = SPEC_HAS_SPOT_LIGHTS) const bool HAS_SPOT_LIGHTS = true;
 layout(constant_id = SPEC_HAS_DIRECTIONAL_LIGHTS) const bool HAS_DIRECTIONAL_LIGHTS = true;
 layout(constant_id = SPEC_ENVIRONMENT) const uint ENVIRONMENT = ENVIRONMENT_CONSTANT;
 layout(constant_id = SPEC_HAS_LENS) const bool HAS_LENS = false;
-layout(constant_id = SPEC_FIXED_HIT_POINTS) const bool FIXED_HIT_POINTS = false;
-layout(constant_id = SPEC_GRID_LEVELS) const uint GRID_LEVELS = GRID_LEVELS_MAX;
+layout(constant_id = SPEC_HAS_SPECULAR) const bool HAS_SPECULAR = true;
 layout(constant_id = SPEC_HAS_GLOSSY) const bool HAS_GLOSSY = true;
 layout(constant_id = SPEC_HAS_TEXTURES) const bool HAS_TEXTURES = true;
+layout(constant_id = SPEC_HAS_VOLUME) const bool HAS_VOLUME = true;
 layout(constant_id = SPEC_HAS_SHADING_NORMALS) const bool HAS_SHADING_NORMALS = true;
+layout(constant_id = SPEC_HAS_NORMAL_MAPS) const bool HAS_NORMAL_MAPS = true;
 layout(constant_id = SPEC_HAS_ALPHA) const bool HAS_ALPHA = true;
 layout(constant_id = SPEC_HAS_VERTEX_COLORS) const bool HAS_VERTEX_COLORS = true;
-layout(constant_id = SPEC_HAS_NORMAL_MAPS) const bool HAS_NORMAL_MAPS = true;
-layout(constant_id = SPEC_HAS_VOLUME) const bool HAS_VOLUME = true;
 
 // Through a local so glslang emits a plain comparison, not an OpSpecConstantOp (which naga's
 // SPIR-V reader cannot take); the driver folds it when it specializes the pipeline.

@@ -46,8 +46,8 @@ void camera_ray(vec2 ndc, vec2 lens_u, out vec3 origin, out vec3 dir) {
     dir = normalize(pinhole);
     if (HAS_LENS) {
         vec2 lens = sample_concentric_disc(lens_u);
-        vec3 focus_point = origin + frame.lens_right_focus.w * pinhole;
-        origin += lens.x * frame.lens_right_focus.xyz + lens.y * frame.lens_up_time.xyz;
+        vec3 focus_point = origin + frame.focus_distance * pinhole;
+        origin += lens.x * frame.lens_right.xyz + lens.y * frame.lens_up.xyz;
         dir = normalize(focus_point - origin);
     }
 }

@@ -147,7 +147,7 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 ns, vec3 w_o, Surface s, 
                 }
             }
             if (has_environment() && !hit_any) {
-                uint l = floatBitsToUint(frame.environment.w);
+                uint l = frame.environment_light;
                 float pdf_light_w = light_nee_selection_pdf(l) * environment_sample_pdf_w(w_i);
                 radiance += f_cos_over_pdf * environment_radiance(w_i) * power_heuristic(pdf_bsdf_w, pdf_light_w);
             }

@@ -74,10 +74,10 @@ ivec3 grid_cell(vec3 p, float cell_size) {
 }
 
 // Teschner et al. 2003 spatial hash, with the level as a fourth coordinate; hash_cells
-// (frame.image.w) is a power of two.
+// (frame.hash_cells) is a power of two.
 uint grid_hash(ivec3 c, uint level) {
     uint h = (uint(c.x) * 73856093u) ^ (uint(c.y) * 19349663u) ^ (uint(c.z) * 83492791u) ^ (level * 2654435761u);
-    return h & (frame.image.w - 1u);
+    return h & (frame.hash_cells - 1u);
 }
 
 // The bucket of the level-`level` cell that holds point `x` (a photon's, in photon_count and

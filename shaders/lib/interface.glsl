@@ -16,7 +16,7 @@
 #define BINDING_DIRECT_ACCUM    7  // DirectAccum[hit point]: compensated sum of L_direct
 #define BINDING_GRID_COUNT      8  // uint[hash_size]: photon grid entries per hash bucket
 #define BINDING_GRID_END        9  // uint[hash_size]: exclusive scan, then bucket end after scatter
-#define BINDING_GRID_ENTRIES   10  // uint[photon_grid.y]: photon indices by bucket
+#define BINDING_GRID_ENTRIES   10  // uint[grid_entry_capacity]: photon indices by bucket
 #define BINDING_SCAN_BLOCKS    11  // uint[hash_size / (SCAN_BLOCK * SCAN_ITEMS)]: per-workgroup sums of the scan
 #define BINDING_COUNTERS       12  // Counters: grid levels, photons stored, ray counts, paths cut
 #define BINDING_OUTPUT         13  // vec4[pixel]: resolved radiance (rgb), radius (a)
@@ -31,7 +31,7 @@
 #define BINDING_TEXCOORDS      18  // GpuTriangleUv[], BVH order (16 bytes when the scene has no textures)
 #define BINDING_TEXTURE_ATLAS  19  // uint[]: every texture's RGBA8 texels, row by row (GpuMaterial.*_texture)
 // ---- photon gather ----
-#define BINDING_PHOTONS        20  // PhotonHit[photon_grid.x]: the photon pass's deposits, in any order
+#define BINDING_PHOTONS        20  // PhotonHit[photon_capacity]: the photon pass's deposits, in any order
 // ---- shading normals ----
 #define BINDING_SHADING_NORMALS 21  // GpuTriangleNormals[], BVH order (16 bytes when the scene has none)
 // ---- texture coordinates, vertex colours, alpha ----
@@ -40,35 +40,34 @@
 #define BINDING_TANGENTS        23  // GpuTriangleTangents[], BVH order (16 bytes when no material has a normalTexture)
 #define BINDING_COUNT          24
 
-// ---- specialization constants (DESIGN.md §4: only what the scene needs) ----
-#define SPEC_WORKGROUP_SIZE     0  // local_size_x
-#define SPEC_HAS_SPECULAR       1  // mirror or dielectric materials present
-#define SPEC_HAS_AREA_LIGHTS    2  // emissive triangles present
-#define SPEC_HAS_POINT_LIGHTS   3  // KHR_lights_punctual point lights present
-#define SPEC_DIRECT_PHOTONS     4  // 1: photons carry direct light too (--direct photons)
-#define SPEC_KERNEL             5  // density kernel: KERNEL_BOX or KERNEL_BIWEIGHT
-#define SPEC_ERROR_ESTIMATE     6  // 1: accumulate the error-estimation statistics
-// lights
-#define SPEC_HAS_SPOT_LIGHTS        7  // KHR_lights_punctual spot lights present
-#define SPEC_HAS_DIRECTIONAL_LIGHTS 8  // KHR_lights_punctual directional lights present
-#define SPEC_ENVIRONMENT            9  // ENVIRONMENT_NONE, _CONSTANT or _MAP (scene extras)
-// sampling harness: which routine shaders/tests/sampling_test.comp runs (test shader only)
-#define SPEC_SAMPLING_ROUTINE  16
-#define SPEC_HAS_LENS          12  // camera: thin lens (aperture_radius > 0) present
-// modes (--mode): hit points are pixels in SPPM and PM, K per pixel in PPM
-#define SPEC_FIXED_HIT_POINTS  14  // 1: PPM, the camera pass runs once; direct_pass re-estimates L_direct
-#define SPEC_GRID_LEVELS       13  // 1: one photon-grid level (R_max cells); more: a level per radius exponent (lib/grid.glsl)
+// ---- specialization constants (DESIGN.md §4: only what the scene needs), ids in order ----
+#define SPEC_WORKGROUP_SIZE          0  // local_size_x
+// ---- modes and estimators ----
+#define SPEC_DIRECT_PHOTONS          1  // 1: photons carry direct light too (--direct photons)
+#define SPEC_KERNEL                  2  // density kernel: KERNEL_BOX or KERNEL_BIWEIGHT
+#define SPEC_ERROR_ESTIMATE          3  // 1: accumulate the error-estimation statistics
+#define SPEC_FIXED_HIT_POINTS        4  // 1: PPM, the camera pass runs once; direct_pass re-estimates L_direct
+#define SPEC_GRID_LEVELS             5  // 1: one photon-grid level (R_max cells); more: a level per radius exponent (lib/grid.glsl)
+// ---- lights ----
+#define SPEC_HAS_AREA_LIGHTS         6  // emissive triangles present
+#define SPEC_HAS_POINT_LIGHTS        7  // KHR_lights_punctual point lights present
+#define SPEC_HAS_SPOT_LIGHTS         8  // KHR_lights_punctual spot lights present
+#define SPEC_HAS_DIRECTIONAL_LIGHTS  9  // KHR_lights_punctual directional lights present
+#define SPEC_ENVIRONMENT            10  // ENVIRONMENT_NONE, _CONSTANT or _MAP (scene extras)
+// ---- camera ----
+#define SPEC_HAS_LENS               11  // thin lens (aperture_radius > 0) present
 // ---- materials ----
-#define SPEC_HAS_GLOSSY        10  // glTF reference BRDF or rough dielectric present
-#define SPEC_HAS_TEXTURES      11  // any material samples a texture (TEXCOORD_0 + atlas)
-// ---- shading normals ----
-#define SPEC_HAS_SHADING_NORMALS 15  // some triangle's NORMAL differs from its geometric normal
-// ---- texture coordinates, vertex colours, alpha ----
-#define SPEC_HAS_ALPHA         17  // some material is alphaMode MASK or BLEND: every ray tests alpha (lib/alpha_test.glsl)
-#define SPEC_HAS_VERTEX_COLORS 18  // some mesh has COLOR_0 (BINDING_VERTEX_COLORS)
-// ---- normal maps and volumes ----
-#define SPEC_HAS_NORMAL_MAPS     19  // some material has a normalTexture (implies SPEC_HAS_SHADING_NORMALS and _TEXTURES)
-#define SPEC_HAS_VOLUME          20  // some dielectric has KHR_materials_volume absorption
+#define SPEC_HAS_SPECULAR           12  // mirror or dielectric materials present
+#define SPEC_HAS_GLOSSY             13  // glTF reference BRDF or rough dielectric present
+#define SPEC_HAS_TEXTURES           14  // any material samples a texture (TEXCOORD_0 + atlas)
+#define SPEC_HAS_VOLUME             15  // some dielectric has KHR_materials_volume absorption
+// ---- geometry: normals, alpha, vertex colours ----
+#define SPEC_HAS_SHADING_NORMALS    16  // some triangle's NORMAL differs from its geometric normal
+#define SPEC_HAS_NORMAL_MAPS        17  // some material has a normalTexture (implies SPEC_HAS_SHADING_NORMALS and _TEXTURES)
+#define SPEC_HAS_ALPHA              18  // some material is alphaMode MASK or BLEND: every ray tests alpha (lib/alpha_test.glsl)
+#define SPEC_HAS_VERTEX_COLORS      19  // some mesh has COLOR_0 (BINDING_VERTEX_COLORS)
+// ---- test shaders only: which routine shaders/tests/sampling_test.comp runs ----
+#define SPEC_SAMPLING_ROUTINE       20
 
 // ---- enums ----
 #define MATERIAL_LAMBERT    0u
@@ -263,7 +262,7 @@ struct ErrorStats {
 struct Counters {
     // Zeroed before every iteration (COUNTERS_PER_ITERATION words):
     uint max_radius_bits;    // floatBitsToUint of the largest hit-point radius (one-level grid)
-    uint photons_stored;     // photon hits of this pass; past photon_grid.x counted, not stored
+    uint photons_stored;     // photon hits of this pass; past photon_capacity counted, not stored
     uint grid_level_mask[GRID_LEVEL_WORDS];  // bit l % 32 of word l / 32: level l holds hit points
     // Zeroed once per submission:
     uint photons_peak;       // largest photons_stored of the submission's passes
@@ -273,7 +272,7 @@ struct Counters {
     uint grid_entries;
     // Paths the --max-depth limit ended (trapped light, DESIGN.md §7 stability cases): camera
     // paths still on specular vertices, photon paths still carrying flux, and that flux's
-    // channel mean in the Phi fixed point (FrameConstants.flux.x), 64 bits.
+    // channel mean in the Phi fixed point (FrameConstants.flux_to_fixed), 64 bits.
     uint camera_paths_cut;
     uint photon_paths_cut;
     uint photon_flux_cut_lo;
@@ -301,38 +300,60 @@ struct PhotonHit {
     float direction_x;   // w_p: unit direction toward where the photon came from
     float direction_y;
     float direction_z;
-    float flux_r;        // Phi_p times the fixed-point scale (FrameConstants.flux.x)
+    float flux_r;        // Phi_p times the fixed-point scale (FrameConstants.flux_to_fixed)
     float flux_g;
     float flux_b;
 };
 
+// Per-render constants (per iteration: shutter_time, the capacities), one named field each,
+// grouped by topic. Vectors first and 16-byte aligned (xyz used, w 0), then scalars; the size is a
+// whole number of vec4s.
 struct FrameConstants {
-    vec4 camera_origin;      // xyz: pinhole position
-    vec4 camera_right;       // xyz: right * tan(xfov / 2)
-    vec4 camera_up;          // xyz: up * tan(yfov / 2)
-    vec4 camera_forward;     // xyz: viewing direction
-    uvec4 image;             // x: width; y: height; z: pixel count; w: hash cells (power of two)
-    uvec4 sizes;             // x: triangles; y: lights; z: photons per pass; w: max path depth
-    vec4 scene_min_extent;   // xyz: scene bounds min; w: bounds diagonal
-    vec4 radius;             // x: fixed initial radius (0: use the pixel footprint);
-                             // y: initial radius in pixel widths; z: alpha; w: pixel angle (rad)
-    vec4 flux;               // x: flux_to_fixed scale; y: fixed_to_flux; z: total light power;
-                             // w: k2, the density kernel's second moment (error estimation)
-    uvec4 seed;              // x: user seed; yzw: unused
-    // ---- lights ----
-    vec4 scene_sphere;       // xyz: centre of the scene bounds' bounding sphere; w: its radius
-    vec4 environment;        // rgb: constant environment radiance (cd/m^2), 0 without one;
-                             // w: the environment's light index (uintBitsToFloat)
-    uvec4 environment_map;   // x: map width; y: map height (0 without a map); zw: unused
-    // camera: lens and time
-    vec4 lens_right_focus;   // xyz: camera right (unit) * aperture radius (m); w: focus distance (m)
-    vec4 lens_up_time;       // xyz: camera up (unit) * aperture radius (m); w: this iteration's
-                             // shutter time (s; the host has posed the scene at it)
-    // modes: hit points are the unit of the statistics (SPPM, PM: one per pixel, its index the
-    // pixel's; PPM: K per pixel, hit point p belongs to pixel p / K).
-    uvec4 hit_points;        // x: hit point count (pixels * K); y: hit points per pixel K; zw: unused
-    // photon gather: buffer capacities (the host grows them when a pass needs more)
-    uvec4 photon_grid;       // x: PhotonHit capacity; y: grid entry capacity; zw: unused
+    // ---- camera (lib/camera.glsl) ----
+    vec4 camera_origin;          // xyz: pinhole position
+    vec4 camera_right;           // xyz: right * tan(xfov / 2)
+    vec4 camera_up;              // xyz: up * tan(yfov / 2)
+    vec4 camera_forward;         // xyz: viewing direction
+    vec4 lens_right;             // xyz: camera right (unit) * aperture radius (m)
+    vec4 lens_up;                // xyz: camera up (unit) * aperture radius (m)
+    // ---- lights: the scene's bounding sphere (sun and environment emit from its disc) ----
+    vec4 scene_sphere_centre;    // xyz: centre of the scene bounds' bounding sphere
+    vec4 environment_radiance;   // rgb: constant environment radiance (cd/m^2), 0 without one
+    // ---- camera, scalars ----
+    float focus_distance;        // m (1 without a lens)
+    float shutter_time;          // s: this iteration's (the host has posed the scene at it)
+    float pixel_angle;           // rad: a pixel's height seen from the camera (initial radius)
+    uint seed;                   // the user's seed: every RNG stream starts from it
+    // ---- lights, scalars ----
+    float scene_sphere_radius;   // of scene_sphere_centre's sphere
+    float total_light_power;     // W: the sum the light CDF normalizes
+    uint light_count;
+    uint environment_light;      // the environment's index in the light list
+    uint environment_map_width;  // texels; 0 without a map
+    uint environment_map_height;
+    // ---- image, hit points and paths ----
+    uint width;
+    uint height;
+    uint pixel_count;
+    // hit points are the unit of the statistics (SPPM, PM: one per pixel, its index the
+    // pixel's; PPM: K per pixel, hit point p belongs to pixel p / K)
+    uint hit_point_count;        // pixels * K
+    uint hit_points_per_pixel;   // K
+    uint max_path_depth;         // camera and photon paths
+    uint triangle_count;
+    // ---- photons, the grid and its buffers (the host grows them when a pass needs more) ----
+    uint photons_per_pass;       // photon paths emitted per iteration
+    uint photon_capacity;        // PhotonHit slots
+    uint grid_entry_capacity;
+    uint hash_cells;             // a power of two
+    float flux_to_fixed;         // Phi to 64-bit fixed point (lib/fixed_point.glsl)
+    float fixed_to_flux;         // its inverse
+    // ---- radius and statistics ----
+    float initial_radius;        // fixed initial radius; 0: from the pixel footprint
+    float initial_radius_pixels; // the footprint's initial radius in pixel widths
+    float alpha;                 // the progressive update's alpha
+    float kernel_second_moment;  // k2 of the density kernel (error estimation)
+    uint pad0;                   // to a whole vec4
 };
 
 struct PushConstants {

@@ -9,7 +9,7 @@
 // its own (selection.zw: power, or with a sun or sky half power, half uniform).
 uint search_light_cdf(uint u, bool nee) {
     uint lo = 0u;
-    uint hi = frame.sizes.y - 1u;
+    uint hi = frame.light_count - 1u;
     while (lo < hi) {
         uint mid = (lo + hi + 1u) >> 1u;
         vec4 selection = lights[mid].selection;
@@ -40,7 +40,7 @@ float triangle_light_pdf_a(uint light, vec3 p) { return 1.0 / lights[light].e1_a
 
 // The map texel holding unit direction `dir`.
 uint environment_texel(vec3 dir) {
-    uvec2 size = frame.environment_map.xy;
+    uvec2 size = uvec2(frame.environment_map_width, frame.environment_map_height);
     vec2 uv = equirect_uv(dir);
     uvec2 texel = min(uvec2(uv * vec2(size)), size - 1u);
     return texel.y * size.x + texel.x;
@@ -50,7 +50,7 @@ uint environment_texel(vec3 dir) {
 // map's texel (piecewise constant, as its pdf).
 vec3 environment_radiance(vec3 dir) {
     if (environment_is_map()) return environment_texels[environment_texel(dir)].rgb;
-    return frame.environment.rgb;
+    return frame.environment_radiance.rgb;
 }
 
 // Solid-angle pdf with which sample_environment picks `dir`.
@@ -79,8 +79,8 @@ vec3 sample_environment(vec2 u, out float pdf_w) {
         pdf_w = environment_pdf_w();
         return sample_uniform_sphere(u);
     }
-    uint width = frame.environment_map.x;
-    uint height = frame.environment_map.y;
+    uint width = frame.environment_map_width;
+    uint height = frame.environment_map_height;
     uint marginal = width * height;
     uint row = environment_cdf_search(marginal, height, u.x);
     float row_lo = row > 0u ? environment_cdf[marginal + row - 1u] : 0.0;

@@ -25,9 +25,9 @@ void progressive_update(uint point, PixelStats stats, uint m, vec3 phi, vec3 lap
         vec3 estimate = direct_accum[point].last.rgb;
         float bias = 0.0;
         if (radius_sq > 0.0) {
-            float photons = float(frame.sizes.z);
+            float photons = float(frame.photons_per_pass);
             estimate += phi / (photons * PI * radius_sq);
-            bias = 0.5 * frame.flux.w * mean_component(lap) / (photons * PI * radius_sq);
+            bias = 0.5 * frame.kernel_second_moment * mean_component(lap) / (photons * PI * radius_sq);
             error_stats[point].laplacian.rgb += lap;  // scaled with tau below
         }
         vec4 w = error_stats[point].welford;
@@ -40,7 +40,7 @@ void progressive_update(uint point, PixelStats stats, uint m, vec3 phi, vec3 lap
     }
     if (m == 0u) return;
 
-    float alpha = frame.radius.z;
+    float alpha = frame.alpha;
     float c = float(stats.photon_count.y) * 4294967296.0 + float(stats.photon_count.x);
     float shrink = (1.0 - alpha) * float(m) / (alpha * c + float(m));
     vec3 tau = stats.tau_radius_sq.rgb + phi;

@@ -64,7 +64,7 @@ vec2 triangle_uv(uint triangle, vec2 barycentrics) {
 // (GpuMaterial.*_uv_u, *_uv_v). The identity rows of a texture without the extension give the
 // coordinates bit for bit (u * 1 + v * 0 + 0 is exact).
 vec2 texture_uv(uvec4 texture, vec4 uv_u, vec4 uv_v, uint triangle, vec2 barycentrics) {
-    uint set_offset = (texture.w & TEXTURE_SET1_BIT) != 0u ? frame.sizes.x : 0u;
+    uint set_offset = (texture.w & TEXTURE_SET1_BIT) != 0u ? frame.triangle_count : 0u;
     vec3 uv1 = vec3(triangle_uv(triangle + set_offset, barycentrics), 1.0);
     return vec2(dot(uv_u.xyz, uv1), dot(uv_v.xyz, uv1));
 }

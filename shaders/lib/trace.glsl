@@ -114,7 +114,7 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     hit.barycentrics = vec2(0.0);
     hit.scale = 0.0;
     // Read once: the frame constants are a storage buffer (bindings.glsl), loaded per access.
-    uint triangle_count = frame.sizes.x;
+    uint triangle_count = frame.triangle_count;
     if (triangle_count == 0u) return false;  // no triangles, no nodes
     uint nodes_base = triangle_count * BVH_TRIANGLE_TEXELS;
     while (true) {

@@ -6,8 +6,8 @@
 //   SAMPLING_MODE_PDF:    invocation i evaluates the routine's pdf at query point i.
 // The test bins the samples and integrates the pdf over each bin (a chi-square test).
 // Reads: sampling_params[0 .. SAMPLING_PARAMS) the routine's parameters, then the query points
-//   (the vec4 buffer at BINDING_ERROR_OUTPUT); lights and frame.sizes.y (light count) for the
-//   light routines; frame.environment_map, environment_texels and environment_cdf for the
+//   (the vec4 buffer at BINDING_ERROR_OUTPUT); lights and frame.light_count (light count) for the
+//   light routines; frame.environment_map_width/_height, environment_texels and environment_cdf for the
 //   environment routines (specialized with ENVIRONMENT = ENVIRONMENT_MAP).
 // Writes: sampling_out[i] (the vec4 buffer at BINDING_OUTPUT): the sample, or the pdf in x.
 // Dispatch: one invocation per sample or query point, push.emitted_lo of them.

@@ -2,7 +2,7 @@
 // update_test: test-only kernel of tests/progressive_update.rs (never part of a render). Hit
 // point i takes the progressive update of lib/progressive_update.glsl with the pass sums the
 // test gives it, so the test can hold the GPU's update against src/render/update_math.rs.
-// Reads: frame.radius.z (alpha), pixel_stats, and per hit point (M as uint bits, Phi) in the vec4
+// Reads: frame.alpha (alpha), pixel_stats, and per hit point (M as uint bits, Phi) in the vec4
 //   buffer at BINDING_ERROR_OUTPUT. Writes: pixel_stats.
 // Dispatch: one invocation per hit point, push.emitted_lo of them.
 #extension GL_GOOGLE_include_directive : require

@@ -109,8 +109,9 @@ impl Renderer<'_> {
     /// Replaces the photon and grid buffers with ones of `capacity` (the device must be idle).
     pub(super) fn set_capacity(&mut self, capacity: PhotonCapacity) -> Result<(), RenderError> {
         self.capacity = capacity;
-        self.frame.image[3] = self.capacity.hash_cells;
-        self.frame.photon_grid = [self.capacity.photons, self.capacity.entries, 0, 0];
+        self.frame.hash_cells = self.capacity.hash_cells;
+        self.frame.photon_capacity = self.capacity.photons;
+        self.frame.grid_entry_capacity = self.capacity.entries;
         let ctx = self.ctx;
         let bindings = &self.bindings;
         let buffers = self
@@ -130,8 +131,8 @@ impl Renderer<'_> {
     fn finish_batch(&mut self, count: u32, counters: &Counters) -> Result<(), RenderError> {
         let first = self.stats.iterations;
         if let Some(timings) = self.batch_timings.take() {
-            let hit_points = self.frame.hit_points[0];
-            let photon_paths = photon_pass::photon_invocations(self.frame.sizes[2]);
+            let hit_points = self.frame.hit_point_count;
+            let photon_paths = photon_pass::photon_invocations(self.frame.photons_per_pass);
             self.dispatch_sizes.measured(&timings, |pass| match pass {
                 "camera_pass" | "direct_pass" | "photon_gather" => Some(hit_points),
                 "photon_pass" => Some(photon_paths),
@@ -164,7 +165,7 @@ impl Renderer<'_> {
         self.stats.photon_paths_cut += counters.photon_paths_cut as u64;
         let flux_cut =
             ((counters.photon_flux_cut_hi as u64) << 32) | counters.photon_flux_cut_lo as u64;
-        self.stats.photon_flux_cut += flux_cut as f64 * self.frame.flux[1] as f64;
+        self.stats.photon_flux_cut += flux_cut as f64 * self.frame.fixed_to_flux as f64;
         self.stats.elapsed += elapsed;
         // Aim for about a quarter second per submission: responsive progress, little overhead.
         let per_iteration = elapsed.as_secs_f64() / count as f64;

@@ -384,7 +384,7 @@ impl<'a> Renderer<'a> {
         push: &PushConstants,
         timer: Option<&mut PassTimer>,
     ) {
-        self.dispatch_over(rec, pipeline, push, self.frame.image[2], timer);
+        self.dispatch_over(rec, pipeline, push, self.frame.pixel_count, timer);
     }
 
     /// Dispatches `pipeline` with one invocation per hit point (per pixel in SPPM and PM), in
@@ -396,7 +396,7 @@ impl<'a> Renderer<'a> {
         push: &PushConstants,
         timer: Option<&mut PassTimer>,
     ) {
-        self.dispatch_in_chunks(rec, pipeline, push, self.frame.hit_points[0], None, timer);
+        self.dispatch_in_chunks(rec, pipeline, push, self.frame.hit_point_count, None, timer);
     }
 
     fn dispatch_over(
@@ -546,12 +546,12 @@ impl<'a> Renderer<'a> {
         }
         let radius = pixels.iter().map(|p| p[3]).collect();
         let stats_raw = self.ctx.download(self.buffers().get(BINDING_PIXEL_STATS))?;
-        let points = self.frame.hit_points[0] as usize;
+        let points = self.frame.hit_point_count as usize;
         let stats: &[PixelStats] =
             bytemuck::cast_slice(&stats_raw[..points * std::mem::size_of::<PixelStats>()]);
         // C of a pixel: the photons found by its hit points.
         let photon_count = stats
-            .chunks(self.frame.hit_points[1] as usize)
+            .chunks(self.frame.hit_points_per_pixel as usize)
             .map(|pixel| {
                 pixel
                     .iter()

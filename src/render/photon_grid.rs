@@ -126,8 +126,8 @@ impl Renderer<'_> {
         iteration: u32,
         timer: &mut Option<PassTimer>,
     ) {
-        let photons = self.frame.photon_grid[0];
-        let cells = self.frame.image[3];
+        let photons = self.frame.photon_capacity;
+        let cells = self.frame.hash_cells;
         let bindings = &self.bindings;
         let count = &self.pipelines.photon_count;
         rec.dispatch(

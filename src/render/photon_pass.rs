@@ -15,7 +15,7 @@ impl Renderer<'_> {
         groups: Option<(u32, u32)>,
         timer: Option<&mut PassTimer>,
     ) {
-        let invocations = photon_invocations(self.frame.sizes[2]);
+        let invocations = photon_invocations(self.frame.photons_per_pass);
         let pipeline = &self.pipelines.photon_pass;
         self.dispatch_in_chunks(rec, pipeline, push, invocations, groups, timer);
     }

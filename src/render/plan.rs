@@ -174,40 +174,37 @@ impl RenderPlan {
             Kernel::Box => KERNEL_BOX,
             Kernel::Biweight => KERNEL_BIWEIGHT,
         };
+        let environment = match (self.has_environment, self.has_environment_map) {
+            (false, _) => ENVIRONMENT_NONE,
+            (true, false) => ENVIRONMENT_CONSTANT,
+            (true, true) => ENVIRONMENT_MAP,
+        };
+        let direct_photons = self.direct == DirectLighting::Photons;
+        // In id order, as interface.glsl lists them.
         let mut spec = vec![
             (SPEC_WORKGROUP_SIZE, self.workgroup_size),
-            (SPEC_HAS_SPECULAR, self.has_specular as u32),
-            (SPEC_HAS_AREA_LIGHTS, self.has_area_lights as u32),
-            (SPEC_HAS_POINT_LIGHTS, self.has_point_lights as u32),
-            (
-                SPEC_DIRECT_PHOTONS,
-                (self.direct == DirectLighting::Photons) as u32,
-            ),
+            (SPEC_DIRECT_PHOTONS, direct_photons as u32),
             (SPEC_KERNEL, kernel),
             (SPEC_ERROR_ESTIMATE, self.error_estimate as u32),
+            (SPEC_FIXED_HIT_POINTS, (self.mode == Mode::Ppm) as u32),
+            (SPEC_GRID_LEVELS, self.grid_levels),
+            (SPEC_HAS_AREA_LIGHTS, self.has_area_lights as u32),
+            (SPEC_HAS_POINT_LIGHTS, self.has_point_lights as u32),
             (SPEC_HAS_SPOT_LIGHTS, self.has_spot_lights as u32),
             (
                 SPEC_HAS_DIRECTIONAL_LIGHTS,
                 self.has_directional_lights as u32,
             ),
-            (
-                SPEC_ENVIRONMENT,
-                match (self.has_environment, self.has_environment_map) {
-                    (false, _) => ENVIRONMENT_NONE,
-                    (true, false) => ENVIRONMENT_CONSTANT,
-                    (true, true) => ENVIRONMENT_MAP,
-                },
-            ),
+            (SPEC_ENVIRONMENT, environment),
             (SPEC_HAS_LENS, self.lens.is_some() as u32),
-            (SPEC_FIXED_HIT_POINTS, (self.mode == Mode::Ppm) as u32),
-            (SPEC_GRID_LEVELS, self.grid_levels),
+            (SPEC_HAS_SPECULAR, self.has_specular as u32),
             (SPEC_HAS_GLOSSY, self.has_glossy as u32),
             (SPEC_HAS_TEXTURES, self.has_textures as u32),
+            (SPEC_HAS_VOLUME, self.has_volume as u32),
             (SPEC_HAS_SHADING_NORMALS, self.has_shading_normals as u32),
+            (SPEC_HAS_NORMAL_MAPS, self.has_normal_maps as u32),
             (SPEC_HAS_ALPHA, self.has_alpha as u32),
             (SPEC_HAS_VERTEX_COLORS, self.has_vertex_colors as u32),
-            (SPEC_HAS_NORMAL_MAPS, self.has_normal_maps as u32),
-            (SPEC_HAS_VOLUME, self.has_volume as u32),
         ];
         if self.all_features {
             let features = feature_spec_ids();

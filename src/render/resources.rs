@@ -899,9 +899,9 @@ pub fn buffer_plan(
     frame: &FrameConstants,
     plan: &RenderPlan,
 ) -> Vec<(u32, &'static str, u64)> {
-    let pixels = frame.image[2] as u64;
+    let pixels = frame.pixel_count as u64;
     // The statistics are per hit point: one per pixel, K per pixel in PPM.
-    let points = frame.hit_points[0] as u64;
+    let points = frame.hit_point_count as u64;
     let bytes = |count: u64, size: usize| count * size as u64;
     let mut plan = vec![
         (
@@ -1041,16 +1041,16 @@ pub fn buffer_plan(
 }
 
 /// (binding, debug name, bytes) of the buffers whose size follows the photon capacity
-/// (`frame.photon_grid` and the hash cells `frame.image[3]`).
+/// (`frame.photon_capacity`, `frame.grid_entry_capacity` and `frame.hash_cells`).
 pub fn photon_buffer_sizes(frame: &FrameConstants) -> Vec<(u32, &'static str, u64)> {
-    let cells = frame.image[3] as u64;
+    let cells = frame.hash_cells as u64;
     vec![
         (BINDING_GRID_COUNT, "photon grid counts", cells * 4),
         (BINDING_GRID_END, "photon grid ends", cells * 4),
         (
             BINDING_GRID_ENTRIES,
             "photon grid entries",
-            frame.photon_grid[1] as u64 * 4,
+            frame.grid_entry_capacity as u64 * 4,
         ),
         (
             BINDING_SCAN_BLOCKS,
@@ -1060,7 +1060,7 @@ pub fn photon_buffer_sizes(frame: &FrameConstants) -> Vec<(u32, &'static str, u6
         (
             BINDING_PHOTONS,
             "photons",
-            frame.photon_grid[0] as u64 * std::mem::size_of::<PhotonHit>() as u64,
+            frame.photon_capacity as u64 * std::mem::size_of::<PhotonHit>() as u64,
         ),
     ]
 }
@@ -1105,7 +1105,7 @@ pub fn create_buffers(
             )
         } else {
             (
-                format!("{} hit points", frame.hit_points[0]),
+                format!("{} hit points", frame.hit_point_count),
                 "render a smaller image or use fewer --hit-points-per-pixel".to_string(),
             )
         };

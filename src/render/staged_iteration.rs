@@ -40,7 +40,7 @@ impl<'a> Renderer<'a> {
             .and_then(|(_, ms)| ms.last())
             .map_or(self.last_iteration_seconds, |ms| ms / 1e3);
         let pipeline = &self.pipelines.photon_pass;
-        let invocations = super::photon_pass::photon_invocations(self.frame.sizes[2]);
+        let invocations = super::photon_pass::photon_invocations(self.frame.photons_per_pass);
         let groups = pipeline.groups_for(invocations).max(1);
         let parts = ((photon_seconds / STAGE_SECONDS).ceil() as u32).clamp(1, groups);
         let per_part = groups.div_ceil(parts);
