@@ -131,12 +131,11 @@ impl Renderer<'_> {
     fn finish_batch(&mut self, count: u32, counters: &Counters) -> Result<(), RenderError> {
         let first = self.stats.iterations;
         if let Some(timings) = self.batch_timings.take() {
-            let hit_points = self.frame.hit_point_count;
-            let photon_paths = photon_pass::photon_invocations(self.frame.photons_per_pass);
-            self.dispatch_sizes.measured(&timings, |pass| match pass {
-                "camera_pass" | "direct_pass" | "photon_gather" => Some(hit_points),
-                "photon_pass" => Some(photon_paths),
-                _ => None,
+            let frame = &self.frame;
+            let workgroup = self.plan.workgroup_size;
+            self.dispatch_sizes.measured(&timings, |name| {
+                let pass = pass_named(name).filter(|p| p.invocations.bounded())?;
+                Some(pass.invocations.count(frame, workgroup))
             });
             for t in timings {
                 self.stats.record_pass(t.label, t.ms);

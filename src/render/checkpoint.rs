@@ -13,8 +13,8 @@ use crate::interface::*;
 use crate::output::{BufferHeader, Checkpoint, CheckpointHeader, RenderTotals};
 use crate::scene::Scene;
 
+use super::passes::lasting_bindings;
 use super::photon_grid::PhotonCapacity;
-use super::resources::SNAPSHOT_BINDINGS;
 use super::{photon_limits, Mode, RenderError, RenderSettings, Renderer};
 
 /// Which scene a render draws: what a checkpoint must match besides the settings.
@@ -75,7 +75,7 @@ pub fn state_settings(scene: &Scene, settings: &RenderSettings) -> Vec<(String, 
 impl Renderer<'_> {
     /// The buffers that carry state from one iteration to the next.
     fn state_bindings(&self) -> Vec<u32> {
-        let mut bindings = SNAPSHOT_BINDINGS.to_vec();
+        let mut bindings = lasting_bindings();
         if self.settings.mode == Mode::Ppm {
             // Traced once, in iteration 0.
             bindings.push(BINDING_VISIBLE_POINTS);

@@ -12,33 +12,24 @@ pub(super) fn photon_limits(ctx: &GpuContext, settings: &RenderSettings) -> Phot
     }
 }
 
-/// Every dispatch must fit maxComputeWorkGroupCount[0] (65535 on many devices).
+/// Every pass's dispatch must fit maxComputeWorkGroupCount[0] (65535 on many devices); the
+/// passes of bounded time are checked as one dispatch, which they are without
+/// `--max-dispatch-ms`.
 pub(super) fn check_dispatch_limits(
     ctx: &GpuContext,
     settings: &RenderSettings,
+    frame: &FrameConstants,
+    plan: &RenderPlan,
 ) -> Result<(), RenderError> {
     let limit = ctx.limits.max_compute_work_group_count[0] as u64;
-    let points = settings.hit_point_count();
-    let groups = [
-        (
-            "per-hit-point passes",
-            points.div_ceil(settings.workgroup_size as u64),
-        ),
-        (
-            "grid_scan",
-            PhotonCapacity::initial(settings, photon_limits(ctx, settings)).hash_cells as u64
-                / SCAN_TILE as u64,
-        ),
-        (
-            "photon_pass",
-            (photon_pass::photon_invocations(settings.photons_per_iteration) as u64)
-                .div_ceil(settings.workgroup_size as u64),
-        ),
-    ];
-    match groups.iter().find(|(_, g)| *g > limit) {
-        Some((pass, g)) => Err(RenderError::Settings(SettingsError(format!(
-            "{}x{} pixels ({points} hit points) need {g} workgroups in {pass}, more than the device's maxComputeWorkGroupCount of {limit}; render a smaller image, raise --workgroup-size or use fewer --hit-points-per-pixel",
-            settings.width, settings.height
+    let too_many = PASSES
+        .iter()
+        .map(|pass| (pass.name, pass.workgroups(frame, plan)))
+        .find(|(_, groups)| *groups > limit);
+    match too_many {
+        Some((pass, groups)) => Err(RenderError::Settings(SettingsError(format!(
+            "{}x{} pixels ({} hit points) need {groups} workgroups in {pass}, more than the device's maxComputeWorkGroupCount of {limit}; render a smaller image, raise --workgroup-size or use fewer --hit-points-per-pixel",
+            settings.width, settings.height, frame.hit_point_count
         )))),
         None => Ok(()),
     }

@@ -23,6 +23,7 @@ mod frame;
 pub mod light_probe;
 mod limits;
 pub mod merge;
+mod passes;
 mod photon_gather;
 mod photon_grid;
 mod photon_pass;
@@ -45,7 +46,6 @@ use crate::gpu::{
 use crate::interface::*;
 use crate::output::{Image, Trace};
 use crate::scene::Scene;
-use crate::shaders;
 use crate::stats::{two_sided_t, BranchEvidence};
 
 pub use crate::config::{
@@ -56,6 +56,7 @@ use bounded_dispatch::DispatchSizes;
 pub use checkpoint::{state_settings, SceneIdentity};
 use frame::frame_constants;
 use limits::{check_dispatch_limits, check_paths_done, photon_limits};
+use passes::{pass_named, timed_spans_per_iteration, PassId, PASSES};
 use photon_grid::{PhotonCapacity, PhotonLimits};
 pub use plan::RenderPlan;
 use profile::Profile;
@@ -81,19 +82,8 @@ pub enum RenderError {
     Resume(String),
 }
 
-/// A pass's name, SPIR-V, workgroup size and specialization constants.
-type PassSource<'a> = (&'static str, &'a [u8], u32, &'a [(u32, u32)]);
-
-struct Pipelines {
-    camera_pass: ComputePipeline,
-    direct_pass: ComputePipeline,
-    photon_pass: ComputePipeline,
-    photon_count: ComputePipeline,
-    grid_scan: ComputePipeline,
-    photon_scatter: ComputePipeline,
-    photon_gather: ComputePipeline,
-    resolve: ComputePipeline,
-}
+/// One pipeline per pass of `PASSES`, indexed by `PassId`.
+struct Pipelines(Vec<ComputePipeline>);
 
 impl Pipelines {
     fn new(
@@ -101,59 +91,37 @@ impl Pipelines {
         bindings: &DescriptorBindings,
         plan: &RenderPlan,
     ) -> Result<Pipelines, GpuError> {
-        let spec = plan.specialization();
-        let mut scan_spec = spec.clone();
-        scan_spec[0] = (SPEC_WORKGROUP_SIZE, SCAN_BLOCK);
-        let wg = plan.workgroup_size;
-        let passes: [PassSource; 8] = [
-            ("camera_pass", shaders::CAMERA_PASS, wg, &spec),
-            ("direct_pass", shaders::DIRECT_PASS, wg, &spec),
-            ("photon_pass", shaders::PHOTON_PASS, wg, &spec),
-            ("photon_count", shaders::PHOTON_COUNT, wg, &spec),
-            ("grid_scan", shaders::GRID_SCAN, SCAN_BLOCK, &scan_spec),
-            ("photon_scatter", shaders::PHOTON_SCATTER, wg, &spec),
-            ("photon_gather", shaders::PHOTON_GATHER, wg, &spec),
-            ("resolve", shaders::RESOLVE, wg, &spec),
-        ];
-        let mut built = Vec::with_capacity(passes.len());
-        for (name, spirv, size, spec) in passes {
-            match ComputePipeline::new(ctx, bindings, name, spirv, size, spec) {
-                Ok(p) => built.push(p),
+        let mut built = Pipelines(Vec::with_capacity(PASSES.len()));
+        for pass in PASSES {
+            // Indexed by `PassId` (the table's order, passes.rs tests).
+            debug_assert_eq!(pass.id as usize, built.0.len());
+            let size = pass.workgroup_size(plan);
+            let mut spec = plan.specialization();
+            spec[0] = (SPEC_WORKGROUP_SIZE, size);
+            match ComputePipeline::new(ctx, bindings, pass.name, pass.spirv, size, &spec) {
+                Ok(p) => built.0.push(p),
                 Err(e) => {
-                    for p in built.iter().rev() {
-                        p.destroy(ctx);
-                    }
+                    built.destroy(ctx);
                     return Err(e);
                 }
             }
         }
-        let [camera_pass, direct_pass, photon_pass, photon_count, grid_scan, photon_scatter, photon_gather, resolve]: [ComputePipeline; 8] =
-            built.try_into().map_err(|_| GpuError::Other("pipeline list out of step with Pipelines".into()))?;
-        Ok(Pipelines {
-            camera_pass,
-            direct_pass,
-            photon_pass,
-            photon_count,
-            grid_scan,
-            photon_scatter,
-            photon_gather,
-            resolve,
-        })
+        Ok(built)
     }
 
+    /// In reverse order of creation.
     fn destroy(&self, ctx: &GpuContext) {
-        for p in [
-            &self.resolve,
-            &self.photon_gather,
-            &self.photon_scatter,
-            &self.grid_scan,
-            &self.photon_count,
-            &self.photon_pass,
-            &self.direct_pass,
-            &self.camera_pass,
-        ] {
+        for p in self.0.iter().rev() {
             p.destroy(ctx);
         }
+    }
+}
+
+impl std::ops::Index<PassId> for Pipelines {
+    type Output = ComputePipeline;
+
+    fn index(&self, pass: PassId) -> &ComputePipeline {
+        &self.0[pass as usize]
     }
 }
 
@@ -283,9 +251,6 @@ enum Stage {
     Gather,
 }
 
-/// Dispatches per iteration: camera, photons, count, 3 scan phases, scatter, gather, update
-/// (PPM: direct instead of camera, and camera once more in the first iteration).
-const DISPATCHES_PER_ITERATION: u32 = 10;
 const MAX_BATCH: u32 = 64;
 
 impl<'a> Renderer<'a> {
@@ -295,12 +260,12 @@ impl<'a> Renderer<'a> {
         settings: RenderSettings,
     ) -> Result<Renderer<'a>, RenderError> {
         settings.validate()?;
-        check_dispatch_limits(ctx, &settings)?;
         let plan = RenderPlan::new(scene, &settings);
         let data = SceneData::build(scene, plan.shading_normals_compiled_in())?;
         let start_time = scene.motion.as_ref().map_or(0.0, |m| m.shutter[0]);
         let capacity = PhotonCapacity::initial(&settings, photon_limits(ctx, &settings));
         let frame = frame_constants(scene, &settings, &data, start_time, capacity);
+        check_dispatch_limits(ctx, &settings, &frame, &plan)?;
         let bindings = DescriptorBindings::new(
             ctx,
             &resources::descriptor_kinds(),
@@ -348,7 +313,7 @@ impl<'a> Renderer<'a> {
             &frame,
             &renderer.plan,
         )?);
-        renderer.timer = PassTimer::new(ctx, DISPATCHES_PER_ITERATION * MAX_BATCH + 1)?;
+        renderer.timer = PassTimer::new(ctx, timed_spans_per_iteration() * MAX_BATCH + 1)?;
         Ok(renderer)
     }
 
@@ -376,27 +341,18 @@ impl<'a> Renderer<'a> {
         }
     }
 
-    /// Dispatches `pipeline` with one invocation per pixel.
-    fn dispatch_per_pixel(
-        &self,
-        rec: &mut Recorder,
-        pipeline: &ComputePipeline,
-        push: &PushConstants,
-        timer: Option<&mut PassTimer>,
-    ) {
-        self.dispatch_over(rec, pipeline, push, self.frame.pixel_count, timer);
-    }
-
-    /// Dispatches `pipeline` with one invocation per hit point (per pixel in SPPM and PM), in
+    /// Dispatches `pass` with one invocation per hit point (per pixel in SPPM and PM), in
     /// dispatches of bounded time.
     fn dispatch_per_hit_point(
         &self,
         rec: &mut Recorder,
-        pipeline: &ComputePipeline,
+        pass: PassId,
         push: &PushConstants,
         timer: Option<&mut PassTimer>,
     ) {
-        self.dispatch_in_chunks(rec, pipeline, push, self.frame.hit_point_count, None, timer);
+        let pipeline = &self.pipelines[pass];
+        let points = self.frame.hit_point_count;
+        self.dispatch_in_chunks(rec, pipeline, push, points, None, timer);
     }
 
     fn dispatch_over(
@@ -448,7 +404,9 @@ impl<'a> Renderer<'a> {
                 let buffers = self.buffers();
                 let counters = buffers.get(BINDING_COUNTERS);
                 rec.fill(counters, 0, COUNTERS_PER_ITERATION as u64 * 4, 0);
-                rec.fill(buffers.get(BINDING_GRID_COUNT), 0, ash::vk::WHOLE_SIZE, 0);
+                for binding in PASSES.iter().flat_map(|p| p.zeroed_each_iteration) {
+                    rec.fill(buffers.get(*binding), 0, ash::vk::WHOLE_SIZE, 0);
+                }
                 rec.barrier();
                 if self.settings.mode == Mode::Ppm {
                     if iteration == 0 {
@@ -637,7 +595,7 @@ pub fn memory_plan(
     let capacity = PhotonCapacity::initial(settings, unlimited);
     let frame = frame_constants(scene, settings, &data, 0.0, capacity);
     let buffers = resources::buffer_plan(&data, &frame, &render_plan);
-    let snapshots: Vec<(&'static str, u64)> = resources::SNAPSHOT_BINDINGS
+    let snapshots: Vec<(&'static str, u64)> = passes::lasting_bindings()
         .iter()
         .filter_map(|b| buffers.iter().find(|(binding, _, _)| binding == b))
         .map(|(_, _, bytes)| ("state snapshot", *bytes))

@@ -1,12 +1,76 @@
-//! Host side of the photon grid: shaders/photon_count.comp, grid_scan.comp (three phases) and
+//! The photon grid: shaders/photon_count.comp, grid_scan.comp (three phases) and
 //! photon_scatter.comp, a counting sort of the pass's stored photons into hash buckets, one
-//! entry per photon and grid level that holds hit points (shaders/lib/grid.glsl); and the sizes
-//! of the photon and grid buffers, which follow what the passes need.
+//! entry per photon and grid level that holds hit points (shaders/lib/grid.glsl). Owns the grid's
+//! buffers and the photon capacity, the room the photon and grid buffers have, which grows with
+//! what the passes need.
 
 use crate::gpu::{PassTimer, Recorder};
-use crate::interface::{PhotonHit, GRID_ENTRY_LEVEL_SHIFT, SCAN_TILE};
+use crate::interface::{
+    FrameConstants, PhotonHit, BINDING_GRID_COUNT, BINDING_GRID_END, BINDING_GRID_ENTRIES,
+    BINDING_SCAN_BLOCKS, GRID_ENTRY_LEVEL_SHIFT, SCAN_BLOCK, SCAN_TILE,
+};
+use crate::shaders;
 
+use super::passes::{no_buffers, Invocations, Pass, PassId, PlannedBuffer};
 use super::{RenderError, RenderSettings, Renderer, SettingsError};
+
+pub(super) const PHOTON_COUNT: Pass = Pass {
+    id: PassId::PhotonCount,
+    name: "photon_count",
+    spirv: shaders::PHOTON_COUNT,
+    workgroup_size: None,
+    invocations: Invocations::PhotonSlots,
+    timed_spans: 1,
+    buffers: no_buffers,
+    capacity_buffers: |frame| vec![(BINDING_GRID_COUNT, "photon grid counts", cells_bytes(frame))],
+    lasting: &[],
+    zeroed_each_iteration: &[BINDING_GRID_COUNT],
+    schedule: |_| Some("every iteration, one entry per photon and occupied grid level".into()),
+};
+
+pub(super) const GRID_SCAN: Pass = Pass {
+    id: PassId::GridScan,
+    name: "grid_scan",
+    spirv: shaders::GRID_SCAN,
+    workgroup_size: Some(SCAN_BLOCK),
+    invocations: Invocations::ScanTiles,
+    timed_spans: 3,
+    buffers: no_buffers,
+    capacity_buffers: scan_buffers,
+    lasting: &[],
+    zeroed_each_iteration: &[],
+    schedule: |_| Some("every iteration, 3 phases".into()),
+};
+
+pub(super) const PHOTON_SCATTER: Pass = Pass {
+    id: PassId::PhotonScatter,
+    name: "photon_scatter",
+    spirv: shaders::PHOTON_SCATTER,
+    workgroup_size: None,
+    invocations: Invocations::PhotonSlots,
+    timed_spans: 1,
+    buffers: no_buffers,
+    capacity_buffers: |frame| {
+        let entries = frame.grid_entry_capacity as u64 * 4;
+        vec![(BINDING_GRID_ENTRIES, "photon grid entries", entries)]
+    },
+    lasting: &[],
+    zeroed_each_iteration: &[],
+    schedule: |_| Some("every iteration".into()),
+};
+
+/// A u32 per hash cell.
+fn cells_bytes(frame: &FrameConstants) -> u64 {
+    frame.hash_cells as u64 * 4
+}
+
+fn scan_buffers(frame: &FrameConstants) -> Vec<PlannedBuffer> {
+    let tiles = (frame.hash_cells as u64 / SCAN_TILE as u64).max(1);
+    vec![
+        (BINDING_GRID_END, "photon grid ends", cells_bytes(frame)),
+        (BINDING_SCAN_BLOCKS, "scan block sums", tiles * 4),
+    ]
+}
 
 /// Room for the photons of one pass and their grid entries. The passes count what they needed
 /// even past it (`Counters::photons_peak`, `grid_entries_peak`); a submission that needed more
@@ -129,7 +193,7 @@ impl Renderer<'_> {
         let photons = self.frame.photon_capacity;
         let cells = self.frame.hash_cells;
         let bindings = &self.bindings;
-        let count = &self.pipelines.photon_count;
+        let count = &self.pipelines[PassId::PhotonCount];
         rec.dispatch(
             count,
             bindings,
@@ -138,7 +202,7 @@ impl Renderer<'_> {
             timer.as_mut(),
         );
         rec.barrier();
-        let scan = &self.pipelines.grid_scan;
+        let scan = &self.pipelines[PassId::GridScan];
         for (phase, groups) in [(0, cells / SCAN_TILE), (1, 1), (2, cells / SCAN_TILE)] {
             rec.dispatch(
                 scan,
@@ -149,7 +213,7 @@ impl Renderer<'_> {
             );
             rec.barrier();
         }
-        let scatter = &self.pipelines.photon_scatter;
+        let scatter = &self.pipelines[PassId::PhotonScatter];
         rec.dispatch(
             scatter,
             bindings,

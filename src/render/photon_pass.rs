@@ -1,12 +1,42 @@
-//! Host side of shaders/photon_pass.comp.
+//! The photon pass (shaders/photon_pass.comp): photon paths from the lights, a photon stored
+//! at every diffuse or glossy hit. Owns the photon buffer, whose size follows the photon
+//! capacity (photon_grid.rs).
 
 use crate::gpu::{PassTimer, Recorder};
-use crate::interface::PushConstants;
+use crate::interface::{FrameConstants, PhotonHit, PushConstants, BINDING_PHOTONS};
+use crate::shaders;
 
-use super::Renderer;
+use super::passes::{no_buffers, Invocations, Pass, PassId, PlannedBuffer};
+use super::{RenderPlan, Renderer};
+
+pub(super) const PASS: Pass = Pass {
+    id: PassId::PhotonPass,
+    name: "photon_pass",
+    spirv: shaders::PHOTON_PASS,
+    workgroup_size: None,
+    invocations: Invocations::PhotonPaths,
+    timed_spans: 1,
+    buffers: no_buffers,
+    capacity_buffers,
+    lasting: &[],
+    zeroed_each_iteration: &[],
+    schedule,
+};
+
+fn capacity_buffers(frame: &FrameConstants) -> Vec<PlannedBuffer> {
+    vec![(
+        BINDING_PHOTONS,
+        "photons",
+        frame.photon_capacity as u64 * std::mem::size_of::<PhotonHit>() as u64,
+    )]
+}
+
+fn schedule(_: &RenderPlan) -> Option<String> {
+    Some("every iteration, photons stored at diffuse and glossy hits".into())
+}
 
 impl Renderer<'_> {
-    /// Emits and traces `photons_per_iteration` photon paths (the workgroups `groups` of them,
+    /// Emits and traces `photons_per_pass` photon paths (the workgroups `groups` of them,
     /// None: all), storing a photon at every diffuse or glossy hit.
     pub(super) fn photon_pass(
         &self,
@@ -16,7 +46,7 @@ impl Renderer<'_> {
         timer: Option<&mut PassTimer>,
     ) {
         let invocations = photon_invocations(self.frame.photons_per_pass);
-        let pipeline = &self.pipelines.photon_pass;
+        let pipeline = &self.pipelines[PassId::PhotonPass];
         self.dispatch_in_chunks(rec, pipeline, push, invocations, groups, timer);
     }
 }

@@ -223,48 +223,12 @@ impl RenderPlan {
         self.has_shading_normals || self.all_features
     }
 
-    /// The passes that run and how often, for `sppm info`.
+    /// The passes that run and how often, for `sppm info` (src/render/passes.rs).
     pub fn passes(&self) -> Vec<(&'static str, String)> {
-        let k = self.hit_points_per_pixel;
-        let per_iteration = "every iteration".to_string();
-        let mut passes = match self.mode {
-            Mode::Ppm => vec![
-                (
-                    "camera_pass",
-                    format!("once (first iteration), {k} fixed hit points per pixel"),
-                ),
-                (
-                    "direct_pass",
-                    format!("every iteration, L_direct at the {k} hit points per pixel"),
-                ),
-            ],
-            Mode::Sppm | Mode::Pm => vec![(
-                "camera_pass",
-                "every iteration, one new sample per pixel".to_string(),
-            )],
-        };
-        passes.extend([
-            (
-                "photon_pass",
-                "every iteration, photons stored at diffuse and glossy hits".to_string(),
-            ),
-            (
-                "photon_count",
-                "every iteration, one entry per photon and occupied grid level".to_string(),
-            ),
-            ("grid_scan", "every iteration, 3 phases".to_string()),
-            ("photon_scatter", per_iteration.clone()),
-            (
-                "photon_gather",
-                "every iteration, each hit point sums its photons (no atomics), then its update"
-                    .to_string(),
-            ),
-            (
-                "resolve",
-                "per image written (and per error check)".to_string(),
-            ),
-        ]);
-        passes
+        super::passes::PASSES
+            .iter()
+            .filter_map(|pass| Some((pass.name, (pass.schedule)(self)?)))
+            .collect()
     }
 
     /// One line per decision, for `sppm info`.

@@ -13,6 +13,7 @@ use crate::scene::{
     bvh, AlphaMode, Material, MaterialKind, Scene, Texture, TextureCoordinates, Wrap,
 };
 
+use super::passes::{capacity_buffers, lasting_bindings, pass_buffers, BufferSizing};
 use super::{RenderError, RenderPlan};
 
 /// Scene data flattened for the shaders, before upload.
@@ -809,7 +810,7 @@ pub struct RenderBuffers {
     /// Indexed by binding; `None` only at `BINDING_BVH_TEXELS`, which is `bvh_texels`.
     pub buffers: Vec<Option<GpuBuffer>>,
     pub bvh_texels: Option<GpuImage>,
-    /// Copies of the `SNAPSHOT_BINDINGS` buffers, in that order.
+    /// Copies of the `lasting_bindings()` buffers, in that order.
     pub snapshots: Vec<GpuBuffer>,
 }
 
@@ -824,7 +825,7 @@ impl RenderBuffers {
 
     /// Records copies of the lasting state into the snapshots (`restore` copies them back).
     pub fn record_snapshot(&self, rec: &mut Recorder, restore: bool) {
-        for (binding, copy) in SNAPSHOT_BINDINGS.iter().zip(&self.snapshots) {
+        for (binding, copy) in lasting_bindings().iter().zip(&self.snapshots) {
             let live = self.get(*binding);
             if restore {
                 rec.copy_buffer(copy, 0, live, 0, live.size);
@@ -834,7 +835,7 @@ impl RenderBuffers {
         }
     }
 
-    /// Replaces the photon and grid buffers with ones of the sizes `photon_buffer_sizes(frame)`
+    /// Replaces the photon and grid buffers with ones of the sizes `capacity_buffers(frame)`
     /// gives and points their bindings at them. The device must be idle.
     pub fn resize_photon_buffers(
         &mut self,
@@ -842,7 +843,7 @@ impl RenderBuffers {
         bindings: &DescriptorBindings,
         frame: &FrameConstants,
     ) -> Result<(), GpuError> {
-        for (binding, name, size) in &photon_buffer_sizes(frame) {
+        for (binding, name, size) in &capacity_buffers(frame) {
             let slot = &mut self.buffers[*binding as usize];
             if let Some(old) = slot.take() {
                 ctx.destroy_buffer(old);
@@ -892,16 +893,14 @@ pub fn descriptor_kinds() -> Vec<vk::DescriptorType> {
         .collect()
 }
 
-/// (binding, debug name, bytes) of every buffer a render allocates: the per-pass buffers at
-/// their largest size. `sppm info` prints this as the device memory plan.
+/// (binding, debug name, bytes) of every buffer a render allocates: the frame constants, the
+/// counters and the scene's here, then each pass's own (`Pass::buffers`, at their largest size).
+/// `sppm info` prints this as the device memory plan.
 pub fn buffer_plan(
     scene: &SceneData,
     frame: &FrameConstants,
-    plan: &RenderPlan,
+    render_plan: &RenderPlan,
 ) -> Vec<(u32, &'static str, u64)> {
-    let pixels = frame.pixel_count as u64;
-    // The statistics are per hit point: one per pixel, K per pixel in PPM.
-    let points = frame.hit_point_count as u64;
     let bytes = |count: u64, size: usize| count * size as u64;
     let mut plan = vec![
         (
@@ -936,45 +935,9 @@ pub fn buffer_plan(
             bytes(scene.lights.len() as u64, std::mem::size_of::<GpuLight>()),
         ),
         (
-            BINDING_VISIBLE_POINTS,
-            "visible points",
-            bytes(points, std::mem::size_of::<VisiblePoint>()),
-        ),
-        (
-            BINDING_PIXEL_STATS,
-            "pixel statistics",
-            bytes(points, std::mem::size_of::<PixelStats>()),
-        ),
-        (
-            BINDING_DIRECT_ACCUM,
-            "direct light sums",
-            bytes(points, std::mem::size_of::<DirectAccum>()),
-        ),
-        (
             BINDING_COUNTERS,
             "counters",
             bytes(1, std::mem::size_of::<Counters>()),
-        ),
-        (BINDING_OUTPUT, "resolved image", bytes(pixels, 16)),
-        // Only a render that estimates its error needs these (16 bytes otherwise: a binding
-        // must point at some buffer).
-        (
-            BINDING_ERROR_STATS,
-            "error statistics",
-            if plan.error_estimate {
-                bytes(points, std::mem::size_of::<ErrorStats>())
-            } else {
-                16
-            },
-        ),
-        (
-            BINDING_ERROR_OUTPUT,
-            "error estimate",
-            if plan.error_estimate {
-                bytes(pixels, 16)
-            } else {
-                16
-            },
         ),
         // Only an environment map needs these (16 bytes otherwise).
         (
@@ -1033,45 +996,15 @@ pub fn buffer_plan(
             .max(16),
         ),
     ];
-    // The photon grid's buffers, whose sizes follow the photon capacity; the plan is in binding
-    // order (`RenderBuffers::buffers` is indexed by binding).
-    plan.extend(photon_buffer_sizes(frame));
+    // The passes' own buffers (src/render/passes.rs); the plan is in binding order
+    // (`RenderBuffers::buffers` is indexed by binding).
+    plan.extend(pass_buffers(&BufferSizing {
+        frame,
+        plan: render_plan,
+    }));
     plan.sort_by_key(|(binding, _, _)| *binding);
     plan
 }
-
-/// (binding, debug name, bytes) of the buffers whose size follows the photon capacity
-/// (`frame.photon_capacity`, `frame.grid_entry_capacity` and `frame.hash_cells`).
-pub fn photon_buffer_sizes(frame: &FrameConstants) -> Vec<(u32, &'static str, u64)> {
-    let cells = frame.hash_cells as u64;
-    vec![
-        (BINDING_GRID_COUNT, "photon grid counts", cells * 4),
-        (BINDING_GRID_END, "photon grid ends", cells * 4),
-        (
-            BINDING_GRID_ENTRIES,
-            "photon grid entries",
-            frame.grid_entry_capacity as u64 * 4,
-        ),
-        (
-            BINDING_SCAN_BLOCKS,
-            "scan block sums",
-            (cells / SCAN_TILE as u64).max(1) * 4,
-        ),
-        (
-            BINDING_PHOTONS,
-            "photons",
-            frame.photon_capacity as u64 * std::mem::size_of::<PhotonHit>() as u64,
-        ),
-    ]
-}
-
-/// The state that lasts across iterations, copied aside at the start of every submission so
-/// that one whose photons overflowed their buffers can be run again from the same state.
-pub const SNAPSHOT_BINDINGS: [u32; 3] = [
-    BINDING_PIXEL_STATS,
-    BINDING_DIRECT_ACCUM,
-    BINDING_ERROR_STATS,
-];
 
 /// The buffers of one entry per triangle (`GpuTriangle`, shading normals, texture coordinates).
 const PER_TRIANGLE_BINDINGS: [u32; 3] = [
@@ -1138,7 +1071,7 @@ pub fn create_buffers(
             };
             render_buffers.buffers.push(buffer);
         }
-        for binding in SNAPSHOT_BINDINGS {
+        for binding in lasting_bindings() {
             let size = render_buffers.get(binding).size;
             let snapshot = ctx.create_storage_buffer("state snapshot", size)?;
             render_buffers.snapshots.push(snapshot);

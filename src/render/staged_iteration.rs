@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use crate::interface::*;
 
-use super::{RenderError, Renderer, Stage};
+use super::{PassId, RenderError, Renderer, Stage};
 
 /// About how long one stage (one part of the photon pass) may take.
 const STAGE_SECONDS: f64 = 0.5;
@@ -36,10 +36,10 @@ impl<'a> Renderer<'a> {
             .stats
             .pass_ms
             .iter()
-            .find(|(label, _)| *label == "photon_pass")
+            .find(|(label, _)| *label == super::photon_pass::PASS.name)
             .and_then(|(_, ms)| ms.last())
             .map_or(self.last_iteration_seconds, |ms| ms / 1e3);
-        let pipeline = &self.pipelines.photon_pass;
+        let pipeline = &self.pipelines[PassId::PhotonPass];
         let invocations = super::photon_pass::photon_invocations(self.frame.photons_per_pass);
         let groups = pipeline.groups_for(invocations).max(1);
         let parts = ((photon_seconds / STAGE_SECONDS).ceil() as u32).clamp(1, groups);
