@@ -52,20 +52,20 @@ void emit_photon(uint photon, out uvec4 rng, out vec3 origin, out vec3 dir, out 
     vec2 u_pos = rng_next2(rng);
     vec2 u_dir = rng_next2(rng);
     if (HAS_POINT_LIGHTS && light_kind(light) == LIGHT_POINT) {
-        origin = lights[light].p0_kind.xyz;
+        origin = lights[light].position.xyz;
         dir = sample_uniform_sphere(u_dir);
         flux = lights[light].emission.rgb * (4.0 * PI / p_select);
     } else if (HAS_SPOT_LIGHTS && light_kind(light) == LIGHT_SPOT) {
         GpuLight l = lights[light];
-        float cos_outer = l.e1_area.w;
+        float cos_outer = l.cos_outer;
         vec3 local = sample_spot_cone(cos_outer, u_dir);
-        origin = l.p0_kind.xyz;
-        dir = to_world_frame(l.e1_area.xyz, local);
-        float falloff = spot_falloff(local.z, l.e2.x, l.e2.y);
+        origin = l.position.xyz;
+        dir = to_world_frame(l.direction.xyz, local);
+        float falloff = spot_falloff(local.z, l.falloff_scale, l.falloff_offset);
         flux = l.emission.rgb * (falloff / (spot_cone_pdf(cos_outer) * p_select));
     } else if (HAS_DIRECTIONAL_LIGHTS && light_kind(light) == LIGHT_DIRECTIONAL) {
         float r = frame.scene_sphere_radius;
-        dir = lights[light].p0_kind.xyz;
+        dir = lights[light].direction.xyz;
         origin = sample_bounding_disc(frame.scene_sphere_centre.xyz, r, dir, u_pos);
         flux = lights[light].emission.rgb * (PI * r * r / p_select);
     } else if (has_environment() && light_kind(light) == LIGHT_ENVIRONMENT) {
@@ -81,8 +81,8 @@ void emit_photon(uint photon, out uvec4 rng, out vec3 origin, out vec3 dir, out 
         vec3 y = sample_triangle_light(light, u_pos, light_n);
         dir = sample_cosine_hemisphere(light_n, u_dir);
         GpuLight l = lights[light];
-        origin = offset_ray_origin(y, triangle_scale(l.p0_kind.xyz, l.e1_area.xyz, l.e2.xyz), light_n, light_n);
-        flux = lights[light].emission.rgb * (PI * lights[light].e1_area.w / p_select);
+        origin = offset_ray_origin(y, triangle_scale(l.position.xyz, l.edge1.xyz, l.edge2.xyz), light_n, light_n);
+        flux = lights[light].emission.rgb * (PI * lights[light].area / p_select);
     }
 }
 

@@ -246,14 +246,39 @@ pub struct GpuTriangleTangents {
     pub signs: u32,
 }
 
+/// One light of the list photons and NEE pick from (`GpuLight` in interface.glsl: each kind
+/// reads the fields it names, the others are 0).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuLight {
-    pub p0_kind: [f32; 4],
-    pub e1_area: [f32; 4],
-    pub e2: [f32; 4],
+    /// Triangle vertex 0, point or spot position.
+    pub position: [f32; 4],
+    /// Triangle p1 - p0.
+    pub edge1: [f32; 4],
+    /// Triangle p2 - p0.
+    pub edge2: [f32; 4],
+    /// Spot: the cone's axis; directional: where its light goes (unit).
+    pub direction: [f32; 4],
+    /// Radiance (triangle, environment), intensity (point, spot) or illuminance (directional).
     pub emission: [f32; 4],
-    pub selection: [f32; 4],
+    /// `LIGHT_*`.
+    pub kind: u32,
+    /// Triangle: m^2.
+    pub area: f32,
+    /// Spot: cosine of the outer cone angle.
+    pub cos_outer: f32,
+    /// Spot: the falloff's scale and offset (KHR_lights_punctual).
+    pub falloff_scale: f32,
+    pub falloff_offset: f32,
+    /// The power CDF below this light, 0.32 fixed point, and its interval's width.
+    pub photon_cdf_start: u32,
+    pub photon_pdf: f32,
+    /// The same for NEE.
+    pub nee_cdf_start: u32,
+    pub nee_pdf: f32,
+    pub pad0: u32,
+    pub pad1: u32,
+    pub pad2: u32,
 }
 
 #[repr(C)]

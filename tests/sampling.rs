@@ -1243,20 +1243,20 @@ fn triangle_light_points_match_one_over_area() {
     let lights = test_lights();
     let light = lights
         .iter()
-        .position(|l| l.p0_kind[3].to_bits() == LIGHT_TRIANGLE)
+        .position(|l| l.kind == LIGHT_TRIANGLE)
         .expect("a triangle light");
     let l = &lights[light];
     let v = |a: [f32; 4]| Vec3::new(a[0], a[1], a[2]);
     let coordinates = Coordinates::Barycentric {
-        p0: v(l.p0_kind),
-        e1: v(l.e1_area),
-        e2: v(l.e2),
+        p0: v(l.position),
+        e1: v(l.edge1),
+        e2: v(l.edge2),
     };
     let params = [[light as f32, 0.0, 0.0, 0.0], [0.0; 4]];
     check_passes(Routine::TriangleLight, params, SQUARE, coordinates);
 }
 
-/// select_light against the stated probabilities (GpuLight.selection.y), which must be the
+/// select_light against the stated probabilities (GpuLight.photon_pdf), which must be the
 /// lights' shares of the power (pi A mean(Le), 4 pi mean(I)) and sum to 1; a light without
 /// power (an empty interval) is never selected.
 #[test]
@@ -1265,14 +1265,14 @@ fn light_selection_follows_the_stated_power_probabilities() {
     let mean = |v: [f32; 4]| (f64::from(v[0]) + f64::from(v[1]) + f64::from(v[2])) / 3.0;
     let powers: Vec<f64> = lights
         .iter()
-        .map(|l| match l.p0_kind[3].to_bits() {
+        .map(|l| match l.kind {
             LIGHT_POINT => 4.0 * PI * mean(l.emission),
-            _ => PI * f64::from(l.e1_area[3]) * mean(l.emission),
+            _ => PI * f64::from(l.area) * mean(l.emission),
         })
         .collect();
     let total: f64 = powers.iter().sum();
     for (l, power) in lights.iter().zip(&powers) {
-        let stated = f64::from(l.selection[1]);
+        let stated = f64::from(l.photon_pdf);
         assert!(
             (stated - power / total).abs() <= 1e-6 * (power / total) + 2.0 / 4294967296.0,
             "stated probability {stated}, power share {}",
@@ -1296,8 +1296,8 @@ fn light_selection_follows_the_stated_power_probabilities() {
     }
 }
 
-/// The CDF select_light searches (0.32 fixed point starts in GpuLight.selection.x) splits the
-/// 2^32 values of `u` into intervals whose widths are the stated probabilities (selection.y,
+/// The CDF select_light searches (0.32 fixed point starts in GpuLight.photon_cdf_start) splits
+/// the 2^32 values of `u` into intervals whose widths are the stated probabilities (photon_pdf,
 /// to f32 rounding): so the stated probability is the true one, down to the 2^-32 steps the
 /// chi-square test above cannot resolve.
 #[test]
@@ -1305,14 +1305,14 @@ fn light_cdf_intervals_are_as_wide_as_the_stated_probabilities() {
     let lights = test_lights();
     let starts: Vec<u64> = lights
         .iter()
-        .map(|l| u64::from(l.selection[0].to_bits()))
+        .map(|l| u64::from(l.photon_cdf_start))
         .collect();
     assert_eq!(starts[0], 0, "the first interval starts at {}", starts[0]);
     for (i, l) in lights.iter().enumerate() {
         let end = starts.get(i + 1).copied().unwrap_or(1 << 32);
         assert!(end >= starts[i], "light {i}: the CDF decreases");
         let width = (end - starts[i]) as f64;
-        let stated = f64::from(l.selection[1]) * 4294967296.0;
+        let stated = f64::from(l.photon_pdf) * 4294967296.0;
         assert!(
             (stated - width).abs() <= width * f64::from(f32::EPSILON),
             "light {i}: selected for {width} of the 2^32 values of u, stated {stated}"

@@ -24,7 +24,7 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 ns, vec3 w_o, Surface s, 
     Hit hit;
 
     if (HAS_POINT_LIGHTS && light_kind(light) == LIGHT_POINT) {
-        vec3 to_light = lights[light].p0_kind.xyz - origin;
+        vec3 to_light = lights[light].position.xyz - origin;
         float dist_sq = dot(to_light, to_light);
         vec3 w_i = to_light * inversesqrt(dist_sq);
         float cos_x = shading_cosine(n, ns, w_i);
@@ -40,12 +40,12 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 ns, vec3 w_o, Surface s, 
 
     if (HAS_SPOT_LIGHTS && light_kind(light) == LIGHT_SPOT) {
         GpuLight l = lights[light];
-        vec3 to_light = l.p0_kind.xyz - origin;
+        vec3 to_light = l.position.xyz - origin;
         float dist_sq = dot(to_light, to_light);
         vec3 w_i = to_light * inversesqrt(dist_sq);
         float cos_x = shading_cosine(n, ns, w_i);
         // Falloff at the angle between the cone's axis and the direction to x.
-        float falloff = spot_falloff(-dot(l.e1_area.xyz, w_i), l.e2.x, l.e2.y);
+        float falloff = spot_falloff(-dot(l.direction.xyz, w_i), l.falloff_scale, l.falloff_offset);
         if (cos_x > 0.0 && dist_sq > 0.0 && falloff > 0.0) {
             rays += 1u;
             if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-5), true, hit)) {
@@ -57,7 +57,7 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 ns, vec3 w_o, Surface s, 
     }
 
     if (HAS_DIRECTIONAL_LIGHTS && light_kind(light) == LIGHT_DIRECTIONAL) {
-        vec3 w_i = -lights[light].p0_kind.xyz;
+        vec3 w_i = -lights[light].direction.xyz;
         float cos_x = shading_cosine(n, ns, w_i);
         if (cos_x > 0.0) {
             rays += 1u;
@@ -95,7 +95,7 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 ns, vec3 w_o, Surface s, 
         float cos_x = shading_cosine(n, ns, w_i);
         float cos_y = -dot(light_n, w_i);
         if (cos_x > 0.0 && cos_y > 0.0) {
-            float pdf_light_w = p_select * dist_sq / (cos_y * lights[light].e1_area.w);
+            float pdf_light_w = p_select * dist_sq / (cos_y * lights[light].area);
             float pdf_bsdf_w = reflection_pdf(s.kind, s, ns, w_o, w_i);
             rays += 1u;
             if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-4), true, hit)) {
@@ -141,7 +141,7 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 ns, vec3 w_o, Surface s, 
                 float cos_y = -dot(normalize(ng), w_i);
                 if (hit_light != 0u && cos_y > 0.0) {
                     uint l = hit_light - 1u;
-                    float pdf_light_w = light_nee_selection_pdf(l) * hit.t * hit.t / (cos_y * lights[l].e1_area.w);
+                    float pdf_light_w = light_nee_selection_pdf(l) * hit.t * hit.t / (cos_y * lights[l].area);
                     float weight = power_heuristic(pdf_bsdf_w, pdf_light_w);
                     radiance += f_cos_over_pdf * lights[l].emission.rgb * weight;
                 }

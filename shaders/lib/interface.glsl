@@ -209,18 +209,29 @@ struct GpuTriangleTangents {
     uint signs;
 };
 
-// Fields by kind: LIGHT_TRIANGLE and LIGHT_POINT as commented; LIGHT_SPOT: p0 the position,
-// e1_area.xyz the unit cone axis, e1_area.w cos(outerConeAngle), e2.xy the falloff's scale and
-// offset, emission the intensity (cd); LIGHT_DIRECTIONAL: p0 the unit direction of travel,
-// emission the illuminance (lux); LIGHT_ENVIRONMENT: emission the radiance (cd/m^2).
+// One light of the list photons and NEE pick from; each kind reads the fields its comment names
+// (the others are 0).
 struct GpuLight {
-    vec4 p0_kind;      // xyz: triangle vertex 0 or point position; w: LIGHT_* (uintBitsToFloat)
-    vec4 e1_area;      // xyz: triangle p1 - p0; w: triangle area (m^2)
-    vec4 e2;           // xyz: triangle p2 - p0; w: unused
-    vec4 emission;     // rgb: radiance (cd/m^2), intensity (cd) or illuminance (lux); w: unused
-    vec4 selection;    // x: CDF below this light, 0.32 fixed point (uintBitsToFloat);
-                       // y: selection probability (that interval's width), both by power
-                       // (photons); zw: the same for NEE (half power, half uniform)
+    vec4 position;            // xyz: triangle vertex 0, point or spot position
+    vec4 edge1;               // xyz: triangle p1 - p0
+    vec4 edge2;               // xyz: triangle p2 - p0
+    vec4 direction;           // xyz: spot: the cone's axis; directional: where its light goes (unit)
+    vec4 emission;            // rgb: radiance (cd/m^2; triangle, environment), intensity (cd; point,
+                              // spot) or illuminance (lux; directional)
+    uint kind;                // LIGHT_*
+    float area;               // triangle: m^2
+    float cos_outer;          // spot: cosine of the outer cone angle
+    float falloff_scale;      // spot: spot_falloff's scale and offset (KHR_lights_punctual)
+    float falloff_offset;
+    // Selection by power (photons) and for NEE (power, or with a sun or sky half power, half
+    // uniform): the CDF below this light in 0.32 fixed point, and that interval's width.
+    uint photon_cdf_start;
+    float photon_pdf;
+    uint nee_cdf_start;
+    float nee_pdf;
+    uint pad0;                // to a whole vec4
+    uint pad1;
+    uint pad2;
 };
 
 struct VisiblePoint {

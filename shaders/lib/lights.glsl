@@ -5,15 +5,15 @@
 
 // Light selection: a CDF stored as 0.32 fixed point per light, and the exact width of each
 // light's interval beside it, so the pdf used for weights and flux is the probability with which
-// `u` (32 random bits) picks the light. Photons use the power CDF (GpuLight.selection.xy), NEE
-// its own (selection.zw: power, or with a sun or sky half power, half uniform).
+// `u` (32 random bits) picks the light. Photons use the power CDF (photon_cdf_start, photon_pdf),
+// NEE its own (nee_cdf_start, nee_pdf: power, or with a sun or sky half power, half uniform).
 uint search_light_cdf(uint u, bool nee) {
     uint lo = 0u;
     uint hi = frame.light_count - 1u;
     while (lo < hi) {
         uint mid = (lo + hi + 1u) >> 1u;
-        vec4 selection = lights[mid].selection;
-        if (floatBitsToUint(nee ? selection.z : selection.x) <= u) lo = mid; else hi = mid - 1u;
+        uint start = nee ? lights[mid].nee_cdf_start : lights[mid].photon_cdf_start;
+        if (start <= u) lo = mid; else hi = mid - 1u;
     }
     return lo;
 }
@@ -21,21 +21,21 @@ uint search_light_cdf(uint u, bool nee) {
 uint select_light(uint u) { return search_light_cdf(u, false); }
 uint select_light_for_nee(uint u) { return search_light_cdf(u, true); }
 
-uint light_kind(uint light) { return floatBitsToUint(lights[light].p0_kind.w); }
-float light_selection_pdf(uint light) { return lights[light].selection.y; }
-float light_nee_selection_pdf(uint light) { return lights[light].selection.w; }
+uint light_kind(uint light) { return lights[light].kind; }
+float light_selection_pdf(uint light) { return lights[light].photon_pdf; }
+float light_nee_selection_pdf(uint light) { return lights[light].nee_pdf; }
 
 // Uniform point on an emissive triangle: pdf_a = 1 / area. Returns the point; `normal` is the
 // unit emitting (counter-clockwise) normal.
 vec3 sample_triangle_light(uint light, vec2 u, out vec3 normal) {
     GpuLight l = lights[light];
     vec2 b = sample_triangle_barycentrics(u);
-    normal = normalize(cross(l.e1_area.xyz, l.e2.xyz));
-    return l.p0_kind.xyz + b.x * l.e1_area.xyz + b.y * l.e2.xyz;
+    normal = normalize(cross(l.edge1.xyz, l.edge2.xyz));
+    return l.position.xyz + b.x * l.edge1.xyz + b.y * l.edge2.xyz;
 }
 
 // pdf_a of sample_triangle_light at a point p of the light's triangle: 1 / area.
-float triangle_light_pdf_a(uint light, vec3 p) { return 1.0 / lights[light].e1_area.w; }
+float triangle_light_pdf_a(uint light, vec3 p) { return 1.0 / lights[light].area; }
 // ---- environment (requires light_sampling.glsl) ----
 
 // The map texel holding unit direction `dir`.

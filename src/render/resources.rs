@@ -208,11 +208,13 @@ impl SceneData {
                 };
                 light_ref = lights.len() as u32 + 1;
                 lights.push(GpuLight {
-                    p0_kind: [p0.x, p0.y, p0.z, uint_bits(LIGHT_TRIANGLE)],
-                    e1_area: [e1.x, e1.y, e1.z, area],
-                    e2: [e2.x, e2.y, e2.z, 0.0],
+                    kind: LIGHT_TRIANGLE,
+                    position: [p0.x, p0.y, p0.z, 0.0],
+                    edge1: [e1.x, e1.y, e1.z, 0.0],
+                    edge2: [e2.x, e2.y, e2.z, 0.0],
+                    area,
                     emission: [le.x, le.y, le.z, 0.0],
-                    selection: [0.0; 4],
+                    ..GpuLight::default()
                 });
                 powers.push(pi * area as f64 * mean(le) as f64);
                 flux_scales.push(pi * area as f64);
@@ -253,11 +255,10 @@ impl SceneData {
         for light in &scene.point_lights {
             let (p, i) = (light.position, light.intensity);
             lights.push(GpuLight {
-                p0_kind: [p.x, p.y, p.z, uint_bits(LIGHT_POINT)],
-                e1_area: [0.0; 4],
-                e2: [0.0; 4],
+                kind: LIGHT_POINT,
+                position: [p.x, p.y, p.z, 0.0],
                 emission: [i.x, i.y, i.z, 0.0],
-                selection: [0.0; 4],
+                ..GpuLight::default()
             });
             powers.push(4.0 * pi * mean(i) as f64);
             flux_scales.push(4.0 * pi);
@@ -267,11 +268,14 @@ impl SceneData {
             let cos_outer = light.outer_cone_angle.cos();
             let (scale, offset) = light.falloff_scale_offset();
             lights.push(GpuLight {
-                p0_kind: [p.x, p.y, p.z, uint_bits(LIGHT_SPOT)],
-                e1_area: [d.x, d.y, d.z, cos_outer],
-                e2: [scale, offset, 0.0, 0.0],
+                kind: LIGHT_SPOT,
+                position: [p.x, p.y, p.z, 0.0],
+                direction: [d.x, d.y, d.z, 0.0],
+                cos_outer,
+                falloff_scale: scale,
+                falloff_offset: offset,
                 emission: [i.x, i.y, i.z, 0.0],
-                selection: [0.0; 4],
+                ..GpuLight::default()
             });
             powers.push(light.falloff_solid_angle() * mean(i) as f64);
             // I att / pdf_w with att <= 1 and pdf_w = 1 / (2 pi (1 - cos_outer)).
@@ -280,11 +284,10 @@ impl SceneData {
         for light in &scene.directional_lights {
             let (d, e) = (light.direction, light.illuminance);
             lights.push(GpuLight {
-                p0_kind: [d.x, d.y, d.z, uint_bits(LIGHT_DIRECTIONAL)],
-                e1_area: [0.0; 4],
-                e2: [0.0; 4],
+                kind: LIGHT_DIRECTIONAL,
+                direction: [d.x, d.y, d.z, 0.0],
                 emission: [e.x, e.y, e.z, 0.0],
-                selection: [0.0; 4],
+                ..GpuLight::default()
             });
             powers.push(disc_area * mean(e) as f64);
             flux_scales.push(disc_area);
@@ -297,11 +300,9 @@ impl SceneData {
             let l = env.radiance;
             environment = [l.x, l.y, l.z, uint_bits(lights.len() as u32)];
             lights.push(GpuLight {
-                p0_kind: [0.0, 0.0, 0.0, uint_bits(LIGHT_ENVIRONMENT)],
-                e1_area: [0.0; 4],
-                e2: [0.0; 4],
+                kind: LIGHT_ENVIRONMENT,
                 emission: [l.x, l.y, l.z, 0.0],
-                selection: [0.0; 4],
+                ..GpuLight::default()
             });
             match &env.map {
                 None => {
@@ -351,12 +352,10 @@ impl SceneData {
         let mut max_photon_flux = 0.0f32;
         for (i, (light, flux_scale)) in lights.iter_mut().zip(&flux_scales).enumerate() {
             let ((start, p_select), (nee_start, nee_p)) = (photon_cdf[i], nee_cdf[i]);
-            light.selection = [
-                uint_bits(start),
-                p_select as f32,
-                uint_bits(nee_start),
-                nee_p as f32,
-            ];
+            light.photon_cdf_start = start;
+            light.photon_pdf = p_select as f32;
+            light.nee_cdf_start = nee_start;
+            light.nee_pdf = nee_p as f32;
             let peak = light.emission[..3].iter().cloned().fold(0.0f32, f32::max) as f64;
             if p_select > 0.0 {
                 max_photon_flux = max_photon_flux.max((peak * flux_scale / p_select) as f32);
