@@ -30,6 +30,7 @@ pub mod plan;
 mod profile;
 mod resolve;
 mod resources;
+mod scene_data;
 mod scene_motion;
 mod staged_iteration;
 pub mod update_math;
@@ -59,9 +60,8 @@ use limits::{check_dispatch_limits, check_paths_done, photon_limits};
 use photon_grid::{PhotonCapacity, PhotonLimits};
 pub use plan::RenderPlan;
 use profile::Profile;
-pub use resources::flux_to_fixed_scale;
 use resources::RenderBuffers;
-pub use resources::SceneData;
+pub use scene_data::{flux_to_fixed_scale, SceneData};
 
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
