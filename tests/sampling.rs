@@ -778,8 +778,7 @@ impl<'a> Harness<'a> {
         let sky = environment_data(environment);
         let mut frame = FrameConstants::zeroed();
         frame.light_count = lights.len() as u32;
-        frame.environment_map_width = sky.environment_map[0];
-        frame.environment_map_height = sky.environment_map[1];
+        [frame.environment_map_width, frame.environment_map_height] = sky.environment_map_size;
         let frame_buffer = ctx
             .create_storage_buffer(
                 "sampling test frame",
@@ -1019,7 +1018,7 @@ fn environment_data(map: &EnvironmentMap) -> SceneData {
         map: Some(map.clone()),
     });
     let data = SceneData::new(&scene).expect("scene data with a sky");
-    assert_eq!(data.environment_map[..2], [map.width, map.height]);
+    assert_eq!(data.environment_map_size, [map.width, map.height]);
     data
 }
 

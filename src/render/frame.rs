@@ -26,8 +26,6 @@ pub(super) fn frame_constants(
         .camera
         .lens
         .map_or((0.0, 1.0), |l| (l.aperture_radius, l.focus_distance));
-    let [sphere_x, sphere_y, sphere_z, sphere_radius] = data.scene_sphere;
-    let [env_r, env_g, env_b, env_light_bits] = data.environment;
     FrameConstants {
         camera_origin: v4(origin, 0.0),
         camera_right: v4(right * tan_x, 0.0),
@@ -35,18 +33,18 @@ pub(super) fn frame_constants(
         camera_forward: v4(forward, 0.0),
         lens_right: v4(right * aperture, 0.0),
         lens_up: v4(up * aperture, 0.0),
-        scene_sphere_centre: [sphere_x, sphere_y, sphere_z, 0.0],
-        environment_radiance: [env_r, env_g, env_b, 0.0],
+        scene_sphere_centre: v4(data.scene_sphere_centre, 0.0),
+        environment_radiance: v4(Vec3::from(data.environment_radiance), 0.0),
         focus_distance: focus,
         shutter_time: time,
         pixel_angle: 2.0 * tan_y / settings.height as f32,
         seed: settings.seed,
-        scene_sphere_radius: sphere_radius,
+        scene_sphere_radius: data.scene_sphere_radius,
         total_light_power: data.total_power,
         light_count: data.lights.len() as u32,
-        environment_light: env_light_bits.to_bits(),
-        environment_map_width: data.environment_map[0],
-        environment_map_height: data.environment_map[1],
+        environment_light: data.environment_light,
+        environment_map_width: data.environment_map_size[0],
+        environment_map_height: data.environment_map_size[1],
         width: settings.width,
         height: settings.height,
         pixel_count: pixels,

@@ -31,6 +31,7 @@ pub mod plan;
 mod profile;
 mod resolve;
 mod resources;
+mod scene_data;
 mod scene_motion;
 mod staged_iteration;
 pub mod update_math;
@@ -60,9 +61,8 @@ use passes::{pass_named, timed_spans_per_iteration, PassId, PASSES};
 use photon_grid::{PhotonCapacity, PhotonLimits};
 pub use plan::RenderPlan;
 use profile::Profile;
-pub use resources::flux_to_fixed_scale;
 use resources::RenderBuffers;
-pub use resources::SceneData;
+pub use scene_data::{flux_to_fixed_scale, SceneData};
 
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
