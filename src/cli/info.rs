@@ -16,6 +16,50 @@ pub(crate) fn info(path: &Path, error: bool, common: &CommonArgs) -> CliResult {
         ..settings_from(common, &scene)?
     };
     println!("scene: {}", path.display());
+    print_contents(&scene);
+    if scene.camera.automatic {
+        println!("  automatic camera: {AUTO_CAMERA_RULE}");
+    }
+    println!("features:");
+    for line in scene_features(&scene) {
+        println!("  {line}");
+    }
+    println!("image: {}x{}", settings.width, settings.height);
+    println!(
+        "hit points: {} ({} per pixel), photons per iteration: {}",
+        settings.hit_point_count(),
+        settings.hit_points_per_pixel(),
+        settings.photons_per_iteration
+    );
+    let plan = RenderPlan::new(&scene, &settings);
+    println!("plan:");
+    for line in plan.describe() {
+        println!("  {line}");
+    }
+    println!("  passes:");
+    for (pass, when) in plan.passes() {
+        println!("    {pass}: {when}");
+    }
+    let (buffers, bvh_depth, bvh_build) = memory_plan(&scene, &settings)?;
+    println!("  bvh depth: {bvh_depth}");
+    println!(
+        "  times: import {import_seconds:.3} s, BVH build {:.3} s",
+        bvh_build.as_secs_f64()
+    );
+    let total: u64 = buffers.iter().map(|(_, b)| b).sum();
+    println!(
+        "device memory: {:.2} MiB in {} buffers",
+        total as f64 / 1048576.0,
+        buffers.len()
+    );
+    for (name, bytes) in buffers {
+        println!("  {name}: {bytes} bytes");
+    }
+    Ok(())
+}
+
+/// The scene's triangles, materials, textures, lights, bounds and camera.
+fn print_contents(scene: &Scene) {
     println!(
         "triangles: {} ({} emissive; {} degenerate skipped at load)",
         scene.triangles.len(),
@@ -43,6 +87,22 @@ pub(crate) fn info(path: &Path, error: bool, common: &CommonArgs) -> CliResult {
             t.name, t.width, t.height, t.wrap_s, t.wrap_t
         );
     }
+    print_lights(scene);
+    println!(
+        "bounds: {:?} .. {:?}",
+        scene.bounds_min.to_array(),
+        scene.bounds_max.to_array()
+    );
+    println!(
+        "camera: {:?} at {:?}, yfov {:.2} deg",
+        scene.camera.name,
+        scene.camera.world_from_camera.w_axis.truncate().to_array(),
+        scene.camera.yfov.to_degrees()
+    );
+}
+
+/// Every punctual light and the environment.
+fn print_lights(scene: &Scene) {
     println!("point lights: {}", scene.point_lights.len());
     for l in &scene.point_lights {
         println!(
@@ -86,54 +146,4 @@ pub(crate) fn info(path: &Path, error: bool, common: &CommonArgs) -> CliResult {
         },
         None => println!("environment: none"),
     }
-    println!(
-        "bounds: {:?} .. {:?}",
-        scene.bounds_min.to_array(),
-        scene.bounds_max.to_array()
-    );
-    println!(
-        "camera: {:?} at {:?}, yfov {:.2} deg",
-        scene.camera.name,
-        scene.camera.world_from_camera.w_axis.truncate().to_array(),
-        scene.camera.yfov.to_degrees()
-    );
-    if scene.camera.automatic {
-        println!("  automatic camera: {AUTO_CAMERA_RULE}");
-    }
-    println!("features:");
-    for line in scene_features(&scene) {
-        println!("  {line}");
-    }
-    println!("image: {}x{}", settings.width, settings.height);
-    println!(
-        "hit points: {} ({} per pixel), photons per iteration: {}",
-        settings.hit_point_count(),
-        settings.hit_points_per_pixel(),
-        settings.photons_per_iteration
-    );
-    let plan = RenderPlan::new(&scene, &settings);
-    println!("plan:");
-    for line in plan.describe() {
-        println!("  {line}");
-    }
-    println!("  passes:");
-    for (pass, when) in plan.passes() {
-        println!("    {pass}: {when}");
-    }
-    let (buffers, bvh_depth, bvh_build) = memory_plan(&scene, &settings)?;
-    println!("  bvh depth: {bvh_depth}");
-    println!(
-        "  times: import {import_seconds:.3} s, BVH build {:.3} s",
-        bvh_build.as_secs_f64()
-    );
-    let total: u64 = buffers.iter().map(|(_, b)| b).sum();
-    println!(
-        "device memory: {:.2} MiB in {} buffers",
-        total as f64 / 1048576.0,
-        buffers.len()
-    );
-    for (name, bytes) in buffers {
-        println!("  {name}: {bytes} bytes");
-    }
-    Ok(())
 }

@@ -233,89 +233,38 @@ impl RenderPlan {
 
     /// One line per decision, for `sppm info`.
     pub fn describe(&self) -> Vec<String> {
-        let on = |b: bool| if b { "compiled in" } else { "left out" };
-        let mut direct = match self.direct {
-            DirectLighting::NextEvent | DirectLighting::Auto => {
-                "next-event estimation with MIS at the visible point, photons at depth >= 1"
-            }
-            DirectLighting::Photons => "photons only (all depths)",
-        }
-        .to_string();
-        match self.light_probe {
-            Some(probe) if probe.some_light_reaches_nee_surfaces() => direct.push_str(&format!(
-                " (auto: {} probe ray(s) traced from {} light(s) until one reached a diffuse or \
-                 glossy surface)",
-                probe.rays_traced, probe.lights
-            )),
-            Some(probe) => direct.push_str(&format!(
-                " (auto: none of {} probe rays from {} light(s) reached a diffuse or glossy \
-                 surface before glass, a mirror or the sky: NEE left out)",
-                probe.rays_traced, probe.lights
-            )),
-            None => {}
-        }
-        let error = if self.error_estimate {
-            "on (Laplacian and per-pass variance kept)"
-        } else {
-            "off"
-        };
-        let lens = match self.lens {
-            Some(l) => format!(
-                "thin lens, aperture radius {} m, focus distance {} m: lens sampling compiled in",
-                l.aperture_radius, l.focus_distance
-            ),
-            None => "pinhole: lens sampling left out".into(),
-        };
-        let motion = match (&self.motion, self.unused_animated_nodes) {
-            (Some(([t0, t1], names)), unused) => format!(
-                "motion blur over the shutter [{t0}, {t1}] s, {} animated node(s) ({}): \
-                 scene re-posed and BVH rebuilt every iteration, one iteration per submission{}",
-                names.len(),
-                names.join(", "),
-                if unused > 0 {
-                    format!(
-                        "; {unused} animated node(s) not played (morph weights, skeletons: \
-                         meshes keep their default weights and node pose)"
-                    )
-                } else {
-                    String::new()
-                }
-            ),
-            (None, 0) => "no motion".into(),
-            (None, n) => format!(
-                "no motion: {n} animated node(s) left at their static transform (the scene has \
-                 no extras.shutter; morph weights and skeletons are never played)"
-            ),
-        };
-        let mode = match self.mode {
-            Mode::Sppm => {
-                "sppm (stochastic progressive photon mapping, statistics per pixel)".to_string()
-            }
-            Mode::Ppm => format!(
-                "ppm (progressive photon mapping, {} fixed hit points per pixel)",
-                self.hit_points_per_pixel
-            ),
-            Mode::Pm => "pm (photon mapping, alpha = 1: the radius never shrinks)".to_string(),
-        };
-        let effects = match (self.distribution_effects.is_empty(), self.mode) {
-            (true, Mode::Ppm) => "none: fixed hit points suffice".to_string(),
-            (true, _) => "none: fixed hit points would suffice (`--mode auto` picks ppm)".into(),
-            (false, Mode::Ppm) => format!(
-                "{}: the {} fixed hit points per pixel sample them that many times only \
-                 (`--mode sppm` re-traces camera paths every iteration)",
-                self.distribution_effects.join(", "),
-                self.hit_points_per_pixel
-            ),
-            (false, _) => format!(
-                "{}: new camera paths every iteration (`--mode auto` picks sppm)",
-                self.distribution_effects.join(", ")
-            ),
-        };
         let mut lines = vec![
-            format!("mode: {mode}"),
-            format!("distribution effects: {effects}"),
-            format!("camera: {lens}"),
-            format!("camera: {motion}"),
+            format!("mode: {}", self.mode_line()),
+            format!("distribution effects: {}", self.effects_line()),
+            format!("camera: {}", self.lens_line()),
+            format!("camera: {}", self.motion_line()),
+        ];
+        lines.extend(self.switch_lines());
+        lines.extend([
+            format!("direct light: {}", self.direct_line()),
+            format!("density kernel: {:?}", self.kernel),
+            format!("error estimation: {}", self.error_line()),
+            format!("workgroup size: {}", self.workgroup_size),
+        ]);
+        if self.all_features {
+            lines.push("all features forced on (benchmark)".to_string());
+        }
+        lines.push("shader variants (specialization constants):".to_string());
+        let names = spec_constant_names();
+        for (id, value) in self.specialization() {
+            let name = names
+                .iter()
+                .find(|(_, i)| *i == id)
+                .map_or("?", |(n, _)| *n);
+            lines.push(format!("  {name} ({id}) = {value}"));
+        }
+        lines
+    }
+
+    /// The code each feature switch compiles in or leaves out.
+    fn switch_lines(&self) -> Vec<String> {
+        let on = |b: bool| if b { "compiled in" } else { "left out" };
+        vec![
             format!("specular (mirror/glass) code: {}", on(self.has_specular)),
             format!(
                 "glossy (glTF BRDF, rough glass) code: {}",
@@ -351,24 +300,114 @@ impl RenderPlan {
                     (true, true) => "compiled in (map, importance sampled)",
                 }
             ),
-            format!("direct light: {direct}"),
-            format!("density kernel: {:?}", self.kernel),
-            format!("error estimation: {error}"),
-            format!("workgroup size: {}", self.workgroup_size),
-        ];
-        if self.all_features {
-            lines.push("all features forced on (benchmark)".to_string());
+        ]
+    }
+
+    /// How direct light is estimated, and why (the light probe under `--direct auto`).
+    fn direct_line(&self) -> String {
+        let mut direct = match self.direct {
+            DirectLighting::NextEvent | DirectLighting::Auto => {
+                "next-event estimation with MIS at the visible point, photons at depth >= 1"
+            }
+            DirectLighting::Photons => "photons only (all depths)",
         }
-        lines.push("shader variants (specialization constants):".to_string());
-        let names = spec_constant_names();
-        for (id, value) in self.specialization() {
-            let name = names
-                .iter()
-                .find(|(_, i)| *i == id)
-                .map_or("?", |(n, _)| *n);
-            lines.push(format!("  {name} ({id}) = {value}"));
+        .to_string();
+        match self.light_probe {
+            Some(probe) if probe.some_light_reaches_nee_surfaces() => direct.push_str(&format!(
+                " (auto: {} probe ray(s) traced from {} light(s) until one reached a diffuse or \
+             glossy surface)",
+                probe.rays_traced, probe.lights
+            )),
+            Some(probe) => direct.push_str(&format!(
+                " (auto: none of {} probe rays from {} light(s) reached a diffuse or glossy \
+             surface before glass, a mirror or the sky: NEE left out)",
+                probe.rays_traced, probe.lights
+            )),
+            None => {}
         }
-        lines
+        direct
+    }
+
+    /// Whether the error-estimation statistics are kept.
+    fn error_line(&self) -> String {
+        let error = if self.error_estimate {
+            "on (Laplacian and per-pass variance kept)"
+        } else {
+            "off"
+        };
+        error.to_string()
+    }
+
+    /// The camera model.
+    fn lens_line(&self) -> String {
+        let lens = match self.lens {
+            Some(l) => format!(
+                "thin lens, aperture radius {} m, focus distance {} m: lens sampling compiled in",
+                l.aperture_radius, l.focus_distance
+            ),
+            None => "pinhole: lens sampling left out".into(),
+        };
+        lens
+    }
+
+    /// Motion blur, and the animation left unplayed.
+    fn motion_line(&self) -> String {
+        let motion = match (&self.motion, self.unused_animated_nodes) {
+            (Some(([t0, t1], names)), unused) => format!(
+                "motion blur over the shutter [{t0}, {t1}] s, {} animated node(s) ({}): \
+             scene re-posed and BVH rebuilt every iteration, one iteration per submission{}",
+                names.len(),
+                names.join(", "),
+                if unused > 0 {
+                    format!(
+                        "; {unused} animated node(s) not played (morph weights, skeletons: \
+                     meshes keep their default weights and node pose)"
+                    )
+                } else {
+                    String::new()
+                }
+            ),
+            (None, 0) => "no motion".into(),
+            (None, n) => format!(
+                "no motion: {n} animated node(s) left at their static transform (the scene has \
+             no extras.shutter; morph weights and skeletons are never played)"
+            ),
+        };
+        motion
+    }
+
+    /// The mode and its unit of statistics.
+    fn mode_line(&self) -> String {
+        let mode = match self.mode {
+            Mode::Sppm => {
+                "sppm (stochastic progressive photon mapping, statistics per pixel)".to_string()
+            }
+            Mode::Ppm => format!(
+                "ppm (progressive photon mapping, {} fixed hit points per pixel)",
+                self.hit_points_per_pixel
+            ),
+            Mode::Pm => "pm (photon mapping, alpha = 1: the radius never shrinks)".to_string(),
+        };
+        mode
+    }
+
+    /// What needs new camera paths every iteration, against the mode.
+    fn effects_line(&self) -> String {
+        let effects = match (self.distribution_effects.is_empty(), self.mode) {
+            (true, Mode::Ppm) => "none: fixed hit points suffice".to_string(),
+            (true, _) => "none: fixed hit points would suffice (`--mode auto` picks ppm)".into(),
+            (false, Mode::Ppm) => format!(
+                "{}: the {} fixed hit points per pixel sample them that many times only \
+             (`--mode sppm` re-traces camera paths every iteration)",
+                self.distribution_effects.join(", "),
+                self.hit_points_per_pixel
+            ),
+            (false, _) => format!(
+                "{}: new camera paths every iteration (`--mode auto` picks sppm)",
+                self.distribution_effects.join(", ")
+            ),
+        };
+        effects
     }
 }
 
@@ -422,47 +461,8 @@ pub fn scene_features(scene: &Scene) -> Vec<String> {
             *u += 1;
         }
     }
-    let mut kinds: Vec<(&str, usize)> = Vec::new();
-    for (m, &count) in scene.materials.iter().zip(&used) {
-        if count == 0 {
-            continue;
-        }
-        let kind = match m.kind {
-            MaterialKind::Lambert => "lambert",
-            MaterialKind::Mirror => "mirror",
-            MaterialKind::Dielectric { .. } => "dielectric",
-            MaterialKind::MetallicRoughness { .. } => "glTF BRDF (GGX)",
-            MaterialKind::RoughDielectric { .. } => "rough dielectric",
-        };
-        match kinds.iter_mut().find(|(k, _)| *k == kind) {
-            Some((_, n)) => *n += 1,
-            None => kinds.push((kind, 1)),
-        }
-    }
-    let materials = kinds
-        .iter()
-        .map(|(k, n)| format!("{k} x{n}"))
-        .collect::<Vec<_>>()
-        .join(", ");
-    let mut lights = Vec::new();
-    let emissive = scene.emissive_triangle_count();
-    if emissive > 0 {
-        lights.push(format!("area (emissive triangles) x{emissive}"));
-    }
-    if !scene.point_lights.is_empty() {
-        lights.push(format!("point x{}", scene.point_lights.len()));
-    }
-    if !scene.spot_lights.is_empty() {
-        lights.push(format!("spot x{}", scene.spot_lights.len()));
-    }
-    if !scene.directional_lights.is_empty() {
-        lights.push(format!("directional x{}", scene.directional_lights.len()));
-    }
-    match &scene.environment {
-        Some(env) if env.map.is_some() => lights.push("environment (map)".to_string()),
-        Some(_) => lights.push("environment (constant)".to_string()),
-        None => {}
-    }
+    let materials = material_kinds(scene, &used);
+    let lights = light_kinds(scene);
     let camera_effects = match scene.camera.lens {
         Some(lens) => format!(
             "thin lens (aperture radius {} m, focus distance {} m)",
@@ -490,28 +490,7 @@ pub fn scene_features(scene: &Scene) -> Vec<String> {
         ),
         None => "none (static scene)".to_string(),
     };
-    let with_normal = scene
-        .triangles
-        .iter()
-        .filter(|t| t.normals.is_some())
-        .count();
-    let smooth = scene
-        .triangles
-        .iter()
-        .filter(|t| t.has_shading_normals())
-        .count();
-    let normals = match (with_normal, smooth) {
-        (0, _) => "none (no NORMAL: geometric normals)".to_string(),
-        (n, 0) => format!(
-            "NORMAL on {n} of {} triangles, all within {} rad of the geometric normal: geometric normals",
-            scene.triangles.len(),
-            crate::scene::SHADING_NORMAL_TOLERANCE
-        ),
-        (n, k) => format!(
-            "NORMAL on {n} of {} triangles, {k} of them differing from the geometric normal: interpolated",
-            scene.triangles.len()
-        ),
-    };
+    let normals = shading_normals(scene);
     let normal_mapped = scene
         .triangles
         .iter()
@@ -524,7 +503,7 @@ pub fn scene_features(scene: &Scene) -> Vec<String> {
         .count();
     vec![
         format!("material kinds in use: {materials}"),
-        format!("light kinds: {}", lights.join(", ")),
+        format!("light kinds: {lights}"),
         format!("camera effects: {camera_effects}"),
         format!("textures: {textures}"),
         format!("shading normals: {normals}"),
@@ -538,4 +517,80 @@ pub fn scene_features(scene: &Scene) -> Vec<String> {
         },
         format!("motion: {motion}"),
     ]
+}
+
+/// Each material kind in use and how many materials of it, e.g. "lambert x3".
+fn material_kinds(scene: &Scene, used: &[usize]) -> String {
+    let mut kinds: Vec<(&str, usize)> = Vec::new();
+    for (m, &count) in scene.materials.iter().zip(used) {
+        if count == 0 {
+            continue;
+        }
+        let kind = match m.kind {
+            MaterialKind::Lambert => "lambert",
+            MaterialKind::Mirror => "mirror",
+            MaterialKind::Dielectric { .. } => "dielectric",
+            MaterialKind::MetallicRoughness { .. } => "glTF BRDF (GGX)",
+            MaterialKind::RoughDielectric { .. } => "rough dielectric",
+        };
+        match kinds.iter_mut().find(|(k, _)| *k == kind) {
+            Some((_, n)) => *n += 1,
+            None => kinds.push((kind, 1)),
+        }
+    }
+    kinds
+        .iter()
+        .map(|(k, n)| format!("{k} x{n}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Each light kind and its count.
+fn light_kinds(scene: &Scene) -> String {
+    let mut lights = Vec::new();
+    let emissive = scene.emissive_triangle_count();
+    if emissive > 0 {
+        lights.push(format!("area (emissive triangles) x{emissive}"));
+    }
+    if !scene.point_lights.is_empty() {
+        lights.push(format!("point x{}", scene.point_lights.len()));
+    }
+    if !scene.spot_lights.is_empty() {
+        lights.push(format!("spot x{}", scene.spot_lights.len()));
+    }
+    if !scene.directional_lights.is_empty() {
+        lights.push(format!("directional x{}", scene.directional_lights.len()));
+    }
+    match &scene.environment {
+        Some(env) if env.map.is_some() => lights.push("environment (map)".to_string()),
+        Some(_) => lights.push("environment (constant)".to_string()),
+        None => {}
+    }
+    lights.join(", ")
+}
+
+/// Which triangles have NORMAL and whether it differs from the geometric normal.
+fn shading_normals(scene: &Scene) -> String {
+    let with_normal = scene
+        .triangles
+        .iter()
+        .filter(|t| t.normals.is_some())
+        .count();
+    let smooth = scene
+        .triangles
+        .iter()
+        .filter(|t| t.has_shading_normals())
+        .count();
+    match (with_normal, smooth) {
+        (0, _) => "none (no NORMAL: geometric normals)".to_string(),
+        (n, 0) => format!(
+            "NORMAL on {n} of {} triangles, all within {} rad of the geometric normal: geometric normals",
+            scene.triangles.len(),
+            crate::scene::SHADING_NORMAL_TOLERANCE
+        ),
+        (n, k) => format!(
+            "NORMAL on {n} of {} triangles, {k} of them differing from the geometric normal: interpolated",
+            scene.triangles.len()
+        ),
+    }
 }

@@ -9,7 +9,9 @@ use crate::gpu::{
 };
 use crate::interface::*;
 
-use super::passes::{capacity_buffers, lasting_bindings, pass_buffers, BufferSizing};
+use super::passes::{
+    capacity_buffers, lasting_bindings, pass_buffers, BufferSizing, PlannedBuffer,
+};
 use super::{RenderPlan, SceneData};
 
 /// Every buffer of a render, in binding order, and the BVH image.
@@ -107,100 +109,74 @@ pub fn buffer_plan(
     scene: &SceneData,
     frame: &FrameConstants,
     render_plan: &RenderPlan,
-) -> Vec<(u32, &'static str, u64)> {
-    let bytes = |count: u64, size: usize| count * size as u64;
+) -> Vec<PlannedBuffer> {
+    use std::mem::size_of;
+    /// Bytes of `slice`, at least 16: a buffer the scene does not need (no environment map,
+    /// textures, shading normals, COLOR_0 or normal maps) is a placeholder a binding points at.
+    fn bytes_of<T>(slice: &[T]) -> u64 {
+        (std::mem::size_of_val(slice) as u64).max(16)
+    }
     let mut plan = vec![
         (
             BINDING_FRAME,
             "frame constants",
-            bytes(1, std::mem::size_of::<FrameConstants>()),
+            size_of::<FrameConstants>() as u64,
         ),
         (
             BINDING_TRIANGLES,
             "triangles",
-            bytes(
-                scene.triangles.len() as u64,
-                std::mem::size_of::<GpuTriangle>(),
-            ),
+            (scene.triangles.len() * size_of::<GpuTriangle>()) as u64,
         ),
         (
             BINDING_BVH_TEXELS,
             "bvh image",
-            bytes(scene.bvh_texels.len() as u64, TEXEL_BYTES as usize),
+            scene.bvh_texels.len() as u64 * TEXEL_BYTES as u64,
         ),
         (
             BINDING_MATERIALS,
             "materials",
-            bytes(
-                scene.materials.len() as u64,
-                std::mem::size_of::<GpuMaterial>(),
-            ),
+            (scene.materials.len() * size_of::<GpuMaterial>()) as u64,
         ),
         (
             BINDING_LIGHTS,
             "lights",
-            bytes(scene.lights.len() as u64, std::mem::size_of::<GpuLight>()),
+            (scene.lights.len() * size_of::<GpuLight>()) as u64,
         ),
-        (
-            BINDING_COUNTERS,
-            "counters",
-            bytes(1, std::mem::size_of::<Counters>()),
-        ),
-        // Only an environment map needs these (16 bytes otherwise).
+        (BINDING_COUNTERS, "counters", size_of::<Counters>() as u64),
         (
             BINDING_ENVIRONMENT_TEXELS,
             "environment map",
-            bytes(scene.environment_texels.len().max(1) as u64, 16),
+            bytes_of(&scene.environment_texels),
         ),
         (
             BINDING_ENVIRONMENT_CDF,
             "environment map CDF",
-            bytes(scene.environment_cdf.len().max(4) as u64, 4),
+            bytes_of(&scene.environment_cdf),
         ),
-        // Texture data only for a scene that samples textures (16-byte placeholders otherwise).
         (
             BINDING_TEXCOORDS,
             "texture coordinates",
-            bytes(
-                scene.triangle_uvs.len() as u64,
-                std::mem::size_of::<GpuTriangleUv>(),
-            )
-            .max(16),
+            bytes_of(&scene.triangle_uvs),
         ),
         (
             BINDING_TEXTURE_ATLAS,
             "texture atlas",
-            bytes(scene.atlas_texels.len() as u64, 4).max(16),
+            bytes_of(&scene.atlas_texels),
         ),
-        // Only a scene with shading normals (a 16-byte placeholder otherwise).
         (
             BINDING_SHADING_NORMALS,
             "shading normals",
-            bytes(
-                scene.triangle_normals.len() as u64,
-                std::mem::size_of::<GpuTriangleNormals>(),
-            )
-            .max(16),
+            bytes_of(&scene.triangle_normals),
         ),
-        // Only a scene with COLOR_0 (a 16-byte placeholder otherwise).
         (
             BINDING_VERTEX_COLORS,
             "vertex colours",
-            bytes(
-                scene.triangle_colors.len() as u64,
-                std::mem::size_of::<GpuTriangleColors>(),
-            )
-            .max(16),
+            bytes_of(&scene.triangle_colors),
         ),
-        // Only a scene with normal maps (a 16-byte placeholder otherwise).
         (
             BINDING_TANGENTS,
             "tangents",
-            bytes(
-                scene.triangle_tangents.len() as u64,
-                std::mem::size_of::<GpuTriangleTangents>(),
-            )
-            .max(16),
+            bytes_of(&scene.triangle_tangents),
         ),
     ];
     // The passes' own buffers (src/render/passes.rs); the plan is in binding order
@@ -229,31 +205,7 @@ pub fn create_buffers(
     plan: &RenderPlan,
 ) -> Result<RenderBuffers, GpuError> {
     let sizes = buffer_plan(scene, frame, plan);
-    let max_range = ctx.limits.max_storage_buffer_range as u64;
-    if let Some((binding, name, size)) = sizes
-        .iter()
-        .find(|(b, _, size)| *b != BINDING_FRAME && *b != BINDING_BVH_TEXELS && *size > max_range)
-    {
-        // The per-triangle buffers grow with the scene, the others with the image.
-        let (what, advice) = if PER_TRIANGLE_BINDINGS.contains(binding) {
-            (
-                format!("{} triangles", scene.triangles.len()),
-                format!(
-                    "the scene has too many triangles for this device (at most {} in this buffer)",
-                    max_range / (*size / scene.triangles.len().max(1) as u64).max(1)
-                ),
-            )
-        } else {
-            (
-                format!("{} hit points", frame.hit_point_count),
-                "render a smaller image or use fewer --hit-points-per-pixel".to_string(),
-            )
-        };
-        return Err(GpuError::Other(format!(
-            "buffer {name:?} needs {size} bytes ({what}), more than the device's \
-             maxStorageBufferRange of {max_range}; {advice}"
-        )));
-    }
+    check_buffer_ranges(ctx, &sizes, scene, frame)?;
     let bvh_rows = (scene.bvh_texels.len() / BVH_TEXELS_WIDTH as usize) as u32;
     let max_dimension = ctx.limits.max_image_dimension2_d;
     if BVH_TEXELS_WIDTH > max_dimension || bvh_rows > max_dimension {
@@ -266,100 +218,7 @@ pub fn create_buffers(
         bvh_texels: None,
         snapshots: Vec::new(),
     };
-    let result = (|| {
-        for (binding, name, size) in sizes {
-            let buffer = if binding == BINDING_BVH_TEXELS {
-                let image = ctx.create_texel_image(name, BVH_TEXELS_WIDTH, bvh_rows)?;
-                let image = render_buffers.bvh_texels.insert(image);
-                ctx.upload_image(image, &scene.bvh_texels)?;
-                None
-            } else {
-                Some(ctx.create_storage_buffer(name, size)?)
-            };
-            render_buffers.buffers.push(buffer);
-        }
-        for binding in lasting_bindings() {
-            let size = render_buffers.get(binding).size;
-            let snapshot = ctx.create_storage_buffer("state snapshot", size)?;
-            render_buffers.snapshots.push(snapshot);
-        }
-        let buffers = &render_buffers;
-        ctx.upload(buffers.get(BINDING_FRAME), 0, bytemuck::bytes_of(frame))?;
-        ctx.upload(
-            buffers.get(BINDING_TRIANGLES),
-            0,
-            bytemuck::cast_slice(&scene.triangles),
-        )?;
-        ctx.upload(
-            buffers.get(BINDING_MATERIALS),
-            0,
-            bytemuck::cast_slice(&scene.materials),
-        )?;
-        ctx.upload(
-            buffers.get(BINDING_LIGHTS),
-            0,
-            bytemuck::cast_slice(&scene.lights),
-        )?;
-        if !scene.environment_texels.is_empty() {
-            ctx.upload(
-                buffers.get(BINDING_ENVIRONMENT_TEXELS),
-                0,
-                bytemuck::cast_slice(&scene.environment_texels),
-            )?;
-            ctx.upload(
-                buffers.get(BINDING_ENVIRONMENT_CDF),
-                0,
-                bytemuck::cast_slice(&scene.environment_cdf),
-            )?;
-        }
-        if !scene.triangle_uvs.is_empty() {
-            ctx.upload(
-                buffers.get(BINDING_TEXCOORDS),
-                0,
-                bytemuck::cast_slice(&scene.triangle_uvs),
-            )?;
-            ctx.upload(
-                buffers.get(BINDING_TEXTURE_ATLAS),
-                0,
-                bytemuck::cast_slice(&scene.atlas_texels),
-            )?;
-        }
-        if !scene.triangle_normals.is_empty() {
-            ctx.upload(
-                buffers.get(BINDING_SHADING_NORMALS),
-                0,
-                bytemuck::cast_slice(&scene.triangle_normals),
-            )?;
-        }
-        if !scene.triangle_colors.is_empty() {
-            ctx.upload(
-                buffers.get(BINDING_VERTEX_COLORS),
-                0,
-                bytemuck::cast_slice(&scene.triangle_colors),
-            )?;
-        }
-        if !scene.triangle_tangents.is_empty() {
-            ctx.upload(
-                buffers.get(BINDING_TANGENTS),
-                0,
-                bytemuck::cast_slice(&scene.triangle_tangents),
-            )?;
-        }
-        // Per-pixel state starts at zero: R^2 = 0 marks "not yet initialised".
-        ctx.submit_and_wait("clearing per-pixel state", |rec| {
-            for b in [
-                BINDING_PIXEL_STATS,
-                BINDING_DIRECT_ACCUM,
-                BINDING_VISIBLE_POINTS,
-                BINDING_COUNTERS,
-                BINDING_ERROR_STATS,
-            ] {
-                rec.fill(buffers.get(b), 0, vk::WHOLE_SIZE, 0);
-            }
-        })?;
-        Ok(())
-    })();
-    if let Err(e) = result {
+    if let Err(e) = allocate_and_fill(ctx, &mut render_buffers, sizes, bvh_rows, scene, frame) {
         render_buffers.destroy(ctx);
         return Err(e);
     }
@@ -373,4 +232,118 @@ pub fn create_buffers(
         }
     }
     Ok(render_buffers)
+}
+
+/// Every buffer must fit maxStorageBufferRange: an error names the one that does not, and what
+/// makes it large (the scene's triangles or the image's hit points).
+fn check_buffer_ranges(
+    ctx: &GpuContext,
+    sizes: &[PlannedBuffer],
+    scene: &SceneData,
+    frame: &FrameConstants,
+) -> Result<(), GpuError> {
+    let max_range = ctx.limits.max_storage_buffer_range as u64;
+    let Some((binding, name, size)) = sizes
+        .iter()
+        .find(|(b, _, size)| *b != BINDING_FRAME && *b != BINDING_BVH_TEXELS && *size > max_range)
+    else {
+        return Ok(());
+    };
+    // The per-triangle buffers grow with the scene, the others with the image.
+    let (what, advice) = if PER_TRIANGLE_BINDINGS.contains(binding) {
+        (
+            format!("{} triangles", scene.triangles.len()),
+            format!(
+                "the scene has too many triangles for this device (at most {} in this buffer)",
+                max_range / (*size / scene.triangles.len().max(1) as u64).max(1)
+            ),
+        )
+    } else {
+        (
+            format!("{} hit points", frame.hit_point_count),
+            "render a smaller image or use fewer --hit-points-per-pixel".to_string(),
+        )
+    };
+    Err(GpuError::Other(format!(
+        "buffer {name:?} needs {size} bytes ({what}), more than the device's \
+         maxStorageBufferRange of {max_range}; {advice}"
+    )))
+}
+
+/// Creates the buffers of `sizes` (in binding order) and the BVH image, the snapshots of the
+/// lasting state, uploads the scene and zeroes the state (on error the caller destroys what
+/// was made).
+fn allocate_and_fill(
+    ctx: &GpuContext,
+    render_buffers: &mut RenderBuffers,
+    sizes: Vec<PlannedBuffer>,
+    bvh_rows: u32,
+    scene: &SceneData,
+    frame: &FrameConstants,
+) -> Result<(), GpuError> {
+    for (binding, name, size) in sizes {
+        let buffer = if binding == BINDING_BVH_TEXELS {
+            let image = ctx.create_texel_image(name, BVH_TEXELS_WIDTH, bvh_rows)?;
+            let image = render_buffers.bvh_texels.insert(image);
+            ctx.upload_image(image, &scene.bvh_texels)?;
+            None
+        } else {
+            Some(ctx.create_storage_buffer(name, size)?)
+        };
+        render_buffers.buffers.push(buffer);
+    }
+    for binding in lasting_bindings() {
+        let size = render_buffers.get(binding).size;
+        let snapshot = ctx.create_storage_buffer("state snapshot", size)?;
+        render_buffers.snapshots.push(snapshot);
+    }
+    let buffers = &*render_buffers;
+    // An empty list (no environment map, textures, ...) leaves its placeholder as it is.
+    let uploads: [(u32, &[u8]); 11] = [
+        (BINDING_FRAME, bytemuck::bytes_of(frame)),
+        (BINDING_TRIANGLES, bytemuck::cast_slice(&scene.triangles)),
+        (BINDING_MATERIALS, bytemuck::cast_slice(&scene.materials)),
+        (BINDING_LIGHTS, bytemuck::cast_slice(&scene.lights)),
+        (
+            BINDING_ENVIRONMENT_TEXELS,
+            bytemuck::cast_slice(&scene.environment_texels),
+        ),
+        (
+            BINDING_ENVIRONMENT_CDF,
+            bytemuck::cast_slice(&scene.environment_cdf),
+        ),
+        (BINDING_TEXCOORDS, bytemuck::cast_slice(&scene.triangle_uvs)),
+        (
+            BINDING_TEXTURE_ATLAS,
+            bytemuck::cast_slice(&scene.atlas_texels),
+        ),
+        (
+            BINDING_SHADING_NORMALS,
+            bytemuck::cast_slice(&scene.triangle_normals),
+        ),
+        (
+            BINDING_VERTEX_COLORS,
+            bytemuck::cast_slice(&scene.triangle_colors),
+        ),
+        (
+            BINDING_TANGENTS,
+            bytemuck::cast_slice(&scene.triangle_tangents),
+        ),
+    ];
+    for (binding, bytes) in uploads {
+        if !bytes.is_empty() {
+            ctx.upload(buffers.get(binding), 0, bytes)?;
+        }
+    }
+    // The state starts at zero: R^2 = 0 marks a hit point "not yet initialised".
+    ctx.submit_and_wait("clearing per-pixel state", |rec| {
+        let state = lasting_bindings();
+        for b in state
+            .into_iter()
+            .chain([BINDING_VISIBLE_POINTS, BINDING_COUNTERS])
+        {
+            rec.fill(buffers.get(b), 0, vk::WHOLE_SIZE, 0);
+        }
+    })?;
+    Ok(())
 }
