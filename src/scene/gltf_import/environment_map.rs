@@ -7,11 +7,12 @@
 //! never the size its header claims (the exr crate's image reader allocates the whole image
 //! first: 34 GB for a 25 KB file whose data window was edited).
 
-use std::io::Cursor;
+use std::io::{Cursor, Read, Seek};
 use std::path::Path;
 
-use exr::block::reader::ChunksReader;
+use exr::block::reader::{ChunksReader, Reader};
 use exr::meta::attribute::SampleType;
+use exr::meta::header::Header;
 use exr::meta::BlockDescription;
 use exr::prelude::f16;
 
@@ -25,14 +26,29 @@ const MAX_BLOCK_BYTES: usize = 64 << 20;
 /// file's bytes (the scene's content hash).
 pub(in crate::scene) fn read(path: &Path) -> Result<(EnvironmentMap, Vec<u8>), String> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let not_exr = |e: exr::error::Error| format!("not a readable EXR file: {e}");
     let reader = exr::block::read(Cursor::new(bytes.as_slice()), false).map_err(not_exr)?;
     let header = reader
         .headers()
         .first()
         .ok_or("the file has no header")?
         .clone();
+    let rgb = check_header(&header)?;
+    let (width, height) = (header.layer_size.width(), header.layer_size.height());
+    let rows = read_rows(reader, &header, rgb)?;
+    let map = EnvironmentMap {
+        width: width as u32,
+        height: height as u32,
+        texels: rows.concat(),
+    };
+    Ok((map, bytes))
+}
 
+fn not_exr(e: exr::error::Error) -> String {
+    format!("not a readable EXR file: {e}")
+}
+
+/// Checks the header before any pixel is read; returns the indices of the R, G and B channels.
+fn check_header(header: &Header) -> Result<[usize; 3], String> {
     if header.deep {
         return Err("deep data is not supported".into());
     }
@@ -83,7 +99,18 @@ pub(in crate::scene) fn read(path: &Path) -> Result<(EnvironmentMap, Vec<u8>), S
             MAX_BLOCK_BYTES >> 20
         ));
     }
+    Ok(rgb)
+}
 
+/// The texel rows of the channels `rgb` (R, G, B), each allocated when its first block arrives;
+/// every sample must arrive exactly once.
+fn read_rows<R: Read + Seek>(
+    reader: Reader<R>,
+    header: &Header,
+    rgb: [usize; 3],
+) -> Result<Vec<Vec<[f32; 3]>>, String> {
+    let (width, height) = (header.layer_size.width(), header.layer_size.height());
+    let channels = &header.channels.list;
     // rows[y]: the row's texels once a block has reached it; filled[y]: samples written per channel.
     let mut rows: Vec<Vec<[f32; 3]>> = vec![Vec::new(); height];
     let mut filled = vec![[0usize; 3]; height];
@@ -135,10 +162,5 @@ pub(in crate::scene) fn read(path: &Path) -> Result<(EnvironmentMap, Vec<u8>), S
             filled[y]
         ));
     }
-    let map = EnvironmentMap {
-        width: width as u32,
-        height: height as u32,
-        texels: rows.concat(),
-    };
-    Ok((map, bytes))
+    Ok(rows)
 }
