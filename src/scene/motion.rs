@@ -258,79 +258,15 @@ impl Scene {
             return self.clone();
         };
         let world = motion.world_transforms(t);
-        let node_world = |node: u32| world.get(node as usize).copied().unwrap_or(Mat4::IDENTITY);
-        let triangles = self
-            .triangles
-            .iter()
-            .zip(&motion.triangles)
-            .map(|(triangle, source)| {
-                let m = node_world(source.node);
-                let (normals_from_object, flip) = normal_matrix(m);
-                let order = if flip { [0, 2, 1] } else { [0, 1, 2] };
-                Triangle {
-                    positions: order.map(|k| m.transform_point3(source.positions[k])),
-                    normals: source
-                        .normals
-                        .map(|n| order.map(|k| (normals_from_object * n[k]).normalize_or_zero())),
-                    texcoords: source.texcoords.map(|uv| order.map(|k| uv[k])),
-                    material: triangle.material,
-                    attributes: source.attributes.reordered(order),
-                    tangents: source
-                        .tangents
-                        .map(|t| order.map(|k| world_tangent(m, t[k]))),
-                }
-            })
-            .collect();
-        let point_lights = self
-            .point_lights
-            .iter()
-            .zip(&motion.point_light_nodes)
-            .map(|(light, &node)| PointLight {
-                position: node_world(node).transform_point3(Vec3::ZERO),
-                ..light.clone()
-            })
-            .collect();
-        // Spot and directional lights shine along their node's local -Z (as at import); one whose
-        // transform collapses at this instant keeps its static direction.
-        let direction_or = |m: Mat4, fallback: Vec3| {
-            let d = m.transform_vector3(Vec3::NEG_Z);
-            let length = d.length();
-            if length > 0.0 && length.is_finite() {
-                d / length
-            } else {
-                fallback
-            }
-        };
-        let spot_lights = self
-            .spot_lights
-            .iter()
-            .zip(&motion.spot_light_nodes)
-            .map(|(light, &node)| {
-                let m = node_world(node);
-                SpotLight {
-                    position: m.transform_point3(Vec3::ZERO),
-                    direction: direction_or(m, light.direction),
-                    ..light.clone()
-                }
-            })
-            .collect();
-        let directional_lights = self
-            .directional_lights
-            .iter()
-            .zip(&motion.directional_light_nodes)
-            .map(|(light, &node)| DirectionalLight {
-                direction: direction_or(node_world(node), light.direction),
-                ..light.clone()
-            })
-            .collect();
+        let (point_lights, spot_lights, directional_lights) = self.posed_lights(motion, &world);
         // A camera whose transform collapses at this instant keeps its last good frame.
         let world_from_camera = motion
             .camera_node
-            .and_then(|node| super::gltf_import::rigid(node_world(node)))
+            .and_then(|node| super::gltf_import::rigid(node_world(&world, node)))
             .unwrap_or(self.camera.world_from_camera);
         Scene {
             source: self.source.clone(),
-            triangles,
+            triangles: self.posed_triangles(motion, &world),
             materials: self.materials.clone(),
             point_lights,
             textures: self.textures.clone(),
@@ -350,6 +286,71 @@ impl Scene {
         }
     }
 
+    /// The triangles re-posed from their object-space sources by the node transforms `world`.
+    fn posed_triangles(&self, motion: &Motion, world: &[Mat4]) -> Vec<Triangle> {
+        self.triangles
+            .iter()
+            .zip(&motion.triangles)
+            .map(|(triangle, source)| {
+                let m = node_world(world, source.node);
+                let (normals_from_object, flip) = normal_matrix(m);
+                let order = if flip { [0, 2, 1] } else { [0, 1, 2] };
+                Triangle {
+                    positions: order.map(|k| m.transform_point3(source.positions[k])),
+                    normals: source
+                        .normals
+                        .map(|n| order.map(|k| (normals_from_object * n[k]).normalize_or_zero())),
+                    texcoords: source.texcoords.map(|uv| order.map(|k| uv[k])),
+                    material: triangle.material,
+                    attributes: source.attributes.reordered(order),
+                    tangents: source
+                        .tangents
+                        .map(|t| order.map(|k| world_tangent(m, t[k]))),
+                }
+            })
+            .collect()
+    }
+
+    /// The punctual lights placed by their nodes' transforms `world`.
+    fn posed_lights(
+        &self,
+        motion: &Motion,
+        world: &[Mat4],
+    ) -> (Vec<PointLight>, Vec<SpotLight>, Vec<DirectionalLight>) {
+        let point_lights = self
+            .point_lights
+            .iter()
+            .zip(&motion.point_light_nodes)
+            .map(|(light, &node)| PointLight {
+                position: node_world(world, node).transform_point3(Vec3::ZERO),
+                ..light.clone()
+            })
+            .collect();
+        let spot_lights = self
+            .spot_lights
+            .iter()
+            .zip(&motion.spot_light_nodes)
+            .map(|(light, &node)| {
+                let m = node_world(world, node);
+                SpotLight {
+                    position: m.transform_point3(Vec3::ZERO),
+                    direction: direction_or(m, light.direction),
+                    ..light.clone()
+                }
+            })
+            .collect();
+        let directional_lights = self
+            .directional_lights
+            .iter()
+            .zip(&motion.directional_light_nodes)
+            .map(|(light, &node)| DirectionalLight {
+                direction: direction_or(node_world(world, node), light.direction),
+                ..light.clone()
+            })
+            .collect();
+        (point_lights, spot_lights, directional_lights)
+    }
+
     /// Bounds of the triangles, point and spot lights.
     pub(super) fn posed_bounds(&self) -> (Vec3, Vec3) {
         self.triangles
@@ -361,5 +362,22 @@ impl Scene {
                 (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
                 |(lo, hi), p| (lo.min(p), hi.max(p)),
             )
+    }
+}
+
+/// The world transform of `node` in `world` (identity for a skinned triangle's `u32::MAX`).
+fn node_world(world: &[Mat4], node: u32) -> Mat4 {
+    world.get(node as usize).copied().unwrap_or(Mat4::IDENTITY)
+}
+
+/// Spot and directional lights shine along their node's local -Z (as at import); one whose
+/// transform `m` collapses at this instant keeps its static direction `fallback`.
+fn direction_or(m: Mat4, fallback: Vec3) -> Vec3 {
+    let d = m.transform_vector3(Vec3::NEG_Z);
+    let length = d.length();
+    if length > 0.0 && length.is_finite() {
+        d / length
+    } else {
+        fallback
     }
 }
