@@ -1,6 +1,6 @@
 //! Texture coordinates, vertex colours and alpha: which TEXCOORD set and KHR_texture_transform
 //! each textureInfo reads, a material's alphaMode (glTF 2.0 §3.9.4), and a primitive's
-//! TEXCOORD_1 and COLOR_0 (§3.7.2.1). TEXCOORD_0 stays with `Importer::primitive`.
+//! TEXCOORD_1 and COLOR_0 (§3.7.2.1). TEXCOORD_0 is read in `primitives.rs`.
 
 use glam::{Vec2, Vec3, Vec4};
 use gltf::mesh::Semantic;

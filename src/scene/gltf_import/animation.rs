@@ -1,17 +1,19 @@
-//! Camera effects in the glTF import (DESIGN.md §5): the thin lens from the camera node's
-//! extras, the shutter from the scene's extras, and the animation channels of the scene's nodes
-//! (translation, rotation, scale; LINEAR with slerp for rotations, STEP; CUBICSPLINE rejected).
-//! Every sampler is checked (accessor types and bounds, finite increasing times, one value per
-//! time) before it is read. All channels of all animations play together.
+//! Node animations (DESIGN.md §5): the animation channels of the scene's nodes (translation,
+//! rotation, scale; LINEAR with slerp for rotations, STEP; CUBICSPLINE rejected), and the finished
+//! scene posed and bounded over the shutter with the [`Motion`] re-posing needs. Every sampler is
+//! checked (accessor types and bounds, finite increasing times, one value per time) before it is
+//! read. All channels of all animations play together; morph weights and skeletons are posed
+//! once (`vertices.rs`), their animations counted as unplayed.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
 use glam::{Quat, Vec3};
 use gltf::accessor::{DataType, Dimensions};
 
-use super::{named, Importer, PlacedNode};
+use super::nodes::PlacedNode;
+use super::{named, Importer};
 use crate::scene::motion::{Channel, Interpolation, Motion, MotionNode, ObjectTriangle};
-use crate::scene::{Scene, SceneError, ThinLens};
+use crate::scene::{Scene, SceneError};
 
 /// What the import gathered for re-posing: each triangle's node and object-space vertices, each
 /// punctual light's node and the camera's node (indices into the traversal's list).
@@ -112,34 +114,6 @@ impl Importer<'_> {
         Ok(scene)
     }
 
-    /// `{"shutter": [t0, t1]}` from the scene's extras (else the top-level or `asset` extras):
-    /// two finite numbers, t0 <= t1 (equal: the scene is posed at that instant).
-    pub(super) fn shutter(&self, scene: &gltf::Scene) -> Result<Option<[f32; 2]>, SceneError> {
-        for (element, value) in self.scene_extras(scene, true)? {
-            let Some(shutter) = value.get("shutter") else {
-                continue;
-            };
-            let element = format!("{element}.shutter");
-            let times: Option<Vec<f32>> = shutter.as_array().and_then(|a| {
-                a.iter()
-                    .map(|v| v.as_f64().map(|t| t as f32).filter(|t| t.is_finite()))
-                    .collect()
-            });
-            return match times.as_deref() {
-                Some(&[t0, t1]) if t0 <= t1 => Ok(Some([t0, t1])),
-                Some(&[t0, t1]) => Err(self.err(
-                    element,
-                    format!("the shutter closes at {t1} before it opens at {t0}"),
-                )),
-                _ => Err(self.err(
-                    element,
-                    format!("must be [t0, t1], two finite numbers with t0 <= t1, not {shutter}"),
-                )),
-            };
-        }
-        Ok(None)
-    }
-
     /// Animations that a skinned or morphed mesh would need but that are never played: nodes
     /// with animated morph weights, and animated nodes at or above a skin's joints (counted when
     /// they move no mesh, light or camera of their own).
@@ -183,108 +157,123 @@ impl Importer<'_> {
         placed: &[PlacedNode],
     ) -> Result<Vec<MotionNode>, SceneError> {
         let mut nodes = Vec::with_capacity(placed.len());
-        let mut by_gltf_index = std::collections::HashMap::new();
+        let mut by_gltf_index = HashMap::new();
         for (index, p) in placed.iter().enumerate() {
-            let name = named("nodes", p.node.index(), p.node.name());
             by_gltf_index.insert(p.node.index(), index);
-            let (matrix, translation, rotation, scale) = match p.node.transform() {
-                gltf::scene::Transform::Matrix { .. } => (
-                    Some(self.local_transform(&p.node, &name)?),
-                    Vec3::ZERO,
-                    Quat::IDENTITY,
-                    Vec3::ONE,
-                ),
-                gltf::scene::Transform::Decomposed {
-                    translation,
-                    rotation,
-                    scale,
-                } => {
-                    // local_transform has checked the quaternion.
-                    self.local_transform(&p.node, &name)?;
-                    let rotation = Quat::from_array(rotation);
-                    (
-                        None,
-                        Vec3::from(translation),
-                        rotation / rotation.length(),
-                        Vec3::from(scale),
-                    )
-                }
-            };
-            nodes.push(MotionNode {
-                name,
-                parent: p.parent,
-                matrix,
-                translation,
-                rotation,
-                scale,
-                translation_channel: None,
-                rotation_channel: None,
-                scale_channel: None,
-            });
+            nodes.push(self.static_motion_node(p)?);
         }
         for animation in self.document.animations() {
             let animation_name = named("animations", animation.index(), animation.name());
             for channel in animation.channels() {
                 let element = format!("{animation_name} channels[{}]", channel.index());
-                let target = channel.target();
                 // Channels on nodes outside the scene move nothing that is rendered.
-                let Some(&index) = by_gltf_index.get(&target.node().index()) else {
+                let Some(&index) = by_gltf_index.get(&channel.target().node().index()) else {
                     continue;
                 };
-                let property = target.property();
-                if property == gltf::animation::Property::MorphTargetWeights {
-                    continue; // morph targets stay at their default weights (vertices.rs)
-                }
-                let node = &mut nodes[index];
-                if node.matrix.is_some() {
-                    return Err(self.err(
-                        &element,
-                        format!(
-                            "animates {}, which has a matrix (glTF animates only TRS nodes)",
-                            node.name
-                        ),
-                    ));
-                }
-                let (times, interpolation) = self.sampler_times(&channel, &element)?;
-                let outputs = self.sampler_outputs(&channel, &element, property, times.len())?;
-                let duplicate = match outputs {
-                    SamplerOutputs::Translation(values) => node
-                        .translation_channel
-                        .replace(Channel {
-                            times,
-                            values,
-                            interpolation,
-                        })
-                        .is_some(),
-                    SamplerOutputs::Rotation(values) => node
-                        .rotation_channel
-                        .replace(Channel {
-                            times,
-                            values,
-                            interpolation,
-                        })
-                        .is_some(),
-                    SamplerOutputs::Scale(values) => node
-                        .scale_channel
-                        .replace(Channel {
-                            times,
-                            values,
-                            interpolation,
-                        })
-                        .is_some(),
-                };
-                if duplicate {
-                    return Err(self.err(
-                        element,
-                        format!(
-                            "{} {property:?} is animated by more than one channel",
-                            node.name
-                        ),
-                    ));
-                }
+                self.add_channel(&mut nodes[index], &channel, &element)?;
             }
         }
         Ok(nodes)
+    }
+
+    /// A placed node with its static transform: a matrix, or translation, rotation and scale.
+    fn static_motion_node(&self, p: &PlacedNode) -> Result<MotionNode, SceneError> {
+        let name = named("nodes", p.node.index(), p.node.name());
+        let (matrix, translation, rotation, scale) = match p.node.transform() {
+            gltf::scene::Transform::Matrix { .. } => (
+                Some(self.local_transform(&p.node, &name)?),
+                Vec3::ZERO,
+                Quat::IDENTITY,
+                Vec3::ONE,
+            ),
+            gltf::scene::Transform::Decomposed {
+                translation,
+                rotation,
+                scale,
+            } => {
+                // local_transform has checked the quaternion.
+                self.local_transform(&p.node, &name)?;
+                let rotation = Quat::from_array(rotation);
+                (
+                    None,
+                    Vec3::from(translation),
+                    rotation / rotation.length(),
+                    Vec3::from(scale),
+                )
+            }
+        };
+        Ok(MotionNode {
+            name,
+            parent: p.parent,
+            matrix,
+            translation,
+            rotation,
+            scale,
+            translation_channel: None,
+            rotation_channel: None,
+            scale_channel: None,
+        })
+    }
+
+    /// Reads `channel` (named `element`) into `node`; a second channel on the same property of a
+    /// node, or one on a node with a matrix, is an error.
+    fn add_channel(
+        &self,
+        node: &mut MotionNode,
+        channel: &gltf::animation::Channel,
+        element: &str,
+    ) -> Result<(), SceneError> {
+        let property = channel.target().property();
+        if property == gltf::animation::Property::MorphTargetWeights {
+            return Ok(()); // morph targets stay at their default weights (vertices.rs)
+        }
+        if node.matrix.is_some() {
+            return Err(self.err(
+                element,
+                format!(
+                    "animates {}, which has a matrix (glTF animates only TRS nodes)",
+                    node.name
+                ),
+            ));
+        }
+        let (times, interpolation) = self.sampler_times(channel, element)?;
+        let outputs = self.sampler_outputs(channel, element, property, times.len())?;
+        let duplicate = match outputs {
+            SamplerOutputs::Translation(values) => node
+                .translation_channel
+                .replace(Channel {
+                    times,
+                    values,
+                    interpolation,
+                })
+                .is_some(),
+            SamplerOutputs::Rotation(values) => node
+                .rotation_channel
+                .replace(Channel {
+                    times,
+                    values,
+                    interpolation,
+                })
+                .is_some(),
+            SamplerOutputs::Scale(values) => node
+                .scale_channel
+                .replace(Channel {
+                    times,
+                    values,
+                    interpolation,
+                })
+                .is_some(),
+        };
+        if duplicate {
+            return Err(self.err(
+                element,
+                format!(
+                    "{} {property:?} is animated by more than one channel",
+                    node.name
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// A channel's keyframe times (finite, strictly increasing) and interpolation.
@@ -397,52 +386,6 @@ impl Importer<'_> {
                 Ok(SamplerOutputs::Rotation(rotations))
             }
             ReadOutputs::MorphTargetWeights(_) => Err(cannot()),
-        }
-    }
-
-    /// `aperture_radius` and `focus_distance` (metres) from the camera node's extras: finite,
-    /// aperture >= 0, focus > 0 (needed when the aperture is open). No aperture, or 0: a pinhole.
-    pub(super) fn thin_lens(&self, node: &gltf::Node) -> Result<Option<ThinLens>, SceneError> {
-        let element = format!("{}.extras", named("nodes", node.index(), node.name()));
-        let Some(raw) = node.extras() else {
-            return Ok(None);
-        };
-        let value: serde_json::Value = serde_json::from_str(raw.get())
-            .map_err(|e| self.err(&element, format!("cannot parse: {e}")))?;
-        let number = |key: &str| -> Result<Option<f32>, SceneError> {
-            match value.get(key) {
-                None => Ok(None),
-                Some(v) => v
-                    .as_f64()
-                    .map(|x| x as f32)
-                    .filter(|x| x.is_finite())
-                    .map(Some)
-                    .ok_or_else(|| {
-                        self.err(&element, format!("{key} must be a finite number, not {v}"))
-                    }),
-            }
-        };
-        let aperture = number("aperture_radius")?;
-        let focus = number("focus_distance")?;
-        if let Some(a) = aperture.filter(|a| *a < 0.0) {
-            return Err(self.err(
-                &element,
-                format!("aperture_radius {a} must be >= 0 (metres)"),
-            ));
-        }
-        if let Some(f) = focus.filter(|f| *f <= 0.0) {
-            return Err(self.err(&element, format!("focus_distance {f} must be > 0 (metres)")));
-        }
-        match (aperture.filter(|a| *a > 0.0), focus) {
-            (None, _) => Ok(None),
-            (Some(aperture_radius), Some(focus_distance)) => Ok(Some(ThinLens {
-                aperture_radius,
-                focus_distance,
-            })),
-            (Some(_), None) => Err(self.err(
-                element,
-                "aperture_radius > 0 needs a focus_distance (metres)",
-            )),
         }
     }
 }
