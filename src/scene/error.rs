@@ -1,3 +1,6 @@
+//! The error of scene import, [`SceneError`]: the file, the glTF element at fault (named as the
+//! importer names every element) and what is wrong with it.
+
 use std::fmt;
 use std::path::{Path, PathBuf};
 
