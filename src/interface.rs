@@ -226,7 +226,7 @@ pub struct GpuTriangleColors {
 }
 
 /// NORMAL of a triangle's corners, BVH order (GLSL `GpuTriangleNormals`): each an octahedral
-/// unit vector as two 16-bit snorms, x in the low half (`pack_normal` in src/render/resources.rs).
+/// unit vector as two 16-bit snorms, x in the low half (`pack_normal` in src/render/scene_data/normal_packing.rs).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq, Eq)]
 pub struct GpuTriangleNormals {

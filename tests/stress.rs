@@ -220,7 +220,7 @@ fn cornell_scaled_by_1e4_and_1e_minus_4_renders_the_same_image() {
 // 2. intensity
 
 /// Light radiance times 1e-8 and 1e8: the image scales linearly. The fixed-point scale follows
-/// the lights' power (render::resources::flux_to_fixed_scale), so the integer sums are the same.
+/// the lights' power (render::flux_to_fixed_scale), so the integer sums are the same.
 #[test]
 fn light_radiance_times_1e8_and_1e_minus_8_scales_the_image_linearly() {
     let Some(ctx) = device() else { return };

@@ -1,6 +1,7 @@
 // Order-independent flux sums: 64-bit unsigned fixed point built from two 32-bit atomics
 // (works without shaderBufferInt64Atomics or float atomics). The scale is chosen on the host
-// from the scene's light power (src/render/resources.rs documents the headroom).
+// from the scene's light power (`flux_to_fixed_scale`, src/render/scene_data/lights.rs, documents
+// the headroom).
 #ifndef FIXED_POINT_GLSL
 #define FIXED_POINT_GLSL
 

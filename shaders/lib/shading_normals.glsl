@@ -36,7 +36,7 @@ vec3 octahedral_decode(vec2 p) {
     return normalize(n);
 }
 
-// A GpuTriangleNormals word: two 16-bit snorms (x low), as src/render/resources.rs packs them.
+// A GpuTriangleNormals word: two 16-bit snorms (x low), as src/render/scene_data/normal_packing.rs packs them.
 vec3 unpack_triangle_normal(uint bits) {
     ivec2 q = ivec2(int(bits << 16u) >> 16, int(bits) >> 16);
     return octahedral_decode(max(vec2(q) * (1.0 / 32767.0), vec2(-1.0)));
