@@ -9,7 +9,7 @@ use super::{open_device, CliResult, ModeArg};
 use sppm::gpu::GpuContext;
 use sppm::output::{compare, read_reference};
 use sppm::render::plan::{feature_spec_ids, spec_constant_names};
-use sppm::render::{RenderPlan, RenderSettings, Renderer};
+use sppm::render::{RenderPlan, RenderSettings, RenderStats, Renderer};
 use sppm::scene::Scene;
 
 #[derive(Args)]
@@ -111,61 +111,8 @@ pub(crate) fn bench(args: &BenchArgs) -> CliResult {
         let start = Instant::now();
         renderer.render(Some(1 + args.iterations), None, |_| Ok(false))?;
         let wall = start.elapsed().as_secs_f64();
-        let st = &renderer.stats;
-        let photons = (st.photons_emitted - warm.photons_emitted) as f64;
-        let camera = (args.iterations as u64 * (args.size * args.size) as u64) as f64;
-        let rays =
-            ((st.camera_rays + st.photon_rays) - (warm.camera_rays + warm.photon_rays)) as f64;
-        println!(
-            "\n{path}: {}x{}, {} iterations x {} photon paths",
-            args.size, args.size, args.iterations, args.photons
-        );
-        println!(
-            "  photon paths/s: {:.3} M (end to end, wall clock)",
-            photons / wall / 1e6
-        );
-        println!("  camera paths/s: {:.3} M", camera / wall / 1e6);
-        println!(
-            "  rays/s:         {:.3} M (camera, shadow and photon rays)",
-            rays / wall / 1e6
-        );
-        println!(
-            "  iteration:      {:.1} ms (wall clock mean)",
-            wall * 1e3 / args.iterations as f64
-        );
-        // Work counters (Counters in lib/interface.glsl), per photon path.
-        println!(
-            "  per photon path: {:.2} photon rays, {:.2} grid entries written, {:.1} scanned by the gather",
-            (st.photon_rays - warm.photon_rays) as f64 / photons.max(1.0),
-            (st.grid_entries - warm.grid_entries) as f64 / photons.max(1.0),
-            (st.grid_entries_scanned - warm.grid_entries_scanned) as f64 / photons.max(1.0)
-        );
-        println!(
-            "  per hit point: {:.2} camera rays",
-            (st.camera_rays - warm.camera_rays) as f64 / camera.max(1.0)
-        );
-        let mut total = 0.0;
-        let mut medians = Vec::new();
-        for (label, values) in &st.pass_ms {
-            // Drop the warm-up iteration's sample(s).
-            let mut v: Vec<f64> = values
-                .iter()
-                .skip(values.len().saturating_sub(
-                    args.iterations as usize * if *label == "grid_scan" { 3 } else { 1 },
-                ))
-                .copied()
-                .collect();
-            let m = median(&mut v);
-            let per_iteration = if *label == "grid_scan" { 3.0 * m } else { m };
-            total += per_iteration;
-            medians.push((label, per_iteration));
-        }
-        for (label, ms) in medians {
-            println!(
-                "  {label:<13} {ms:9.3} ms median ({:4.1}%)",
-                100.0 * ms / total.max(1e-9)
-            );
-        }
+        print_throughput(path, args, &warm, &renderer.stats, wall);
+        print_pass_medians(&renderer.stats, args.iterations);
         // Every buffer is allocated up front at its largest size, so this is the peak.
         let (allocated, blocks) = ctx.memory_in_use();
         println!(
@@ -179,6 +126,69 @@ pub(crate) fn bench(args: &BenchArgs) -> CliResult {
         }
     }
     Ok(())
+}
+
+/// Paths, rays and work counters per second and per path, measured from `warm` to `st` in
+/// `wall` seconds.
+fn print_throughput(path: &str, args: &BenchArgs, warm: &RenderStats, st: &RenderStats, wall: f64) {
+    let photons = (st.photons_emitted - warm.photons_emitted) as f64;
+    let camera = (args.iterations as u64 * (args.size * args.size) as u64) as f64;
+    let rays = ((st.camera_rays + st.photon_rays) - (warm.camera_rays + warm.photon_rays)) as f64;
+    println!(
+        "\n{path}: {}x{}, {} iterations x {} photon paths",
+        args.size, args.size, args.iterations, args.photons
+    );
+    println!(
+        "  photon paths/s: {:.3} M (end to end, wall clock)",
+        photons / wall / 1e6
+    );
+    println!("  camera paths/s: {:.3} M", camera / wall / 1e6);
+    println!(
+        "  rays/s:         {:.3} M (camera, shadow and photon rays)",
+        rays / wall / 1e6
+    );
+    println!(
+        "  iteration:      {:.1} ms (wall clock mean)",
+        wall * 1e3 / args.iterations as f64
+    );
+    // Work counters (Counters in lib/interface.glsl), per photon path.
+    println!(
+        "  per photon path: {:.2} photon rays, {:.2} grid entries written, {:.1} scanned by the gather",
+        (st.photon_rays - warm.photon_rays) as f64 / photons.max(1.0),
+        (st.grid_entries - warm.grid_entries) as f64 / photons.max(1.0),
+        (st.grid_entries_scanned - warm.grid_entries_scanned) as f64 / photons.max(1.0)
+    );
+    println!(
+        "  per hit point: {:.2} camera rays",
+        (st.camera_rays - warm.camera_rays) as f64 / camera.max(1.0)
+    );
+}
+
+/// Each pass's median GPU time per iteration over the timed iterations, and its share.
+fn print_pass_medians(st: &RenderStats, iterations: u32) {
+    let mut total = 0.0;
+    let mut medians = Vec::new();
+    for (label, values) in &st.pass_ms {
+        // Drop the warm-up iteration's sample(s).
+        let mut v: Vec<f64> =
+            values
+                .iter()
+                .skip(values.len().saturating_sub(
+                    iterations as usize * if *label == "grid_scan" { 3 } else { 1 },
+                ))
+                .copied()
+                .collect();
+        let m = median(&mut v);
+        let per_iteration = if *label == "grid_scan" { 3.0 * m } else { m };
+        total += per_iteration;
+        medians.push((label, per_iteration));
+    }
+    for (label, ms) in medians {
+        println!(
+            "  {label:<13} {ms:9.3} ms median ({:4.1}%)",
+            100.0 * ms / total.max(1e-9)
+        );
+    }
 }
 
 /// A long run (DESIGN.md §7 stability cases): at 10, 100, ... iterations, the relative RMSE

@@ -397,6 +397,9 @@ fn timestamp_valid_mask(valid_bits: u32) -> u64 {
 }
 
 impl GpuContext {
+    /// The instance, the chosen device, its queue and allocator. Long (about 90 lines): one
+    /// Vulkan start-up sequence, each step releasing the ones before it on failure; device
+    /// choice, its requirements and the allocator are functions of their own.
     pub fn new(selector: Option<&str>, validation: Validation) -> Result<GpuContext, GpuError> {
         let faults = super::faults::FaultInjection::from_environment()?;
         let entry = load_entry()?;

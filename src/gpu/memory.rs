@@ -154,6 +154,8 @@ impl GpuContext {
     }
 
     /// A device-local `width x height` RGBA32F storage image that can be uploaded to.
+    /// Long (about 90 lines): image, memory, view and layout transition are one Vulkan sequence
+    /// whose every step must undo the ones before it on failure.
     pub fn create_texel_image(
         &self,
         name: &str,

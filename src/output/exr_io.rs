@@ -156,6 +156,8 @@ pub fn read_exr_metadata(path: &Path) -> Result<Vec<(String, String)>, OutputErr
     Ok(entries)
 }
 
+/// The RGB channels under `prefix` of the EXR at `path`, each failure named with the file and
+/// the channel (about 80 lines: the exr crate's reader set-up and one check per failure).
 fn read_rgb(path: &Path, operation: Operation, prefix: &str) -> Result<Image, OutputError> {
     let invalid = |message: String| OutputError::Invalid {
         operation,

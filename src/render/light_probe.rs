@@ -61,33 +61,7 @@ enum ProbeLight {
 
 pub fn probe_lights(scene: &Scene) -> LightProbe {
     let material_of = |t: &crate::scene::Triangle| scene.materials.get(t.material as usize);
-    let mut lights: Vec<ProbeLight> = scene
-        .triangles
-        .iter()
-        .filter(|t| material_of(t).is_some_and(|m| m.is_emissive()))
-        .map(|t| ProbeLight::Triangle(t.positions))
-        .collect();
-    lights.extend(
-        scene
-            .point_lights
-            .iter()
-            .map(|l| ProbeLight::Point(l.position)),
-    );
-    lights.extend(
-        scene
-            .spot_lights
-            .iter()
-            .map(|l| ProbeLight::Spot(l.position, l.direction, l.outer_cone_angle.cos())),
-    );
-    lights.extend(
-        scene
-            .directional_lights
-            .iter()
-            .map(|l| ProbeLight::Directional(l.direction)),
-    );
-    if scene.environment.is_some() {
-        lights.push(ProbeLight::Environment);
-    }
+    let lights = probe_lights_of(scene);
     let mut probe = LightProbe {
         lights: lights.len(),
         rays_traced: 0,
@@ -110,24 +84,8 @@ pub fn probe_lights(scene: &Scene) -> LightProbe {
                 )
             })
     };
-    // The sphere around the triangles (the scene's bounds also hold its punctual lights).
-    let (lo, hi) = scene.triangles.iter().flat_map(|t| t.positions).fold(
-        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-        |(lo, hi), p| (lo.min(p), hi.max(p)),
-    );
-    let (center, radius) = (
-        0.5 * (lo + hi),
-        (0.5 * (hi - lo).length()).max(f32::MIN_POSITIVE),
-    );
-    // Receiving triangles by area, for the shadow rays drawn from the surfaces' side.
-    let mut receiver_cdf = Vec::new();
-    let mut receiver_area = 0.0f64;
-    for (i, t) in scene.triangles.iter().enumerate() {
-        if receives_nee(i) && t.area() > 0.0 {
-            receiver_area += t.area() as f64;
-            receiver_cdf.push((receiver_area, i));
-        }
-    }
+    let (center, radius) = triangle_sphere(scene);
+    let (receiver_cdf, receiver_area) = receivers_by_area(scene, &receives_nee);
     let total = (PROBE_RAYS_PER_LIGHT * lights.len()).min(PROBE_RAYS_MAX);
     let mut rng = SplitMix64(0x9e37_79b9_7f4a_7c15);
     for ray_index in 0..total {
@@ -178,6 +136,69 @@ pub fn probe_lights(scene: &Scene) -> LightProbe {
         }
     }
     probe
+}
+
+/// Every light of `scene` as the probe emits from it: emissive triangles, point, spot and
+/// directional lights, the environment.
+fn probe_lights_of(scene: &Scene) -> Vec<ProbeLight> {
+    let material_of = |t: &crate::scene::Triangle| scene.materials.get(t.material as usize);
+    let mut lights: Vec<ProbeLight> = scene
+        .triangles
+        .iter()
+        .filter(|t| material_of(t).is_some_and(|m| m.is_emissive()))
+        .map(|t| ProbeLight::Triangle(t.positions))
+        .collect();
+    lights.extend(
+        scene
+            .point_lights
+            .iter()
+            .map(|l| ProbeLight::Point(l.position)),
+    );
+    lights.extend(
+        scene
+            .spot_lights
+            .iter()
+            .map(|l| ProbeLight::Spot(l.position, l.direction, l.outer_cone_angle.cos())),
+    );
+    lights.extend(
+        scene
+            .directional_lights
+            .iter()
+            .map(|l| ProbeLight::Directional(l.direction)),
+    );
+    if scene.environment.is_some() {
+        lights.push(ProbeLight::Environment);
+    }
+    lights
+}
+
+/// The sphere around the triangles (the scene's bounds also hold its punctual lights).
+fn triangle_sphere(scene: &Scene) -> (Vec3, f32) {
+    let (lo, hi) = scene.triangles.iter().flat_map(|t| t.positions).fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(p), hi.max(p)),
+    );
+    (
+        0.5 * (lo + hi),
+        (0.5 * (hi - lo).length()).max(f32::MIN_POSITIVE),
+    )
+}
+
+/// The triangles that receive NEE as a CDF by area (running area, triangle), and their area:
+/// the shadow rays drawn from the surfaces' side start on them.
+fn receivers_by_area(
+    scene: &Scene,
+    receives_nee: &dyn Fn(usize) -> bool,
+) -> (Vec<(f64, usize)>, f64) {
+    let mut receiver_cdf = Vec::new();
+    let mut receiver_area = 0.0f64;
+    for (i, t) in scene.triangles.iter().enumerate() {
+        if receives_nee(i) && t.area() > 0.0 {
+            receiver_area += t.area() as f64;
+            receiver_cdf.push((receiver_area, i));
+        }
+    }
+    (receiver_cdf, receiver_area)
 }
 
 /// A ray leaving `light`, from four uniform numbers, toward the sphere (`center`, `radius`)

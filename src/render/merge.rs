@@ -205,6 +205,35 @@ fn chan_merge(parts: impl Iterator<Item = (f64, f64, f64)>) -> (f64, f64, f64) {
     })
 }
 
+/// Hit point `point`'s per-pass variances of L_i and B_i, from the runs' Welford statistics
+/// merged (Chan et al.), added to `variance`; and its branch evidence, summed into `evidence`.
+fn merge_error_stats(
+    runs: &[Run],
+    errors: &[&[ErrorStats]],
+    point: usize,
+    variance: &mut [f64; 2],
+    evidence: &mut BranchEvidence,
+) {
+    // Welford of L_i (x, y) and of B_i (z, w).
+    for (v, (mean, m2)) in variance.iter_mut().zip([(0, 1), (2, 3)]) {
+        let (n, _, total_m2) = chan_merge(runs.iter().zip(errors).map(|(r, e)| {
+            let w = e[point].welford;
+            let n = r.checkpoint.header.totals.iterations as f64;
+            (n, w[mean] as f64, w[m2] as f64)
+        }));
+        *v += if n > 1.0 { total_m2 / (n - 1.0) } else { 0.0 };
+    }
+    for e in errors {
+        let b = BranchEvidence::from_branches(e[point].branches);
+        for level in 0..2 {
+            evidence.exposure[level] += b.exposure[level];
+            evidence.draws[level] += b.draws[level];
+        }
+    }
+}
+
+/// The photon-weighted mean of the runs' images, radii and counts, and their merged error
+/// statistics, pixel by pixel (about 80 lines: one loop whose parts share the pixel's sums).
 fn merge_runs(
     runs: &[Run],
     (width, height, k): (u32, u32, usize),
@@ -247,23 +276,7 @@ fn merge_runs(
                 photon_count[pixel] += count[0] as u64 | (count[1] as u64) << 32;
             }
             if let Some(errors) = &errors {
-                // Welford of L_i (x, y) and of B_i (z, w), merged over the runs.
-                for (v, (mean, m2)) in variance.iter_mut().zip([(0, 1), (2, 3)]) {
-                    let (n, _, total_m2) = chan_merge(runs.iter().zip(errors).map(|(r, e)| {
-                        let w = e[point].welford;
-                        let n = r.checkpoint.header.totals.iterations as f64;
-                        (n, w[mean] as f64, w[m2] as f64)
-                    }));
-                    *v += if n > 1.0 { total_m2 / (n - 1.0) } else { 0.0 };
-                }
-                for e in errors {
-                    let b = BranchEvidence::from_branches(e[point].branches);
-                    let evidence = &mut branches[pixel];
-                    for level in 0..2 {
-                        evidence.exposure[level] += b.exposure[level];
-                        evidence.draws[level] += b.draws[level];
-                    }
-                }
+                merge_error_stats(runs, errors, point, &mut variance, &mut branches[pixel]);
             }
         }
         let kf = k as f64;

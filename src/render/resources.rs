@@ -105,6 +105,7 @@ pub fn descriptor_kinds() -> Vec<vk::DescriptorType> {
 /// (binding, debug name, bytes) of every buffer a render allocates: the frame constants, the
 /// counters and the scene's here, then each pass's own (`Pass::buffers`, at their largest size).
 /// `sppm info` prints this as the device memory plan.
+/// Long (about 80 lines) because it is a table, one entry per scene buffer.
 pub fn buffer_plan(
     scene: &SceneData,
     frame: &FrameConstants,

@@ -12,6 +12,9 @@ use plotters::style::{FontFamily, FontStyle, IntoFont, RGBColor, ShapeStyle, Tex
 use super::*;
 
 impl Figure {
+    /// The whole figure as one SVG document: frame, grid and ticks, the series, the legend.
+    /// Long (about 90 lines) because it is one document written top to bottom; each part is a
+    /// few `writeln!`s that read in the order they draw.
     pub(super) fn to_svg(&self) -> String {
         let mut svg = String::new();
         // `fmt::Write` for `String` cannot fail, hence the ignored results.
