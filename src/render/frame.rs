@@ -1,5 +1,7 @@
 //! The frame constants (FrameConstants, shaders/lib/interface.glsl) of a scene posed at a
-//! shutter time: camera basis, lens, image and grid sizes, radius rule, light totals.
+//! shutter time: camera basis, lens, image and grid sizes, radius rule, light totals; and the
+//! camera ray they give, as shaders/lib/camera.glsl traces it (`camera_ray`, held against the
+//! shader by tests/host_shader_agreement.rs).
 
 use super::*;
 
@@ -64,4 +66,42 @@ pub(super) fn frame_constants(
         kernel_second_moment: settings.kernel.second_moment() as f32,
         pad0: 0,
     }
+}
+
+/// The primary ray (origin, unit direction) through film point `ndc` (x right, y up, in
+/// [-1, 1]) with lens sample `lens_u` in [0, 1)^2: shaders/lib/camera.glsl's `camera_ray` on the
+/// host, a thin lens when `thin_lens` (the plan's lens), else the pinhole.
+pub fn camera_ray(
+    frame: &FrameConstants,
+    thin_lens: bool,
+    ndc: Vec2,
+    lens_u: Vec2,
+) -> (Vec3, Vec3) {
+    let v3 = |v: [f32; 4]| Vec3::new(v[0], v[1], v[2]);
+    let pinhole =
+        v3(frame.camera_forward) + ndc.x * v3(frame.camera_right) + ndc.y * v3(frame.camera_up);
+    let origin = v3(frame.camera_origin);
+    if !thin_lens {
+        return (origin, pinhole.normalize());
+    }
+    let lens = concentric_disc(lens_u);
+    let focus_point = origin + frame.focus_distance * pinhole;
+    let origin = origin + lens.x * v3(frame.lens_right) + lens.y * v3(frame.lens_up);
+    (origin, (focus_point - origin).normalize())
+}
+
+/// Shirley & Chiu's (1997) concentric map of the unit square onto the unit disc, as
+/// camera.glsl's `sample_concentric_disc`.
+fn concentric_disc(u: Vec2) -> Vec2 {
+    let o = 2.0 * u - Vec2::ONE;
+    if o == Vec2::ZERO {
+        return Vec2::ZERO;
+    }
+    let quarter = 0.25 * std::f32::consts::PI;
+    let (r, theta) = if o.x.abs() > o.y.abs() {
+        (o.x, quarter * (o.y / o.x))
+    } else {
+        (o.y, 2.0 * quarter - quarter * (o.x / o.y))
+    };
+    r * Vec2::new(theta.cos(), theta.sin())
 }

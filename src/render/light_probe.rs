@@ -298,8 +298,9 @@ fn triangle_point(corners: &[Vec3; 3], u: [f32; 2]) -> Vec3 {
     p0 * (1.0 - s) + p1 * (s * (1.0 - u[1])) + p2 * (s * u[1])
 }
 
-/// trace.glsl's `ray_epsilon`: 64 ulps of the triangle's largest vertex coordinate magnitude.
-fn ray_epsilon(corners: &[Vec3; 3]) -> f32 {
+/// trace.glsl's `ray_epsilon` at a point of the triangle with `corners`: 64 ulps of its largest
+/// vertex coordinate magnitude (tests/host_shader_agreement.rs holds the two together).
+pub fn ray_epsilon(corners: &[Vec3; 3]) -> f32 {
     let [p0, p1, p2] = *corners;
     RAY_EPSILON * p0.abs().max(p1.abs()).max(p2.abs()).max_element()
 }

@@ -39,7 +39,7 @@ pub mod update_math;
 use std::cell::RefCell;
 use std::time::{Duration, Instant};
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use crate::gpu::{
     ComputePipeline, DescriptorBindings, GpuContext, GpuError, PassTime, PassTimer, Recorder,
@@ -55,6 +55,7 @@ pub use crate::config::{
 };
 use bounded_dispatch::DispatchSizes;
 pub use checkpoint::{state_settings, SceneIdentity};
+pub use frame::camera_ray;
 use frame::frame_constants;
 use limits::{check_dispatch_limits, check_paths_done, photon_limits};
 use passes::{pass_named, timed_spans_per_iteration, PassId, PASSES};
@@ -62,7 +63,7 @@ use photon_grid::{PhotonCapacity, PhotonLimits};
 pub use plan::RenderPlan;
 use profile::Profile;
 use resources::RenderBuffers;
-pub use scene_data::{flux_to_fixed_scale, SceneData};
+pub use scene_data::{bilinear_srgb, flux_to_fixed_scale, SceneData};
 
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {

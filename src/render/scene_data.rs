@@ -23,6 +23,7 @@ use lights::Lights;
 use materials::TextureAtlas;
 
 pub use lights::flux_to_fixed_scale;
+pub use texture_means::bilinear_srgb;
 
 /// Scene data flattened for the shaders, before upload.
 pub struct SceneData {

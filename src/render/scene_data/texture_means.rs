@@ -62,8 +62,9 @@ fn mean_over_triangle(texture: &Texture, uvs: [glam::Vec2; 3]) -> Vec3 {
 }
 
 /// The sRGB-decoded colour of `texture` at `uv`, bilinear between the four nearest texels after
-/// wrapping, as shaders/lib/textures.glsl samples it.
-fn bilinear_srgb(texture: &Texture, uv: glam::Vec2) -> Vec3 {
+/// wrapping, as shaders/lib/textures.glsl's `sample_texture` samples it
+/// (tests/host_shader_agreement.rs holds the two together).
+pub fn bilinear_srgb(texture: &Texture, uv: glam::Vec2) -> Vec3 {
     let (w, h) = (texture.width as i64, texture.height as i64);
     let reduce = |u: f32, wrap: Wrap| match wrap {
         Wrap::ClampToEdge => u.clamp(0.0, 1.0),

@@ -1,0 +1,50 @@
+#version 460
+// agreement_test: test-only kernel of tests/host_shader_agreement.rs (never part of a render).
+// Case i runs one shader function the host also computes, on inputs the test gives, so the test
+// can hold the two definitions together. The function is push.phase:
+//   AGREEMENT_CAMERA_RAY:  camera_ray (lib/camera.glsl), in[0] = (ndc.xy, lens_u.xy);
+//                          out[0].xyz origin, out[1].xyz direction;
+//   AGREEMENT_RAY_EPSILON: ray_epsilon (lib/trace.glsl) at corner 0 of the triangle in[0..3].xyz,
+//                          with its triangle_scale; out[0].x;
+//   AGREEMENT_TEXTURE:     sample_texture (lib/textures.glsl), in[0] = the texture's GpuMaterial
+//                          slot (uint bits), in[1].xy = uv; out[0] the filtered texel.
+// Reads: the inputs, AGREEMENT_INPUTS vec4s a case, in the vec4 buffer at BINDING_ERROR_OUTPUT;
+//   frame (camera), atlas_texels (texture). Writes: AGREEMENT_OUTPUTS vec4s a case at BINDING_OUTPUT.
+// Dispatch: one invocation per case, push.emitted_lo of them.
+#extension GL_GOOGLE_include_directive : require
+#include "lib/bindings.glsl"
+#include "lib/rng.glsl"
+#include "lib/sampling.glsl"
+#include "lib/trace.glsl"
+#include "lib/textures.glsl"
+#include "lib/camera.glsl"
+
+#define AGREEMENT_CAMERA_RAY  0u
+#define AGREEMENT_RAY_EPSILON 1u
+#define AGREEMENT_TEXTURE     2u
+#define AGREEMENT_INPUTS      3u
+#define AGREEMENT_OUTPUTS     2u
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= push.emitted_lo) return;
+    vec4 a = error_pixels[AGREEMENT_INPUTS * i];
+    vec4 b = error_pixels[AGREEMENT_INPUTS * i + 1u];
+    vec4 c = error_pixels[AGREEMENT_INPUTS * i + 2u];
+    vec4 out0 = vec4(0.0);
+    vec4 out1 = vec4(0.0);
+    if (push.phase == AGREEMENT_CAMERA_RAY) {
+        vec3 origin;
+        vec3 dir;
+        camera_ray(a.xy, a.zw, origin, dir);
+        out0 = vec4(origin, 0.0);
+        out1 = vec4(dir, 0.0);
+    } else if (push.phase == AGREEMENT_RAY_EPSILON) {
+        vec3 p0 = a.xyz;
+        out0.x = ray_epsilon(p0, triangle_scale(p0, b.xyz - p0, c.xyz - p0));
+    } else if (push.phase == AGREEMENT_TEXTURE) {
+        out0 = sample_texture(floatBitsToUint(a), b.xy);
+    }
+    output_pixels[AGREEMENT_OUTPUTS * i] = out0;
+    output_pixels[AGREEMENT_OUTPUTS * i + 1u] = out1;
+}
