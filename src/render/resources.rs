@@ -131,7 +131,7 @@ pub fn buffer_plan(
         (
             BINDING_BVH_TEXELS,
             "bvh image",
-            scene.bvh_texels.len() as u64 * TEXEL_BYTES as u64,
+            scene.bvh_texels.len() as u64 * TEXEL_BYTES,
         ),
         (
             BINDING_MATERIALS,
