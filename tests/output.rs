@@ -805,17 +805,22 @@ fn checkpoint_refusal_names_what_differs() {
     let hash = "ab".repeat(32);
     let settings = |seed: &str| vec![("--seed".to_string(), seed.to_string())];
     let scene = "scenes/cornell/scene.gltf";
-    assert_eq!(checkpoint.refusal(scene, &hash, &settings("3")), None);
+    let refusal = |scene: &str, hash: &str, settings: &[(String, String)]| {
+        checkpoint
+            .refusal(scene, hash, settings)
+            .map(|why| why.to_string())
+    };
+    assert_eq!(refusal(scene, &hash, &settings("3")), None);
     assert_eq!(
-        checkpoint.refusal(scene, &hash, &settings("4")).as_deref(),
+        refusal(scene, &hash, &settings("4")).as_deref(),
         Some("it was rendered with --seed 3, this render has --seed 4")
     );
-    let other = checkpoint.refusal("scenes/mirror/scene.gltf", "cd", &settings("3"));
+    let other = refusal("scenes/mirror/scene.gltf", "cd", &settings("3"));
     assert!(other.is_some_and(|m| m.contains("another scene, scenes/cornell/scene.gltf")));
-    let changed = checkpoint.refusal(scene, "cd", &settings("3"));
+    let changed = refusal(scene, "cd", &settings("3"));
     assert!(changed.is_some_and(|m| m.contains("changed since the checkpoint was written")));
     let unknown = vec![("--kernel".to_string(), "Box".to_string())];
-    let missing = checkpoint.refusal(scene, &hash, &unknown);
+    let missing = refusal(scene, &hash, &unknown);
     assert_eq!(
         missing.as_deref(),
         Some("it does not record the setting --kernel")

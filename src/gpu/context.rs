@@ -31,8 +31,39 @@ pub enum GpuError {
     NoValidationLayer,
     #[error("{operation}: {message}")]
     Allocation { operation: String, message: String },
-    #[error("{0}")]
-    Other(String),
+    #[error("reading the SPIR-V of {shader}: {message}")]
+    InvalidSpirv {
+        shader: &'static str,
+        message: String,
+    },
+    #[error("{purpose} buffer for {buffer:?} is not host-visible")]
+    NotHostVisible {
+        purpose: &'static str,
+        buffer: String,
+    },
+    #[error("the memory allocator lock is poisoned")]
+    AllocatorPoisoned,
+    #[error(
+        "uploading {bytes} bytes at offset {offset} overflows buffer {buffer:?} of {size} bytes"
+    )]
+    UploadOverflow {
+        bytes: usize,
+        offset: u64,
+        buffer: String,
+        size: u64,
+    },
+    #[error("uploading {texels} texels to image {image:?} of {width}x{height}")]
+    ImageSizeMismatch {
+        texels: usize,
+        image: String,
+        width: u32,
+        height: u32,
+    },
+    #[error("{variable}={spec:?}: expected device-lost:N, out-of-memory:N or allocation:N")]
+    BadFaultSpec {
+        variable: &'static str,
+        spec: String,
+    },
 }
 
 /// A failed submission or wait: a lost device and exhausted memory get their own errors.

@@ -35,10 +35,9 @@ impl FaultInjection {
         let Ok(spec) = std::env::var(FAULT_VARIABLE) else {
             return Ok(FaultInjection::default());
         };
-        let bad = || {
-            GpuError::Other(format!(
-                "{FAULT_VARIABLE}={spec:?}: expected device-lost:N, out-of-memory:N or allocation:N"
-            ))
+        let bad = || GpuError::BadFaultSpec {
+            variable: FAULT_VARIABLE,
+            spec: spec.clone(),
         };
         let (kind, n) = spec.split_once(':').ok_or_else(bad)?;
         let n: u64 = n.parse().map_err(|_| bad())?;

@@ -49,8 +49,9 @@ impl GpuContext {
                 .allocation
                 .as_mut()
                 .and_then(|a| a.mapped_slice_mut())
-                .ok_or_else(|| {
-                    GpuError::Other(format!("staging buffer for {target:?} is not host-visible"))
+                .ok_or_else(|| GpuError::NotHostVisible {
+                    purpose: "staging",
+                    buffer: target.to_string(),
                 })?;
             mapped[..bytes.len()].copy_from_slice(bytes);
             let what = format!("upload of {} bytes to {target}", bytes.len());
@@ -80,7 +81,7 @@ impl GpuContext {
         } else {
             self.allocator
                 .lock()
-                .map_err(|_| GpuError::Other("the memory allocator lock is poisoned".into()))?
+                .map_err(|_| GpuError::AllocatorPoisoned)?
                 .allocate(&AllocationCreateDesc {
                     name,
                     requirements,
@@ -141,12 +142,12 @@ impl GpuContext {
             return Ok(());
         }
         if offset + bytes.len() as u64 > target.size {
-            return Err(GpuError::Other(format!(
-                "uploading {} bytes at offset {offset} overflows buffer {:?} of {} bytes",
-                bytes.len(),
-                target.name,
-                target.size
-            )));
+            return Err(GpuError::UploadOverflow {
+                bytes: bytes.len(),
+                offset,
+                buffer: target.name.clone(),
+                size: target.size,
+            });
         }
         self.upload_through_staging(&target.name, bytes, |rec, staging| {
             rec.copy_buffer(staging, 0, target, offset, bytes.len() as u64);
@@ -186,7 +187,7 @@ impl GpuContext {
         let allocation = self
             .allocator
             .lock()
-            .map_err(|_| GpuError::Other("the memory allocator lock is poisoned".into()))
+            .map_err(|_| GpuError::AllocatorPoisoned)
             .and_then(|mut allocator| {
                 if injected {
                     Err(injected_allocation_failure())
@@ -266,13 +267,12 @@ impl GpuContext {
     pub fn upload_image(&self, target: &GpuImage, texels: &[[f32; 4]]) -> Result<(), GpuError> {
         let count = target.width as u64 * target.height as u64;
         if texels.len() as u64 != count {
-            return Err(GpuError::Other(format!(
-                "uploading {} texels to image {:?} of {}x{}",
-                texels.len(),
-                target.name,
-                target.width,
-                target.height
-            )));
+            return Err(GpuError::ImageSizeMismatch {
+                texels: texels.len(),
+                image: target.name.clone(),
+                width: target.width,
+                height: target.height,
+            });
         }
         let bytes: &[u8] = bytemuck::cast_slice(texels);
         self.upload_through_staging(&target.name, bytes, |rec, staging| {
@@ -305,11 +305,9 @@ impl GpuContext {
                     .as_ref()
                     .and_then(|a| a.mapped_slice())
                     .map(|s| s[..source.size as usize].to_vec())
-                    .ok_or_else(|| {
-                        GpuError::Other(format!(
-                            "readback buffer for {:?} is not host-visible",
-                            source.name
-                        ))
+                    .ok_or_else(|| GpuError::NotHostVisible {
+                        purpose: "readback",
+                        buffer: source.name.clone(),
                     })
             });
         self.destroy_buffer(staging);

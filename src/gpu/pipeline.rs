@@ -159,8 +159,12 @@ impl ComputePipeline {
         workgroup_size: u32,
         specialization: &[(u32, u32)],
     ) -> Result<Self, GpuError> {
-        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
-            .map_err(|e| GpuError::Other(format!("reading the SPIR-V of {name}: {e}")))?;
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|e| {
+            GpuError::InvalidSpirv {
+                shader: name,
+                message: e.to_string(),
+            }
+        })?;
         let module = unsafe {
             ctx.device
                 .create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)

@@ -240,35 +240,64 @@ impl Checkpoint {
         scene: &str,
         scene_hash: &str,
         settings: &[(String, String)],
-    ) -> Option<String> {
+    ) -> Option<ResumeRefusal> {
         let header = &self.header;
         if header.scene_hash != scene_hash {
             let resolved = |s: &str| std::fs::canonicalize(s).ok();
             let same_file = header.scene == scene
                 || resolved(&header.scene).is_some_and(|p| Some(p) == resolved(scene));
+            let scene = scene.to_string();
             return Some(if same_file {
-                format!(
-                    "the content of {scene} (or of a file it references) changed since the \
-                     checkpoint was written"
-                )
+                ResumeRefusal::SceneChanged { scene }
             } else {
-                format!(
-                    "it was rendered from another scene, {}, not {scene}",
-                    header.scene
-                )
+                ResumeRefusal::OtherScene {
+                    saved: header.scene.clone(),
+                    scene,
+                }
             });
         }
         for (name, value) in settings {
             match header.settings.iter().find(|(n, _)| n == name) {
                 Some((_, saved)) if saved == value => {}
                 Some((_, saved)) => {
-                    return Some(format!(
-                        "it was rendered with {name} {saved}, this render has {name} {value}"
-                    ))
+                    return Some(ResumeRefusal::SettingDiffers {
+                        name: name.clone(),
+                        saved: saved.clone(),
+                        value: value.clone(),
+                    })
                 }
-                None => return Some(format!("it does not record the setting {name}")),
+                None => return Some(ResumeRefusal::SettingMissing { name: name.clone() }),
             }
         }
         None
     }
+}
+
+/// Why a checkpoint cannot continue a render: its scene, settings or state do not match.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ResumeRefusal {
+    #[error("the content of {scene} (or of a file it references) changed since the checkpoint was written")]
+    SceneChanged { scene: String },
+    #[error("it was rendered from another scene, {saved}, not {scene}")]
+    OtherScene { saved: String, scene: String },
+    #[error("it was rendered with {name} {saved}, this render has {name} {value}")]
+    SettingDiffers {
+        name: String,
+        saved: String,
+        value: String,
+    },
+    #[error("it does not record the setting {name}")]
+    SettingMissing { name: String },
+    #[error("it holds the buffers of bindings {listed:?}, this render keeps {kept:?}")]
+    Buffers { listed: Vec<u32>, kept: Vec<u32> },
+    #[error("its {name} buffer has {saved} bytes, this render's {live}")]
+    BufferSize { name: String, saved: u64, live: u64 },
+    #[error("its photon buffers ({photons} photons, {entries} grid entries, {hash_cells} hash cells) do not fit this device")]
+    PhotonBuffers {
+        photons: u32,
+        entries: u32,
+        hash_cells: u32,
+    },
+    #[error("its render time {seconds} s is not a duration")]
+    RenderTime { seconds: f64 },
 }

@@ -25,7 +25,8 @@ mod report;
 mod trace;
 
 pub use checkpoint::{
-    BufferHeader, Checkpoint, CheckpointHeader, RenderTotals, CHECKPOINT_MAGIC, CHECKPOINT_VERSION,
+    BufferHeader, Checkpoint, CheckpointHeader, RenderTotals, ResumeRefusal, CHECKPOINT_MAGIC,
+    CHECKPOINT_VERSION,
 };
 pub use error::{Operation, OutputError};
 pub use exr_io::{read_exr, read_exr_layer, read_exr_metadata, read_reference, write_exr};

@@ -10,7 +10,7 @@
 use std::time::Duration;
 
 use crate::interface::*;
-use crate::output::{BufferHeader, Checkpoint, CheckpointHeader, RenderTotals};
+use crate::output::{BufferHeader, Checkpoint, CheckpointHeader, RenderTotals, ResumeRefusal};
 use crate::scene::Scene;
 
 use super::passes::lasting_bindings;
@@ -135,22 +135,26 @@ impl Renderer<'_> {
             &self.scene.content_hash,
             &self.state_settings,
         ) {
-            return Err(RenderError::Resume(why));
+            return Err(why.into());
         }
         let bindings = self.state_bindings();
         let listed: Vec<u32> = header.buffers.iter().map(|b| b.binding).collect();
         if listed != bindings {
-            return Err(RenderError::Resume(format!(
-                "it holds the buffers of bindings {listed:?}, this render keeps {bindings:?}"
-            )));
+            return Err(ResumeRefusal::Buffers {
+                listed,
+                kept: bindings,
+            }
+            .into());
         }
         for (saved, binding) in header.buffers.iter().zip(&bindings) {
             let live = self.buffers().get(*binding);
             if saved.bytes != live.size {
-                return Err(RenderError::Resume(format!(
-                    "its {} buffer has {} bytes, this render's {}",
-                    saved.name, saved.bytes, live.size
-                )));
+                return Err(ResumeRefusal::BufferSize {
+                    name: saved.name.clone(),
+                    saved: saved.bytes,
+                    live: live.size,
+                }
+                .into());
             }
         }
         let t = &header.totals;
@@ -160,11 +164,12 @@ impl Renderer<'_> {
             hash_cells: t.hash_cells,
         };
         if !capacity.fits(photon_limits(self.ctx, &self.settings)) {
-            return Err(RenderError::Resume(format!(
-                "its photon buffers ({} photons, {} grid entries, {} hash cells) do not fit \
-                 this device",
-                capacity.photons, capacity.entries, capacity.hash_cells
-            )));
+            return Err(ResumeRefusal::PhotonBuffers {
+                photons: capacity.photons,
+                entries: capacity.entries,
+                hash_cells: capacity.hash_cells,
+            }
+            .into());
         }
         if capacity != self.capacity {
             self.set_capacity(capacity)?;
@@ -183,10 +188,9 @@ impl Renderer<'_> {
         st.photon_paths_cut = t.photon_paths_cut;
         st.photon_flux_cut = t.photon_flux_cut;
         st.elapsed = Duration::try_from_secs_f64(t.elapsed_seconds).map_err(|_| {
-            RenderError::Resume(format!(
-                "its render time {} s is not a duration",
-                t.elapsed_seconds
-            ))
+            RenderError::from(ResumeRefusal::RenderTime {
+                seconds: t.elapsed_seconds,
+            })
         })?;
         Ok(())
     }

@@ -50,21 +50,20 @@ pub(super) fn check_paths_done(
         counters.gather_points_done as u64,
     );
     if gathers_done != gathers {
-        return Err(RenderError::Incomplete(format!(
-            "the device ended {} of {gathers} photon gathers early (shader loops stopped before \
-             the hit points had read their photons; llvmpipe stops any loop after 65535 \
-             iterations): lower --photons per iteration, or render on another device",
-            gathers - gathers_done.min(gathers)
-        )));
+        return Err(CutShort::Gathers {
+            ended: gathers - gathers_done.min(gathers),
+            total: gathers,
+        }
+        .into());
     }
     if camera_done == camera && photons_done == photons {
         return Ok(());
     }
-    Err(RenderError::Incomplete(format!(
-        "the device ended {} of {camera} camera paths and {} of {photons} photon paths early \
-         (shader loops stopped before the paths finished; llvmpipe stops any loop after 65535 \
-         iterations): lower --max-depth, or render on another device",
-        camera - camera_done.min(camera),
-        photons - photons_done.min(photons)
-    )))
+    Err(CutShort::Paths {
+        camera_ended: camera - camera_done.min(camera),
+        camera,
+        photons_ended: photons - photons_done.min(photons),
+        photons,
+    }
+    .into())
 }

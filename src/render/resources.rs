@@ -12,7 +12,7 @@ use crate::interface::*;
 use super::passes::{
     capacity_buffers, lasting_bindings, pass_buffers, BufferSizing, PlannedBuffer,
 };
-use super::{RenderPlan, SceneData};
+use super::{DeviceLimitError, RenderError, RenderPlan, SceneData};
 
 /// Every buffer of a render, in binding order, and the BVH image.
 pub struct RenderBuffers {
@@ -204,15 +204,20 @@ pub fn create_buffers(
     scene: &SceneData,
     frame: &FrameConstants,
     plan: &RenderPlan,
-) -> Result<RenderBuffers, GpuError> {
+) -> Result<RenderBuffers, RenderError> {
     let sizes = buffer_plan(scene, frame, plan);
     check_buffer_ranges(ctx, &sizes, scene, frame)?;
     let bvh_rows = (scene.bvh_texels.len() / BVH_TEXELS_WIDTH as usize) as u32;
     let max_dimension = ctx.limits.max_image_dimension2_d;
     if BVH_TEXELS_WIDTH > max_dimension || bvh_rows > max_dimension {
-        return Err(GpuError::Other(format!(
-            "the BVH image needs {BVH_TEXELS_WIDTH}x{bvh_rows} texels, more than the device's maxImageDimension2D of {max_dimension}; the scene has too many triangles"
-        )));
+        return Err(DeviceLimitError {
+            what: "the BVH image".into(),
+            needs: format!("{BVH_TEXELS_WIDTH}x{bvh_rows} texels"),
+            limit: "maxImageDimension2D",
+            allowed: max_dimension.to_string(),
+            advice: "the scene has too many triangles".into(),
+        }
+        .into());
     }
     let mut render_buffers = RenderBuffers {
         buffers: Vec::with_capacity(sizes.len()),
@@ -221,7 +226,7 @@ pub fn create_buffers(
     };
     if let Err(e) = allocate_and_fill(ctx, &mut render_buffers, sizes, bvh_rows, scene, frame) {
         render_buffers.destroy(ctx);
-        return Err(e);
+        return Err(e.into());
     }
     for (binding, kind) in descriptor_kinds().into_iter().enumerate() {
         let binding = binding as u32;
@@ -242,7 +247,7 @@ fn check_buffer_ranges(
     sizes: &[PlannedBuffer],
     scene: &SceneData,
     frame: &FrameConstants,
-) -> Result<(), GpuError> {
+) -> Result<(), DeviceLimitError> {
     let max_range = ctx.limits.max_storage_buffer_range as u64;
     let Some((binding, name, size)) = sizes
         .iter()
@@ -265,10 +270,13 @@ fn check_buffer_ranges(
             "render a smaller image or use fewer --hit-points-per-pixel".to_string(),
         )
     };
-    Err(GpuError::Other(format!(
-        "buffer {name:?} needs {size} bytes ({what}), more than the device's \
-         maxStorageBufferRange of {max_range}; {advice}"
-    )))
+    Err(DeviceLimitError {
+        what: format!("buffer {name:?}"),
+        needs: format!("{size} bytes ({what})"),
+        limit: "maxStorageBufferRange",
+        allowed: max_range.to_string(),
+        advice,
+    })
 }
 
 /// Creates the buffers of `sizes` (in binding order) and the BVH image, the snapshots of the

@@ -18,7 +18,7 @@ use glam::Vec3;
 use crate::interface::*;
 use crate::scene::{bvh, Scene};
 
-use super::RenderError;
+use super::{RenderError, SceneDataError};
 use lights::Lights;
 use materials::TextureAtlas;
 
@@ -146,15 +146,25 @@ impl SceneData {
     pub fn pad_bvh_image(&mut self, scene: &Scene) -> Result<(), RenderError> {
         let capacity = bvh_texel_capacity(self.triangles.len());
         if self.bvh_texels.len() > capacity {
-            return Err(RenderError::Scene(format!(
-                "{}: the BVH has {} nodes for {} triangles, more than a binary tree can have",
-                scene.source.display(),
-                self.nodes.len(),
-                self.triangles.len()
-            )));
+            return Err(scene_error(
+                scene,
+                SceneDataError::BvhTooLarge {
+                    nodes: self.nodes.len(),
+                    triangles: self.triangles.len(),
+                },
+            ));
         }
         self.bvh_texels.resize(capacity, [0.0; 4]);
         Ok(())
+    }
+}
+
+/// `problem` of `scene`'s file.
+pub(super) fn scene_error(scene: &Scene, problem: SceneDataError) -> RenderError {
+    RenderError::Scene {
+        file: scene.source.display().to_string(),
+        shutter_time: None,
+        problem,
     }
 }
 
@@ -167,13 +177,13 @@ fn checked_bvh(scene: &Scene) -> Result<(bvh::Bvh, std::time::Duration), RenderE
     // The traversal pushes only below nodes of two inner children, so `max_depth - 1`
     // entries suffice (bvh.rs).
     if bvh.max_depth.saturating_sub(1) > BVH_STACK_SIZE {
-        return Err(RenderError::Scene(format!(
-            "{}: BVH depth {} needs a traversal stack of {} entries, more than the {BVH_STACK_SIZE} \
-             the shaders have",
-            scene.source.display(),
-            bvh.max_depth,
-            bvh.max_depth - 1
-        )));
+        return Err(scene_error(
+            scene,
+            SceneDataError::BvhTooDeep {
+                depth: bvh.max_depth,
+                stack: bvh.max_depth - 1,
+            },
+        ));
     }
     Ok((bvh, bvh_build))
 }

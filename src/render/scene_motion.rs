@@ -23,7 +23,11 @@ impl Renderer<'_> {
         let posed = scene.at_time(time);
         let mut data = SceneData::build(&posed, self.plan.shading_normals_compiled_in()).map_err(
             |e| match e {
-                RenderError::Scene(m) => RenderError::Scene(format!("at shutter time {time}: {m}")),
+                RenderError::Scene { file, problem, .. } => RenderError::Scene {
+                    file,
+                    shutter_time: Some(time),
+                    problem,
+                },
                 e => e,
             },
         )?;

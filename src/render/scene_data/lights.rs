@@ -12,10 +12,10 @@
 use glam::Vec3;
 
 use crate::interface::*;
-use crate::render::RenderError;
+use crate::render::{RenderError, SceneDataError};
 use crate::scene::{MaterialKind, Scene, Triangle};
 
-use super::mean;
+use super::{mean, scene_error};
 
 /// The lights in index order while they are collected, each with its power and flux scale.
 #[derive(Default)]
@@ -133,10 +133,10 @@ impl Lights {
             || total_power <= 0.0
             || total_power.is_infinite()
         {
-            return Err(RenderError::Scene(format!(
-                "{}: the lights emit no power (total {total_power})",
-                scene.source.display()
-            )));
+            return Err(scene_error(
+                scene,
+                SceneDataError::NoLightPower { total: total_power },
+            ));
         }
         // Photons pick lights by power. With a sun or sky NEE picks them by half power, half
         // uniformly (a defensive mixture, Hesterberg 1995): power alone starves a lamp of NEE
