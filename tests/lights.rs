@@ -5,6 +5,8 @@
 
 mod common;
 
+use common::analytic;
+use common::metrics::relative_rmse_where;
 use common::*;
 use glam::Vec3;
 use serde_json::{json, Value};
@@ -13,7 +15,7 @@ use sppm::interface::{
     SPEC_HAS_SPOT_LIGHTS,
 };
 use sppm::output::Image;
-use sppm::render::{DirectLighting, RenderPlan, RenderSettings};
+use sppm::render::{RenderPlan, RenderSettings};
 use sppm::scene::{Scene, SceneError};
 
 const ALBEDO: f32 = 0.5;
@@ -127,38 +129,18 @@ fn environment_scene() -> Value {
 // analytic images
 
 /// The pixel means of `radiance(ray origin, direction)` over 8 x 8 stratified points per pixel,
-/// with the renderer's pinhole camera (`src/render/mod.rs` frame_constants, camera_pass.comp).
+/// with the renderer's pinhole camera.
 fn analytic_image(
     scene: &Scene,
     width: u32,
     height: u32,
     radiance: impl Fn(Vec3, Vec3) -> Vec3,
 ) -> Image {
-    let m = scene.camera.world_from_camera;
-    let origin = m.w_axis.truncate();
-    let right = m.x_axis.truncate().normalize();
-    let up = m.y_axis.truncate().normalize();
-    let forward = -m.z_axis.truncate().normalize();
-    let tan_y = (scene.camera.yfov * 0.5).tan();
-    let tan_x = tan_y * width as f32 / height as f32;
-    const SUB: u32 = 8;
-    let mut image = Image::new(width, height);
-    for py in 0..height {
-        for px in 0..width {
-            let mut sum = Vec3::ZERO;
-            for sy in 0..SUB {
-                for sx in 0..SUB {
-                    let fx = (px as f32 + (sx as f32 + 0.5) / SUB as f32) / width as f32;
-                    let fy = (py as f32 + (sy as f32 + 0.5) / SUB as f32) / height as f32;
-                    let (nx, ny) = (2.0 * fx - 1.0, 1.0 - 2.0 * fy);
-                    let dir = (forward + nx * tan_x * right + ny * tan_y * up).normalize();
-                    sum += radiance(origin, dir);
-                }
-            }
-            image.set(px, py, (sum / (SUB * SUB) as f32).to_array());
-        }
-    }
-    image
+    analytic::analytic_image(scene, width, height, 8, |origin, dir| {
+        radiance(origin.as_vec3(), dir.as_vec3())
+            .to_array()
+            .map(f64::from)
+    })
 }
 
 /// Where the ray meets the plane (inside its 4 x 4 m square), if it does.
@@ -211,26 +193,19 @@ fn environment_radiance(origin: Vec3, dir: Vec3) -> Vec3 {
 /// (relative RMSE over the pixels the reference lights, the largest value where it is black):
 /// `sqrt(mean((img - ref)^2)) / mean(ref)` over the lit pixels and their channels.
 fn lit_error(image: &Image, reference: &Image) -> (f64, f64) {
-    let (mut sq, mut sum, mut n, mut dark_max) = (0.0f64, 0.0f64, 0usize, 0.0f64);
-    for (p, r) in image.pixels.iter().zip(&reference.pixels) {
-        if r.iter().all(|v| *v == 0.0) {
-            dark_max = p.iter().fold(dark_max, |m, v| m.max(v.abs() as f64));
-            continue;
-        }
-        for (a, b) in p.iter().zip(r) {
-            sq += (*a as f64 - *b as f64).powi(2);
-            sum += *b as f64;
-            n += 1;
-        }
-    }
-    ((sq / n as f64).sqrt() / (sum / n as f64), dark_max)
-}
-
-fn photons_only(settings: RenderSettings) -> RenderSettings {
-    RenderSettings {
-        direct: DirectLighting::Photons,
-        ..settings
-    }
+    let lit: Vec<bool> = reference
+        .pixels
+        .iter()
+        .map(|r| !r.iter().all(|v| *v == 0.0))
+        .collect();
+    let dark_max = image
+        .pixels
+        .iter()
+        .zip(&lit)
+        .filter(|(_, lit)| !**lit)
+        .flat_map(|(p, _)| p.iter())
+        .fold(0.0f64, |m, v| m.max(v.abs() as f64));
+    (relative_rmse_where(image, reference, &lit), dark_max)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -347,18 +322,6 @@ fn spot_with(spot: Value) -> Value {
     let mut gltf = spot_scene();
     gltf["extensions"]["KHR_lights_punctual"]["lights"][0]["spot"] = spot;
     gltf
-}
-
-/// Loading must fail naming the file, the element and the problem.
-fn expect_error(result: Result<Scene, SceneError>, element: &str, message: &str) {
-    let e = match result {
-        Ok(_) => panic!("expected an error naming {element:?}"),
-        Err(e) => e,
-    };
-    let text = e.to_string();
-    assert!(text.contains("scene.gltf"), "no file in: {text}");
-    assert!(e.element.contains(element), "{element:?} not in: {text}");
-    assert!(text.contains(message), "{message:?} not in: {text}");
 }
 
 #[test]

@@ -6,9 +6,9 @@
 mod common;
 
 use std::f64::consts::PI;
-use std::path::PathBuf;
 
-use base64::Engine;
+use common::analytic::{analytic_image, film_point, pinhole_ray};
+use common::gltf::{cuboid, floor, png_bytes, point_light, Camera, GltfScene, Mesh};
 use common::*;
 use glam::{Quat, Vec3};
 use serde_json::{json, Value};
@@ -18,109 +18,6 @@ use sppm::scene::{MaterialKind, Scene};
 
 // ---------------------------------------------------------------------------------------------
 // Scene building
-
-struct Mesh {
-    positions: Vec<[f32; 3]>,
-    uvs: Option<Vec<[f32; 2]>>,
-    indices: Vec<u32>,
-    material: usize,
-}
-
-struct Camera {
-    translation: [f32; 3],
-    rotation: Quat,
-    yfov: f32,
-}
-
-/// Writes `name.gltf` (one base64 buffer) with the meshes, materials, optional point light
-/// (position, colour, intensity) and extra top-level members (textures, images, samplers).
-fn write_gltf(
-    dir: &TempDir,
-    name: &str,
-    meshes: &[Mesh],
-    materials: Value,
-    camera: &Camera,
-    light: Option<([f32; 3], [f32; 3], f32)>,
-    extra: Value,
-) -> PathBuf {
-    let mut buffer: Vec<u8> = Vec::new();
-    let mut views = Vec::new();
-    let mut accessors = Vec::new();
-    let mut gltf_meshes = Vec::new();
-    let mut nodes = Vec::new();
-    let mut push_view = |buffer: &mut Vec<u8>, bytes: &[u8]| {
-        let offset = buffer.len();
-        buffer.extend_from_slice(bytes);
-        while buffer.len() % 4 != 0 {
-            buffer.push(0);
-        }
-        views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()}));
-        views.len() - 1
-    };
-    for (i, mesh) in meshes.iter().enumerate() {
-        let floats: Vec<f32> = mesh.positions.iter().flatten().copied().collect();
-        let view = push_view(&mut buffer, bytemuck::cast_slice(&floats));
-        let (lo, hi) =
-            mesh.positions
-                .iter()
-                .fold(([f32::MAX; 3], [f32::MIN; 3]), |(mut lo, mut hi), p| {
-                    for k in 0..3 {
-                        lo[k] = lo[k].min(p[k]);
-                        hi[k] = hi[k].max(p[k]);
-                    }
-                    (lo, hi)
-                });
-        accessors.push(json!({"bufferView": view, "componentType": 5126,
-            "count": mesh.positions.len(), "type": "VEC3", "min": lo, "max": hi}));
-        let mut attributes = json!({"POSITION": accessors.len() - 1});
-        if let Some(uvs) = &mesh.uvs {
-            let floats: Vec<f32> = uvs.iter().flatten().copied().collect();
-            let view = push_view(&mut buffer, bytemuck::cast_slice(&floats));
-            accessors.push(json!({"bufferView": view, "componentType": 5126,
-                "count": uvs.len(), "type": "VEC2"}));
-            attributes["TEXCOORD_0"] = json!(accessors.len() - 1);
-        }
-        let view = push_view(&mut buffer, bytemuck::cast_slice(&mesh.indices));
-        accessors.push(json!({"bufferView": view, "componentType": 5125,
-            "count": mesh.indices.len(), "type": "SCALAR"}));
-        gltf_meshes.push(json!({"primitives": [{"attributes": attributes,
-            "indices": accessors.len() - 1, "material": mesh.material}]}));
-        nodes.push(json!({"name": format!("mesh{i}"), "mesh": i}));
-    }
-    let r = camera.rotation;
-    nodes.push(
-        json!({"name": "camera", "camera": 0, "translation": camera.translation,
-        "rotation": [r.x, r.y, r.z, r.w]}),
-    );
-    let mut gltf = json!({
-        "asset": {"version": "2.0"},
-        "scene": 0,
-        "buffers": [{"byteLength": buffer.len(), "uri": format!("data:application/octet-stream;base64,{}",
-            base64::engine::general_purpose::STANDARD.encode(&buffer))}],
-        "bufferViews": views,
-        "accessors": accessors,
-        "meshes": gltf_meshes,
-        "materials": materials,
-        "cameras": [{"type": "perspective", "perspective": {"yfov": camera.yfov, "znear": 0.01}}],
-    });
-    if let Some((position, color, intensity)) = light {
-        nodes.push(json!({"name": "light", "translation": position,
-            "extensions": {"KHR_lights_punctual": {"light": 0}}}));
-        gltf["extensionsUsed"] = json!(["KHR_lights_punctual"]);
-        gltf["extensions"] = json!({"KHR_lights_punctual": {"lights": [
-            {"type": "point", "color": color, "intensity": intensity}]}});
-    }
-    gltf["scenes"] = json!([{"nodes": (0..nodes.len()).collect::<Vec<_>>()}]);
-    gltf["nodes"] = json!(nodes);
-    if let Value::Object(extra) = extra {
-        for (k, v) in extra {
-            gltf[k] = v;
-        }
-    }
-    let path = dir.path(&format!("{name}.gltf"));
-    std::fs::write(&path, serde_json::to_vec_pretty(&gltf).unwrap()).unwrap();
-    path
-}
 
 /// UV sphere of radius 1 at the origin, wound so the counter-clockwise normal points inward
 /// (the emitting side of a furnace).
@@ -158,55 +55,14 @@ fn inward_sphere(material: usize) -> Mesh {
             }
         }
     }
-    Mesh {
-        positions,
-        uvs: None,
-        indices,
-        material,
-    }
+    Mesh::new(positions, indices, material)
 }
 
 /// The 20 x 20 m plane y = 0, normal +Y, uv spanning `uv_repeats` texture periods across it.
 fn plane(material: usize, uv_repeats: Option<f32>) -> Mesh {
-    let s = 10.0;
-    let positions = vec![[-s, 0.0, -s], [s, 0.0, -s], [s, 0.0, s], [-s, 0.0, s]];
-    let uvs = uv_repeats.map(|r| vec![[0.0, 0.0], [r, 0.0], [r, r], [0.0, r]]);
     Mesh {
-        positions,
-        uvs,
-        // (p0, p2, p1): (p2 - p0) x (p1 - p0) points to +Y.
-        indices: vec![0, 2, 1, 0, 3, 2],
-        material,
-    }
-}
-
-/// Axis-aligned box with outward counter-clockwise faces.
-fn cuboid(lo: [f32; 3], hi: [f32; 3], material: usize) -> Mesh {
-    let mut positions = Vec::new();
-    for k in 0..8 {
-        positions.push([
-            if k & 1 == 0 { lo[0] } else { hi[0] },
-            if k & 2 == 0 { lo[1] } else { hi[1] },
-            if k & 4 == 0 { lo[2] } else { hi[2] },
-        ]);
-    }
-    let faces = [
-        [0, 4, 6, 2], // -x
-        [1, 3, 7, 5], // +x
-        [0, 1, 5, 4], // -y
-        [2, 6, 7, 3], // +y
-        [0, 2, 3, 1], // -z
-        [4, 5, 7, 6], // +z
-    ];
-    let indices = faces
-        .iter()
-        .flat_map(|[a, b, c, d]| [*a, *b, *c, *a, *c, *d])
-        .collect();
-    Mesh {
-        positions,
-        uvs: None,
-        indices,
-        material,
+        texcoords: uv_repeats.map(|r| vec![[0.0, 0.0], [r, 0.0], [r, r], [0.0, r]]),
+        ..floor(10.0, 0.0, material)
     }
 }
 
@@ -219,9 +75,10 @@ fn gltf_material(base: [f32; 3], metallic: f32, roughness: f32, emission: f32) -
 /// The plane-point setup: camera 2 m above the origin looking down, image up = -Z, yfov 60°.
 fn looking_down() -> Camera {
     Camera {
-        translation: [0.0, 2.0, 0.0],
+        translation: Vec3::new(0.0, 2.0, 0.0),
         rotation: Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2),
         yfov: std::f32::consts::FRAC_PI_3,
+        aspect_ratio: None,
     }
 }
 
@@ -279,19 +136,6 @@ impl Brdf {
     }
 }
 
-/// The camera ray through film point (fx, fy) in [0, 1]^2, as frame_constants and camera_pass
-/// build it (pinhole, yfov, aspect from the image).
-fn camera_ray(scene: &Scene, width: u32, height: u32, fx: f64, fy: f64) -> (Vec3, Vec3) {
-    let m = scene.camera.world_from_camera;
-    let tan_y = (scene.camera.yfov as f64 * 0.5).tan();
-    let tan_x = tan_y * width as f64 / height as f64;
-    let (nx, ny) = (2.0 * fx - 1.0, 1.0 - 2.0 * fy);
-    let dir = -m.z_axis.truncate()
-        + m.x_axis.truncate() * (nx * tan_x) as f32
-        + m.y_axis.truncate() * (ny * tan_y) as f32;
-    (m.w_axis.truncate(), dir.normalize())
-}
-
 /// Per pixel, the mean over a 4 x 4 grid in the pixel of `radiance(point on y = 0, w_o)`.
 fn plane_image(
     scene: &Scene,
@@ -299,24 +143,10 @@ fn plane_image(
     height: u32,
     radiance: impl Fn(Vec3, Vec3) -> [f64; 3],
 ) -> Image {
-    let mut image = Image::new(width, height);
-    for y in 0..height {
-        for x in 0..width {
-            let mut sum = [0.0f64; 3];
-            for s in 0..16 {
-                let fx = (x as f64 + (s % 4) as f64 / 4.0 + 0.125) / width as f64;
-                let fy = (y as f64 + (s / 4) as f64 / 4.0 + 0.125) / height as f64;
-                let (origin, dir) = camera_ray(scene, width, height, fx, fy);
-                let t = -origin.y / dir.y;
-                let value = radiance(origin + dir * t, -dir);
-                for k in 0..3 {
-                    sum[k] += value[k] / 16.0;
-                }
-            }
-            image.set(x, y, sum.map(|v| v as f32));
-        }
-    }
-    image
+    analytic_image(scene, width, height, 4, |origin, dir| {
+        let t = -origin.y / dir.y;
+        radiance((origin + dir * t).as_vec3(), (-dir).as_vec3())
+    })
 }
 
 /// f_r(w_o, w_i) I cos / d^2 from the point light (single bounce, no occluders).
@@ -346,15 +176,7 @@ fn metallic_roughness_values_load_as_the_reference_brdf_and_special_cases_stay()
     let meshes: Vec<Mesh> = (0..4)
         .map(|m| cuboid([m as f32, 0.0, 0.0], [m as f32 + 0.5, 0.5, 0.5], m))
         .collect();
-    let path = write_gltf(
-        &dir,
-        "kinds",
-        &meshes,
-        materials,
-        &looking_down(),
-        None,
-        json!({}),
-    );
+    let path = GltfScene::new(meshes, materials, looking_down()).write(&dir, "kinds");
     let scene = Scene::load(&path, None).expect("loads");
     let kinds: Vec<MaterialKind> = scene.materials.iter().map(|m| m.kind).collect();
     assert_eq!(
@@ -388,15 +210,9 @@ fn bad_texture_images_name_the_texture() {
             "neither PNG nor JPEG",
         ),
     ] {
-        let path = write_gltf(
-            &dir,
-            "bad",
-            &[plane(0, Some(1.0))],
-            material.clone(),
-            &looking_down(),
-            None,
-            json!({"textures": [{"source": 0, "name": "checker"}], "images": [image]}),
-        );
+        let path = GltfScene::new([plane(0, Some(1.0))], material.clone(), looking_down())
+            .extra(json!({"textures": [{"source": 0, "name": "checker"}], "images": [image]}))
+            .write(&dir, "bad");
         let message = Scene::load(&path, None).unwrap_err().to_string();
         assert!(
             message.contains("bad.gltf")
@@ -414,22 +230,17 @@ fn images_in_buffer_views_decode() {
     let dir = TempDir::new("view-image");
     write_checker_png(&dir.path("checker.png"));
     let png = std::fs::read(dir.path("checker.png")).unwrap();
-    let path = write_gltf(
-        &dir,
-        "view-image",
-        &[plane(0, Some(1.0))],
+    let path = GltfScene::new(
+        [plane(0, Some(1.0))],
         json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
             "emissiveFactor": [1.0, 1.0, 1.0]}]),
-        &looking_down(),
-        None,
-        json!({"textures": [{"source": 0}], "images": [{"uri": "checker.png"}]}),
-    );
+        looking_down(),
+    )
+    .extra(json!({"textures": [{"source": 0}], "images": [{"uri": "checker.png"}]}))
+    .write(&dir, "view-image");
     let external = Scene::load(&path, None).expect("external image loads");
     let mut gltf: Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
-    let uri = format!(
-        "data:application/octet-stream;base64,{}",
-        base64::engine::general_purpose::STANDARD.encode(&png)
-    );
+    let uri = data_uri(&png);
     gltf["buffers"]
         .as_array_mut()
         .unwrap()
@@ -455,16 +266,14 @@ fn images_in_buffer_views_decode() {
 fn textures_need_texcoord_0() {
     let dir = TempDir::new("no-uv");
     write_checker_png(&dir.path("checker.png"));
-    let path = write_gltf(
-        &dir,
-        "no-uv",
-        &[plane(0, None)],
+    let path = GltfScene::new(
+        [plane(0, None)],
         json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
             "emissiveFactor": [1.0, 1.0, 1.0]}]),
-        &looking_down(),
-        None,
-        json!({"textures": [{"source": 0}], "images": [{"uri": "checker.png"}]}),
-    );
+        looking_down(),
+    )
+    .extra(json!({"textures": [{"source": 0}], "images": [{"uri": "checker.png"}]}))
+    .write(&dir, "no-uv");
     let message = Scene::load(&path, None).unwrap_err().to_string();
     assert!(
         message.contains("no-uv.gltf")
@@ -520,21 +329,19 @@ fn glossy_furnace_matches_the_integral_equation_solution() {
     let Some(ctx) = device() else { return };
     let dir = TempDir::new("metal-furnace");
     let camera = Camera {
-        translation: [0.1, 0.05, 0.2],
+        translation: Vec3::new(0.1, 0.05, 0.2),
         rotation: Quat::from_rotation_y(0.3) * Quat::from_rotation_x(-0.2),
         yfov: 1.2,
+        aspect_ratio: None,
     };
     let base = [0.8f32; 3];
     for (metallic, roughness) in [(1.0f32, 0.5f32), (1.0, 0.75), (1.0, 1.0), (0.0, 0.5)] {
-        let path = write_gltf(
-            &dir,
-            &format!("furnace-{metallic}-{roughness}"),
-            &[inward_sphere(0)],
+        let path = GltfScene::new(
+            [inward_sphere(0)],
             json!([gltf_material(base, metallic, roughness, 1.0)]),
-            &camera,
-            None,
-            json!({}),
-        );
+            camera,
+        )
+        .write(&dir, &format!("furnace-{metallic}-{roughness}"));
         let scene = Scene::load(&path, None).expect("furnace loads");
         let solution = sphere_furnace_radiance(&Brdf::new(base, metallic, roughness), 1.0);
         // Per pixel: L(theta_o) at the angle the pixel's ray meets the sphere (linear
@@ -552,14 +359,13 @@ fn glossy_furnace_matches_the_integral_equation_solution() {
             for x in 0..w {
                 let mut sum = 0.0;
                 for s in 0..16 {
-                    let fx = (x as f64 + (s % 4) as f64 / 4.0 + 0.125) / w as f64;
-                    let fy = (y as f64 + (s / 4) as f64 / 4.0 + 0.125) / h as f64;
-                    let (o, d) = camera_ray(&scene, w, h, fx, fy);
-                    let b = o.dot(d) as f64;
-                    let t = -b + (b * b - (o.length_squared() as f64 - 1.0)).sqrt();
-                    let p = o.as_dvec3() + d.as_dvec3() * t;
+                    let (fx, fy) = film_point(x, y, s, 4, w, h);
+                    let (o, d) = pinhole_ray(&scene, w, h, fx, fy);
+                    let b = o.dot(d);
+                    let t = -b + (b * b - (o.length_squared() - 1.0)).sqrt();
+                    let p = o + d * t;
                     // Inward normal -p, w_o = -d: cos theta_o = d . p.
-                    let cos = d.as_dvec3().dot(p).clamp(-1.0, 1.0);
+                    let cos = d.dot(p).clamp(-1.0, 1.0);
                     sum += at(cos.acos()) / 16.0;
                 }
                 expected.set(x, y, [sum as f32; 3]);
@@ -612,15 +418,13 @@ fn ggx_white_metal_albedo_at_normal_incidence() {
 }
 
 fn glossy_plane_scene(dir: &TempDir, base: [f32; 3], metallic: f32, roughness: f32) -> Scene {
-    let path = write_gltf(
-        dir,
-        "glossy-plane",
-        &[plane(0, None)],
+    let path = GltfScene::new(
+        [plane(0, None)],
         json!([gltf_material(base, metallic, roughness, 0.0)]),
-        &looking_down(),
-        Some((LIGHT_POSITION, LIGHT_COLOR, LIGHT_INTENSITY)),
-        json!({}),
-    );
+        looking_down(),
+    )
+    .lights([point_light(LIGHT_POSITION, LIGHT_COLOR, LIGHT_INTENSITY)])
+    .write(dir, "glossy-plane");
     Scene::load(&path, None).expect("glossy plane loads")
 }
 
@@ -706,15 +510,8 @@ fn write_checker_png(path: &std::path::Path) {
             rgb.extend_from_slice(&CHECKER_COLORS[checker_cell(u, v)]);
         }
     }
-    let file = std::fs::File::create(path).unwrap();
-    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), CHECKER_SIDE, CHECKER_SIDE);
-    encoder.set_color(png::ColorType::Rgb);
-    encoder.set_depth(png::BitDepth::Eight);
-    encoder
-        .write_header()
-        .unwrap()
-        .write_image_data(&rgb)
-        .unwrap();
+    let png = png_bytes(CHECKER_SIDE, CHECKER_SIDE, png::ColorType::Rgb, &rgb);
+    std::fs::write(path, png).unwrap();
 }
 
 /// An emitter with an emissive texture is a light emitting the texture's mean over each
@@ -723,15 +520,13 @@ fn write_checker_png(path: &std::path::Path) {
 fn emissive_texture_lights_emit_the_mean_texel() {
     let dir = TempDir::new("emissive-light");
     write_checker_png(&dir.path("checker.png"));
-    let path = write_gltf(
-        &dir,
-        "emitter",
-        &[plane(0, Some(20.0))],
+    let path = GltfScene::new(
+        [plane(0, Some(20.0))],
         json!([{"emissiveFactor": [1.0, 0.5, 2.0], "emissiveTexture": {"index": 0}}]),
-        &looking_down(),
-        None,
-        json!({"textures": [{"source": 0}], "images": [{"uri": "checker.png"}]}),
-    );
+        looking_down(),
+    )
+    .extra(json!({"textures": [{"source": 0}], "images": [{"uri": "checker.png"}]}))
+    .write(&dir, "emitter");
     let scene = Scene::load(&path, None).expect("emitter loads");
     let data = sppm::render::SceneData::new(&scene).expect("scene data");
     let factor = [1.0, 0.5, 2.0];
@@ -773,17 +568,17 @@ fn textured_plane_follows_the_srgb_decoded_texels() {
             json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
             "metallicFactor": 0.0, "roughnessFactor": 1.0}}])
         };
-        let light = (!emissive).then_some((LIGHT_POSITION, LIGHT_COLOR, LIGHT_INTENSITY));
-        let path = write_gltf(
-            &dir,
-            "textured",
-            &[plane(0, Some(repeats))],
-            material,
-            &looking_down(),
-            light,
-            json!({"textures": [{"source": 0, "sampler": 0}], "samplers": [{}],
+        let light: Vec<_> = (!emissive)
+            .then(|| point_light(LIGHT_POSITION, LIGHT_COLOR, LIGHT_INTENSITY))
+            .into_iter()
+            .collect();
+        let path = GltfScene::new([plane(0, Some(repeats))], material, looking_down())
+            .lights(light)
+            .extra(
+                json!({"textures": [{"source": 0, "sampler": 0}], "samplers": [{}],
                "images": [{"uri": "checker.png"}]}),
-        );
+            )
+            .write(&dir, "textured");
         let scene = Scene::load(&path, None).expect("textured plane loads");
         assert_eq!(scene.textures.len(), 1);
         let (w, h) = (80, 60);
@@ -804,14 +599,14 @@ fn textured_plane_follows_the_srgb_decoded_texels() {
                 let mut cells = Vec::new();
                 let mut expected = [0.0f64; 3];
                 for (fx, fy) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.5, 0.5)] {
-                    let (origin, dir) = camera_ray(
+                    let (origin, dir) = pinhole_ray(
                         &scene,
                         w,
                         h,
                         (x as f64 + fx) / w as f64,
                         (y as f64 + fy) / h as f64,
                     );
-                    let p = origin + dir * (-origin.y / dir.y);
+                    let p = (origin + dir * (-origin.y / dir.y)).as_vec3();
                     let (tu, tv) = texel(p);
                     let inside = |t: f64| (t % 8.0) > 1.0 && (t % 8.0) < 7.0;
                     cells.push(if inside(tu) && inside(tv) {
@@ -869,27 +664,26 @@ fn rough_glass_in_a_furnace_is_finite_and_conserves_energy() {
     let Some(ctx) = device() else { return };
     let dir = TempDir::new("rough-glass");
     let camera = Camera {
-        translation: [0.0, 0.0, 0.6],
+        translation: Vec3::new(0.0, 0.0, 0.6),
         rotation: Quat::IDENTITY,
         yfov: 0.9,
+        aspect_ratio: None,
     };
     // (roughness, lowest accepted mean over the central pixels)
     for (roughness, lowest) in [(0.1f32, 0.98), (0.5, 0.85)] {
         let glass = json!({"pbrMetallicRoughness": {"roughnessFactor": roughness,
             "metallicFactor": 0.0},
             "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0}}});
-        let path = write_gltf(
-            &dir,
-            &format!("rough-glass-{roughness}"),
-            &[
+        let path = GltfScene::new(
+            [
                 inward_sphere(0),
                 cuboid([-0.25, -0.25, 0.0], [0.25, 0.25, 0.1], 1),
             ],
             json!([gltf_material([0.5; 3], 0.0, 1.0, 1.0), glass]),
-            &camera,
-            None,
-            json!({"extensionsUsed": ["KHR_materials_transmission"]}),
-        );
+            camera,
+        )
+        .extensions(&["KHR_materials_transmission"])
+        .write(&dir, &format!("rough-glass-{roughness}"));
         let scene = Scene::load(&path, None).expect("rough glass furnace loads");
         assert!(matches!(
             scene.materials[1].kind,
@@ -939,14 +733,13 @@ fn glossy_render_is_deterministic() {
     let Some(ctx) = device() else { return };
     let dir = TempDir::new("glossy-determinism");
     let camera = Camera {
-        translation: [0.1, 0.05, 0.2],
+        translation: Vec3::new(0.1, 0.05, 0.2),
         rotation: Quat::IDENTITY,
         yfov: 1.2,
+        aspect_ratio: None,
     };
-    let path = write_gltf(
-        &dir,
-        "furnace",
-        &[
+    let path = GltfScene::new(
+        [
             inward_sphere(0),
             cuboid([-0.2, -0.2, -0.6], [0.2, 0.2, -0.4], 1),
         ],
@@ -954,10 +747,9 @@ fn glossy_render_is_deterministic() {
             gltf_material([0.8; 3], 0.0, 0.5, 1.0),
             gltf_material([0.9, 0.7, 0.4], 1.0, 0.3, 0.0)
         ]),
-        &camera,
-        None,
-        json!({}),
-    );
+        camera,
+    )
+    .write(&dir, "furnace");
     let scene = Scene::load(&path, None).expect("loads");
     let run = |seed| {
         let s = RenderSettings {

@@ -6,6 +6,8 @@ mod common;
 
 use std::process::Command;
 
+use common::metrics::relative_rmse_where;
+
 use sppm::gpu::GpuContext;
 use sppm::interface::*;
 use sppm::output::Image;
@@ -50,26 +52,6 @@ fn away_from_the_light(reference: &Image) -> Vec<bool> {
         .collect()
 }
 
-/// Relative RMSE of `image` against `target` over the kept pixels (RGB), over the target's mean.
-fn rel_rmse(image: &Image, target: &Image, keep: &[bool]) -> f64 {
-    let (mut sum_sq, mut sum_target, mut n) = (0.0f64, 0.0f64, 0usize);
-    for ((a, b), _) in image
-        .pixels
-        .iter()
-        .zip(&target.pixels)
-        .zip(keep)
-        .filter(|(_, k)| **k)
-    {
-        for c in 0..3 {
-            let d = f64::from(a[c]) - f64::from(b[c]);
-            sum_sq += d * d;
-            sum_target += f64::from(b[c]);
-            n += 1;
-        }
-    }
-    (sum_sq / n as f64).sqrt() / (sum_target / n as f64)
-}
-
 #[test]
 fn ppm_and_sppm_converge_to_the_same_image() {
     let Some(ctx) = common::device() else { return };
@@ -89,7 +71,7 @@ fn ppm_and_sppm_converge_to_the_same_image() {
         ..base
     };
     let (ppm_8, ppm_32) = images_at(&ctx, ppm, 8, 32);
-    let e = |a: &Image, b: &Image| rel_rmse(a, b, &keep);
+    let e = |a: &Image, b: &Image| relative_rmse_where(a, b, &keep);
     let sppm_ref = (e(&sppm_8, &reference), e(&sppm_32, &reference));
     let ppm_ref = (e(&ppm_8, &reference), e(&ppm_32, &reference));
     let between = (e(&ppm_8, &sppm_8), e(&ppm_32, &sppm_32));
@@ -141,7 +123,7 @@ fn pm_keeps_its_bias_while_sppm_loses_it() {
         ..base
     };
     let (pm_8, pm_32) = images_at(&ctx, pm, 8, 32);
-    let e = |a: &Image| rel_rmse(a, &reference, &keep);
+    let e = |a: &Image| relative_rmse_where(a, &reference, &keep);
     let (sppm, pm) = ((e(&sppm_8), e(&sppm_32)), (e(&pm_8), e(&pm_32)));
     eprintln!("relative RMSE vs reference 8 -> 32 iterations: SPPM {sppm:?}, PM {pm:?}");
     // Measured (lavapipe): SPPM 0.221 -> 0.170, PM 0.270 -> 0.267.

@@ -14,8 +14,10 @@ mod common;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
+use common::gltf::{cuboid, floor, png_bytes, sun, Camera, GltfScene, Mesh};
+use common::metrics::relative_rmse_to;
 use common::*;
-use glam::{DVec3, Quat, Vec3};
+use glam::{DVec3, Vec3};
 use serde_json::{json, Value};
 use sppm::output::Image;
 use sppm::scene::Scene;
@@ -23,220 +25,19 @@ use sppm::scene::Scene;
 // ---------------------------------------------------------------------------------------------
 // Scene building
 
-/// A triangle mesh with optional per-vertex attributes.
-struct Mesh {
-    positions: Vec<[f32; 3]>,
-    normals: Option<Vec<[f32; 3]>>,
-    texcoords: Option<Vec<[f32; 2]>>,
-    tangents: Option<Vec<[f32; 4]>>,
-    indices: Vec<u32>,
-    material: usize,
+/// The square `[-h, h]^2` of the plane y = `y` facing +Y, uv (0, 0) at (-h, -h) (u along +X,
+/// v along +Z), with NORMAL +Y.
+fn uv_floor(h: f32, y: f32, material: usize) -> Mesh {
+    Mesh {
+        normals: Some(vec![[0.0, 1.0, 0.0]; 4]),
+        texcoords: Some(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]),
+        ..floor(h, y, material)
+    }
 }
 
 /// A 1 x 1 RGB8 PNG of `texel`.
 fn png_of(texel: [u8; 3]) -> Vec<u8> {
-    let mut bytes = Vec::new();
-    {
-        let mut encoder = png::Encoder::new(&mut bytes, 1, 1);
-        encoder.set_color(png::ColorType::Rgb);
-        encoder.set_depth(png::BitDepth::Eight);
-        let mut writer = encoder.write_header().expect("png header");
-        writer.write_image_data(&texel).expect("png data");
-    }
-    bytes
-}
-
-/// Writes `name.gltf`: the meshes, `materials`, one image per entry of `images` (texture i
-/// samples image i), a camera at `eye` looking along `forward` with `yfov`, and the lights.
-#[allow(clippy::too_many_arguments)]
-fn write_gltf(
-    dir: &TempDir,
-    name: &str,
-    meshes: &[Mesh],
-    materials: Value,
-    images: &[Vec<u8>],
-    (eye, forward, yfov): (Vec3, Vec3, f32),
-    lights: &[(Value, Value)],
-    extensions: &[&str],
-) -> PathBuf {
-    let mut buffer: Vec<u8> = Vec::new();
-    let mut views = Vec::new();
-    let mut accessors = Vec::new();
-    let mut push = |buffer: &mut Vec<u8>, bytes: &[u8], accessor: Value| {
-        let offset = buffer.len();
-        buffer.extend_from_slice(bytes);
-        views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()}));
-        let mut accessor = accessor;
-        accessor["bufferView"] = json!(views.len() - 1);
-        accessors.push(accessor);
-        accessors.len() - 1
-    };
-    let mut gltf_meshes = Vec::new();
-    let mut nodes = Vec::new();
-    for (i, mesh) in meshes.iter().enumerate() {
-        let lo = mesh
-            .positions
-            .iter()
-            .fold([f32::MAX; 3], |a, p| [0, 1, 2].map(|k| a[k].min(p[k])));
-        let hi = mesh
-            .positions
-            .iter()
-            .fold([f32::MIN; 3], |a, p| [0, 1, 2].map(|k| a[k].max(p[k])));
-        let position = push(
-            &mut buffer,
-            bytemuck::cast_slice(&mesh.positions),
-            json!({"componentType": 5126, "count": mesh.positions.len(), "type": "VEC3",
-                   "min": lo, "max": hi}),
-        );
-        let mut attributes = json!({"POSITION": position});
-        let count = mesh.positions.len();
-        if let Some(normals) = &mesh.normals {
-            attributes["NORMAL"] = json!(push(
-                &mut buffer,
-                bytemuck::cast_slice(normals),
-                json!({"componentType": 5126, "count": count, "type": "VEC3"})
-            ));
-        }
-        if let Some(uvs) = &mesh.texcoords {
-            attributes["TEXCOORD_0"] = json!(push(
-                &mut buffer,
-                bytemuck::cast_slice(uvs),
-                json!({"componentType": 5126, "count": count, "type": "VEC2"})
-            ));
-        }
-        if let Some(tangents) = &mesh.tangents {
-            attributes["TANGENT"] = json!(push(
-                &mut buffer,
-                bytemuck::cast_slice(tangents),
-                json!({"componentType": 5126, "count": count, "type": "VEC4"})
-            ));
-        }
-        let indices = push(
-            &mut buffer,
-            bytemuck::cast_slice(&mesh.indices),
-            json!({"componentType": 5125, "count": mesh.indices.len(), "type": "SCALAR"}),
-        );
-        gltf_meshes.push(json!({"primitives": [{"attributes": attributes,
-            "indices": indices, "material": mesh.material}]}));
-        nodes.push(json!({"name": format!("mesh{i}"), "mesh": i}));
-    }
-    let r = Quat::from_rotation_arc(Vec3::NEG_Z, forward.normalize());
-    nodes.push(
-        json!({"name": "camera", "camera": 0, "translation": eye.to_array(),
-        "rotation": [r.x, r.y, r.z, r.w]}),
-    );
-    let mut gltf_lights = Vec::new();
-    for (light, node) in lights {
-        let mut node = node.clone();
-        node["extensions"] = json!({"KHR_lights_punctual": {"light": gltf_lights.len()}});
-        nodes.push(node);
-        gltf_lights.push(light.clone());
-    }
-    let mut gltf = json!({
-        "asset": {"version": "2.0"},
-        "scene": 0,
-        "scenes": [{"nodes": (0..nodes.len()).collect::<Vec<_>>()}],
-        "nodes": nodes,
-        "buffers": [{"byteLength": buffer.len(), "uri": data_uri(&buffer)}],
-        "bufferViews": views,
-        "accessors": accessors,
-        "meshes": gltf_meshes,
-        "materials": materials,
-        "cameras": [{"type": "perspective",
-            "perspective": {"yfov": yfov, "aspectRatio": 1.0, "znear": 0.01}}],
-    });
-    if !images.is_empty() {
-        gltf["images"] = images
-            .iter()
-            .map(|png| json!({"uri": format!("data:image/png;base64,{}", base64_of(png))}))
-            .collect();
-        gltf["textures"] = (0..images.len()).map(|i| json!({"source": i})).collect();
-    }
-    let mut used: Vec<&str> = extensions.to_vec();
-    used.push("KHR_lights_punctual");
-    gltf["extensionsUsed"] = json!(used);
-    gltf["extensions"] = json!({"KHR_lights_punctual": {"lights": gltf_lights}});
-    let path = dir.path(&format!("{name}.gltf"));
-    std::fs::write(&path, serde_json::to_vec_pretty(&gltf).unwrap()).unwrap();
-    path
-}
-
-fn base64_of(bytes: &[u8]) -> String {
-    use base64::Engine;
-    base64::engine::general_purpose::STANDARD.encode(bytes)
-}
-
-/// A sun of illuminance `lux` (white) travelling along `direction`.
-fn sun(direction: Vec3, lux: f32) -> (Value, Value) {
-    let r = Quat::from_rotation_arc(Vec3::NEG_Z, direction.normalize());
-    (
-        json!({"type": "directional", "color": [1.0, 1.0, 1.0], "intensity": lux}),
-        json!({"name": "sun", "rotation": [r.x, r.y, r.z, r.w]}),
-    )
-}
-
-/// The square `[-h, h]^2` of the plane y = `y`, facing +Y (counter-clockwise seen from above),
-/// uv (0, 0) at (-h, -h) (u along +X, v along +Z), with NORMAL +Y.
-fn floor(h: f32, y: f32, material: usize) -> Mesh {
-    Mesh {
-        positions: vec![[-h, y, -h], [h, y, -h], [h, y, h], [-h, y, h]],
-        normals: Some(vec![[0.0, 1.0, 0.0]; 4]),
-        texcoords: Some(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]),
-        tangents: None,
-        indices: vec![0, 2, 1, 0, 3, 2],
-        material,
-    }
-}
-
-/// Axis-aligned box from `lo` to `hi`, wound outward (no normals: flat).
-fn cuboid(lo: Vec3, hi: Vec3, material: usize) -> Mesh {
-    let corner = |i: u32| {
-        [
-            if i & 1 != 0 { hi.x } else { lo.x },
-            if i & 2 != 0 { hi.y } else { lo.y },
-            if i & 4 != 0 { hi.z } else { lo.z },
-        ]
-    };
-    let positions: Vec<[f32; 3]> = (0..8).map(corner).collect();
-    let faces = [
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-    ];
-    let centre = (lo + hi) * 0.5;
-    let mut indices = Vec::new();
-    for [a, b, c, d] in faces {
-        let p = |k: u32| Vec3::from(positions[k as usize]);
-        let outward = (p(b) - p(a)).cross(p(c) - p(a)).dot(p(a) - centre) > 0.0;
-        let quad = if outward {
-            [a, b, c, a, c, d]
-        } else {
-            [a, c, b, a, d, c]
-        };
-        indices.extend(quad);
-    }
-    Mesh {
-        positions,
-        normals: None,
-        texcoords: None,
-        tangents: None,
-        indices,
-        material,
-    }
-}
-
-fn mean_channels(image: &Image) -> [f64; 3] {
-    let n = image.pixels.len() as f64;
-    let mut sum = [0.0f64; 3];
-    for p in &image.pixels {
-        for c in 0..3 {
-            sum[c] += p[c] as f64;
-        }
-    }
-    sum.map(|s| s / n)
+    png_bytes(1, 1, png::ColorType::Rgb, &texel)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -270,23 +71,21 @@ fn render_normal_mapped_plane(ctx: &sppm::gpu::GpuContext, case: &NormalMapCase)
     let texel = normal_texel(DVec3::new(0.45, 0.3, 0.84));
     let albedo = 0.8;
     let lux = 3.0;
-    let mut plane = floor(1.0, 0.0, 0);
+    let mut plane = uv_floor(1.0, 0.0, 0);
     plane.tangents = case.tangents.map(|t| vec![t; 4]);
     let materials = json!([{
         "pbrMetallicRoughness": {"baseColorFactor": [albedo, albedo, albedo, 1.0],
             "metallicFactor": 0.0, "roughnessFactor": 1.0},
         "normalTexture": {"index": 0, "scale": case.scale}
     }]);
-    let path = write_gltf(
-        &dir,
-        case.name,
-        &[plane],
+    let path = GltfScene::new(
+        [plane],
         materials,
-        &[png_of(texel)],
-        (Vec3::new(0.0, 4.0, 0.0), Vec3::NEG_Y, 0.3),
-        &[sun(-case.to_light.as_vec3(), lux)],
-        &[],
-    );
+        Camera::looking(Vec3::new(0.0, 4.0, 0.0), Vec3::NEG_Y, 0.3),
+    )
+    .lights([sun(-case.to_light.as_vec3(), lux)])
+    .images([png_of(texel)])
+    .write(&dir, case.name);
     let scene = Scene::load(&path, None).expect("normal-mapped plane loads");
     let output = render(ctx, &scene, settings(24, 24, 4096), 4);
     assert_no_validation_messages(ctx);
@@ -296,17 +95,6 @@ fn render_normal_mapped_plane(ctx: &sppm::gpu::GpuContext, case: &NormalMapCase)
     let n = decoded_normal(texel, case.scale as f64, DVec3::X, DVec3::NEG_Z, DVec3::Y);
     let expected = albedo / PI * lux as f64 * n.dot(case.to_light.normalize()).max(0.0);
     (output.image, expected)
-}
-
-/// Relative RMSE of every pixel's channels against the constant `expected`.
-fn relative_rmse(image: &Image, expected: f64) -> f64 {
-    let sum: f64 = image
-        .pixels
-        .iter()
-        .flat_map(|p| p.iter())
-        .map(|&v| (v as f64 - expected).powi(2))
-        .sum();
-    (sum / (3 * image.pixels.len()) as f64).sqrt() / expected
 }
 
 /// A plane under a sun 12 degrees above the horizon (on the +X side), its normal map a constant
@@ -323,7 +111,7 @@ fn normal_mapped_plane_under_grazing_sun_matches_the_mapped_cosine() {
         to_light: DVec3::new(elevation.cos(), elevation.sin(), 0.0),
     };
     let (image, expected) = render_normal_mapped_plane(&ctx, &case);
-    let rmse = relative_rmse(&image, expected);
+    let rmse = relative_rmse_to(&image, expected);
     let flat = 0.8 / PI * 3.0 * elevation.sin();
     eprintln!("TANGENT: expected {expected:.5} (flat {flat:.5}), relative RMSE {rmse:.2e}");
     assert!(expected > 2.5 * flat);
@@ -345,7 +133,7 @@ fn normal_mapped_plane_with_generated_tangents_matches_the_mapped_cosine() {
         to_light: DVec3::new(0.0, elevation.sin(), -elevation.cos()),
     };
     let (image, expected) = render_normal_mapped_plane(&ctx, &case);
-    let rmse = relative_rmse(&image, expected);
+    let rmse = relative_rmse_to(&image, expected);
     eprintln!("MikkTSpace: expected {expected:.5}, relative RMSE {rmse:.2e}");
     assert!(rmse < 1e-3, "relative RMSE {rmse}");
 }
@@ -397,42 +185,36 @@ fn camera_paths_through_an_absorbing_slab_see_beer_lambert_per_channel() {
     let dir = TempDir::new("volume-camera");
     let le = 2.0;
     let half = SLAB_THICKNESS / 2.0;
-    let slab = cuboid(Vec3::new(-1.0, -1.0, -half), Vec3::new(1.0, 1.0, half), 0);
+    let slab = cuboid([-1.0, -1.0, -half], [1.0, 1.0, half], 0);
     // The emitter at z = -1, facing +Z (toward the camera).
-    let emitter = Mesh {
-        positions: vec![
+    let emitter = Mesh::new(
+        vec![
             [-2.0, -2.0, -1.0],
             [2.0, -2.0, -1.0],
             [2.0, 2.0, -1.0],
             [-2.0, 2.0, -1.0],
         ],
-        normals: None,
-        texcoords: None,
-        tangents: None,
-        indices: vec![0, 1, 2, 0, 2, 3],
-        material: 1,
-    };
+        vec![0, 1, 2, 0, 2, 3],
+        1,
+    );
     let emissive = json!({"pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0],
         "metallicFactor": 0.0, "roughnessFactor": 1.0}, "emissiveFactor": [1.0, 1.0, 1.0],
         "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": le}}});
     let mut extensions = VOLUME_EXTENSIONS.to_vec();
     extensions.push("KHR_materials_emissive_strength");
-    let path = write_gltf(
-        &dir,
-        "slab",
-        &[slab, emitter],
+    let path = GltfScene::new(
+        [slab, emitter],
         json!([glass(true), emissive]),
-        &[],
-        (Vec3::new(0.0, 0.0, 3.0), Vec3::NEG_Z, 0.1),
-        &[],
-        &extensions,
-    );
+        Camera::looking(Vec3::new(0.0, 0.0, 3.0), Vec3::NEG_Z, 0.1),
+    )
+    .extensions(&extensions)
+    .write(&dir, "slab");
     let scene = Scene::load(&path, None).expect("absorbing slab loads");
     assert!(scene.has_volume());
     let output = render(&ctx, &scene, settings(16, 16, 1024), 64);
     assert_no_validation_messages(&ctx);
     assert_finite(&output.image);
-    let measured = mean_channels(&output.image);
+    let measured = output.image.mean();
     for c in 0..3 {
         let expected = le * slab_transmittance(ATTENUATION_COLOR[c]);
         let error = (measured[c] / expected - 1.0).abs();
@@ -453,31 +235,25 @@ fn photon_paths_through_an_absorbing_slab_tint_the_caustic_per_channel() {
     let Some(ctx) = device() else { return };
     let dir = TempDir::new("volume-photons");
     let render_floor = |volume: bool| {
-        let slab = cuboid(
-            Vec3::new(-1.5, 0.5, -1.5),
-            Vec3::new(1.5, 0.5 + SLAB_THICKNESS, 1.5),
-            0,
-        );
+        let slab = cuboid([-1.5, 0.5, -1.5], [1.5, 0.5 + SLAB_THICKNESS, 1.5], 0);
         let floor_albedo = 0.1;
         let lambert = json!({"pbrMetallicRoughness": {"baseColorFactor":
             [floor_albedo, floor_albedo, floor_albedo, 1.0],
             "metallicFactor": 0.0, "roughnessFactor": 1.0}});
-        let path = write_gltf(
-            &dir,
-            if volume { "absorbing" } else { "clear" },
-            &[slab, floor(3.0, 0.0, 1)],
+        // The camera under the slab, looking down at the floor beneath its centre.
+        let path = GltfScene::new(
+            [slab, uv_floor(3.0, 0.0, 1)],
             json!([glass(volume), lambert]),
-            &[],
-            // Under the slab, looking down at the floor beneath its centre.
-            (Vec3::new(0.0, 0.3, 1.2), Vec3::new(0.0, -0.3, -1.2), 0.15),
-            &[sun(Vec3::NEG_Y, 10.0)],
-            VOLUME_EXTENSIONS,
-        );
+            Camera::looking(Vec3::new(0.0, 0.3, 1.2), Vec3::new(0.0, -0.3, -1.2), 0.15),
+        )
+        .lights([sun(Vec3::NEG_Y, 10.0)])
+        .extensions(VOLUME_EXTENSIONS)
+        .write(&dir, if volume { "absorbing" } else { "clear" });
         let scene = Scene::load(&path, None).expect("slab over a floor loads");
         let output = render(&ctx, &scene, settings(16, 16, 65536), 48);
         assert_no_validation_messages(&ctx);
         assert_finite(&output.image);
-        mean_channels(&output.image)
+        output.image.mean()
     };
     let clear = render_floor(false);
     let absorbing = render_floor(true);
@@ -569,14 +345,14 @@ fn external_normal_map_and_volume_files_render_their_analytic_images() {
     for file in NORMAL_MAP_FIXTURES {
         let output = render(&ctx, &fixture(file), settings(16, 16, 1024), 2);
         assert_no_validation_messages(&ctx);
-        let rmse = relative_rmse(&output.image, expected_plane);
+        let rmse = relative_rmse_to(&output.image, expected_plane);
         eprintln!("{file}: expected {expected_plane:.5}, relative RMSE {rmse:.2e}");
         assert!(rmse < 1e-3, "{file}: relative RMSE {rmse}");
     }
     for file in VOLUME_FIXTURES {
         let output = render(&ctx, &fixture(file), settings(16, 16, 1024), 64);
         assert_no_validation_messages(&ctx);
-        let measured = mean_channels(&output.image);
+        let measured = output.image.mean();
         for c in 0..3 {
             let expected = 2.0 * slab_transmittance(ATTENUATION_COLOR[c]);
             let error = (measured[c] / expected - 1.0).abs();
@@ -596,31 +372,27 @@ fn external_normal_map_and_volume_files_render_their_analytic_images() {
 /// edited by `edit`, loaded: the error's text, or "loaded".
 fn load_edited(dir: &TempDir, name: &str, volume: bool, edit: impl Fn(&mut Value)) -> String {
     let path = if volume {
-        let slab = cuboid(Vec3::splat(-0.5), Vec3::splat(0.5), 0);
-        write_gltf(
-            dir,
-            name,
-            &[slab],
+        let slab = cuboid([-0.5; 3], [0.5; 3], 0);
+        GltfScene::new(
+            [slab],
             json!([glass(true)]),
-            &[],
-            (Vec3::new(0.0, 0.0, 3.0), Vec3::NEG_Z, 0.5),
-            &[sun(Vec3::NEG_Z, 1.0)],
-            VOLUME_EXTENSIONS,
+            Camera::looking(Vec3::new(0.0, 0.0, 3.0), Vec3::NEG_Z, 0.5),
         )
+        .lights([sun(Vec3::NEG_Z, 1.0)])
+        .extensions(VOLUME_EXTENSIONS)
+        .write(dir, name)
     } else {
-        let mut plane = floor(1.0, 0.0, 0);
+        let mut plane = uv_floor(1.0, 0.0, 0);
         plane.tangents = Some(vec![[1.0, 0.0, 0.0, 1.0]; 4]);
         let material = json!([{"normalTexture": {"index": 0}}]);
-        write_gltf(
-            dir,
-            name,
-            &[plane],
+        GltfScene::new(
+            [plane],
             material,
-            &[png_of([128, 128, 255])],
-            (Vec3::new(0.0, 4.0, 0.0), Vec3::NEG_Y, 0.3),
-            &[sun(Vec3::NEG_Y, 1.0)],
-            &[],
+            Camera::looking(Vec3::new(0.0, 4.0, 0.0), Vec3::NEG_Y, 0.3),
         )
+        .lights([sun(Vec3::NEG_Y, 1.0)])
+        .images([png_of([128, 128, 255])])
+        .write(dir, name)
     };
     let mut gltf: Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
     edit(&mut gltf);
@@ -710,37 +482,33 @@ fn bad_tangents_and_volumes_are_named_errors() {
 #[test]
 fn normal_map_on_texcoord_1_is_approximated_and_volume_defaults_absorb_nothing() {
     let dir = TempDir::new("defaults");
-    let mut plane = floor(1.0, 0.0, 0);
+    let mut plane = uv_floor(1.0, 0.0, 0);
     plane.tangents = Some(vec![[1.0, 0.0, 0.0, 1.0]; 4]);
-    let path = write_gltf(
-        &dir,
-        "texcoord1",
-        &[plane],
+    let path = GltfScene::new(
+        [plane],
         json!([{"normalTexture": {"index": 0, "texCoord": 1}}]),
-        &[png_of([128, 128, 255])],
-        (Vec3::new(0.0, 4.0, 0.0), Vec3::NEG_Y, 0.3),
-        &[sun(Vec3::NEG_Y, 1.0)],
-        &[],
-    );
+        Camera::looking(Vec3::new(0.0, 4.0, 0.0), Vec3::NEG_Y, 0.3),
+    )
+    .lights([sun(Vec3::NEG_Y, 1.0)])
+    .images([png_of([128, 128, 255])])
+    .write(&dir, "texcoord1");
     let scene = Scene::load(&path, None).expect("loads");
     assert_eq!(scene.stats.approximated_materials, 1);
     assert!(scene.has_normal_maps());
-    let slab = cuboid(Vec3::splat(-0.5), Vec3::splat(0.5), 0);
+    let slab = cuboid([-0.5; 3], [0.5; 3], 0);
     let mut material = glass(true);
     material["extensions"]["KHR_materials_volume"]
         .as_object_mut()
         .unwrap()
         .remove("attenuationDistance");
-    let path = write_gltf(
-        &dir,
-        "infinite",
-        &[slab],
+    let path = GltfScene::new(
+        [slab],
         json!([material]),
-        &[],
-        (Vec3::new(0.0, 0.0, 3.0), Vec3::NEG_Z, 0.5),
-        &[sun(Vec3::NEG_Z, 1.0)],
-        VOLUME_EXTENSIONS,
-    );
+        Camera::looking(Vec3::new(0.0, 0.0, 3.0), Vec3::NEG_Z, 0.5),
+    )
+    .lights([sun(Vec3::NEG_Z, 1.0)])
+    .extensions(VOLUME_EXTENSIONS)
+    .write(&dir, "infinite");
     let scene = Scene::load(&path, None).expect("loads");
     assert_eq!(scene.materials[0].absorption, Vec3::ZERO);
     assert!(!scene.has_volume());
@@ -806,16 +574,13 @@ fn mapped_normals_facing_away_stay_finite_and_energy_bounded() {
         "emissiveFactor": [1.0, 1.0, 1.0],
         "normalTexture": {"index": 0}
     }]);
-    let path = write_gltf(
-        &dir,
-        "box",
-        &[inside_box(0)],
+    let path = GltfScene::new(
+        [inside_box(0)],
         materials,
-        &[png_of(texel)],
-        (Vec3::new(0.1, -0.2, 0.3), Vec3::new(0.3, -0.2, -1.0), 1.2),
-        &[],
-        &[],
-    );
+        Camera::looking(Vec3::new(0.1, -0.2, 0.3), Vec3::new(0.3, -0.2, -1.0), 1.2),
+    )
+    .images([png_of(texel)])
+    .write(&dir, "box");
     let scene = Scene::load(&path, None).expect("box loads");
     assert!(scene.has_normal_maps());
     let size = 24;

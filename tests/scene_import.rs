@@ -6,7 +6,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{data_uri, geometry_bytes};
+use common::{data_uri, expect_error_any_case, geometry_bytes};
 use glam::Vec3;
 use serde_json::{json, Value};
 use sppm::interface::BvhChild;
@@ -112,25 +112,6 @@ fn write_scene(test: &str, gltf: &Value, files: &[(&str, &[u8])]) -> PathBuf {
 
 fn load_test(test: &str, gltf: &Value) -> Result<Scene, SceneError> {
     Scene::load(&write_scene(test, gltf, &[]), None)
-}
-
-/// Loading must fail with a message naming the file, the element and the problem.
-fn expect_error(result: Result<Scene, SceneError>, element: &str, message: &str) -> SceneError {
-    let error = match result {
-        Ok(_) => panic!("expected an error naming {element:?}, but the scene loaded"),
-        Err(e) => e,
-    };
-    let text = error.to_string();
-    assert!(text.contains("scene.gltf"), "no file name in: {text}");
-    assert!(
-        error.element.contains(element),
-        "element {element:?} not in: {text}"
-    );
-    assert!(
-        text.to_lowercase().contains(&message.to_lowercase()),
-        "{message:?} not in: {text}"
-    );
-    error
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -444,7 +425,7 @@ fn missing_buffer_file() {
     let mut gltf = quad_gltf();
     gltf["buffers"][0]["uri"] = json!("scene.bin");
     let result = load_test("missing-buffer", &gltf);
-    expect_error(result, "buffers[0] uri \"scene.bin\"", "cannot read");
+    expect_error_any_case(result, "buffers[0] uri \"scene.bin\"", "cannot read");
 }
 
 #[test]
@@ -453,7 +434,7 @@ fn buffer_shorter_than_byte_length() {
     gltf["buffers"][0]["uri"] = json!("scene.bin");
     let bytes = geometry_bytes(&QUAD, &QUAD_INDICES);
     let path = write_scene("short-buffer", &gltf, &[("scene.bin", &bytes[..40])]);
-    expect_error(
+    expect_error_any_case(
         Scene::load(&path, None),
         "buffers[0]",
         "shorter than its byteLength",
@@ -464,7 +445,7 @@ fn buffer_shorter_than_byte_length() {
 fn index_out_of_range() {
     let gltf = minimal_gltf(&QUAD, &[0, 1, 2, 0, 2, 7]);
     let result = load_test("index-range", &gltf);
-    expect_error(result, "accessor 1 (indices)", "out of range");
+    expect_error_any_case(result, "accessor 1 (indices)", "out of range");
 }
 
 #[test]
@@ -472,7 +453,7 @@ fn accessor_out_of_range_of_its_buffer_view() {
     let mut gltf = quad_gltf();
     gltf["accessors"][0]["count"] = json!(5);
     let result = load_test("accessor-range", &gltf);
-    let e = expect_error(result, "accessor 0 (POSITION)", "bufferView 0");
+    let e = expect_error_any_case(result, "accessor 0 (POSITION)", "bufferView 0");
     assert!(
         e.element.contains("meshes[0] \"shape\" primitives[0]"),
         "{e}"
@@ -484,7 +465,7 @@ fn buffer_view_out_of_range_of_its_buffer() {
     let mut gltf = quad_gltf();
     gltf["bufferViews"][1]["byteOffset"] = json!(1000);
     let result = load_test("view-range", &gltf);
-    expect_error(result, "accessor 1 (indices)", "exceeds buffers[0]");
+    expect_error_any_case(result, "accessor 1 (indices)", "exceeds buffers[0]");
 }
 
 #[test]
@@ -492,7 +473,7 @@ fn position_index_out_of_range_does_not_panic() {
     let mut gltf = quad_gltf();
     gltf["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(99);
     let result = load_test("position-index", &gltf);
-    expect_error(
+    expect_error_any_case(
         result,
         "primitives[0] POSITION",
         "accessor 99 does not exist",
@@ -504,7 +485,7 @@ fn nan_vertex() {
     let mut positions = QUAD;
     positions[2][1] = f32::NAN;
     let result = load_test("nan", &minimal_gltf(&positions, &QUAD_INDICES));
-    expect_error(result, "accessor 0 (POSITION)", "vertex 2 is not finite");
+    expect_error_any_case(result, "accessor 0 (POSITION)", "vertex 2 is not finite");
 }
 
 #[test]
@@ -513,7 +494,7 @@ fn unsupported_required_extension() {
     gltf["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
     gltf["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
     let result = load_test("extension", &gltf);
-    expect_error(
+    expect_error_any_case(
         result,
         "extensionsRequired[0]",
         "KHR_draco_mesh_compression",
@@ -524,7 +505,7 @@ fn unsupported_required_extension() {
 fn no_light() {
     let mut gltf = quad_gltf();
     gltf["materials"][0]["emissiveFactor"] = json!([0.0, 0.0, 0.0]);
-    expect_error(load_test("no-light", &gltf), "scenes[0]", "no light");
+    expect_error_any_case(load_test("no-light", &gltf), "scenes[0]", "no light");
 }
 
 /// Lights that emit nothing (zero intensity, a zero-strength or black map) are no light: the
@@ -537,7 +518,7 @@ fn lights_that_emit_nothing_are_no_light() {
     for (kind, intensity) in [("point", 0.0), ("spot", -0.0), ("directional", 0.0)] {
         gltf["extensions"] = json!({"KHR_lights_punctual": {"lights": [
             {"type": kind, "intensity": intensity, "spot": {"outerConeAngle": 0.5}}]}});
-        expect_error(load_test("dark-light", &gltf), "scenes[0]", "no light");
+        expect_error_any_case(load_test("dark-light", &gltf), "scenes[0]", "no light");
     }
     gltf["extensions"] = json!({"KHR_lights_punctual": {"lights": [
         {"type": "point", "intensity": 1.0}]}});
@@ -556,9 +537,9 @@ fn lights_that_emit_nothing_are_no_light() {
         std::fs::write(&path, serde_json::to_vec(&gltf).expect("JSON")).expect("scene written");
         Scene::load(&path, None)
     };
-    expect_error(write(&sky, 1.0), "scenes[0]", "no light");
+    expect_error_any_case(write(&sky, 1.0), "scenes[0]", "no light");
     sky.set(1, 0, [0.0, 0.5, 0.0]);
-    expect_error(write(&sky, 0.0), "scenes[0]", "no light");
+    expect_error_any_case(write(&sky, 0.0), "scenes[0]", "no light");
     assert!(write(&sky, 1.0).is_ok());
 }
 
@@ -634,7 +615,7 @@ fn camera_auto_index_and_unknown_name() {
     let by_index = Scene::load(&path, Some("1")).unwrap().camera;
     assert!(!by_index.automatic && by_index.name == "side");
     assert_eq!(Scene::load(&path, Some("0")).unwrap().camera.name, "main");
-    let e = expect_error(
+    let e = expect_error_any_case(
         Scene::load(&path, Some("front")),
         "camera",
         "named \"front\"",
@@ -663,7 +644,7 @@ fn environment_from_the_command_line() {
     let mut gltf = quad_gltf();
     gltf["materials"][0]["emissiveFactor"] = json!([0.0, 0.0, 0.0]);
     let path = write_scene("environment-option", &gltf, &[]);
-    let e = expect_error(Scene::load(&path, None), "scenes[0]", "no light");
+    let e = expect_error_any_case(Scene::load(&path, None), "scenes[0]", "no light");
     assert!(e.to_string().contains("--environment 1"), "{e}");
     let grey = Scene::load_with(&path, &with_environment("1", 1.0)).unwrap();
     let radiance = |s: &Scene| s.environment.as_ref().map(|e| e.radiance);
@@ -704,7 +685,7 @@ fn environment_from_the_command_line() {
         } else {
             "--environment"
         };
-        expect_error(result, element, message);
+        expect_error_any_case(result, element, message);
     }
 }
 
@@ -712,7 +693,7 @@ fn environment_from_the_command_line() {
 fn no_triangles() {
     let positions = [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [2.0, 2.0, 2.0]];
     let result = load_test("no-triangles", &minimal_gltf(&positions, &[0, 1, 2]));
-    expect_error(result, "scenes[0]", "no triangles (1 degenerate triangle");
+    expect_error_any_case(result, "scenes[0]", "no triangles (1 degenerate triangle");
 }
 
 #[test]
@@ -726,7 +707,7 @@ fn buffer_uri_leaving_the_folder() {
     std::fs::write(&outside, &bytes).unwrap();
     let result = Scene::load(&path, None);
     let _ = std::fs::remove_file(&outside);
-    expect_error(
+    expect_error_any_case(
         result,
         "buffers[0] uri \"../outside.bin\"",
         "leaves the scene's folder",
@@ -741,7 +722,7 @@ fn buffer_uri_absolute_path() {
     std::fs::write(&target, &bytes).unwrap();
     let mut gltf = quad_gltf();
     gltf["buffers"][0]["uri"] = json!(target.to_str().unwrap());
-    expect_error(
+    expect_error_any_case(
         load_test("absolute", &gltf),
         "buffers[0] uri",
         "absolute paths",
@@ -752,7 +733,7 @@ fn buffer_uri_absolute_path() {
 fn buffer_uri_with_another_scheme() {
     let mut gltf = quad_gltf();
     gltf["buffers"][0]["uri"] = json!("https://example.com/x.bin");
-    expect_error(
+    expect_error_any_case(
         load_test("scheme", &gltf),
         "buffers[0] uri",
         "scheme \"https:\"",
@@ -764,7 +745,7 @@ fn invalid_json() {
     let dir = temp_folder("invalid-json");
     let path = dir.join("scene.gltf");
     std::fs::write(&path, b"{ \"asset\": { \"version\": \"2.0\" }, oops }").unwrap();
-    expect_error(Scene::load(&path, None), "JSON", "line 1");
+    expect_error_any_case(Scene::load(&path, None), "JSON", "line 1");
 }
 
 #[test]
@@ -795,14 +776,14 @@ fn malformed_glb() {
 fn gltf_1_is_rejected() {
     let mut gltf = quad_gltf();
     gltf["asset"]["version"] = json!("1.0");
-    expect_error(load_test("version", &gltf), "asset.version", "only 2.x");
+    expect_error_any_case(load_test("version", &gltf), "asset.version", "only 2.x");
 }
 
 #[test]
 fn invalid_reference_is_reported_by_validation() {
     let mut gltf = quad_gltf();
     gltf["meshes"][0]["primitives"][0]["material"] = json!(7);
-    expect_error(
+    expect_error_any_case(
         load_test("bad-material", &gltf),
         "meshes[0].primitives[0].material",
         "index",
@@ -814,7 +795,7 @@ fn orthographic_camera() {
     let mut gltf = quad_gltf();
     gltf["cameras"][0] = json!({"name": "ortho", "type": "orthographic",
         "orthographic": {"xmag": 1.0, "ymag": 1.0, "znear": 0.1, "zfar": 10.0}});
-    let e = expect_error(load_test("ortho", &gltf), "camera", "orthographic");
+    let e = expect_error_any_case(load_test("ortho", &gltf), "camera", "orthographic");
     assert!(e.to_string().contains("\"ortho\""), "{e}");
 }
 
@@ -854,7 +835,7 @@ fn directional_light() {
 #[test]
 fn unknown_camera_name() {
     let path = write_scene("camera-unknown", &quad_gltf(), &[]);
-    let e = expect_error(Scene::load(&path, Some("nope")), "camera", "\"nope\"");
+    let e = expect_error_any_case(Scene::load(&path, Some("nope")), "camera", "\"nope\"");
     let text = e.to_string();
     assert!(
         text.contains("\"main\"") && text.contains("\"cam_node\""),
@@ -867,7 +848,7 @@ fn unsupported_primitive_mode() {
     let mut gltf = quad_gltf();
     gltf["meshes"][0]["primitives"][0]["mode"] = json!(1);
     let result = load_test("mode", &gltf);
-    expect_error(
+    expect_error_any_case(
         result,
         "meshes[0] \"shape\" primitives[0]",
         "Lines is not supported",
@@ -878,13 +859,13 @@ fn unsupported_primitive_mode() {
 fn absurd_image_size() {
     let mut gltf = quad_gltf();
     gltf["scenes"][0]["extras"] = json!({"width": 100000, "height": 10});
-    expect_error(
+    expect_error_any_case(
         load_test("size", &gltf),
         "scenes[0].extras",
         "width must be",
     );
     gltf["scenes"][0]["extras"] = json!({"width": 0, "height": 10});
-    expect_error(
+    expect_error_any_case(
         load_test("size", &gltf),
         "scenes[0].extras",
         "width must be",
@@ -898,7 +879,7 @@ fn node_cycle() {
     let mut gltf = quad_gltf();
     gltf["nodes"][0]["children"] = json!([1]);
     gltf["nodes"][1]["children"] = json!([0]);
-    expect_error(load_test("cycle", &gltf), "nodes[", "reached twice");
+    expect_error_any_case(load_test("cycle", &gltf), "nodes[", "reached twice");
 }
 
 /// The environment map is read block by block (src/scene/gltf_import/environment_map.rs): its

@@ -7,136 +7,18 @@
 mod common;
 
 use std::f64::consts::PI;
-use std::path::PathBuf;
 
-use base64::Engine;
+use common::analytic::{film_point, pinhole_ray};
+use common::gltf::{lambert, sun, Camera, GltfScene, Mesh};
+use common::metrics::{mean_ratio_where, relative_rmse_where};
 use common::*;
 use glam::{DVec3, Quat, Vec3};
 use serde_json::{json, Value};
 use sppm::output::Image;
-use sppm::render::{DirectLighting, RenderSettings};
 use sppm::scene::Scene;
 
 // ---------------------------------------------------------------------------------------------
 // Scene building
-
-struct Mesh {
-    positions: Vec<Vec3>,
-    /// NORMAL, one per position.
-    normals: Option<Vec<Vec3>>,
-    indices: Vec<u32>,
-    material: usize,
-}
-
-/// A camera node at `translation` looking along `forward` (image up near +Y), and its yfov.
-struct Camera {
-    translation: Vec3,
-    forward: Vec3,
-    yfov: f32,
-}
-
-/// Writes `name.gltf` (one base64 buffer): the meshes, materials, camera, and KHR_lights_punctual
-/// `lights`, each with the node (as JSON) that places it.
-fn write_gltf(
-    dir: &TempDir,
-    name: &str,
-    meshes: &[Mesh],
-    materials: Value,
-    camera: &Camera,
-    lights: &[(Value, Value)],
-) -> PathBuf {
-    let mut buffer: Vec<u8> = Vec::new();
-    let mut views = Vec::new();
-    let mut accessors = Vec::new();
-    let mut push = |buffer: &mut Vec<u8>, bytes: &[u8], accessor: Value| {
-        let offset = buffer.len();
-        buffer.extend_from_slice(bytes);
-        views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()}));
-        let mut accessor = accessor;
-        accessor["bufferView"] = json!(views.len() - 1);
-        accessors.push(accessor);
-        accessors.len() - 1
-    };
-    let mut gltf_meshes = Vec::new();
-    let mut nodes = Vec::new();
-    for (i, mesh) in meshes.iter().enumerate() {
-        let floats: Vec<f32> = mesh.positions.iter().flat_map(|p| p.to_array()).collect();
-        let lo = mesh.positions.iter().fold(Vec3::MAX, |a, p| a.min(*p));
-        let hi = mesh.positions.iter().fold(Vec3::MIN, |a, p| a.max(*p));
-        let position = push(
-            &mut buffer,
-            bytemuck::cast_slice(&floats),
-            json!({"componentType": 5126, "count": mesh.positions.len(), "type": "VEC3",
-                   "min": lo.to_array(), "max": hi.to_array()}),
-        );
-        let mut attributes = json!({"POSITION": position});
-        if let Some(normals) = &mesh.normals {
-            let floats: Vec<f32> = normals.iter().flat_map(|n| n.to_array()).collect();
-            let normal = push(
-                &mut buffer,
-                bytemuck::cast_slice(&floats),
-                json!({"componentType": 5126, "count": normals.len(), "type": "VEC3"}),
-            );
-            attributes["NORMAL"] = json!(normal);
-        }
-        let indices = push(
-            &mut buffer,
-            bytemuck::cast_slice(&mesh.indices),
-            json!({"componentType": 5125, "count": mesh.indices.len(), "type": "SCALAR"}),
-        );
-        gltf_meshes.push(json!({"primitives": [{"attributes": attributes,
-            "indices": indices, "material": mesh.material}]}));
-        nodes.push(json!({"name": format!("mesh{i}"), "mesh": i}));
-    }
-    let r = Quat::from_rotation_arc(Vec3::NEG_Z, camera.forward.normalize());
-    nodes.push(
-        json!({"name": "camera", "camera": 0, "translation": camera.translation.to_array(),
-        "rotation": [r.x, r.y, r.z, r.w]}),
-    );
-    let mut gltf_lights = Vec::new();
-    for (light, node) in lights {
-        let mut node = node.clone();
-        node["extensions"] = json!({"KHR_lights_punctual": {"light": gltf_lights.len()}});
-        nodes.push(node);
-        gltf_lights.push(light.clone());
-    }
-    let mut gltf = json!({
-        "asset": {"version": "2.0"},
-        "scene": 0,
-        "scenes": [{"nodes": (0..nodes.len()).collect::<Vec<_>>()}],
-        "nodes": nodes,
-        "buffers": [{"byteLength": buffer.len(), "uri": format!("data:application/octet-stream;base64,{}",
-            base64::engine::general_purpose::STANDARD.encode(&buffer))}],
-        "bufferViews": views,
-        "accessors": accessors,
-        "meshes": gltf_meshes,
-        "materials": materials,
-        "cameras": [{"type": "perspective",
-            "perspective": {"yfov": camera.yfov, "aspectRatio": 1.0, "znear": 0.01}}],
-    });
-    if !gltf_lights.is_empty() {
-        gltf["extensionsUsed"] = json!(["KHR_lights_punctual"]);
-        gltf["extensions"] = json!({"KHR_lights_punctual": {"lights": gltf_lights}});
-    }
-    let path = dir.path(&format!("{name}.gltf"));
-    std::fs::write(&path, serde_json::to_vec_pretty(&gltf).unwrap()).unwrap();
-    path
-}
-
-fn lambert(albedo: f32, emission: f32) -> Value {
-    json!({"pbrMetallicRoughness": {"baseColorFactor": [albedo, albedo, albedo, 1.0],
-        "metallicFactor": 0.0, "roughnessFactor": 1.0},
-        "emissiveFactor": [emission, emission, emission]})
-}
-
-/// A sun of illuminance `lux` (white) travelling along `direction`.
-fn sun(direction: Vec3, lux: f32) -> (Value, Value) {
-    let r = Quat::from_rotation_arc(Vec3::NEG_Z, direction.normalize());
-    (
-        json!({"type": "directional", "color": [1.0, 1.0, 1.0], "intensity": lux}),
-        json!({"name": "sun", "rotation": [r.x, r.y, r.z, r.w]}),
-    )
-}
 
 /// UV sphere of radius 1 at the origin: `segments` around +Y, `rings` from pole to pole, every
 /// vertex on the true sphere, wound outward (or inward), NORMAL from `normal(position)` if given.
@@ -191,29 +73,19 @@ fn uv_sphere(
             }
         }
     }
-    let normals = normal.map(|f| positions.iter().map(|p| f(*p)).collect());
+    let normals = normal.map(|f| positions.iter().map(|p| f(*p).to_array()).collect());
     Mesh {
-        positions,
         normals,
-        indices,
-        material,
+        ..Mesh::new(
+            positions.iter().map(|p| p.to_array()).collect(),
+            indices,
+            material,
+        )
     }
 }
 
 // ---------------------------------------------------------------------------------------------
 // CPU references
-
-/// The camera ray through film point (fx, fy) in [0, 1]^2, as frame_constants and camera_pass
-/// build it (pinhole, yfov, square image).
-fn camera_ray(scene: &Scene, fx: f64, fy: f64) -> (DVec3, DVec3) {
-    let m = scene.camera.world_from_camera.as_dmat4();
-    let tan_y = (scene.camera.yfov as f64 * 0.5).tan();
-    let (nx, ny) = (2.0 * fx - 1.0, 1.0 - 2.0 * fy);
-    let dir = -m.z_axis.truncate()
-        + m.x_axis.truncate() * (nx * tan_y)
-        + m.y_axis.truncate() * (ny * tan_y);
-    (m.w_axis.truncate(), dir.normalize())
-}
 
 /// Per pixel, over a 4 x 4 grid of film points in the pixel: the mean of `radiance(origin, dir)`,
 /// and whether `keep(origin, dir)` holds at all 16 (the pixels a comparison uses).
@@ -229,9 +101,8 @@ fn reference_image(
         for x in 0..size {
             let (mut sum, mut kept) = (0.0, true);
             for s in 0..16 {
-                let fx = (x as f64 + (s % 4) as f64 / 4.0 + 0.125) / size as f64;
-                let fy = (y as f64 + (s / 4) as f64 / 4.0 + 0.125) / size as f64;
-                let (origin, dir) = camera_ray(scene, fx, fy);
+                let (fx, fy) = film_point(x, y, s, 4, size, size);
+                let (origin, dir) = pinhole_ray(scene, size, size, fx, fy);
                 sum += radiance(origin, dir) / 16.0;
                 kept &= keep(origin, dir);
             }
@@ -242,33 +113,11 @@ fn reference_image(
     (image, mask)
 }
 
-/// mean(image) / mean(reference) over the masked pixels.
-fn masked_mean_ratio(image: &Image, reference: &Image, mask: &[bool]) -> f64 {
-    let (mut a, mut b) = (0.0f64, 0.0f64);
-    for ((p, r), keep) in image.pixels.iter().zip(&reference.pixels).zip(mask) {
-        if *keep {
-            a += p.iter().map(|v| *v as f64).sum::<f64>();
-            b += r.iter().map(|v| *v as f64).sum::<f64>();
-        }
-    }
-    a / b
-}
-
-/// Relative RMSE of `image` against `reference` over the masked pixels and their channels:
-/// `sqrt(mean((img - ref)^2)) / mean(ref)`; and the number of pixels.
+/// Relative RMSE of `image` against `reference` over the masked pixels and their channels, and
+/// the number of pixels.
 fn masked_error(image: &Image, reference: &Image, mask: &[bool]) -> (f64, usize) {
-    let (mut sq, mut sum, mut n) = (0.0f64, 0.0f64, 0usize);
-    for ((p, r), keep) in image.pixels.iter().zip(&reference.pixels).zip(mask) {
-        if !keep {
-            continue;
-        }
-        for (a, b) in p.iter().zip(r) {
-            sq += (*a as f64 - *b as f64).powi(2);
-            sum += *b as f64;
-            n += 1;
-        }
-    }
-    ((sq / n as f64).sqrt() / (sum / n as f64), n / 3)
+    let pixels = mask.iter().filter(|k| **k).count();
+    (relative_rmse_where(image, reference, mask), pixels)
 }
 
 /// The nearer intersection of the ray with the unit sphere at the origin.
@@ -276,13 +125,6 @@ fn unit_sphere_hit(origin: DVec3, dir: DVec3) -> Option<DVec3> {
     let b = origin.dot(dir);
     let disc = b * b - (origin.length_squared() - 1.0);
     (disc > 0.0).then(|| origin + dir * (-b - disc.sqrt()))
-}
-
-fn photons_only(settings: RenderSettings) -> RenderSettings {
-    RenderSettings {
-        direct: DirectLighting::Photons,
-        ..settings
-    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -297,11 +139,7 @@ fn sun_travel() -> DVec3 {
 }
 
 fn sphere_camera() -> Camera {
-    Camera {
-        translation: Vec3::new(0.0, 0.0, 4.0),
-        forward: Vec3::NEG_Z,
-        yfov: 0.6,
-    }
+    Camera::looking(Vec3::new(0.0, 0.0, 4.0), Vec3::NEG_Z, 0.6)
 }
 
 /// A 16 x 8 UV sphere (224 triangles) under the sun, with exact vertex normals or none, of
@@ -315,14 +153,9 @@ fn sphere_scene_of(dir: &TempDir, name: &str, smooth: bool, material: Value) -> 
         smooth.then_some(&normal as &dyn Fn(Vec3) -> Vec3),
         0,
     );
-    let path = write_gltf(
-        dir,
-        name,
-        &[mesh],
-        json!([material]),
-        &sphere_camera(),
-        &[sun(sun_travel().as_vec3(), SUN_LUX)],
-    );
+    let path = GltfScene::new([mesh], json!([material]), sphere_camera())
+        .lights([sun(sun_travel().as_vec3(), SUN_LUX)])
+        .write(dir, name);
     Scene::load(&path, None).expect("sphere scene loads")
 }
 
@@ -443,7 +276,7 @@ fn sun_toward() -> DVec3 {
 
 /// A quad with corners `c[0..4]` in order, wound so its counter-clockwise normal is `facing`.
 fn quad(c: [DVec3; 4], facing: DVec3, normals: Option<DVec3>, material: usize) -> Mesh {
-    let positions: Vec<Vec3> = c.iter().map(|p| p.as_vec3()).collect();
+    let positions = c.iter().map(|p| p.as_vec3().to_array()).collect();
     let ccw = (c[1] - c[0]).cross(c[2] - c[0]).dot(facing) > 0.0;
     let indices = if ccw {
         vec![0, 1, 2, 0, 2, 3]
@@ -451,10 +284,8 @@ fn quad(c: [DVec3; 4], facing: DVec3, normals: Option<DVec3>, material: usize) -
         vec![0, 2, 1, 0, 3, 2]
     };
     Mesh {
-        positions,
-        normals: normals.map(|n| vec![n.as_vec3(); 4]),
-        indices,
-        material,
+        normals: normals.map(|n| vec![n.as_vec3().to_array(); 4]),
+        ..Mesh::new(positions, indices, material)
     }
 }
 
@@ -483,22 +314,17 @@ fn leaning_floor_scene(dir: &TempDir) -> Scene {
         None,
         1,
     );
-    let camera = Camera {
-        translation: Vec3::new(3.2, 1.4, 0.0),
-        forward: Vec3::new(-3.2, -0.75, 0.0),
-        yfov: 0.75,
-    };
-    let path = write_gltf(
-        dir,
-        "leaning-floor",
-        &[floor, wall],
+    let camera = Camera::looking(Vec3::new(3.2, 1.4, 0.0), Vec3::new(-3.2, -0.75, 0.0), 0.75);
+    let path = GltfScene::new(
+        [floor, wall],
         json!([
             lambert(FLOOR_ALBEDO as f32, 0.0),
             lambert(WALL_ALBEDO as f32, 0.0)
         ]),
-        &camera,
-        &[sun((-sun_toward()).as_vec3(), SUN_LUX)],
-    );
+        camera,
+    )
+    .lights([sun((-sun_toward()).as_vec3(), SUN_LUX)])
+    .write(dir, "leaning-floor");
     Scene::load(&path, None).expect("floor scene loads")
 }
 
@@ -668,8 +494,10 @@ fn floor_wall_reference(scene: &Scene, solution: &FloorWall) -> (Image, Vec<bool
     for y in 0..FLOOR_SIZE {
         for x in 0..FLOOR_SIZE {
             let centre = |dx: f64, dy: f64| {
-                camera_ray(
+                pinhole_ray(
                     scene,
+                    FLOOR_SIZE,
+                    FLOOR_SIZE,
                     (x as f64 + 0.5 + dx) / FLOOR_SIZE as f64,
                     (y as f64 + 0.5 + dy) / FLOOR_SIZE as f64,
                 )
@@ -720,7 +548,7 @@ fn photons_scattered_by_leaning_normals_take_the_adjoint_correction() {
     let nee = render(&ctx, &scene, settings(FLOOR_SIZE, FLOOR_SIZE, 150_000), 64);
     assert_finite(&nee.image);
     let (wall_error, _) = masked_error(&nee.image, &reference, &wall_mask);
-    let wall_mean = masked_mean_ratio(&nee.image, &reference, &wall_mask);
+    let wall_mean = mean_ratio_where(&nee.image, &reference, &wall_mask);
     let (floor_nee, floor_pixels) = masked_error(&nee.image, &reference, &floor_mask);
     let photons = render(
         &ctx,
@@ -799,11 +627,7 @@ fn bent(n: Vec3, p: Vec3) -> Vec3 {
 fn normals_bent_past_ninety_degrees_stay_finite_and_energy_bounded() {
     let Some(ctx) = device() else { return };
     let dir = TempDir::new("bent");
-    let camera = Camera {
-        translation: Vec3::ZERO,
-        forward: Vec3::new(0.3, -0.2, -1.0),
-        yfov: 1.2,
-    };
+    let camera = Camera::looking(Vec3::ZERO, Vec3::new(0.3, -0.2, -1.0), 1.2);
     let bent_inward = |p: Vec3| bent(-p.normalize(), p);
     let materials = json!([
         lambert(0.5, 1.0),
@@ -817,16 +641,16 @@ fn normals_bent_past_ninety_degrees_stay_finite_and_energy_bounded() {
         .iter()
         .zip(sphere.normals.as_ref().unwrap())
     {
-        faced_away += (n.dot(-p.normalize()) < 0.0) as usize;
+        faced_away += (Vec3::from(*n).dot(-Vec3::from(*p).normalize()) < 0.0) as usize;
     }
-    let path = write_gltf(&dir, "lambert", &[sphere], materials.clone(), &camera, &[]);
+    let path = GltfScene::new([sphere], materials.clone(), camera).write(&dir, "lambert");
     let lambert_scene = Scene::load(&path, None).expect("loads");
     assert!(lambert_scene.has_shading_normals());
     let mirror = Mesh {
         material: 1,
         ..uv_sphere(12, 6, true, Some(&bent_inward), 0)
     };
-    let path = write_gltf(&dir, "mirror", &[mirror], materials, &camera, &[]);
+    let path = GltfScene::new([mirror], materials, camera).write(&dir, "mirror");
     let mirror_scene = Scene::load(&path, None).expect("loads");
 
     let size = 24;

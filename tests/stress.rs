@@ -6,6 +6,7 @@
 
 mod common;
 
+use common::metrics::relative_rmse_of;
 use common::*;
 use glam::{Mat4, Vec3};
 use sppm::gpu::GpuContext;
@@ -166,16 +167,13 @@ fn channel_mean(p: [f32; 3]) -> f64 {
 
 /// Relative RMSE of `image / factor` against `base`.
 fn rel_rmse_scaled(image: &Image, factor: f64, base: &Image) -> f64 {
-    let mut sum = 0.0;
-    let mut n = 0.0;
-    for (a, b) in image.pixels.iter().zip(&base.pixels) {
-        for k in 0..3 {
-            let d = a[k] as f64 / factor - b[k] as f64;
-            sum += d * d;
-            n += 1.0;
-        }
-    }
-    (sum / n).sqrt() / base.mean_all()
+    relative_rmse_of(
+        image
+            .pixels
+            .iter()
+            .zip(&base.pixels)
+            .flat_map(|(a, b)| (0..3).map(move |k| (a[k] as f64 / factor, b[k] as f64))),
+    )
 }
 
 fn assert_radius_healthy(out: &RenderOutput) {

@@ -1,5 +1,12 @@
-//! Shared helpers of the device tier (DESIGN.md §7).
+//! Shared helpers of the tests (DESIGN.md §7; tests/README.md lists the tiers and what each
+//! module offers).
 #![allow(dead_code)]
+
+pub mod analytic;
+pub mod chi_square;
+pub mod gltf;
+pub mod metrics;
+pub mod reflection;
 
 use std::path::{Path, PathBuf};
 
@@ -7,8 +14,8 @@ use ash::vk;
 use sppm::gpu::{DescriptorBindings, GpuContext, Validation};
 use sppm::interface::{PushConstants, BINDING_BVH_TEXELS, BINDING_COUNT};
 use sppm::output::{compare, read_reference, Image, Metrics};
-use sppm::render::{RenderOutput, RenderSettings, Renderer};
-use sppm::scene::Scene;
+use sppm::render::{DirectLighting, RenderOutput, RenderSettings, Renderer};
+use sppm::scene::{Scene, SceneError};
 
 /// The default device with validation on when installed. Without a device the test is skipped,
 /// except under CI=true, where it fails: a device test never passes silently.
@@ -61,6 +68,14 @@ pub fn settings(width: u32, height: u32, photons: u32) -> RenderSettings {
     }
 }
 
+/// `settings` with direct light from photons alone (no next-event estimation).
+pub fn photons_only(settings: RenderSettings) -> RenderSettings {
+    RenderSettings {
+        direct: DirectLighting::Photons,
+        ..settings
+    }
+}
+
 pub fn render(
     ctx: &GpuContext,
     scene: &Scene,
@@ -72,6 +87,47 @@ pub fn render(
         .render(Some(iterations), None, |_| Ok(false))
         .expect("render");
     renderer.resolve().expect("resolve")
+}
+
+/// Loading must fail with an error naming the file (`scene.gltf`), the element and the problem
+/// (`message`, to the letter).
+pub fn expect_error(result: Result<Scene, SceneError>, element: &str, message: &str) -> SceneError {
+    expect_error_where(result, element, |text| text.contains(message), message)
+}
+
+/// As `expect_error`, with `message` found in any letter case.
+pub fn expect_error_any_case(
+    result: Result<Scene, SceneError>,
+    element: &str,
+    message: &str,
+) -> SceneError {
+    let wanted = message.to_lowercase();
+    expect_error_where(
+        result,
+        element,
+        |text| text.to_lowercase().contains(&wanted),
+        message,
+    )
+}
+
+fn expect_error_where(
+    result: Result<Scene, SceneError>,
+    element: &str,
+    has_message: impl Fn(&str) -> bool,
+    message: &str,
+) -> SceneError {
+    let error = match result {
+        Ok(_) => panic!("expected an error naming {element:?}, but the scene loaded"),
+        Err(e) => e,
+    };
+    let text = error.to_string();
+    assert!(text.contains("scene.gltf"), "no file name in: {text}");
+    assert!(
+        error.element.contains(element),
+        "element {element:?} not in: {text}"
+    );
+    assert!(has_message(&text), "{message:?} not in: {text}");
+    error
 }
 
 /// Vertex bytes (f32 xyz) followed by index bytes (u32): one glTF buffer of a triangle mesh.
