@@ -1,6 +1,6 @@
 //! The showcase scenes (scenes/<name>/, written by tools/scenes/make_showcase.py, README
-//! "Scenes"): each loads, the render plan compiles in the feature it is meant to show, the
-//! committed files are what the generator writes, and each renders a finite, lit image.
+//! "Scenes"): each loads, the render plan compiles in the feature it is meant to show, and the
+//! committed files are what the generator writes. Their renders: showcase_device.rs.
 
 mod common;
 
@@ -10,15 +10,6 @@ use common::*;
 use glam::Vec3;
 use sppm::render::{DirectLighting, RenderPlan, RenderSettings};
 use sppm::scene::{MaterialKind, Scene};
-
-const SHOWCASE: [&str; 6] = [
-    "caustic",
-    "lamp-behind-glass",
-    "mirror",
-    "depth-of-field",
-    "motion-blur",
-    "textured-environment",
-];
 
 fn plan(scene: &Scene) -> RenderPlan {
     RenderPlan::new(scene, &RenderSettings::default())
@@ -122,7 +113,7 @@ fn each_showcase_scene_plans_the_feature_it_shows() {
     assert!(!env.has_area_lights && !env.has_point_lights && !env.has_directional_lights);
 }
 
-/// The rare-event scenes of tests/rare_events.rs, from tools/scenes/make_rare_events.py.
+/// The rare-event scenes of tests/rare_events_device.rs, from tools/scenes/make_rare_events.py.
 const RARE_EVENTS: [&str; 2] = ["glass-cube-light", "glass-sphere-light"];
 
 /// The committed scenes are exactly what the generators write (so they stay the source).
@@ -251,27 +242,4 @@ fn run_generator(script: &str, dir: &TempDir, args: &[&str]) -> bool {
         String::from_utf8_lossy(&run.stderr)
     );
     true
-}
-
-/// Device tier: each scene renders at 32x32 for 2 iterations with a finite image that is not
-/// black, and no validation messages (the lamp behind glass with photons carrying all light, as
-/// the plan chooses).
-#[test]
-fn showcase_scenes_render_finite_lit_images() {
-    let Some(ctx) = device() else { return };
-    for name in SHOWCASE {
-        let scene = load(name);
-        let out = render(&ctx, &scene, settings(32, 32, 4000), 2);
-        assert_finite(&out.image);
-        let mean = out.image.mean_all();
-        assert!(mean > 1e-3, "{name}: image mean {mean}");
-        let lit = out
-            .image
-            .pixels
-            .iter()
-            .filter(|p| p.iter().sum::<f32>() > 1e-3)
-            .count();
-        assert!(lit >= 32 * 32 / 4, "{name}: only {lit} lit pixels");
-    }
-    assert_no_validation_messages(&ctx);
 }

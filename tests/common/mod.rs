@@ -4,6 +4,7 @@
 
 pub mod analytic;
 pub mod chi_square;
+pub mod cli;
 pub mod gltf;
 pub mod metrics;
 pub mod reflection;
@@ -44,6 +45,16 @@ pub fn kernel_bindings(ctx: &GpuContext) -> DescriptorBindings {
     DescriptorBindings::new(ctx, &kinds, std::mem::size_of::<PushConstants>() as u32)
         .expect("descriptor bindings")
 }
+
+/// The showcase scenes of scenes/ (tools/scenes/make_showcase.py writes them).
+pub const SHOWCASE: [&str; 6] = [
+    "caustic",
+    "lamp-behind-glass",
+    "mirror",
+    "depth-of-field",
+    "motion-blur",
+    "textured-environment",
+];
 
 pub fn scene_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes the rare-event scenes of the error-estimate tests (tests/rare_events.rs, README
+"""Writes the rare-event scenes of the error-estimate tests (tests/rare_events_device.rs, README
 "Where it fails"): scenes whose camera paths cross glass, where each crossing picks reflection
 or refraction by Fresnel and a pixel's per-pass estimates are rare bright values among many
 ordinary ones.
@@ -54,7 +54,7 @@ def glass_sphere_light():
     room(g)
     glass = g.material(s.glass("glass", 1.5))
     lamp = g.material(s.emitter("lamp", [1.0, 0.95, 0.9], 40.0))
-    # Faceted on purpose (no NORMAL): tests/rare_events.rs's figures were measured on it.
+    # Faceted on purpose (no NORMAL): tests/rare_events_device.rs's figures were measured on it.
     sphere = s.sphere([0.0, 1.1, 0.2], 0.4, 24, 48)
     sphere.normals = None
     g.object("glass sphere", [(sphere, glass)])

@@ -10,15 +10,9 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use common::cli::{scene_arg as scene, stderr};
 use common::TempDir;
 use sppm::output::{read_exr, read_exr_layer, read_exr_metadata, Checkpoint};
-
-fn scene(name: &str) -> String {
-    common::scene_path(name)
-        .join("scene.gltf")
-        .display()
-        .to_string()
-}
 
 fn text(path: &Path) -> String {
     path.to_str().expect("utf-8 path").to_string()
@@ -36,10 +30,6 @@ fn render_command(scene: &str, out: &Path, size: u32, photons: u32, extra: &[&st
 
 fn run(mut command: Command) -> Output {
     command.output().expect("sppm runs")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 /// The bits of the image and of every layer the render wrote.
