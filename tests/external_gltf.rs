@@ -10,8 +10,7 @@ mod common;
 #[path = "external_gltf/scenes.rs"]
 mod scenes;
 
-use std::process::Command;
-
+use common::cli::sppm;
 use glam::{Mat4, Vec3};
 use scenes::*;
 use sppm::scene::{Scene, Triangle};
@@ -168,10 +167,7 @@ fn camera_name_selects_each_camera_by_camera_or_node_name() {
 fn info_with_camera_flag_reports_the_chosen_camera() {
     for f in &FIXTURES {
         let path = f.path().display().to_string();
-        let out = Command::new(env!("CARGO_BIN_EXE_sppm"))
-            .args(["info", &path, "--camera", "oblique"])
-            .output()
-            .expect("sppm runs");
+        let out = sppm(&["info", &path, "--camera", "oblique"]);
         let text = String::from_utf8_lossy(&out.stdout);
         assert!(
             out.status.success(),

@@ -4,7 +4,9 @@
 
 mod common;
 
-use std::process::Command;
+use std::process::Output;
+
+use common::cli::{scene_arg, sppm, stderr};
 
 use sppm::interface::*;
 use sppm::render::plan::{feature_spec_ids, spec_constant_names};
@@ -141,19 +143,14 @@ fn hit_points_per_pixel_out_of_range_or_too_many_are_rejected() {
     assert!(memory_plan(&scene, &sppm).is_ok());
 }
 
+/// `sppm info scenes/cornell ARGS`.
+fn sppm_info(args: &[&str]) -> Output {
+    sppm(&[&["info", &scene_arg("cornell")][..], args].concat())
+}
+
 fn info(args: &[&str]) -> String {
-    let scene = common::scene_path("cornell").join("scene.gltf");
-    let out = Command::new(env!("CARGO_BIN_EXE_sppm"))
-        .arg("info")
-        .arg(&scene)
-        .args(args)
-        .output()
-        .expect("sppm runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = sppm_info(args);
+    assert!(out.status.success(), "{}", stderr(&out));
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
@@ -230,7 +227,6 @@ fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
 
 #[test]
 fn options_a_mode_would_ignore_are_refused() {
-    let scene = common::scene_path("cornell").join("scene.gltf");
     for (args, message) in [
         (
             &["--mode", "pm", "--alpha", "0.5"][..],
@@ -241,13 +237,8 @@ fn options_a_mode_would_ignore_are_refused() {
             "--hit-points-per-pixel applies to --mode ppm (or auto) only",
         ),
     ] {
-        let out = Command::new(env!("CARGO_BIN_EXE_sppm"))
-            .arg("info")
-            .arg(&scene)
-            .args(args)
-            .output()
-            .expect("sppm runs");
-        let stderr = String::from_utf8_lossy(&out.stderr);
+        let out = sppm_info(args);
+        let stderr = stderr(&out);
         assert!(
             !out.status.success() && stderr.contains(message),
             "{args:?}: {stderr}"
