@@ -427,13 +427,7 @@ fn a_camera_inside_glass_sees_the_furnace_scaled_by_eta_squared() {
     let Some(ctx) = device() else { return };
     let mut scene = load("furnace");
     let camera = scene.camera.world_from_camera.w_axis.truncate();
-    scene.materials.push(material(
-        &scene.materials[0],
-        "glass",
-        MaterialKind::Dielectric { ior: 1.5 },
-        Vec3::ONE,
-    ));
-    let g = scene.materials.len() as u32 - 1;
+    let g = push_glass(&mut scene);
     scene.triangles.extend(sphere(camera, 0.2, 24, g));
     let out = render(&ctx, &scene, settings(16, 16, 20_000), 32);
     assert_finite(&out.image);

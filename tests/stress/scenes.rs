@@ -32,6 +32,17 @@ pub fn material(template: &Material, name: &str, kind: MaterialKind, base_color:
     }
 }
 
+/// Adds clear glass (ior 1.5) like the scene's first material; returns its index.
+pub fn push_glass(scene: &mut Scene) -> u32 {
+    scene.materials.push(material(
+        &scene.materials[0],
+        "glass",
+        MaterialKind::Dielectric { ior: 1.5 },
+        Vec3::ONE,
+    ));
+    scene.materials.len() as u32 - 1
+}
+
 pub fn triangle(positions: [Vec3; 3], material: u32) -> Triangle {
     Triangle {
         positions,
@@ -118,13 +129,7 @@ pub fn point_light_in_a_glass_cube(open_faces: usize) -> (Scene, Scene) {
     light.intensity = Vec3::splat(0.3);
     bare.point_lights = vec![light];
     let mut glass = bare.clone();
-    glass.materials.push(material(
-        &glass.materials[0],
-        "glass",
-        MaterialKind::Dielectric { ior: 1.5 },
-        Vec3::ONE,
-    ));
-    let g = glass.materials.len() as u32 - 1;
+    let g = push_glass(&mut glass);
     let c = Vec3::new(0.278, 0.39, 0.28);
     // A hollow cube (walls 5 mm thick, the inner box wound inward): a solid one would trap
     // the light whose three direction cosines all lie below cos(critical angle) by total
