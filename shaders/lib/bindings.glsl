@@ -5,7 +5,7 @@
 
 // A storage buffer, not a uniform buffer: lavapipe (Mesa 22.3) inlines uniform-buffer values
 // into the shader at every pipeline bind and keeps each such copy until the pipeline is destroyed
-// (the camera pass grew the process by 650 KB an iteration; tests/memory_growth.rs).
+// (the camera pass grew the process by 650 KB an iteration; tests/memory_growth_device.rs).
 layout(set = 0, binding = BINDING_FRAME, std430) readonly buffer FrameBlock { FrameConstants frame; };
 layout(set = 0, binding = BINDING_TRIANGLES, std430) readonly buffer TriangleBuffer { GpuTriangle triangles[]; };
 // Texel i at (i % 4096, i / 4096): the triangles (BVH_TRIANGLE_TEXELS each, the same 48 bytes as

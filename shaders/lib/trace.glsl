@@ -38,7 +38,7 @@ float triangle_scale(vec3 p0, vec3 e1, vec3 e2) {
 // Relative ray epsilon: 64 float ulps of the larger of the point's and its triangle's vertex
 // magnitudes. Nothing absolute and nothing scene-wide: it follows the scene's scale, and one
 // vertex far from the origin does not push every other ray off its surface (DESIGN.md §7
-// stability cases; tests/stress.rs).
+// stability cases; tests/stress_device.rs).
 float ray_epsilon(vec3 p, float scale) {
     return 7.62939453e-6 * max(max_abs_component(p), scale);
 }

@@ -1,5 +1,5 @@
 #version 460
-// agreement_test: test-only kernel of tests/host_shader_agreement.rs (never part of a render).
+// agreement_test: test-only kernel of tests/host_shader_agreement_device.rs (never part of a render).
 // Case i runs one shader function the host also computes, on inputs the test gives, so the test
 // can hold the two definitions together. The function is push.phase:
 //   AGREEMENT_CAMERA_RAY:  camera_ray (lib/camera.glsl), in[0] = (ndc.xy, lens_u.xy);

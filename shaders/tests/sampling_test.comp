@@ -1,5 +1,5 @@
 #version 460
-// sampling_test: test-only kernel of tests/sampling.rs (never part of a render). It runs one
+// sampling_test: test-only kernel of tests/sampling_device.rs (never part of a render). It runs one
 // sampling routine of shaders/lib, chosen by the specialization constant SAMPLING_ROUTINE
 // (SPEC_SAMPLING_ROUTINE), in one of two modes (push.phase):
 //   SAMPLING_MODE_SAMPLE: invocation i draws sample i from RNG stream (seed push.iteration, i);
@@ -13,7 +13,7 @@
 // Dispatch: one invocation per sample or query point, push.emitted_lo of them.
 //
 // Adding a routine `sample_X(params, u)` with its `X_pdf(params, x)`: one ROUTINE_* number
-// below, one case in each of `draw` and `pdf`, and one call in tests/sampling.rs.
+// below, one case in each of `draw` and `pdf`, and one call in tests/sampling_device.rs.
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"
 #include "lib/rng.glsl"
@@ -31,7 +31,7 @@
 #define SAMPLING_PARAMS      2u
 #define STREAM_SAMPLING_TEST 0x9b05688cu
 
-// Routines (mirrored by `Routine` in tests/sampling.rs). Directions are unit vec3s, 2-D points
+// Routines (mirrored by `Routine` in tests/sampling_device.rs). Directions are unit vec3s, 2-D points
 // are (x, y) in xy, a light index is in x (as a float).
 #define ROUTINE_COSINE_HEMISPHERE            0u  // params[0].xyz: normal n
 #define ROUTINE_UNIFORM_SPHERE               1u

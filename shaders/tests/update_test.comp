@@ -1,5 +1,5 @@
 #version 460
-// update_test: test-only kernel of tests/progressive_update.rs (never part of a render). Hit
+// update_test: test-only kernel of tests/progressive_update_device.rs (never part of a render). Hit
 // point i takes the progressive update of lib/progressive_update.glsl with the pass sums the
 // test gives it, so the test can hold the GPU's update against src/render/update_math.rs.
 // Reads: frame.alpha (alpha), pixel_stats, and per hit point (M as uint bits, Phi) in the vec4

@@ -51,7 +51,7 @@ pub(crate) struct BenchArgs {
     #[arg(long, default_value_t = 5)]
     pub(crate) runs: u32,
     /// Instead of throughput: one long run of --iterations on the first scene (the stability
-    /// case of tests/stress.rs scaled up), printing at every power of ten the error against the
+    /// case of tests/stress_device.rs scaled up), printing at every power of ten the error against the
     /// scene's reference.exr, the smallest radius and the largest photon count. E.g.
     /// `sppm bench scenes/cornell/scene.gltf --long-run --size 16 --photons 256 --iterations 1000000`.
     #[arg(long)]

@@ -85,7 +85,7 @@ pub(crate) struct RenderArgs {
 }
 
 /// Test-only: milliseconds to sleep halfway through every checkpoint write, so that the crash
-/// tests can kill the process there (tests/checkpoint.rs).
+/// tests can kill the process there (tests/long_renders_device.rs).
 pub(crate) const CHECKPOINT_PAUSE_VARIABLE: &str = "SPPM_TEST_CHECKPOINT_PAUSE_MS";
 
 pub(crate) fn layer_image(width: u32, height: u32, values: impl Iterator<Item = f32>) -> Image {

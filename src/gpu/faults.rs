@@ -1,5 +1,5 @@
 //! Test-only fault injection: `SPPM_TEST_FAULT` makes the n-th submission or allocation fail
-//! as a device would, so that the tests can check what a user then sees (tests/device_faults.rs).
+//! as a device would, so that the tests can check what a user then sees (tests/long_renders_device.rs).
 //!
 //! - `device-lost:N`: the N-th submission (1-based) and every one after it fail with
 //!   VK_ERROR_DEVICE_LOST, as a lost device does;

@@ -103,7 +103,7 @@ impl Checkpoint {
     }
 
     /// `write`, sleeping halfway through the temporary file for `pause` (the crash tests kill
-    /// the process there, see `tests/checkpoint.rs`).
+    /// the process there, see `tests/long_renders_device.rs`).
     pub fn write_with_pause(
         &self,
         path: &Path,

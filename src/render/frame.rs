@@ -1,7 +1,7 @@
 //! The frame constants (FrameConstants, shaders/lib/interface.glsl) of a scene posed at a
 //! shutter time: camera basis, lens, image and grid sizes, radius rule, light totals; and the
 //! camera ray they give, as shaders/lib/camera.glsl traces it (`camera_ray`, held against the
-//! shader by tests/host_shader_agreement.rs).
+//! shader by tests/host_shader_agreement_device.rs).
 
 use super::*;
 

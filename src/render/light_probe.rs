@@ -299,7 +299,7 @@ fn triangle_point(corners: &[Vec3; 3], u: [f32; 2]) -> Vec3 {
 }
 
 /// trace.glsl's `ray_epsilon` at a point of the triangle with `corners`: 64 ulps of its largest
-/// vertex coordinate magnitude (tests/host_shader_agreement.rs holds the two together).
+/// vertex coordinate magnitude (tests/host_shader_agreement_device.rs holds the two together).
 pub fn ray_epsilon(corners: &[Vec3; 3]) -> f32 {
     let [p0, p1, p2] = *corners;
     RAY_EPSILON * p0.abs().max(p1.abs()).max(p2.abs()).max_element()

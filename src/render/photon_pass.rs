@@ -54,7 +54,7 @@ impl Renderer<'_> {
 /// Photon paths one invocation traces in turn (path regeneration keeps SIMD lanes busy despite
 /// Russian roulette). Kept small: llvmpipe ends any shader loop after 65535 iterations, counting
 /// the BVH traversal and grid scans nested inside, so an invocation's whole sequence of paths
-/// must stay well inside that (tests/stress.rs found 16 paths of depth 64 cut short;
+/// must stay well inside that (tests/stress_device.rs found 16 paths of depth 64 cut short;
 /// `check_paths_done` reports any that still are).
 pub const PATHS_PER_INVOCATION: u32 = 1;
 

@@ -89,7 +89,7 @@ impl RenderBuffers {
 /// Every binding is a storage buffer but the BVH image. The frame constants too, not a uniform
 /// buffer: lavapipe (Mesa 22.3) inlines uniform-buffer values into a shader and keeps every
 /// such variant until the pipeline is destroyed, recompiling it at each bind (650 KB a camera
-/// pass; see `tests/memory_growth.rs`).
+/// pass; see `tests/memory_growth_device.rs`).
 pub fn descriptor_kinds() -> Vec<vk::DescriptorType> {
     (0..BINDING_COUNT)
         .map(|b| {

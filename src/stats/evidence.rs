@@ -12,7 +12,7 @@ pub const ABSENT_BRANCH_EXPOSURE: f64 = 3.0;
 pub const MIN_BOUNDED_PASSES: u32 = 16;
 
 /// Default window radius (pixels) of [`pooled_variance`] for pixels whose camera paths branch:
-/// on the rare-event scenes (tests/rare_events.rs) radius 0 leaves 19 of 4096 pixels off by more
+/// on the rare-event scenes (tests/rare_events_device.rs) radius 0 leaves 19 of 4096 pixels off by more
 /// than 5x their 90% bound after 200 passes, radius 1 none (docs/validation.md).
 pub const POOLING_RADIUS: u32 = 1;
 
