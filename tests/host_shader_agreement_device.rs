@@ -8,15 +8,14 @@
 
 mod common;
 
-use ash::vk;
+use common::kernel::{run_kernel as run_kernel_on, KernelBuffer};
 use glam::{Vec2, Vec3};
-use sppm::gpu::{ComputePipeline, GpuContext};
+use sppm::gpu::GpuContext;
 use sppm::interface::*;
 use sppm::render::light_probe::ray_epsilon;
 use sppm::render::{bilinear_srgb, camera_ray, Renderer, SceneData};
 use sppm::scene::{Scene, Wrap};
 
-const WORKGROUP: u32 = 64;
 /// shaders/tests/agreement_test.comp's functions and its vec4s per case.
 const CAMERA_RAY: u32 = 0;
 const RAY_EPSILON: u32 = 1;
@@ -34,75 +33,47 @@ fn run_kernel(
     lens: bool,
     cases: &[[[f32; 4]; INPUTS]],
 ) -> Vec<[[f32; 4]; OUTPUTS]> {
-    let bindings = common::kernel_bindings(ctx);
     let inputs: Vec<[f32; 4]> = cases.iter().flatten().copied().collect();
     let outputs = vec![[0.0f32; 4]; cases.len() * OUTPUTS];
-    let atlas = if atlas.is_empty() { &[0u32][..] } else { atlas };
-    let uploads: [(u32, &str, &[u8]); 4] = [
-        (BINDING_FRAME, "agreement frame", bytemuck::bytes_of(frame)),
-        (
-            BINDING_ERROR_OUTPUT,
-            "agreement inputs",
-            bytemuck::cast_slice(&inputs),
-        ),
-        (
-            BINDING_OUTPUT,
-            "agreement outputs",
-            bytemuck::cast_slice(&outputs),
-        ),
-        (
-            BINDING_TEXTURE_ATLAS,
-            "agreement atlas",
-            bytemuck::cast_slice(atlas),
-        ),
+    let buffers = [
+        KernelBuffer {
+            binding: BINDING_FRAME,
+            name: "agreement frame",
+            bytes: bytemuck::bytes_of(frame),
+        },
+        KernelBuffer {
+            binding: BINDING_ERROR_OUTPUT,
+            name: "agreement inputs",
+            bytes: bytemuck::cast_slice(&inputs),
+        },
+        KernelBuffer {
+            binding: BINDING_OUTPUT,
+            name: "agreement outputs",
+            bytes: bytemuck::cast_slice(&outputs),
+        },
+        KernelBuffer {
+            binding: BINDING_TEXTURE_ATLAS,
+            name: "agreement atlas",
+            bytes: bytemuck::cast_slice(atlas),
+        },
     ];
-    let mut buffers = Vec::new();
-    for (binding, name, bytes) in uploads {
-        let buffer = ctx
-            .create_storage_buffer(name, bytes.len() as u64)
-            .expect("buffer");
-        ctx.upload(&buffer, 0, bytes).expect("upload");
-        bindings.bind_buffer(ctx, binding, vk::DescriptorType::STORAGE_BUFFER, &buffer);
-        buffers.push(buffer);
-    }
-    let spec = [
-        (SPEC_WORKGROUP_SIZE, WORKGROUP),
-        (SPEC_HAS_LENS, lens as u32),
-    ];
-    let pipeline = ComputePipeline::new(
-        ctx,
-        &bindings,
-        "agreement_test",
-        sppm::shaders::AGREEMENT_TEST,
-        WORKGROUP,
-        &spec,
-    )
-    .expect("agreement_test pipeline");
     let push = PushConstants {
         phase: function,
         emitted_lo: cases.len() as u32,
         ..PushConstants::default()
     };
-    ctx.submit_and_wait("agreement_test", |rec| {
-        rec.barrier();
-        rec.dispatch(
-            &pipeline,
-            &bindings,
-            bytemuck::bytes_of(&push),
-            pipeline.groups_for(cases.len() as u32),
-            None,
-        );
-    })
-    .expect("agreement_test dispatch");
-    let bytes = ctx.download(&buffers[2]).expect("outputs download");
-    let out: &[[f32; 4]] = bytemuck::cast_slice(&bytes[..std::mem::size_of_val(&outputs[..])]);
-    let result = out.chunks(OUTPUTS).map(|c| [c[0], c[1]]).collect();
-    pipeline.destroy(ctx);
-    bindings.destroy(ctx);
-    for b in buffers {
-        ctx.destroy_buffer(b);
-    }
-    result
+    let after = run_kernel_on(
+        ctx,
+        ("agreement_test", sppm::shaders::AGREEMENT_TEST),
+        &[(SPEC_HAS_LENS, lens as u32)],
+        &buffers,
+        &push,
+        cases.len() as u32,
+    );
+    bytemuck::cast_slice::<u8, [f32; 4]>(&after[2])
+        .chunks(OUTPUTS)
+        .map(|c| [c[0], c[1]])
+        .collect()
 }
 
 fn v3(v: [f32; 4]) -> Vec3 {

@@ -4,13 +4,11 @@
 
 mod common;
 
-use ash::vk;
 use bytemuck::Zeroable;
-use sppm::gpu::{ComputePipeline, GpuContext};
+use common::kernel::{run_kernel, KernelBuffer};
+use sppm::gpu::GpuContext;
 use sppm::interface::*;
 use sppm::render::update_math::{update, PixelState};
-
-const WORKGROUP: u32 = 64;
 
 /// Runs update_test.comp once over `states` with `passes` (M, Phi) at `alpha`; the states after.
 fn gpu_update(
@@ -19,7 +17,6 @@ fn gpu_update(
     states: &[PixelState],
     passes: &[(u32, [f32; 3])],
 ) -> Vec<PixelState> {
-    let bindings = common::kernel_bindings(ctx);
     let mut frame = FrameConstants::zeroed();
     frame.alpha = alpha;
     let stats: Vec<PixelStats> = states
@@ -37,81 +34,58 @@ fn gpu_update(
     // names them: they are bound, zeroed.
     let direct = vec![DirectAccum::zeroed(); states.len()];
     let error = vec![ErrorStats::zeroed(); states.len()];
-    let uploads: [(u32, &str, &[u8]); 5] = [
-        (
+    let buffer = |binding, name, bytes| KernelBuffer {
+        binding,
+        name,
+        bytes,
+    };
+    let buffers = [
+        buffer(
             BINDING_FRAME,
             "update test frame",
             bytemuck::bytes_of(&frame),
         ),
-        (
+        buffer(
             BINDING_PIXEL_STATS,
             "update test pixel stats",
             bytemuck::cast_slice(&stats),
         ),
-        (
+        buffer(
             BINDING_ERROR_OUTPUT,
             "update test pass sums",
             bytemuck::cast_slice(&sums),
         ),
-        (
+        buffer(
             BINDING_DIRECT_ACCUM,
             "update test direct sums",
             bytemuck::cast_slice(&direct),
         ),
-        (
+        buffer(
             BINDING_ERROR_STATS,
             "update test error stats",
             bytemuck::cast_slice(&error),
         ),
     ];
-    let mut buffers = Vec::new();
-    for (binding, name, bytes) in uploads {
-        let buffer = ctx
-            .create_storage_buffer(name, bytes.len() as u64)
-            .expect("buffer");
-        ctx.upload(&buffer, 0, bytes).expect("upload");
-        bindings.bind_buffer(ctx, binding, vk::DescriptorType::STORAGE_BUFFER, &buffer);
-        buffers.push(buffer);
-    }
-    let pipeline = ComputePipeline::new(
-        ctx,
-        &bindings,
-        "update_test",
-        sppm::shaders::UPDATE_TEST,
-        WORKGROUP,
-        &[(SPEC_WORKGROUP_SIZE, WORKGROUP)],
-    )
-    .expect("update_test pipeline");
     let push = PushConstants {
         emitted_lo: states.len() as u32,
         ..PushConstants::default()
     };
-    ctx.submit_and_wait("update_test", |rec| {
-        rec.barrier();
-        rec.dispatch(
-            &pipeline,
-            &bindings,
-            bytemuck::bytes_of(&push),
-            pipeline.groups_for(states.len() as u32),
-            None,
-        );
-    })
-    .expect("update_test dispatch");
-    let bytes = ctx.download(&buffers[1]).expect("pixel stats download");
-    let after = bytemuck::cast_slice::<u8, PixelStats>(&bytes[..std::mem::size_of_val(&stats[..])])
+    let after = run_kernel(
+        ctx,
+        ("update_test", sppm::shaders::UPDATE_TEST),
+        &[],
+        &buffers,
+        &push,
+        states.len() as u32,
+    );
+    bytemuck::cast_slice::<u8, PixelStats>(&after[1])
         .iter()
         .map(|p| PixelState {
             count: u64::from(p.photon_count[0]) | (u64::from(p.photon_count[1]) << 32),
             radius_sq: p.tau_radius_sq[3],
             tau: [p.tau_radius_sq[0], p.tau_radius_sq[1], p.tau_radius_sq[2]],
         })
-        .collect();
-    pipeline.destroy(ctx);
-    bindings.destroy(ctx);
-    for b in buffers {
-        ctx.destroy_buffer(b);
-    }
-    after
+        .collect()
 }
 
 /// Relative difference, with `floor` as the scale below which values count as equal.

@@ -6,6 +6,7 @@ pub mod analytic;
 pub mod chi_square;
 pub mod cli;
 pub mod gltf;
+pub mod kernel;
 pub mod metrics;
 pub mod reflection;
 

@@ -1,0 +1,69 @@
+//! One dispatch of a test-only kernel (shaders/tests/*.comp) on the renderer's descriptor
+//! layout: buffers uploaded to the bindings it reads, read back after.
+
+use ash::vk;
+use sppm::gpu::{ComputePipeline, GpuContext};
+use sppm::interface::{PushConstants, SPEC_WORKGROUP_SIZE};
+
+/// Workgroup size of the test kernels.
+pub const WORKGROUP: u32 = 64;
+
+/// A buffer of a test kernel: its binding, debug name and contents.
+pub struct KernelBuffer<'b> {
+    pub binding: u32,
+    pub name: &'static str,
+    pub bytes: &'b [u8],
+}
+
+/// Runs kernel `name` (`spirv`, specialized by `spec` besides its workgroup size) once with
+/// `push` over `invocations` invocations, `buffers` bound; the buffers' bytes after, in order.
+pub fn run_kernel(
+    ctx: &GpuContext,
+    (name, spirv): (&'static str, &[u8]),
+    spec: &[(u32, u32)],
+    buffers: &[KernelBuffer],
+    push: &PushConstants,
+    invocations: u32,
+) -> Vec<Vec<u8>> {
+    let bindings = super::kernel_bindings(ctx);
+    let mut made = Vec::new();
+    for b in buffers {
+        let buffer = ctx
+            .create_storage_buffer(b.name, b.bytes.len().max(4) as u64)
+            .expect("test kernel buffer");
+        ctx.upload(&buffer, 0, b.bytes).expect("upload");
+        bindings.bind_buffer(ctx, b.binding, vk::DescriptorType::STORAGE_BUFFER, &buffer);
+        made.push(buffer);
+    }
+    let spec: Vec<(u32, u32)> = [(SPEC_WORKGROUP_SIZE, WORKGROUP)]
+        .into_iter()
+        .chain(spec.iter().copied())
+        .collect();
+    let pipeline = ComputePipeline::new(ctx, &bindings, name, spirv, WORKGROUP, &spec)
+        .expect("test kernel pipeline");
+    ctx.submit_and_wait(name, |rec| {
+        rec.barrier();
+        rec.dispatch(
+            &pipeline,
+            &bindings,
+            bytemuck::bytes_of(push),
+            pipeline.groups_for(invocations),
+            None,
+        );
+    })
+    .expect("test kernel dispatch");
+    let after = buffers
+        .iter()
+        .zip(&made)
+        .map(|(b, buffer)| {
+            let bytes = ctx.download(buffer).expect("test kernel readback");
+            bytes[..b.bytes.len()].to_vec()
+        })
+        .collect();
+    pipeline.destroy(ctx);
+    bindings.destroy(ctx);
+    for buffer in made {
+        ctx.destroy_buffer(buffer);
+    }
+    after
+}
