@@ -60,7 +60,7 @@ pub(super) struct Pass {
 /// (binding, debug name, bytes) of one buffer.
 pub type PlannedBuffer = (u32, &'static str, u64);
 
-/// What buffer sizes follow: the scene's flattened data, the frame constants, the plan.
+/// What the passes' buffer sizes follow: the frame constants (sizes, capacities) and the plan.
 pub(super) struct BufferSizing<'s> {
     pub frame: &'s FrameConstants,
     pub plan: &'s RenderPlan,
