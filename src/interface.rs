@@ -432,7 +432,7 @@ pub struct PushConstants {
     pub iterations_done: u32,
     pub t_factor_bits: u32,
     /// Index of this dispatch's first invocation: a long pass runs as several dispatches
-    /// (`Renderer::dispatch_over`), each invocation keeping the index it has in one.
+    /// (`Renderer::dispatch_in_chunks`), each invocation keeping the index it has in one.
     pub first_invocation: u32,
     /// Invocations of the whole pass, rounded up to workgroups (the photon pass's stride).
     pub invocation_count: u32,

@@ -134,6 +134,18 @@ fn camera_rays_match_the_shader_with_a_pinhole_and_a_thin_lens() {
             origin_gap <= 1e-5 * scale && dir_gap <= 1e-5,
             "{name}: host and shader camera rays differ by {origin_gap} m, {dir_gap}"
         );
+        if !lens {
+            // The analytic tests' f64 pinhole (tests/common/analytic.rs) is the same camera.
+            let mut worst = 0.0f64;
+            for case in &cases {
+                let [x, y, ..] = case[0];
+                let film = (0.5 * (x as f64 + 1.0), 0.5 * (1.0 - y as f64));
+                let (o, d) = common::analytic::pinhole_ray(&scene, 16, 12, film.0, film.1);
+                let (ho, hd) = camera_ray(&frame, false, Vec2::new(x, y), Vec2::ZERO);
+                worst = worst.max(o.distance(ho.as_dvec3()) + d.distance(hd.as_dvec3()));
+            }
+            assert!(worst <= 1e-6, "the analytic pinhole differs by {worst}");
+        }
         if lens {
             // Negative control: the host's pinhole against the shader's lens is caught.
             let (origin_gap, _) = camera_ray_gap(&frame, false, &cases, &gpu);

@@ -58,6 +58,6 @@ impl Renderer<'_> {
         push: &PushConstants,
         timer: Option<&mut PassTimer>,
     ) {
-        self.dispatch_per_hit_point(rec, PassId::CameraPass, push, timer);
+        self.dispatch_pass(rec, PassId::CameraPass, push, None, timer);
     }
 }

@@ -40,6 +40,6 @@ impl Renderer<'_> {
         push: &PushConstants,
         timer: Option<&mut PassTimer>,
     ) {
-        self.dispatch_per_hit_point(rec, PassId::DirectPass, push, timer);
+        self.dispatch_pass(rec, PassId::DirectPass, push, None, timer);
     }
 }

@@ -77,11 +77,11 @@ impl Pipelines {
         plan: &RenderPlan,
     ) -> Result<Pipelines, GpuError> {
         let mut built = Pipelines(Vec::with_capacity(PASSES.len()));
+        let mut spec = plan.specialization();
         for pass in PASSES {
             // Indexed by `PassId` (the table's order, passes.rs tests).
             debug_assert_eq!(pass.id as usize, built.0.len());
             let size = pass.workgroup_size(plan);
-            let mut spec = plan.specialization();
             spec[0] = (SPEC_WORKGROUP_SIZE, size);
             match ComputePipeline::new(ctx, bindings, pass.name, pass.spirv, size, &spec) {
                 Ok(p) => built.0.push(p),
@@ -326,36 +326,33 @@ impl<'a> Renderer<'a> {
         }
     }
 
-    /// Dispatches `pass` with one invocation per hit point (per pixel in SPPM and PM), in
-    /// dispatches of bounded time.
-    fn dispatch_per_hit_point(
+    /// Dispatches `pass` over its invocations (`Pass::invocations` under this frame); a pass of
+    /// bounded time as dispatches of bounded size (bounded_dispatch.rs), only its workgroups
+    /// `range` when given.
+    fn dispatch_pass(
         &self,
         rec: &mut Recorder,
         pass: PassId,
         push: &PushConstants,
+        range: Option<(u32, u32)>,
         timer: Option<&mut PassTimer>,
     ) {
         let pipeline = &self.pipelines[pass];
-        let points = self.frame.hit_point_count;
-        self.dispatch_in_chunks(rec, pipeline, push, points, None, timer);
-    }
-
-    fn dispatch_over(
-        &self,
-        rec: &mut Recorder,
-        pipeline: &ComputePipeline,
-        push: &PushConstants,
-        invocations: u32,
-        timer: Option<&mut PassTimer>,
-    ) {
-        let groups = pipeline.groups_for(invocations);
-        rec.dispatch(
-            pipeline,
-            &self.bindings,
-            bytemuck::bytes_of(push),
-            groups,
-            timer,
-        );
+        let invocations = PASSES[pass as usize]
+            .invocations
+            .count(&self.frame, pipeline.workgroup_size);
+        if PASSES[pass as usize].invocations.bounded() {
+            self.dispatch_in_chunks(rec, pipeline, push, invocations, range, timer);
+        } else {
+            let groups = pipeline.groups_for(invocations);
+            rec.dispatch(
+                pipeline,
+                &self.bindings,
+                bytemuck::bytes_of(push),
+                groups,
+                timer,
+            );
+        }
     }
 
     /// One iteration, top to bottom: its stages into one submission.

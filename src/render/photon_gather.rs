@@ -53,6 +53,6 @@ impl Renderer<'_> {
         push: &PushConstants,
         timer: Option<&mut PassTimer>,
     ) {
-        self.dispatch_per_hit_point(rec, PassId::PhotonGather, push, timer);
+        self.dispatch_pass(rec, PassId::PhotonGather, push, None, timer);
     }
 }

@@ -190,18 +190,12 @@ impl Renderer<'_> {
         iteration: u32,
         timer: &mut Option<PassTimer>,
     ) {
-        let photons = self.frame.photon_capacity;
+        let push = self.push(iteration, 0);
+        self.dispatch_pass(rec, PassId::PhotonCount, &push, None, timer.as_mut());
+        rec.barrier();
+        // The scan's phases differ in shape (phase 1 is one workgroup), so it is recorded here.
         let cells = self.frame.hash_cells;
         let bindings = &self.bindings;
-        let count = &self.pipelines[PassId::PhotonCount];
-        rec.dispatch(
-            count,
-            bindings,
-            bytemuck::bytes_of(&self.push(iteration, 0)),
-            count.groups_for(photons),
-            timer.as_mut(),
-        );
-        rec.barrier();
         let scan = &self.pipelines[PassId::GridScan];
         for (phase, groups) in [(0, cells / SCAN_TILE), (1, 1), (2, cells / SCAN_TILE)] {
             rec.dispatch(
@@ -213,14 +207,7 @@ impl Renderer<'_> {
             );
             rec.barrier();
         }
-        let scatter = &self.pipelines[PassId::PhotonScatter];
-        rec.dispatch(
-            scatter,
-            bindings,
-            bytemuck::bytes_of(&self.push(iteration, 0)),
-            scatter.groups_for(photons),
-            timer.as_mut(),
-        );
+        self.dispatch_pass(rec, PassId::PhotonScatter, &push, None, timer.as_mut());
         rec.barrier();
     }
 }

@@ -45,9 +45,7 @@ impl Renderer<'_> {
         groups: Option<(u32, u32)>,
         timer: Option<&mut PassTimer>,
     ) {
-        let invocations = photon_invocations(self.frame.photons_per_pass);
-        let pipeline = &self.pipelines[PassId::PhotonPass];
-        self.dispatch_in_chunks(rec, pipeline, push, invocations, groups, timer);
+        self.dispatch_pass(rec, PassId::PhotonPass, push, groups, timer);
     }
 }
 

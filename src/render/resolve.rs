@@ -48,7 +48,6 @@ fn schedule(_: &RenderPlan) -> Option<String> {
 impl Renderer<'_> {
     /// The radiance (and error estimate) of every pixel into the output buffers.
     pub(super) fn resolve_pass(&self, rec: &mut Recorder, push: &PushConstants) {
-        let pipeline = &self.pipelines[PassId::Resolve];
-        self.dispatch_over(rec, pipeline, push, self.frame.pixel_count, None);
+        self.dispatch_pass(rec, PassId::Resolve, push, None, None);
     }
 }

@@ -39,9 +39,8 @@ impl<'a> Renderer<'a> {
             .find(|(label, _)| *label == super::photon_pass::PASS.name)
             .and_then(|(_, ms)| ms.last())
             .map_or(self.last_iteration_seconds, |ms| ms / 1e3);
-        let pipeline = &self.pipelines[PassId::PhotonPass];
-        let invocations = super::photon_pass::photon_invocations(self.frame.photons_per_pass);
-        let groups = pipeline.groups_for(invocations).max(1);
+        let pass = &super::passes::PASSES[PassId::PhotonPass as usize];
+        let groups = pass.workgroups(&self.frame, &self.plan).max(1) as u32;
         let parts = ((photon_seconds / STAGE_SECONDS).ceil() as u32).clamp(1, groups);
         let per_part = groups.div_ceil(parts);
         let mut stages = vec![Stage::VisiblePoints];

@@ -1,5 +1,6 @@
-//! Analytic images: the renderer's pinhole camera written out on the CPU (`src/render/mod.rs`
-//! frame_constants, camera_pass.comp), and pixel means over stratified film points.
+//! Analytic images: the renderer's pinhole camera in f64 on the CPU (held against
+//! `sppm::render::camera_ray`, and that against camera.glsl, by
+//! tests/host_shader_agreement_device.rs), and pixel means over stratified film points.
 
 use glam::DVec3;
 use sppm::output::Image;
