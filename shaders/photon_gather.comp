@@ -7,15 +7,17 @@
 // Laplacian, 24 (2 t^2 - 1), give the Laplacian sums (Hachisuka, Jarosz & Jensen 2010, §4: the
 // bias is estimated from the Laplacian of L). Sums are 64-bit fixed point, so they do not
 // depend on the order the photons were stored or sorted in. Each hit point then takes its
-// progressive update (lib/progressive_update.glsl) in the same invocation. With shading normals
-// f_r is the BSDF about the visible point's shading normal and each photon also takes
+// progressive update (lib/progressive_update.glsl) in the same invocation; with several devices
+// (push.phase: GATHER_*) each writes the sums of its photons to pass_sums, the host adds them
+// across the devices, and a second dispatch takes the update from the added sums. With shading
+// normals f_r is the BSDF about the visible point's shading normal and each photon also takes
 // |w_p.n_s| / |w_p.n_g|: the photons' density per unit of true surface measures the irradiance
 // through it (|w_p.n_g|), the shading-normal BSDF integrates against |w_p.n_s| (as NEE does;
 // lib/shading_normals.glsl, Veach 1997 §5.3).
 // Reads: frame, visible_points, pixel_stats, direct_accum.last, photons, grid_count, grid_end,
 //        grid_entries, counters.grid_level_mask (or max_radius_bits), error_stats.
 // Writes: pixel_stats, error_stats (with error estimation), counters.grid_entries_scanned and
-//         gather_points_done.
+//         gather_points_done; pass_sums (several devices: read by the update phase).
 // Dispatch: one invocation per hit point.
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"
@@ -38,9 +40,33 @@ void add_fixed64(inout uvec2 sum, uvec2 value) {
     sum.x = lo;
 }
 
+// The progressive update of hit point `point` (statistics `stats` before the pass) from its
+// pass's fixed-point sums.
+void update_from_sums(uint point, PixelStats stats, uint m, uvec2 phi_r, uvec2 phi_g, uvec2 phi_b,
+                      uvec2 lap_r, uvec2 lap_g, uvec2 lap_b) {
+    float fixed_to_flux = frame.fixed_to_flux;
+    vec3 phi = vec3(from_fixed64(phi_r.x, phi_r.y, fixed_to_flux),
+                    from_fixed64(phi_g.x, phi_g.y, fixed_to_flux),
+                    from_fixed64(phi_b.x, phi_b.y, fixed_to_flux));
+    vec3 lap = vec3(0.0);
+    if (ERROR_ESTIMATE) {
+        lap = vec3(from_fixed64_signed(lap_r.x, lap_r.y, fixed_to_flux),
+                   from_fixed64_signed(lap_g.x, lap_g.y, fixed_to_flux),
+                   from_fixed64_signed(lap_b.x, lap_b.y, fixed_to_flux));
+    }
+    progressive_update(point, stats, m, phi, lap);
+}
+
 void main() {
     uint point = push.first_invocation + gl_GlobalInvocationID.x;
     if (point >= frame.hit_point_count) return;
+    if (push.phase == GATHER_UPDATE_FROM_SUMS) {
+        // Several devices: the update from the sums the host added across them.
+        PassSums sums = pass_sums[point];
+        update_from_sums(point, pixel_stats[point], sums.photons, sums.phi_r, sums.phi_g, sums.phi_b,
+                         sums.laplacian_r, sums.laplacian_g, sums.laplacian_b);
+        return;
+    }
     uint m = 0u;
     uvec2 phi_r = uvec2(0u), phi_g = uvec2(0u), phi_b = uvec2(0u);
     uvec2 lap_r = uvec2(0u), lap_g = uvec2(0u), lap_b = uvec2(0u);
@@ -125,18 +151,13 @@ void main() {
             }
         }
     }
-    // The pass is complete for this hit point: the progressive update follows at once.
-    float fixed_to_flux = frame.fixed_to_flux;
-    vec3 phi = vec3(from_fixed64(phi_r.x, phi_r.y, fixed_to_flux),
-                    from_fixed64(phi_g.x, phi_g.y, fixed_to_flux),
-                    from_fixed64(phi_b.x, phi_b.y, fixed_to_flux));
-    vec3 lap = vec3(0.0);
-    if (ERROR_ESTIMATE) {
-        lap = vec3(from_fixed64_signed(lap_r.x, lap_r.y, fixed_to_flux),
-                   from_fixed64_signed(lap_g.x, lap_g.y, fixed_to_flux),
-                   from_fixed64_signed(lap_b.x, lap_b.y, fixed_to_flux));
+    if (push.phase == GATHER_SUMS_ONLY) {
+        // Several devices: the host adds every device's sums, then runs the update.
+        pass_sums[point] = PassSums(m, 0u, phi_r, phi_g, phi_b, lap_r, lap_g, lap_b, uvec2(0u));
+    } else {
+        // The pass is complete for this hit point: the progressive update follows at once.
+        update_from_sums(point, stats, m, phi_r, phi_g, phi_b, lap_r, lap_g, lap_b);
     }
-    progressive_update(point, stats, m, phi, lap);
     if (scanned != 0u) ATOMIC_ADD_FIXED64(counters.grid_entries_scanned_lo, counters.grid_entries_scanned_hi, uvec2(scanned, 0u));
     atomicAdd(counters.gather_points_done, 1u);
 }

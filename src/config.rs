@@ -73,6 +73,9 @@ pub struct RenderSettings {
     /// Longest a dispatch of the camera, direct, photon or gather pass should run, in ms: a
     /// longer pass runs as several dispatches (bounded_dispatch.rs; the same bits). None: one.
     pub max_dispatch_ms: Option<f64>,
+    /// Devices the render runs on (`Renderer::on_devices`, src/render/device_split.rs): each
+    /// traces a share of every iteration's photon paths. Set by the renderer, not validated.
+    pub devices: u32,
 }
 
 impl Default for RenderSettings {
@@ -98,6 +101,7 @@ impl Default for RenderSettings {
             all_features: false,
             grid_levels: GRID_LEVELS_MAX,
             max_dispatch_ms: Some(DEFAULT_MAX_DISPATCH_MS),
+            devices: 1,
         }
     }
 }

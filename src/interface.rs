@@ -57,7 +57,9 @@ pub const BINDING_SHADING_NORMALS: u32 = 21;
 pub const BINDING_VERTEX_COLORS: u32 = 22;
 // ---- normal maps ----
 pub const BINDING_TANGENTS: u32 = 23;
-pub const BINDING_COUNT: u32 = 24;
+// ---- several devices (src/render/device_split.rs) ----
+pub const BINDING_PASS_SUMS: u32 = 24;
+pub const BINDING_COUNT: u32 = 25;
 
 // ---- specialization constant ids (SPEC_*), in order ----
 pub const SPEC_WORKGROUP_SIZE: u32 = 0;
@@ -142,6 +144,12 @@ pub const GRID_LEVEL_WORDS: u32 = 8;
 pub const GRID_ENTRY_LEVEL_SHIFT: u32 = 24;
 /// The first words of [`Counters`], zeroed before every iteration.
 pub const COUNTERS_PER_ITERATION: u32 = 10;
+/// `PushConstants::phase` of photon_gather: the sums and the update at once (one device)...
+pub const GATHER_SUMS_AND_UPDATE: u32 = 0;
+/// ...or, with several devices, the sums into [`PassSums`] for the host to add across them...
+pub const GATHER_SUMS_ONLY: u32 = 1;
+/// ...then the update from the added sums.
+pub const GATHER_UPDATE_FROM_SUMS: u32 = 2;
 /// The largest `SPEC_GRID_LEVELS`: 1 is one photon-grid level of R_max cells, any more a level
 /// per two float exponents of the radius (shaders/lib/grid.glsl).
 pub const GRID_LEVELS_MAX: u32 = 8;
@@ -316,6 +324,23 @@ pub struct ErrorStats {
     /// Fresnel-choice evidence of the camera paths, `[exposure, draws]` of the first branching
     /// vertex, then of the later ones (lib/interface.glsl, [`crate::stats::BranchEvidence`]).
     pub branches: [f32; 4],
+}
+
+/// One photon pass's gather at a hit point (lib/interface.glsl `PassSums`): M, then Phi and the
+/// Laplacian sums as 64-bit fixed point, `[lo, hi]` words, added across devices with wrapping
+/// 64-bit adds (exact in any order; the Laplacian's are two's complement).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct PassSums {
+    pub photons: u32,
+    pub pad0: u32,
+    pub phi_r: [u32; 2],
+    pub phi_g: [u32; 2],
+    pub phi_b: [u32; 2],
+    pub laplacian_r: [u32; 2],
+    pub laplacian_g: [u32; 2],
+    pub laplacian_b: [u32; 2],
+    pub pad1: [u32; 2],
 }
 
 #[repr(C)]

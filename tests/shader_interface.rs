@@ -434,6 +434,24 @@ fn expected_resources() -> Vec<Resource> {
                 signs
             })),
         ),
+        // ---- several devices ----
+        resource(
+            "BINDING_PASS_SUMS",
+            Some(BINDING_PASS_SUMS),
+            Storage,
+            "PassSumsBuffer",
+            StructArray(layout!(PassSums {
+                photons,
+                pad0,
+                phi_r,
+                phi_g,
+                phi_b,
+                laplacian_r,
+                laplacian_g,
+                laplacian_b,
+                pad1
+            })),
+        ),
         resource(
             "push constants",
             None,
@@ -539,6 +557,7 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("BINDING_SHADING_NORMALS", BINDING_SHADING_NORMALS),
     ("BINDING_VERTEX_COLORS", BINDING_VERTEX_COLORS),
     ("BINDING_TANGENTS", BINDING_TANGENTS),
+    ("BINDING_PASS_SUMS", BINDING_PASS_SUMS),
     ("BINDING_COUNT", BINDING_COUNT),
     ("SPEC_WORKGROUP_SIZE", SPEC_WORKGROUP_SIZE),
     ("SPEC_DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
@@ -591,6 +610,9 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("GRID_ENTRY_LEVEL_SHIFT", GRID_ENTRY_LEVEL_SHIFT),
     ("GRID_LEVEL_WORDS", GRID_LEVEL_WORDS),
     ("COUNTERS_PER_ITERATION", COUNTERS_PER_ITERATION),
+    ("GATHER_SUMS_AND_UPDATE", GATHER_SUMS_AND_UPDATE),
+    ("GATHER_SUMS_ONLY", GATHER_SUMS_ONLY),
+    ("GATHER_UPDATE_FROM_SUMS", GATHER_UPDATE_FROM_SUMS),
     ("GRID_LEVELS_MAX", GRID_LEVELS_MAX),
     ("BVH_STACK_SIZE", BVH_STACK_SIZE),
     ("BVH_TEXELS_ROW_SHIFT", BVH_TEXELS_ROW_SHIFT),

@@ -41,6 +41,8 @@ layout(set = 0, binding = BINDING_SHADING_NORMALS, std430) readonly buffer Shadi
 layout(set = 0, binding = BINDING_VERTEX_COLORS, std430) readonly buffer VertexColorBuffer { GpuTriangleColors triangle_colors[]; };
 // ---- normal maps ----
 layout(set = 0, binding = BINDING_TANGENTS, std430) readonly buffer TangentBuffer { GpuTriangleTangents triangle_tangents[]; };
+// Several devices: one pass's gather sums, added across the devices by the host.
+layout(set = 0, binding = BINDING_PASS_SUMS, std430) buffer PassSumsBuffer { PassSums pass_sums[]; };
 
 layout(push_constant, std430) uniform PushBlock { PushConstants push; };
 

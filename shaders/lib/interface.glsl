@@ -38,7 +38,9 @@
 #define BINDING_VERTEX_COLORS  22  // GpuTriangleColors[], BVH order (16 bytes when no mesh has COLOR_0)
 // ---- normal maps ----
 #define BINDING_TANGENTS        23  // GpuTriangleTangents[], BVH order (16 bytes when no material has a normalTexture)
-#define BINDING_COUNT          24
+// ---- several devices (src/render/device_split.rs) ----
+#define BINDING_PASS_SUMS       24  // PassSums[] per hit point (16 bytes on one device)
+#define BINDING_COUNT          25
 
 // ---- specialization constants (DESIGN.md §4: only what the scene needs), ids in order ----
 #define SPEC_WORKGROUP_SIZE          0  // local_size_x
@@ -121,6 +123,12 @@
 #define GRID_LEVEL_WORDS 8u      // Counters.grid_level_mask: one bit per grid level
 #define GRID_ENTRY_LEVEL_SHIFT 24u  // photon grid entries: photon in the low 24 bits, level above
 #define COUNTERS_PER_ITERATION 10u  // the first words of Counters, zeroed before every iteration
+// PushConstants.phase of photon_gather: the sums and the update at once (one device), or, with
+// several devices, the sums into pass_sums for the host to add across them, then the update
+// from the added sums.
+#define GATHER_SUMS_AND_UPDATE 0u
+#define GATHER_SUMS_ONLY 1u
+#define GATHER_UPDATE_FROM_SUMS 2u
 #define BVH_STACK_SIZE 96
 #define BVH_TEXELS_ROW_SHIFT 12  // the BVH image is 1 << 12 = 4096 texels wide
 #define BVH_TRIANGLE_TEXELS 3    // texels per GpuTriangle in the BVH image
@@ -270,6 +278,16 @@ struct ErrorStats {
                      // likely branch, y: passes that drew it; z, w: the same for later vertices
 };
 
+// One photon pass's gather at a hit point as 64-bit fixed point (two's complement for the
+// Laplacian), exact to add across devices in any order: M, then Phi and the Laplacian sums.
+struct PassSums {
+    uint photons;
+    uint pad0;
+    uvec2 phi_r, phi_g, phi_b;
+    uvec2 laplacian_r, laplacian_g, laplacian_b;
+    uvec2 pad1;
+};
+
 struct Counters {
     // Zeroed before every iteration (COUNTERS_PER_ITERATION words):
     uint max_radius_bits;    // floatBitsToUint of the largest hit-point radius (one-level grid)
@@ -369,7 +387,7 @@ struct FrameConstants {
 
 struct PushConstants {
     uint iteration;       // 0-based iteration index (RNG stream)
-    uint phase;           // grid_scan phase
+    uint phase;           // grid_scan's phase; photon_gather's (GATHER_*)
     uint emitted_lo;      // N_e, photon paths emitted so far (64 bits), for resolve
     uint emitted_hi;
     uint iterations_done; // for resolve: L_direct / iterations

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use clap::Args;
 
-use super::{open_device, CliResult, ModeArg};
+use super::{open_devices, CliResult, ModeArg};
 use sppm::gpu::GpuContext;
 use sppm::output::{compare, read_reference};
 use sppm::render::plan::{feature_spec_ids, spec_constant_names};
@@ -78,8 +78,14 @@ pub(crate) fn bench(args: &BenchArgs) -> CliResult {
     if args.profile.is_some() && args.scenes.len() != 1 {
         return Err("--profile traces one scene: give exactly one".into());
     }
-    let ctx = open_device(args.device.as_deref(), false)?;
-    println!("device: {} ({})", ctx.info.name, ctx.info.driver);
+    let contexts = open_devices(args.device.as_deref(), false)?;
+    let ctx = &contexts[0];
+    if contexts.len() > 1 && (args.long_run || args.all_features || args.one_grid_level) {
+        return Err("--long-run, --all-features and --one-grid-level run on one device".into());
+    }
+    for c in &contexts {
+        println!("device: {} ({})", c.info.name, c.info.driver);
+    }
     for path in &args.scenes {
         let scene = Scene::load(Path::new(path), None)?;
         let settings = RenderSettings {
@@ -92,17 +98,17 @@ pub(crate) fn bench(args: &BenchArgs) -> CliResult {
             ..RenderSettings::default()
         };
         if args.long_run {
-            return bench_long_run(&ctx, path, &scene, settings, args.iterations);
+            return bench_long_run(ctx, path, &scene, settings, args.iterations);
         }
         if args.all_features {
-            bench_all_features(&ctx, path, &scene, settings, args)?;
+            bench_all_features(ctx, path, &scene, settings, args)?;
             continue;
         }
         if args.one_grid_level {
-            bench_grid_levels(&ctx, path, &scene, settings, args)?;
+            bench_grid_levels(ctx, path, &scene, settings, args)?;
             continue;
         }
-        let mut renderer = Renderer::new(&ctx, &scene, settings)?;
+        let mut renderer = Renderer::on_devices(&contexts, &scene, settings)?;
         renderer.render(Some(1), None, |_| Ok(false))?; // warm-up: pipeline compilation, first touch
         if args.profile.is_some() {
             renderer.enable_profile();
@@ -113,6 +119,9 @@ pub(crate) fn bench(args: &BenchArgs) -> CliResult {
         let wall = start.elapsed().as_secs_f64();
         print_throughput(path, args, &warm, &renderer.stats, wall);
         print_pass_medians(&renderer.stats, args.iterations);
+        if let Some(line) = device_split_summary(&renderer) {
+            println!("  {line}");
+        }
         // Every buffer is allocated up front at its largest size, so this is the peak.
         let (allocated, blocks) = ctx.memory_in_use();
         println!(
@@ -126,6 +135,30 @@ pub(crate) fn bench(args: &BenchArgs) -> CliResult {
         }
     }
     Ok(())
+}
+
+/// On several devices: each one's share of the last iteration's photon paths and its busy
+/// time, and the exchange's bytes and median time per iteration.
+pub(crate) fn device_split_summary(renderer: &Renderer) -> Option<String> {
+    let mut cost = renderer.exchange_cost()?;
+    let shares: Vec<String> = renderer
+        .device_shares()
+        .iter()
+        .map(|d| {
+            format!(
+                "{} {:.1}% of the photon paths (busy {:.1} ms)",
+                d.device,
+                100.0 * d.photon_fraction,
+                1e3 * d.busy_seconds
+            )
+        })
+        .collect();
+    Some(format!(
+        "devices (last iteration): {}; exchange per iteration: {:.2} MiB, median {:.2} ms",
+        shares.join(", "),
+        cost.bytes_per_iteration as f64 / 1048576.0,
+        median(&mut cost.ms)
+    ))
 }
 
 /// Paths, rays and work counters per second and per path, measured from `warm` to `st` in

@@ -2,7 +2,7 @@
 
 use clap::{Args, ValueEnum};
 
-use sppm::gpu::{GpuContext, Validation};
+use sppm::gpu::{GpuContext, GpuError, Validation};
 use sppm::render::plan::distribution_effects;
 use sppm::render::{DirectLighting, Mode, RenderSettings};
 use sppm::scene::{EnvironmentOverride, LoadOptions, Scene};
@@ -96,7 +96,9 @@ pub(crate) struct CommonArgs {
     /// Multiplier of --environment.
     #[arg(long, default_value_t = 1.0, requires = "environment")]
     pub(crate) environment_strength: f32,
-    /// Vulkan device: index or name substring from `sppm devices`.
+    /// Vulkan device: index or name substring from `sppm devices`; a list (`0,1`) or `all`
+    /// splits each iteration's photon paths across the devices (the same bits as one device
+    /// when they are of one kind).
     #[arg(long)]
     pub(crate) device: Option<String>,
     /// Enable VK_LAYER_KHRONOS_validation (must be installed).
@@ -219,4 +221,58 @@ pub(crate) fn open_device(
         Validation::Off
     };
     Ok(GpuContext::new(selector, validation)?)
+}
+
+/// The selectors of `--device`: one (an index or name substring; None: the preferred device), a
+/// comma-separated list of them (`0,1`; a device may repeat, as two logical devices), or `all`:
+/// every device `sppm devices` lists, less the software ones when there is any other.
+pub(crate) fn device_selectors(
+    selector: Option<&str>,
+) -> Result<Vec<Option<String>>, Box<dyn std::error::Error>> {
+    let selectors: Vec<Option<String>> = match selector.map(str::trim) {
+        None => vec![None],
+        Some("all") => {
+            let listed = sppm::gpu::list_devices()?;
+            let hardware = |d: &&sppm::gpu::DeviceInfo| d.type_name() != "CPU";
+            let any_hardware = listed.iter().any(|d| hardware(&d));
+            listed
+                .iter()
+                .filter(|d| !any_hardware || hardware(d))
+                .map(|d| Some(d.index.to_string()))
+                .collect()
+        }
+        Some(list) => {
+            let items: Vec<String> = list.split(',').map(|s| s.trim().to_string()).collect();
+            if items.iter().any(String::is_empty) {
+                return Err(format!("--device {list}: an entry of the list is empty").into());
+            }
+            items.into_iter().map(Some).collect()
+        }
+    };
+    if selectors.is_empty() {
+        return Err(GpuError::NoDevice.into());
+    }
+    Ok(selectors)
+}
+
+/// The devices of `--device` (`device_selectors`), warning when they are of different kinds.
+pub(crate) fn open_devices(
+    selector: Option<&str>,
+    validation: bool,
+) -> Result<Vec<GpuContext>, Box<dyn std::error::Error>> {
+    let selectors = device_selectors(selector)?;
+    let mut contexts = Vec::with_capacity(selectors.len());
+    for s in &selectors {
+        contexts.push(open_device(s.as_deref(), validation)?);
+    }
+    let kinds: Vec<&str> = contexts.iter().map(|c| c.info.name.as_str()).collect();
+    if kinds.iter().any(|k| *k != kinds[0]) {
+        eprintln!(
+            "warning: devices of different kinds ({}): the image is a correct estimate, but not \
+             the same bits as on any one of them (each computes the visible points in its own \
+             rounding)",
+            kinds.join(", ")
+        );
+    }
+    Ok(contexts)
 }

@@ -2,7 +2,8 @@
 
 use std::path::Path;
 
-use super::{settings_from, CliResult, CommonArgs};
+use super::{device_selectors, settings_from, CliResult, CommonArgs};
+use sppm::interface::PassSums;
 use sppm::render::plan::scene_features;
 use sppm::render::{memory_plan, RenderPlan, RenderSettings};
 use sppm::scene::{Scene, AUTO_CAMERA_RULE};
@@ -13,6 +14,7 @@ pub(crate) fn info(path: &Path, error: bool, common: &CommonArgs) -> CliResult {
     let import_seconds = import_start.elapsed().as_secs_f64();
     let settings = RenderSettings {
         error_estimate: error,
+        devices: device_selectors(common.device.as_deref())?.len() as u32,
         ..settings_from(common, &scene)?
     };
     println!("scene: {}", path.display());
@@ -40,6 +42,18 @@ pub(crate) fn info(path: &Path, error: bool, common: &CommonArgs) -> CliResult {
     for (pass, when) in plan.passes() {
         println!("    {pass}: {when}");
     }
+    if settings.devices > 1 {
+        let each_way = settings.hit_point_count() * std::mem::size_of::<PassSums>() as u64;
+        println!(
+            "  devices: {}, each iteration's photon paths split across them by index ranges in \
+             proportion to their measured throughput (equal at first); the exchange reads every \
+             device's pass sums and writes their total back: {} bytes per device each way, {} \
+             per iteration",
+            settings.devices,
+            each_way,
+            2 * settings.devices as u64 * each_way
+        );
+    }
     let (buffers, bvh_depth, bvh_build) = memory_plan(&scene, &settings)?;
     println!("  bvh depth: {bvh_depth}");
     println!(
@@ -48,7 +62,7 @@ pub(crate) fn info(path: &Path, error: bool, common: &CommonArgs) -> CliResult {
     );
     let total: u64 = buffers.iter().map(|(_, b)| b).sum();
     println!(
-        "device memory: {:.2} MiB in {} buffers",
+        "device memory: {:.2} MiB in {} buffers (on each device)",
         total as f64 / 1048576.0,
         buffers.len()
     );

@@ -12,7 +12,9 @@ mod render;
 mod signals;
 
 pub(crate) use bench::{bench, BenchArgs};
-pub(crate) use common_args::{open_device, settings_from, BoundArgs, CommonArgs, ModeArg};
+pub(crate) use common_args::{
+    device_selectors, open_devices, settings_from, BoundArgs, CommonArgs, ModeArg,
+};
 pub(crate) use compare::compare_images;
 pub(crate) use devices::devices;
 pub(crate) use info::info;

@@ -18,7 +18,7 @@ use sppm::render::{
 use sppm::scene::{Scene, AUTO_CAMERA_RULE};
 
 use super::signals::StopSignals;
-use super::{open_device, settings_from, CliResult, CommonArgs, Interrupted};
+use super::{open_devices, settings_from, CliResult, CommonArgs, Interrupted};
 
 #[derive(Args)]
 pub(crate) struct RenderArgs {
@@ -145,7 +145,7 @@ pub(crate) fn save(
         ("confidence", s.confidence.to_string()),
         ("variancePooling", s.variance_pooling.to_string()),
         ("minPasses", s.min_bounded_passes.to_string()),
-        ("device", ctx.info.name.clone()),
+        ("device", renderer.device_label()),
         ("driver", ctx.info.driver.clone()),
         ("renderSeconds", format!("{:.3}", st.elapsed.as_secs_f64())),
     ];
@@ -409,8 +409,9 @@ pub(crate) fn render(args: &RenderArgs) -> CliResult {
         None => None,
     };
     let resume_from = checkpoint_to_resume(args, &scene, &settings)?;
-    let ctx = open_device(args.common.device.as_deref(), args.common.validation)?;
-    let mut renderer = Renderer::new(&ctx, &scene, settings)?;
+    let contexts = open_devices(args.common.device.as_deref(), args.common.validation)?;
+    let ctx = &contexts[0];
+    let mut renderer = Renderer::on_devices(&contexts, &scene, settings)?;
     if let (Some(path), Some(checkpoint)) = (&args.resume, &resume_from) {
         resume(&mut renderer, path, checkpoint, &ctx.info.name)?;
     }
@@ -456,12 +457,12 @@ pub(crate) fn render(args: &RenderArgs) -> CliResult {
     let out = renderer
         .resolve()
         .map_err(|e| progress.with_checkpoint_note(e.into()))?;
-    save(args, &ctx, &renderer, &out).map_err(|e| progress.with_checkpoint_note(e))?;
+    save(args, ctx, &renderer, &out).map_err(|e| progress.with_checkpoint_note(e))?;
     progress
         .write_checkpoint(&renderer)
         .map_err(|e| progress.with_checkpoint_note(e.into()))?;
-    write_other_outputs(&progress, &ctx, &renderer, &out)?;
-    print_summary(&progress, &ctx, &renderer);
+    write_other_outputs(&progress, &renderer, &out)?;
+    print_summary(&progress, &renderer);
     if let Some(signal) = progress.signals.received() {
         let stop = Interrupted(signal);
         eprintln!(
@@ -474,12 +475,7 @@ pub(crate) fn render(args: &RenderArgs) -> CliResult {
 }
 
 /// The profile trace, the bounded-pixels picture and the report, where asked for.
-fn write_other_outputs(
-    progress: &Progress,
-    ctx: &GpuContext,
-    renderer: &Renderer,
-    out: &RenderOutput,
-) -> CliResult {
+fn write_other_outputs(progress: &Progress, renderer: &Renderer, out: &RenderOutput) -> CliResult {
     let args = progress.args;
     if let (Some(path), Some(trace)) = (&args.profile, renderer.profile_trace()) {
         trace.write(path)?;
@@ -508,7 +504,7 @@ fn write_other_outputs(
             .clone()
             .unwrap_or_else(|| args.output.display().to_string()),
         scene: args.scene.display().to_string(),
-        device: ctx.info.name.clone(),
+        device: renderer.device_label(),
         settings: vec![
             ("alpha".into(), s.effective_alpha().to_string()),
             ("mode".into(), format!("{:?}", s.mode).to_lowercase()),
@@ -527,7 +523,7 @@ fn write_other_outputs(
 }
 
 /// What the render did: the target error, paths the depth limit cut, what was written.
-fn print_summary(progress: &Progress, ctx: &GpuContext, renderer: &Renderer) {
+fn print_summary(progress: &Progress, renderer: &Renderer) {
     let args = progress.args;
     if let Some(target) = args.target_error {
         let status = if progress.reached {
@@ -561,6 +557,9 @@ fn print_summary(progress: &Progress, ctx: &GpuContext, renderer: &Renderer) {
         st.iterations,
         st.photons_emitted as f64,
         st.elapsed.as_secs_f64(),
-        ctx.info.name
+        renderer.device_label()
     );
+    if let Some(line) = super::bench::device_split_summary(renderer) {
+        eprintln!("{line}");
+    }
 }

@@ -191,6 +191,49 @@ impl Recorder<'_> {
     }
 }
 
+/// Work submitted to a device's queue and not yet waited for (`GpuContext::submit`): several
+/// devices run at once while the host waits for each in turn. Dropping it waits.
+pub struct Submission<'a> {
+    ctx: &'a GpuContext,
+    cmd: vk::CommandBuffer,
+    fence: vk::Fence,
+    what: String,
+    waited: bool,
+}
+
+impl Submission<'_> {
+    /// Whether the device has finished it (an error when the device was lost).
+    pub fn is_done(&self) -> Result<bool, GpuError> {
+        unsafe { self.ctx.device.get_fence_status(self.fence) }
+            .map_err(submission_err(format!("waiting for {}", self.what)))
+    }
+
+    /// Waits for the device to finish it.
+    pub fn wait(mut self) -> Result<(), GpuError> {
+        self.waited = true;
+        unsafe {
+            self.ctx
+                .device
+                .wait_for_fences(&[self.fence], true, u64::MAX)
+        }
+        .map_err(submission_err(format!("waiting for {}", self.what)))
+    }
+}
+
+impl Drop for Submission<'_> {
+    fn drop(&mut self) {
+        let device = &self.ctx.device;
+        unsafe {
+            if !self.waited {
+                // Nothing to report from here: the command buffer must not be freed in flight.
+                let _ = device.wait_for_fences(&[self.fence], true, u64::MAX);
+            }
+            device.destroy_fence(self.fence, None);
+            device.free_command_buffers(self.ctx.command_pool, &[self.cmd]);
+        }
+    }
+}
+
 impl GpuContext {
     /// Records with `record`, submits, and waits for the queue to finish.
     pub fn submit_and_wait(
@@ -198,6 +241,15 @@ impl GpuContext {
         what: &str,
         record: impl FnOnce(&mut Recorder),
     ) -> Result<(), GpuError> {
+        self.submit(what, record)?.wait()
+    }
+
+    /// Records with `record` and submits, without waiting (`Submission::wait`).
+    pub fn submit(
+        &self,
+        what: &str,
+        record: impl FnOnce(&mut Recorder),
+    ) -> Result<Submission<'_>, GpuError> {
         let alloc = vk::CommandBufferAllocateInfo::default()
             .command_pool(self.command_pool)
             .level(vk::CommandBufferLevel::PRIMARY)
@@ -205,35 +257,40 @@ impl GpuContext {
         let cmd = unsafe { self.device.allocate_command_buffers(&alloc) }
             .map_err(vk_err(format!("allocating a command buffer for {what}")))?[0];
         self.set_name(cmd, what);
-        let fence = unsafe {
+        let fence = match unsafe {
             self.device
                 .create_fence(&vk::FenceCreateInfo::default(), None)
+        } {
+            Ok(fence) => fence,
+            Err(e) => {
+                unsafe { self.device.free_command_buffers(self.command_pool, &[cmd]) };
+                return Err(vk_err(format!("creating a fence for {what}"))(e));
+            }
+        };
+        let mut submission = Submission {
+            ctx: self,
+            cmd,
+            fence,
+            what: what.to_string(),
+            // Until it is submitted there is nothing to wait for.
+            waited: true,
+        };
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        unsafe { self.device.begin_command_buffer(cmd, &begin) }
+            .map_err(vk_err(format!("recording {what}")))?;
+        let mut recorder = Recorder { ctx: self, cmd };
+        record(&mut recorder);
+        unsafe { self.device.end_command_buffer(cmd) }
+            .map_err(vk_err(format!("recording {what}")))?;
+        if let Some(fault) = self.faults.submission() {
+            return Err(submission_err(format!("submitting {what}"))(fault));
         }
-        .map_err(vk_err(format!("creating a fence for {what}")));
-        let result = fence.and_then(|fence| {
-            let run = (|| {
-                let begin = vk::CommandBufferBeginInfo::default()
-                    .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-                unsafe { self.device.begin_command_buffer(cmd, &begin) }
-                    .map_err(vk_err(format!("recording {what}")))?;
-                let mut recorder = Recorder { ctx: self, cmd };
-                record(&mut recorder);
-                unsafe { self.device.end_command_buffer(cmd) }
-                    .map_err(vk_err(format!("recording {what}")))?;
-                if let Some(fault) = self.faults.submission() {
-                    return Err(submission_err(format!("submitting {what}"))(fault));
-                }
-                let cmds = [cmd];
-                let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
-                unsafe { self.device.queue_submit(self.queue, &submit, fence) }
-                    .map_err(submission_err(format!("submitting {what}")))?;
-                unsafe { self.device.wait_for_fences(&[fence], true, u64::MAX) }
-                    .map_err(submission_err(format!("waiting for {what}")))
-            })();
-            unsafe { self.device.destroy_fence(fence, None) };
-            run
-        });
-        unsafe { self.device.free_command_buffers(self.command_pool, &[cmd]) };
-        result
+        let cmds = [cmd];
+        let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+        unsafe { self.device.queue_submit(self.queue, &submit, fence) }
+            .map_err(submission_err(format!("submitting {what}")))?;
+        submission.waited = false;
+        Ok(submission)
     }
 }

@@ -8,7 +8,7 @@ mod memory;
 mod pipeline;
 mod timing;
 
-pub use commands::Recorder;
+pub use commands::{Recorder, Submission};
 pub use context::{list_devices, DeviceInfo, GpuContext, GpuError, Validation};
 pub use faults::FAULT_VARIABLE;
 pub use memory::{GpuBuffer, GpuImage, TEXEL_BYTES};

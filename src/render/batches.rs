@@ -9,6 +9,11 @@ impl Renderer<'_> {
     /// and waits for them; false when a stop abandoned it. A submission whose photons did not
     /// fit their buffers is run again, from the state it started with, with larger ones.
     pub(super) fn run_batch(&mut self, count: u32) -> Result<bool, RenderError> {
+        if !self.peers.is_empty() {
+            debug_assert_eq!(count, 1);
+            self.run_split_iteration()?;
+            return Ok(true);
+        }
         loop {
             let counters = if count == 1 && self.stages_next_iteration() {
                 match self.submit_staged()? {
@@ -88,7 +93,11 @@ impl Renderer<'_> {
 
     /// Puts back the state the last submission started from and makes room for `photons`
     /// photons and `entries` grid entries per pass.
-    fn restore_and_grow(&mut self, photons: u32, entries: u32) -> Result<(), RenderError> {
+    pub(super) fn restore_and_grow(
+        &mut self,
+        photons: u32,
+        entries: u32,
+    ) -> Result<(), RenderError> {
         let start = Instant::now();
         self.ctx.submit_and_wait(
             "restoring the state before an overflowed submission",
@@ -128,7 +137,11 @@ impl Renderer<'_> {
     }
 
     /// Adds a finished submission's counters and timings to the render's totals.
-    fn finish_batch(&mut self, count: u32, counters: &Counters) -> Result<(), RenderError> {
+    pub(super) fn finish_batch(
+        &mut self,
+        count: u32,
+        counters: &Counters,
+    ) -> Result<(), RenderError> {
         let first = self.stats.iterations;
         if let Some(timings) = self.batch_timings.take() {
             let frame = &self.frame;

@@ -177,6 +177,10 @@ impl Renderer<'_> {
         for (bytes, binding) in checkpoint.buffers.iter().zip(&bindings) {
             self.ctx.upload(self.buffers().get(*binding), 0, bytes)?;
         }
+        // The other devices of a split render start from the same state.
+        for peer in &mut self.peers {
+            peer.resume(checkpoint)?;
+        }
         let st = &mut self.stats;
         st.iterations = t.iterations;
         st.photons_emitted = t.photons_emitted;

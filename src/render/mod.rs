@@ -17,6 +17,7 @@ mod batches;
 mod bounded_dispatch;
 mod camera_pass;
 mod checkpoint;
+mod device_split;
 mod direct_pass;
 mod error;
 mod error_bound;
@@ -61,6 +62,7 @@ pub use frame::camera_ray;
 use frame::frame_constants;
 use limits::{check_dispatch_limits, check_paths_done, photon_limits};
 use passes::{pass_named, timed_spans_per_iteration, PassId, PASSES};
+use photon_gather::GatherPhase;
 use photon_grid::{PhotonCapacity, PhotonLimits};
 pub use plan::RenderPlan;
 use profile::Profile;
@@ -219,6 +221,11 @@ pub struct Renderer<'a> {
     stop_check: Option<(Box<dyn Fn() -> bool + 'a>, Duration)>,
     /// Wall-clock seconds per iteration of the last submission.
     last_iteration_seconds: f64,
+    /// The other devices of a render on several (`Renderer::on_devices`): each traces a share
+    /// of every iteration's photon paths; this renderer, the first device's, leads.
+    peers: Vec<Renderer<'a>>,
+    /// How the photon paths are split across the devices, and the exchange's cost; None on one.
+    split: Option<device_split::DeviceSplit>,
 }
 
 /// An iteration's stages in the order they run, each ending at a barrier: `record_iteration`
@@ -234,22 +241,60 @@ enum Stage {
     Grid,
     /// Every hit point's gather and progressive update.
     Gather,
+    /// Several devices: every hit point's sums of this device's photons, kept for the exchange.
+    GatherSums,
+    /// Several devices: the progressive update from the sums added across them.
+    UpdateFromSums,
 }
 
 const MAX_BATCH: u32 = 64;
 
 impl<'a> Renderer<'a> {
+    /// A render on one device.
     pub fn new(
         ctx: &'a GpuContext,
         scene: &Scene,
         settings: RenderSettings,
     ) -> Result<Renderer<'a>, RenderError> {
+        Renderer::on_devices(std::slice::from_ref(ctx), scene, settings)
+    }
+
+    /// A render on the devices `ctxs` (device_split.rs): the first leads; each traces a share
+    /// of every iteration's photon paths.
+    pub fn on_devices(
+        ctxs: &'a [GpuContext],
+        scene: &Scene,
+        mut settings: RenderSettings,
+    ) -> Result<Renderer<'a>, RenderError> {
+        let Some((first, others)) = ctxs.split_first() else {
+            return Err(SettingsError("a render needs at least one device".into()).into());
+        };
         settings.validate()?;
+        settings.devices = ctxs.len() as u32;
         let plan = RenderPlan::new(scene, &settings);
         let data = SceneData::build(scene, plan.shading_normals_compiled_in())?;
+        let mut lead = Renderer::on_device(first, scene, settings.clone(), plan.clone(), &data)?;
+        for ctx in others {
+            let peer = Renderer::on_device(ctx, scene, settings.clone(), plan.clone(), &data)?;
+            lead.peers.push(peer);
+        }
+        if !others.is_empty() {
+            lead.split = Some(device_split::DeviceSplit::new(ctxs.len()));
+        }
+        Ok(lead)
+    }
+
+    /// The pipelines and buffers of one device.
+    fn on_device(
+        ctx: &'a GpuContext,
+        scene: &Scene,
+        settings: RenderSettings,
+        plan: RenderPlan,
+        data: &SceneData,
+    ) -> Result<Renderer<'a>, RenderError> {
         let start_time = scene.motion.as_ref().map_or(0.0, |m| m.shutter[0]);
         let capacity = PhotonCapacity::initial(&settings, photon_limits(ctx, &settings));
-        let frame = frame_constants(scene, &settings, &data, start_time, capacity);
+        let frame = frame_constants(scene, &settings, data, start_time, capacity);
         check_dispatch_limits(ctx, &settings, &frame, &plan)?;
         let bindings = DescriptorBindings::new(
             ctx,
@@ -289,12 +334,14 @@ impl<'a> Renderer<'a> {
             dispatch_sizes: DispatchSizes::new(max_dispatch_ms),
             stop_check: None,
             last_iteration_seconds: 0.0,
+            peers: Vec::new(),
+            split: None,
         };
         // From here on Drop releases whatever was created.
         renderer.buffers = Some(resources::create_buffers(
             ctx,
             &renderer.bindings,
-            &data,
+            data,
             &frame,
             &renderer.plan,
         )?);
@@ -402,7 +449,15 @@ impl<'a> Renderer<'a> {
             }
             Stage::Photons { groups } => self.photon_pass(rec, &push, groups, timer.as_mut()),
             Stage::Grid => self.photon_grid(rec, iteration, timer),
-            Stage::Gather => self.photon_gather(rec, &push, timer.as_mut()),
+            Stage::Gather => {
+                self.photon_gather(rec, &push, GatherPhase::SumsAndUpdate, timer.as_mut())
+            }
+            Stage::GatherSums => {
+                self.photon_gather(rec, &push, GatherPhase::SumsOnly, timer.as_mut())
+            }
+            Stage::UpdateFromSums => {
+                self.photon_gather(rec, &push, GatherPhase::UpdateFromSums, timer.as_mut())
+            }
         }
         rec.barrier();
     }
@@ -424,8 +479,10 @@ impl<'a> Renderer<'a> {
             if remaining == Some(0) || time.is_some_and(|t| self.stats.elapsed >= t) {
                 return Ok(());
             }
-            // A moving scene is posed before each iteration, a long one runs in stages.
-            let mut count = if self.moving_scene.is_some() || self.stages_next_iteration() {
+            // A moving scene is posed before each iteration, the devices of a split one exchange
+            // their sums in each, a long one runs in stages.
+            let one_at_a_time = self.moving_scene.is_some() || !self.peers.is_empty();
+            let mut count = if one_at_a_time || self.stages_next_iteration() {
                 1
             } else {
                 self.batch

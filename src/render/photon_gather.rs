@@ -5,7 +5,8 @@
 
 use crate::gpu::{PassTimer, Recorder};
 use crate::interface::{
-    ErrorStats, PixelStats, PushConstants, BINDING_ERROR_STATS, BINDING_PIXEL_STATS,
+    ErrorStats, PassSums, PixelStats, PushConstants, BINDING_ERROR_STATS, BINDING_PASS_SUMS,
+    BINDING_PIXEL_STATS, GATHER_SUMS_AND_UPDATE, GATHER_SUMS_ONLY, GATHER_UPDATE_FROM_SUMS,
 };
 use crate::shaders;
 
@@ -38,6 +39,16 @@ fn buffers(sizing: &BufferSizing) -> Vec<PlannedBuffer> {
             "error statistics",
             sizing.per_hit_point_with_error::<ErrorStats>(),
         ),
+        // Only a render on several devices exchanges them (16 bytes otherwise).
+        (
+            BINDING_PASS_SUMS,
+            "pass sums",
+            if sizing.plan.devices > 1 {
+                sizing.per_hit_point::<PassSums>()
+            } else {
+                16
+            },
+        ),
     ]
 }
 
@@ -45,14 +56,35 @@ fn schedule(_: &RenderPlan) -> Option<String> {
     Some("every iteration, each hit point sums its photons (no atomics), then its update".into())
 }
 
+/// What a dispatch of the gather does (`PushConstants::phase`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum GatherPhase {
+    /// One device: every hit point's sums and progressive update.
+    SumsAndUpdate,
+    /// Several devices: the sums of this device's photons into the pass sums, for the host to
+    /// add across the devices (device_split.rs).
+    SumsOnly,
+    /// Several devices: the progressive update from the added pass sums.
+    UpdateFromSums,
+}
+
 impl Renderer<'_> {
-    /// Every hit point's gather and progressive update.
+    /// Every hit point's gather and (or) progressive update.
     pub(super) fn photon_gather(
         &self,
         rec: &mut Recorder,
         push: &PushConstants,
+        phase: GatherPhase,
         timer: Option<&mut PassTimer>,
     ) {
-        self.dispatch_pass(rec, PassId::PhotonGather, push, None, timer);
+        let push = PushConstants {
+            phase: match phase {
+                GatherPhase::SumsAndUpdate => GATHER_SUMS_AND_UPDATE,
+                GatherPhase::SumsOnly => GATHER_SUMS_ONLY,
+                GatherPhase::UpdateFromSums => GATHER_UPDATE_FROM_SUMS,
+            },
+            ..*push
+        };
+        self.dispatch_pass(rec, PassId::PhotonGather, &push, None, timer);
     }
 }

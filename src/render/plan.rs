@@ -92,6 +92,9 @@ pub struct RenderPlan {
     pub all_features: bool,
     /// Photon-grid levels: 1, or more for one per two float exponents of the radii.
     pub grid_levels: u32,
+    /// Devices the render runs on: with several, each hit point's pass sums are exchanged
+    /// (device_split.rs).
+    pub devices: u32,
 }
 
 impl RenderPlan {
@@ -165,6 +168,7 @@ impl RenderPlan {
             distribution_effects: distribution_effects(scene),
             all_features: settings.all_features,
             grid_levels: settings.grid_levels,
+            devices: settings.devices,
         }
     }
 

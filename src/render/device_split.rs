@@ -1,0 +1,428 @@
+//! One render on several devices (`Renderer::on_devices`, `sppm render --device 0,1`). Every
+//! iteration, each device traces its own range of the iteration's photon paths (by index, so
+//! the same paths whatever the split), sorts them into its own grid and gathers them at every
+//! hit point. The per-hit-point sums of the pass are 64-bit fixed point (photon_gather.comp), so
+//! the host adds them across the devices exactly, in any order, and every device then takes the
+//! same progressive update from the same sums. The camera (PPM: direct) pass runs on every
+//! device, so each has the visible points without an exchange: on identical devices they are
+//! the same bits, and so is the image, whatever the split. The ranges follow each device's
+//! measured time per photon path, so a slow device does not hold the others up.
+//!
+//! Owns the split, its measurements and the exchange; the lead renderer (the first device's)
+//! keeps the totals, resolves and writes checkpoints, the others (`Renderer::peers`) follow.
+
+use std::time::{Duration, Instant};
+
+use crate::gpu::Submission;
+use crate::interface::*;
+
+use super::passes::{PassId, PASSES};
+use super::{RenderError, Renderer, Stage};
+
+/// Weight of the newest measurement in each device's smoothed time per photon path.
+const THROUGHPUT_SMOOTHING: f64 = 0.5;
+
+/// How the photon paths of an iteration are split across the devices, and what the exchange
+/// of the pass sums cost.
+pub(super) struct DeviceSplit {
+    /// Per device, smoothed photon paths per second of its first submission (camera, photon,
+    /// grid and gather passes); None before it was measured.
+    throughput: Vec<Option<f64>>,
+    /// Fixed fractions of the photon paths per device (`Renderer::fix_device_shares`).
+    fixed: Option<Vec<f64>>,
+    /// The last iteration's photon paths and busy seconds per device.
+    last: Vec<(u64, f64)>,
+    /// Bytes read from and written to the devices per iteration for the exchange.
+    exchange_bytes: u64,
+    /// Host milliseconds of each iteration's exchange.
+    exchange_ms: Vec<f64>,
+}
+
+/// One device's part of the last iteration (`Renderer::device_shares`).
+#[derive(Clone, Debug)]
+pub struct DeviceShare {
+    pub device: String,
+    /// Fraction of the iteration's photon paths it traced.
+    pub photon_fraction: f64,
+    /// Seconds from submission to the end of its camera, photon, grid and gather passes.
+    pub busy_seconds: f64,
+}
+
+/// What the exchange of the pass sums costs per iteration (`Renderer::exchange_cost`).
+#[derive(Clone, Debug)]
+pub struct ExchangeCost {
+    /// Bytes read back from every device and written to every device.
+    pub bytes_per_iteration: u64,
+    /// Host milliseconds of each iteration's exchange: the reads, the adds and the writes.
+    pub ms: Vec<f64>,
+}
+
+impl DeviceSplit {
+    pub fn new(devices: usize) -> DeviceSplit {
+        DeviceSplit {
+            throughput: vec![None; devices],
+            fixed: None,
+            last: Vec::new(),
+            exchange_bytes: 0,
+            exchange_ms: Vec::new(),
+        }
+    }
+
+    /// Each device's fraction of the photon paths: fixed, or in proportion to its measured
+    /// throughput (equal until every device is measured).
+    fn fractions(&self) -> Vec<f64> {
+        if let Some(fixed) = &self.fixed {
+            return fixed.clone();
+        }
+        let n = self.throughput.len();
+        match self
+            .throughput
+            .iter()
+            .copied()
+            .collect::<Option<Vec<f64>>>()
+        {
+            Some(t) if t.iter().all(|x| *x > 0.0) => {
+                let total: f64 = t.iter().sum();
+                t.iter().map(|x| x / total).collect()
+            }
+            _ => vec![1.0 / n as f64; n],
+        }
+    }
+
+    /// The photon pass's workgroups `[first, end)` of each device, in device order, covering
+    /// `0..groups`.
+    fn ranges(&self, groups: u32) -> Vec<(u32, u32)> {
+        let mut cumulative = 0.0;
+        let mut first = 0;
+        let fractions = self.fractions();
+        let last = fractions.len() - 1;
+        fractions
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                cumulative += f;
+                let end = if i == last {
+                    groups
+                } else {
+                    ((cumulative * groups as f64).round() as u32).clamp(first, groups)
+                };
+                let range = (first, end);
+                first = end;
+                range
+            })
+            .collect()
+    }
+
+    /// Records an iteration's photon paths and busy seconds per device.
+    fn measured(&mut self, last: Vec<(u64, f64)>) {
+        for ((paths, seconds), smoothed) in last.iter().zip(&mut self.throughput) {
+            if *paths == 0 || *seconds <= 0.0 {
+                continue;
+            }
+            let now = *paths as f64 / seconds;
+            *smoothed = Some(match *smoothed {
+                Some(t) => t + THROUGHPUT_SMOOTHING * (now - t),
+                None => now,
+            });
+        }
+        self.last = last;
+    }
+}
+
+/// `sum += add` for 64-bit fixed point held as `[lo, hi]` (two's complement wraps, so the signed
+/// Laplacian sums add the same way).
+fn add_fixed64(sum: &mut [u32; 2], add: [u32; 2]) {
+    let total =
+        (sum[0] as u64 | (sum[1] as u64) << 32).wrapping_add(add[0] as u64 | (add[1] as u64) << 32);
+    *sum = [total as u32, (total >> 32) as u32];
+}
+
+/// Adds one device's pass sums into the running total, hit point by hit point.
+fn add_pass_sums(total: &mut [PassSums], device: &[PassSums]) {
+    for (t, d) in total.iter_mut().zip(device) {
+        t.photons = t.photons.wrapping_add(d.photons);
+        add_fixed64(&mut t.phi_r, d.phi_r);
+        add_fixed64(&mut t.phi_g, d.phi_g);
+        add_fixed64(&mut t.phi_b, d.phi_b);
+        add_fixed64(&mut t.laplacian_r, d.laplacian_r);
+        add_fixed64(&mut t.laplacian_g, d.laplacian_g);
+        add_fixed64(&mut t.laplacian_b, d.laplacian_b);
+    }
+}
+
+/// The iteration's counters across the devices: the photon counts summed, the camera counts
+/// (the same on every device) the lead's.
+fn combined_counters(lead: &Counters, all: &[Counters]) -> Counters {
+    fn wide(lo: u32, hi: u32) -> u64 {
+        lo as u64 | (hi as u64) << 32
+    }
+    let sum = |f: fn(&Counters) -> u32| all.iter().map(f).fold(0u32, u32::wrapping_add);
+    let sum_wide = |f: fn(&Counters) -> u64| all.iter().map(f).sum::<u64>();
+    let flux_cut = sum_wide(|c| wide(c.photon_flux_cut_lo, c.photon_flux_cut_hi));
+    let scanned = sum_wide(|c| wide(c.grid_entries_scanned_lo, c.grid_entries_scanned_hi));
+    Counters {
+        photons_stored: sum(|c| c.photons_stored),
+        photon_rays: sum(|c| c.photon_rays),
+        grid_entries: sum(|c| c.grid_entries),
+        photon_paths_cut: sum(|c| c.photon_paths_cut),
+        photon_paths_done: sum(|c| c.photon_paths_done),
+        photon_flux_cut_lo: flux_cut as u32,
+        photon_flux_cut_hi: (flux_cut >> 32) as u32,
+        grid_entries_scanned_lo: scanned as u32,
+        grid_entries_scanned_hi: (scanned >> 32) as u32,
+        ..*lead
+    }
+}
+
+impl<'a> Renderer<'a> {
+    /// This device, then the others.
+    fn devices(&self) -> impl Iterator<Item = &Renderer<'a>> {
+        std::iter::once(self).chain(self.peers.iter())
+    }
+
+    /// The devices' names, joined by " + " when there are several.
+    pub fn device_label(&self) -> String {
+        let names: Vec<&str> = self.devices().map(|d| d.ctx.info.name.as_str()).collect();
+        names.join(" + ")
+    }
+
+    /// Splits the photon paths across the devices in the fractions `shares` (in device order,
+    /// summing to 1) instead of by measured throughput: the tests show the bits do not depend
+    /// on the split. Ignored on one device.
+    pub fn fix_device_shares(&mut self, shares: &[f64]) {
+        if let Some(split) = &mut self.split {
+            let total: f64 = shares.iter().sum();
+            if shares.len() == split.throughput.len() && total > 0.0 {
+                split.fixed = Some(shares.iter().map(|s| s / total).collect());
+            }
+        }
+    }
+
+    /// Each device's part of the last iteration; empty on one device or before an iteration.
+    pub fn device_shares(&self) -> Vec<DeviceShare> {
+        let Some(split) = &self.split else {
+            return Vec::new();
+        };
+        let total: u64 = split.last.iter().map(|(paths, _)| paths).sum();
+        self.devices()
+            .zip(&split.last)
+            .map(|(d, (paths, seconds))| DeviceShare {
+                device: d.ctx.info.name.clone(),
+                photon_fraction: *paths as f64 / total.max(1) as f64,
+                busy_seconds: *seconds,
+            })
+            .collect()
+    }
+
+    /// The exchange's bytes and times per iteration; None on one device.
+    pub fn exchange_cost(&self) -> Option<ExchangeCost> {
+        self.split.as_ref().map(|s| ExchangeCost {
+            bytes_per_iteration: s.exchange_bytes,
+            ms: s.exchange_ms.clone(),
+        })
+    }
+
+    /// The first submission of a split iteration: the visible points, this device's photon
+    /// paths (workgroups `range`), its grid and its pass sums.
+    fn record_split_sums(&self, rec: &mut crate::gpu::Recorder, iteration: u32, range: (u32, u32)) {
+        self.buffers().record_snapshot(rec, false);
+        rec.fill(
+            self.buffers().get(BINDING_COUNTERS),
+            0,
+            ash::vk::WHOLE_SIZE,
+            0,
+        );
+        rec.barrier();
+        let photons = Stage::Photons {
+            groups: Some(range),
+        };
+        for stage in [
+            Stage::VisiblePoints,
+            photons,
+            Stage::Grid,
+            Stage::GatherSums,
+        ] {
+            self.record_stage(rec, iteration, stage, &mut None);
+        }
+    }
+
+    /// Waits for one submission per device; returns the seconds from `start` until each was
+    /// done (polled, so that a fast device's time is not the slowest's).
+    fn wait_for_all(submissions: Vec<Submission>, start: Instant) -> Result<Vec<f64>, RenderError> {
+        let mut done: Vec<Option<f64>> = vec![None; submissions.len()];
+        while done.iter().any(Option::is_none) {
+            for (submission, seconds) in submissions.iter().zip(&mut done) {
+                if seconds.is_none() && submission.is_done()? {
+                    *seconds = Some(start.elapsed().as_secs_f64());
+                }
+            }
+            if done.iter().any(Option::is_none) {
+                std::thread::sleep(Duration::from_micros(200));
+            }
+        }
+        for submission in submissions {
+            submission.wait()?;
+        }
+        Ok(done.into_iter().flatten().collect())
+    }
+
+    /// Adds every device's pass sums and writes the total to every device; returns the bytes
+    /// moved.
+    fn exchange_pass_sums(&self) -> Result<u64, RenderError> {
+        let points = self.frame.hit_point_count as usize;
+        let bytes = points * std::mem::size_of::<PassSums>();
+        let mut total = vec![PassSums::default(); points];
+        let mut moved = 0;
+        for device in self.devices() {
+            let raw = device
+                .ctx
+                .download(device.buffers().get(BINDING_PASS_SUMS))?;
+            add_pass_sums(&mut total, bytemuck::cast_slice(&raw[..bytes]));
+            moved += bytes as u64;
+        }
+        for device in self.devices() {
+            device.ctx.upload(
+                device.buffers().get(BINDING_PASS_SUMS),
+                0,
+                bytemuck::cast_slice(&total),
+            )?;
+            moved += bytes as u64;
+        }
+        Ok(moved)
+    }
+
+    /// One iteration on every device: each device's share of the photon paths and its pass
+    /// sums, the exchange, then the same update on every device. An iteration whose photons
+    /// did not fit some device's buffers is run again on all, from the state it started with.
+    pub(super) fn run_split_iteration(&mut self) -> Result<(), RenderError> {
+        let iteration = self.stats.iterations;
+        if self.moving_scene.is_some() {
+            self.pose_for_iteration(iteration)?;
+            for peer in &mut self.peers {
+                peer.pose_for_iteration(iteration)?;
+            }
+        }
+        let pass = &PASSES[PassId::PhotonPass as usize];
+        let groups = pass.workgroups(&self.frame, &self.plan).max(1) as u32;
+        let workgroup = self.pipelines[PassId::PhotonPass].workgroup_size as u64;
+        let photons = self.frame.photons_per_pass as u64;
+        let (counters, busy, ranges, start) = loop {
+            let split = self.split.as_ref().expect("a split render has its split");
+            let ranges = split.ranges(groups);
+            let start = Instant::now();
+            let what = format!(
+                "iteration {} on {} devices (camera, photon, grid and gather passes)",
+                iteration + 1,
+                ranges.len()
+            );
+            let submissions = self
+                .devices()
+                .zip(&ranges)
+                .map(|(d, range)| {
+                    d.ctx
+                        .submit(&what, |rec| d.record_split_sums(rec, iteration, *range))
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            let busy = Renderer::wait_for_all(submissions, start)?;
+            let counters = self
+                .devices()
+                .map(|d| d.read_counters())
+                .collect::<Result<Vec<_>, _>>()?;
+            let fits =
+                |d: &Renderer, c: &Counters| d.capacity.holds(c.photons_peak, c.grid_entries_peak);
+            if self.devices().zip(&counters).all(|(d, c)| fits(d, c)) {
+                break (counters, busy, ranges, start);
+            }
+            // The wasted submission still counts against --time.
+            self.stats.elapsed += start.elapsed();
+            let mut peers = std::mem::take(&mut self.peers);
+            let devices = std::iter::once(&mut *self).chain(peers.iter_mut());
+            let restored = devices.zip(&counters).try_for_each(|(d, c)| {
+                if fits(d, c) {
+                    d.ctx.submit_and_wait(
+                        "restoring the state before an overflowed submission",
+                        |rec| d.buffers().record_snapshot(rec, true),
+                    )?;
+                    Ok(())
+                } else {
+                    d.restore_and_grow(c.photons_peak, c.grid_entries_peak)
+                }
+            });
+            self.peers = peers;
+            restored?;
+        };
+        let exchange_start = Instant::now();
+        let moved = self.exchange_pass_sums()?;
+        let exchange_ms = exchange_start.elapsed().as_secs_f64() * 1e3;
+        let what = format!("iteration {} update from the added sums", iteration + 1);
+        let updates = self
+            .devices()
+            .map(|d| {
+                d.ctx.submit(&what, |rec| {
+                    rec.barrier();
+                    d.record_stage(rec, iteration, Stage::UpdateFromSums, &mut None);
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Renderer::wait_for_all(updates, start)?;
+        let paths = ranges
+            .iter()
+            .map(|(first, end)| {
+                (*end as u64 * workgroup).min(photons) - (*first as u64 * workgroup).min(photons)
+            })
+            .collect::<Vec<_>>();
+        let split = self.split.as_mut().expect("a split render has its split");
+        split.measured(paths.into_iter().zip(busy).collect());
+        split.exchange_bytes = moved;
+        split.exchange_ms.push(exchange_ms);
+        self.batch_elapsed = start.elapsed();
+        self.batch_timings = None;
+        if let Some(profile) = self.profile.get_mut() {
+            profile.host_span("split iteration", start, Some(iteration));
+        }
+        let combined = combined_counters(&counters[0], &counters);
+        self.finish_batch(1, &combined)?;
+        let (iterations, emitted) = (self.stats.iterations, self.stats.photons_emitted);
+        for peer in &mut self.peers {
+            // What the peers' push constants read.
+            peer.stats.iterations = iterations;
+            peer.stats.photons_emitted = emitted;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_cover_every_workgroup_once_in_device_order() {
+        let mut split = DeviceSplit::new(3);
+        for groups in [0, 1, 2, 5, 1000] {
+            let ranges = split.ranges(groups);
+            assert_eq!(ranges.len(), 3);
+            assert_eq!(ranges[0].0, 0);
+            assert_eq!(ranges[2].1, groups);
+            for pair in ranges.windows(2) {
+                assert_eq!(pair[0].1, pair[1].0, "{ranges:?}");
+            }
+        }
+        split.measured(vec![(100, 1.0), (300, 1.0), (0, 1.0)]);
+        // The third device is not measured yet: equal shares.
+        assert_eq!(split.ranges(300), vec![(0, 100), (100, 200), (200, 300)]);
+        split.measured(vec![(100, 1.0), (300, 1.0), (600, 1.0)]);
+        assert_eq!(split.ranges(1000), vec![(0, 100), (100, 400), (400, 1000)]);
+    }
+
+    #[test]
+    fn fixed_point_sums_add_with_carry_and_wrap_for_negative_values() {
+        let mut sum = [u32::MAX, 0];
+        add_fixed64(&mut sum, [1, 0]);
+        assert_eq!(sum, [0, 1]);
+        // -1 in two's complement plus 5 is 4.
+        let mut signed = [u32::MAX, u32::MAX];
+        add_fixed64(&mut signed, [5, 0]);
+        assert_eq!(signed, [4, 0]);
+    }
+}
