@@ -12,6 +12,10 @@
 //! The statistics live per hit point (`Mode`): one per pixel, re-traced every iteration, in
 //! SPPM and PM; K per pixel, traced once, in PPM, where `direct_pass` re-estimates L_direct at
 //! the fixed hit points every iteration instead of step 1.
+//!
+//! On several devices (`Renderer::on_devices`, `device_split`) each traces a range of the photon
+//! paths and step 4 splits in two: the sums, added across the devices on the host, then the
+//! update.
 
 mod batches;
 mod bounded_dispatch;
@@ -49,7 +53,7 @@ use crate::gpu::{
 use crate::interface::*;
 use crate::output::{Image, Trace};
 use crate::scene::Scene;
-use crate::stats::{two_sided_t, BranchEvidence};
+use crate::stats::two_sided_t;
 
 pub use crate::config::{
     DirectLighting, Mode, RenderSettings, SettingsError, DEFAULT_MAX_DISPATCH_MS,
@@ -506,16 +510,6 @@ impl<'a> Renderer<'a> {
         }
     }
 
-    /// The current estimate (DESIGN.md §3 step 5).
-    pub fn resolve(&self) -> Result<RenderOutput, RenderError> {
-        let start = Instant::now();
-        let output = self.resolve_now();
-        if let Some(profile) = self.profile.borrow_mut().as_mut() {
-            profile.host_span("resolve", start, None);
-        }
-        output
-    }
-
     /// Starts recording the `--profile` trace: every submission, its passes and the resolves
     /// from now on.
     pub fn enable_profile(&mut self) {
@@ -528,72 +522,6 @@ impl<'a> Renderer<'a> {
     /// The trace recorded since [`Renderer::enable_profile`].
     pub fn profile_trace(&self) -> Option<Trace> {
         self.profile.borrow().as_ref().map(|p| p.trace.clone())
-    }
-
-    fn resolve_now(&self) -> Result<RenderOutput, RenderError> {
-        self.ctx.submit_and_wait("the resolve pass", |rec| {
-            self.resolve_pass(rec, &self.push(0, 0));
-        })?;
-        let (w, h) = (self.settings.width, self.settings.height);
-        let raw = self.ctx.download(self.buffers().get(BINDING_OUTPUT))?;
-        let pixels: &[[f32; 4]] = bytemuck::cast_slice(&raw[..(w * h) as usize * 16]);
-        let mut image = Image::new(w, h);
-        for (dst, src) in image.pixels.iter_mut().zip(pixels) {
-            *dst = [src[0], src[1], src[2]];
-        }
-        let radius = pixels.iter().map(|p| p[3]).collect();
-        let stats_raw = self.ctx.download(self.buffers().get(BINDING_PIXEL_STATS))?;
-        let points = self.frame.hit_point_count as usize;
-        let stats: &[PixelStats] =
-            bytemuck::cast_slice(&stats_raw[..points * std::mem::size_of::<PixelStats>()]);
-        // C of a pixel: the photons found by its hit points.
-        let photon_count = stats
-            .chunks(self.frame.hit_points_per_pixel as usize)
-            .map(|pixel| {
-                pixel
-                    .iter()
-                    .map(|s| s.photon_count[0] as u64 | (s.photon_count[1] as u64) << 32)
-                    .sum()
-            })
-            .collect();
-        let error = if self.settings.error_estimate {
-            let raw = self
-                .ctx
-                .download(self.buffers().get(BINDING_ERROR_OUTPUT))?;
-            let layers: &[[f32; 4]] = bytemuck::cast_slice(&raw[..(w * h) as usize * 16]);
-            // SPPM and PM: one hit point per pixel, re-traced every pass (PPM's are traced once).
-            let branches = if self.settings.mode == Mode::Ppm {
-                None
-            } else {
-                let raw = self.ctx.download(self.buffers().get(BINDING_ERROR_STATS))?;
-                let stats: &[ErrorStats] = bytemuck::cast_slice(
-                    &raw[..(w * h) as usize * std::mem::size_of::<ErrorStats>()],
-                );
-                Some(
-                    stats
-                        .iter()
-                        .map(|s| BranchEvidence::from_branches(s.branches))
-                        .collect::<Vec<_>>(),
-                )
-            };
-            Some(error_bound::error_estimate(&error_bound::BoundInputs {
-                layers,
-                branches: branches.as_deref(),
-                image: &image,
-                passes: self.stats.iterations,
-                t_factor: self.t_factor(),
-                pooling: self.settings.variance_pooling,
-                min_passes: self.settings.min_bounded_passes,
-            }))
-        } else {
-            None
-        };
-        Ok(RenderOutput {
-            image,
-            radius,
-            photon_count,
-            error,
-        })
     }
 
     pub fn frame_constants(&self) -> &FrameConstants {
