@@ -5,6 +5,8 @@
 //! - [`interface`]: the `#[repr(C)]` mirror of `shaders/lib/interface.glsl`;
 //! - [`output`]: EXR/PNG writing and reading, image metrics.
 
+#[cfg(feature = "mpi")]
+pub mod cluster;
 pub mod config;
 pub mod convergence;
 pub mod gpu;

@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Installs what sppm needs on a Debian or Ubuntu machine, and nothing that is already there:
 # the Vulkan loader, Mesa's lavapipe (a Vulkan device on the CPU, used where there is no GPU),
-# the Khronos validation layer (the tests turn it on) and a C++ compiler (glslang is built from
-# source by cargo). Safe to run any number of times. Without root or apt it prints what to
-# install instead.
+# the Khronos validation layer (the tests turn it on), a C++ compiler (glslang is built from
+# source by cargo), and for the `mpi` feature (renders across machines; the tests build it)
+# OpenMPI and libclang (the MPI bindings are generated at build time). Safe to run any number
+# of times. Without root or apt it prints what to install instead.
 set -euo pipefail
 
-packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers g++)
+packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers g++ openmpi-bin libopenmpi-dev libclang-dev)
 
 missing=()
 for p in "${packages[@]}"; do

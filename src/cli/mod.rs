@@ -13,7 +13,7 @@ mod signals;
 
 pub(crate) use bench::{bench, BenchArgs};
 pub(crate) use common_args::{
-    device_selectors, open_devices, settings_from, BoundArgs, CommonArgs, ModeArg,
+    device_selectors, open_device, open_devices, settings_from, BoundArgs, CommonArgs, ModeArg,
 };
 pub(crate) use compare::compare_images;
 pub(crate) use devices::devices;

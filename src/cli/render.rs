@@ -13,12 +13,14 @@ use sppm::output::{
 };
 use sppm::render::plan::distribution_effects;
 use sppm::render::{
-    state_settings, Mode, RenderError, RenderOutput, RenderSettings, Renderer, SettingsError,
+    state_settings, Mode, Ranks, RenderError, RenderOutput, RenderSettings, Renderer, SettingsError,
 };
 use sppm::scene::{Scene, AUTO_CAMERA_RULE};
 
 use super::signals::StopSignals;
-use super::{open_devices, settings_from, CliResult, CommonArgs, Interrupted};
+use super::{
+    device_selectors, open_device, open_devices, settings_from, CliResult, CommonArgs, Interrupted,
+};
 
 #[derive(Args)]
 pub(crate) struct RenderArgs {
@@ -399,6 +401,36 @@ impl Progress<'_> {
     }
 }
 
+/// The ranks of a render on several machines, when an MPI launcher started this process among
+/// two or more (src/cluster.rs).
+#[cfg(feature = "mpi")]
+fn join_ranks() -> Result<Option<Box<dyn Ranks>>, Box<dyn std::error::Error>> {
+    let ranks = sppm::cluster::MpiRanks::join()?;
+    Ok(ranks.map(|r| Box::new(r) as Box<dyn Ranks>))
+}
+
+/// Without the `mpi` feature: a process an MPI launcher started among others is refused, rather
+/// than rendering the whole image alone beside the others.
+#[cfg(not(feature = "mpi"))]
+fn join_ranks() -> Result<Option<Box<dyn Ranks>>, Box<dyn std::error::Error>> {
+    match std::env::var("OMPI_COMM_WORLD_SIZE").or_else(|_| std::env::var("PMI_SIZE")) {
+        Ok(size) if size != "1" => Err(format!(
+            "started by an MPI launcher as one of {size} processes, but this sppm was built \
+             without the `mpi` feature: build it with `cargo build --release --features mpi`"
+        )
+        .into()),
+        _ => Ok(None),
+    }
+}
+
+/// This rank's place among the ranks on its machine (picks its entry of a --device list).
+fn local_rank() -> usize {
+    #[cfg(feature = "mpi")]
+    return sppm::cluster::MpiRanks::local_rank();
+    #[cfg(not(feature = "mpi"))]
+    0
+}
+
 pub(crate) fn render(args: &RenderArgs) -> CliResult {
     let checkpoint_pause = check_arguments(args)?;
     let signals = StopSignals::install()
@@ -409,9 +441,23 @@ pub(crate) fn render(args: &RenderArgs) -> CliResult {
         None => None,
     };
     let resume_from = checkpoint_to_resume(args, &scene, &settings)?;
-    let contexts = open_devices(args.common.device.as_deref(), args.common.validation)?;
+    let ranks = join_ranks()?;
+    let contexts = match &ranks {
+        // One device per rank: this rank's entry of a --device list, by its place on its machine.
+        Some(_) => {
+            let selectors = device_selectors(args.common.device.as_deref())?;
+            let mine = &selectors[local_rank() % selectors.len()];
+            vec![open_device(mine.as_deref(), args.common.validation)?]
+        }
+        None => open_devices(args.common.device.as_deref(), args.common.validation)?,
+    };
     let ctx = &contexts[0];
-    let mut renderer = Renderer::on_devices(&contexts, &scene, settings)?;
+    let mut renderer = match ranks.as_deref() {
+        Some(r) => Renderer::on_ranks(ctx, r, &scene, settings)?,
+        None => Renderer::on_devices(&contexts, &scene, settings)?,
+    };
+    // On several machines rank 0 leads: it alone reports, writes checkpoints and outputs.
+    let lead = ranks.as_ref().is_none_or(|r| r.rank() == 0);
     if let (Some(path), Some(checkpoint)) = (&args.resume, &resume_from) {
         resume(&mut renderer, path, checkpoint, &ctx.info.name)?;
     }
@@ -451,6 +497,14 @@ pub(crate) fn render(args: &RenderArgs) -> CliResult {
             .filter(|_| args.checkpoint.is_some() && args.checkpoint == args.resume)
             .map(|c| c.header.totals.iterations),
     };
+    if !lead {
+        progress.bar = ProgressBar::hidden();
+        renderer.render(iterations, time, |_| Ok(false))?;
+        return match progress.signals.received() {
+            Some(signal) => Err(Interrupted(signal).into()),
+            None => Ok(()),
+        };
+    }
     let rendered = renderer.render(iterations, time, |r| progress.after_batch(r));
     progress.bar.finish();
     rendered.map_err(|e| progress.with_checkpoint_note(e.into()))?;

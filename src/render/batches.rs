@@ -9,7 +9,7 @@ impl Renderer<'_> {
     /// and waits for them; false when a stop abandoned it. A submission whose photons did not
     /// fit their buffers is run again, from the state it started with, with larger ones.
     pub(super) fn run_batch(&mut self, count: u32) -> Result<bool, RenderError> {
-        if !self.peers.is_empty() {
+        if self.split.is_some() {
             debug_assert_eq!(count, 1);
             self.run_split_iteration()?;
             return Ok(true);

@@ -8,8 +8,12 @@
 //! the same bits, and so is the image, whatever the split. The ranges follow each device's
 //! measured time per photon path, so a slow device does not hold the others up.
 //!
-//! Owns the split, its measurements and the exchange; the lead renderer (the first device's)
-//! keeps the totals, resolves and writes checkpoints, the others (`Renderer::peers`) follow.
+//! Across processes (`Renderer::on_ranks`, ranks.rs: MPI ranks on several machines) the devices
+//! of all ranks share one split, in rank order, and the sums, the counters and the measurements
+//! are added or gathered over the ranks as well.
+//!
+//! Owns the split, its measurements and the exchange; the lead renderer (the first device's,
+//! of rank 0) keeps the totals, resolves and writes checkpoints, the others follow.
 
 use std::time::{Duration, Instant};
 
@@ -183,7 +187,35 @@ impl<'a> Renderer<'a> {
     /// The devices' names, joined by " + " when there are several.
     pub fn device_label(&self) -> String {
         let names: Vec<&str> = self.devices().map(|d| d.ctx.info.name.as_str()).collect();
-        names.join(" + ")
+        match self.ranks {
+            Some(ranks) => format!(
+                "{} (rank {} of {})",
+                names.join(" + "),
+                ranks.rank(),
+                ranks.count()
+            ),
+            None => names.join(" + "),
+        }
+    }
+
+    /// Whether the lead says `flag` (the lead's own `flag` in one process).
+    pub(super) fn lead_decides(&self, flag: bool) -> bool {
+        self.ranks.map_or(flag, |r| r.lead_says(flag))
+    }
+
+    /// Whether `flag` holds on any rank (on this one in one process).
+    fn on_any_rank(&self, flag: bool) -> bool {
+        let mut count = [flag as u64];
+        if let Some(r) = self.ranks {
+            r.sum(&mut count);
+        }
+        count[0] > 0
+    }
+
+    /// This process's devices' places in the split: the first one's, and how many.
+    fn local_devices(&self) -> (usize, usize) {
+        let local = 1 + self.peers.len();
+        (self.ranks.map_or(0, |r| r.rank()) * local, local)
     }
 
     /// Splits the photon paths across the devices in the fractions `shares` (in device order,
@@ -198,16 +230,24 @@ impl<'a> Renderer<'a> {
         }
     }
 
-    /// Each device's part of the last iteration; empty on one device or before an iteration.
+    /// Each device's part of the last iteration (those of other ranks named by their rank);
+    /// empty on one device or before an iteration.
     pub fn device_shares(&self) -> Vec<DeviceShare> {
         let Some(split) = &self.split else {
             return Vec::new();
         };
+        let (first, local) = self.local_devices();
+        let names: Vec<String> = self.devices().map(|d| d.ctx.info.name.clone()).collect();
         let total: u64 = split.last.iter().map(|(paths, _)| paths).sum();
-        self.devices()
-            .zip(&split.last)
-            .map(|(d, (paths, seconds))| DeviceShare {
-                device: d.ctx.info.name.clone(),
+        split
+            .last
+            .iter()
+            .enumerate()
+            .map(|(i, (paths, seconds))| DeviceShare {
+                device: match i.checked_sub(first).filter(|k| *k < local) {
+                    Some(k) => names[k].clone(),
+                    None => format!("rank {}", i / local),
+                },
                 photon_fraction: *paths as f64 / total.max(1) as f64,
                 busy_seconds: *seconds,
             })
@@ -266,19 +306,29 @@ impl<'a> Renderer<'a> {
         Ok(done.into_iter().flatten().collect())
     }
 
-    /// Adds every device's pass sums and writes the total to every device; returns the bytes
-    /// moved.
+    /// Adds every device's pass sums (of every rank) and writes the total to every device;
+    /// returns the bytes moved to and from this process's devices and, across ranks, through
+    /// the all-reduce.
     fn exchange_pass_sums(&self) -> Result<u64, RenderError> {
         let points = self.frame.hit_point_count as usize;
         let bytes = points * std::mem::size_of::<PassSums>();
-        let mut total = vec![PassSums::default(); points];
+        // As 64-bit words for the all-reduce (PassSums is 8 of them), viewed as PassSums here.
+        let words = bytes / 8;
+        let mut total = vec![0u64; words];
         let mut moved = 0;
         for device in self.devices() {
             let raw = device
                 .ctx
                 .download(device.buffers().get(BINDING_PASS_SUMS))?;
-            add_pass_sums(&mut total, bytemuck::cast_slice(&raw[..bytes]));
+            add_pass_sums(
+                bytemuck::cast_slice_mut(&mut total),
+                bytemuck::cast_slice(&raw[..bytes]),
+            );
             moved += bytes as u64;
+        }
+        if let Some(ranks) = self.ranks {
+            ranks.sum(&mut total);
+            moved += 2 * bytes as u64;
         }
         for device in self.devices() {
             device.ctx.upload(
@@ -289,6 +339,51 @@ impl<'a> Renderer<'a> {
             moved += bytes as u64;
         }
         Ok(moved)
+    }
+
+    /// The iteration's counters over this process's devices (`combined_counters`) and then
+    /// over the ranks: the photon counts summed.
+    fn counters_over_ranks(&self, counters: &[Counters]) -> Counters {
+        let mut combined = combined_counters(&counters[0], counters);
+        let Some(ranks) = self.ranks else {
+            return combined;
+        };
+        let wide = |lo: u32, hi: u32| lo as u64 | (hi as u64) << 32;
+        let c = &combined;
+        let mut sums = [
+            c.photons_stored as u64,
+            c.photon_rays as u64,
+            c.grid_entries as u64,
+            c.photon_paths_cut as u64,
+            c.photon_paths_done as u64,
+            wide(c.photon_flux_cut_lo, c.photon_flux_cut_hi),
+            wide(c.grid_entries_scanned_lo, c.grid_entries_scanned_hi),
+        ];
+        ranks.sum(&mut sums);
+        let [stored, rays, entries, cut, done, flux_cut, scanned] = sums;
+        combined.photons_stored = stored as u32;
+        combined.photon_rays = rays as u32;
+        combined.grid_entries = entries as u32;
+        combined.photon_paths_cut = cut as u32;
+        combined.photon_paths_done = done as u32;
+        combined.photon_flux_cut_lo = flux_cut as u32;
+        combined.photon_flux_cut_hi = (flux_cut >> 32) as u32;
+        combined.grid_entries_scanned_lo = scanned as u32;
+        combined.grid_entries_scanned_hi = (scanned >> 32) as u32;
+        combined
+    }
+
+    /// Every device's (photon paths, busy seconds) of the iteration, of every rank in order.
+    fn measurements_over_ranks(&self, local: Vec<(u64, f64)>) -> Vec<(u64, f64)> {
+        let Some(ranks) = self.ranks else {
+            return local;
+        };
+        let flat: Vec<f64> = local.iter().flat_map(|(p, s)| [*p as f64, *s]).collect();
+        ranks
+            .gather(&flat)
+            .chunks(2)
+            .map(|pair| (pair[0] as u64, pair[1]))
+            .collect()
     }
 
     /// One iteration on every device: each device's share of the photon paths and its pass
@@ -306,14 +401,15 @@ impl<'a> Renderer<'a> {
         let groups = pass.workgroups(&self.frame, &self.plan).max(1) as u32;
         let workgroup = self.pipelines[PassId::PhotonPass].workgroup_size as u64;
         let photons = self.frame.photons_per_pass as u64;
+        let (first_device, local) = self.local_devices();
         let (counters, busy, ranges, start) = loop {
             let split = self.split.as_ref().expect("a split render has its split");
-            let ranges = split.ranges(groups);
+            let ranges = split.ranges(groups)[first_device..first_device + local].to_vec();
             let start = Instant::now();
             let what = format!(
                 "iteration {} on {} devices (camera, photon, grid and gather passes)",
                 iteration + 1,
-                ranges.len()
+                split.throughput.len()
             );
             let submissions = self
                 .devices()
@@ -330,7 +426,8 @@ impl<'a> Renderer<'a> {
                 .collect::<Result<Vec<_>, _>>()?;
             let fits =
                 |d: &Renderer, c: &Counters| d.capacity.holds(c.photons_peak, c.grid_entries_peak);
-            if self.devices().zip(&counters).all(|(d, c)| fits(d, c)) {
+            let overflowed = !self.devices().zip(&counters).all(|(d, c)| fits(d, c));
+            if !self.on_any_rank(overflowed) {
                 break (counters, busy, ranges, start);
             }
             // The wasted submission still counts against --time.
@@ -371,8 +468,10 @@ impl<'a> Renderer<'a> {
                 (*end as u64 * workgroup).min(photons) - (*first as u64 * workgroup).min(photons)
             })
             .collect::<Vec<_>>();
+        let measured = self.measurements_over_ranks(paths.into_iter().zip(busy).collect());
+        let combined = self.counters_over_ranks(&counters);
         let split = self.split.as_mut().expect("a split render has its split");
-        split.measured(paths.into_iter().zip(busy).collect());
+        split.measured(measured);
         split.exchange_bytes = moved;
         split.exchange_ms.push(exchange_ms);
         self.batch_elapsed = start.elapsed();
@@ -380,7 +479,6 @@ impl<'a> Renderer<'a> {
         if let Some(profile) = self.profile.get_mut() {
             profile.host_span("split iteration", start, Some(iteration));
         }
-        let combined = combined_counters(&counters[0], &counters);
         self.finish_batch(1, &combined)?;
         let (iterations, emitted) = (self.stats.iterations, self.stats.photons_emitted);
         for peer in &mut self.peers {

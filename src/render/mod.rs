@@ -35,6 +35,7 @@ mod photon_grid;
 mod photon_pass;
 pub mod plan;
 mod profile;
+mod ranks;
 mod resolve;
 mod resources;
 mod scene_data;
@@ -61,6 +62,7 @@ pub use crate::config::{
 };
 use bounded_dispatch::DispatchSizes;
 pub use checkpoint::{state_settings, SceneIdentity};
+pub use device_split::{DeviceShare, ExchangeCost};
 pub use error::{CutShort, DeviceLimitError, RenderError, SceneDataError};
 pub use frame::camera_ray;
 use frame::frame_constants;
@@ -70,6 +72,7 @@ use photon_gather::GatherPhase;
 use photon_grid::{PhotonCapacity, PhotonLimits};
 pub use plan::RenderPlan;
 use profile::Profile;
+pub use ranks::Ranks;
 use resources::RenderBuffers;
 pub use scene_data::{bilinear_srgb, flux_to_fixed_scale, SceneData};
 
@@ -230,6 +233,8 @@ pub struct Renderer<'a> {
     peers: Vec<Renderer<'a>>,
     /// How the photon paths are split across the devices, and the exchange's cost; None on one.
     split: Option<device_split::DeviceSplit>,
+    /// The other processes of a render on several machines (`Renderer::join_ranks`).
+    ranks: Option<&'a dyn Ranks>,
 }
 
 /// An iteration's stages in the order they run, each ending at a barrier: `record_iteration`
@@ -268,13 +273,34 @@ impl<'a> Renderer<'a> {
     pub fn on_devices(
         ctxs: &'a [GpuContext],
         scene: &Scene,
+        settings: RenderSettings,
+    ) -> Result<Renderer<'a>, RenderError> {
+        Renderer::build(ctxs, None, scene, settings)
+    }
+
+    /// This process's part of a render across the processes `ranks` (ranks.rs): on `ctx`, its
+    /// rank's share of every iteration's photon paths.
+    pub fn on_ranks(
+        ctx: &'a GpuContext,
+        ranks: &'a dyn Ranks,
+        scene: &Scene,
+        settings: RenderSettings,
+    ) -> Result<Renderer<'a>, RenderError> {
+        Renderer::build(std::slice::from_ref(ctx), Some(ranks), scene, settings)
+    }
+
+    fn build(
+        ctxs: &'a [GpuContext],
+        ranks: Option<&'a dyn Ranks>,
+        scene: &Scene,
         mut settings: RenderSettings,
     ) -> Result<Renderer<'a>, RenderError> {
         let Some((first, others)) = ctxs.split_first() else {
             return Err(SettingsError("a render needs at least one device".into()).into());
         };
         settings.validate()?;
-        settings.devices = ctxs.len() as u32;
+        let devices = ctxs.len() * ranks.map_or(1, |r| r.count());
+        settings.devices = devices as u32;
         let plan = RenderPlan::new(scene, &settings);
         let data = SceneData::build(scene, plan.shading_normals_compiled_in())?;
         let mut lead = Renderer::on_device(first, scene, settings.clone(), plan.clone(), &data)?;
@@ -282,8 +308,9 @@ impl<'a> Renderer<'a> {
             let peer = Renderer::on_device(ctx, scene, settings.clone(), plan.clone(), &data)?;
             lead.peers.push(peer);
         }
-        if !others.is_empty() {
-            lead.split = Some(device_split::DeviceSplit::new(ctxs.len()));
+        lead.ranks = ranks;
+        if devices > 1 {
+            lead.split = Some(device_split::DeviceSplit::new(devices));
         }
         Ok(lead)
     }
@@ -340,6 +367,7 @@ impl<'a> Renderer<'a> {
             last_iteration_seconds: 0.0,
             peers: Vec::new(),
             split: None,
+            ranks: None,
         };
         // From here on Drop releases whatever was created.
         renderer.buffers = Some(resources::create_buffers(
@@ -480,12 +508,14 @@ impl<'a> Renderer<'a> {
         }
         loop {
             let remaining = iterations.map(|n| n.saturating_sub(self.stats.iterations));
-            if remaining == Some(0) || time.is_some_and(|t| self.stats.elapsed >= t) {
+            let done = remaining == Some(0) || time.is_some_and(|t| self.stats.elapsed >= t);
+            // On several machines the lead decides for all (their clocks differ).
+            if self.lead_decides(done) {
                 return Ok(());
             }
             // A moving scene is posed before each iteration, the devices of a split one exchange
             // their sums in each, a long one runs in stages.
-            let one_at_a_time = self.moving_scene.is_some() || !self.peers.is_empty();
+            let one_at_a_time = self.moving_scene.is_some() || self.split.is_some();
             let mut count = if one_at_a_time || self.stages_next_iteration() {
                 1
             } else {
@@ -504,7 +534,8 @@ impl<'a> Renderer<'a> {
             if !self.run_batch(count)? {
                 return Ok(());
             }
-            if after_batch(self)? {
+            let stop = after_batch(self)?;
+            if self.lead_decides(stop) {
                 return Ok(());
             }
         }
