@@ -25,6 +25,7 @@
 #include "lib/volume.glsl"
 #include "lib/light_sampling.glsl"
 #include "lib/lights.glsl"
+#include "lib/photon_emission.glsl"
 #include "lib/fixed_point.glsl"
 #include "lib/grid.glsl"
 
@@ -39,51 +40,14 @@ void store_photon(vec3 x, vec3 w_photon, vec3 flux) {
                               flux_fixed.r, flux_fixed.g, flux_fixed.b);
 }
 
-// Starts photon path `photon`: Phi_p = Le * pi * A / p_select for a cosine-distributed
-// direction from an area light; Phi_p = I * 4 pi / p_select for a point light, uniform direction;
-// Phi_p = I att(w) / (pdf_w p_select) for a spot light, w uniform in the outer cone;
-// Phi_p = E pi r^2 / p_select for a directional light and L(w) pi r^2 / (pdf_w p_select) for the
-// environment (L 4 pi pi r^2 / p_select when constant), from a disc of the scene's bounding radius
-// r outside it.
+// Starts photon path `photon`: its random numbers (the light by power, then the position and
+// direction samples) and the photon they give (lib/photon_emission.glsl).
 void emit_photon(uint photon, out uvec4 rng, out vec3 origin, out vec3 dir, out vec3 flux) {
     rng = rng_seed(frame.seed, push.iteration, photon, STREAM_PHOTON);
     uint light = select_light(rng_next_bits(rng));
-    float p_select = max(light_selection_pdf(light), 1e-30);
     vec2 u_pos = rng_next2(rng);
     vec2 u_dir = rng_next2(rng);
-    if (HAS_POINT_LIGHTS && light_kind(light) == LIGHT_POINT) {
-        origin = lights[light].position.xyz;
-        dir = sample_uniform_sphere(u_dir);
-        flux = lights[light].emission.rgb * (4.0 * PI / p_select);
-    } else if (HAS_SPOT_LIGHTS && light_kind(light) == LIGHT_SPOT) {
-        GpuLight l = lights[light];
-        float cos_outer = l.cos_outer;
-        vec3 local = sample_spot_cone(cos_outer, u_dir);
-        origin = l.position.xyz;
-        dir = to_world_frame(l.direction.xyz, local);
-        float falloff = spot_falloff(local.z, l.falloff_scale, l.falloff_offset);
-        flux = l.emission.rgb * (falloff / (spot_cone_pdf(cos_outer) * p_select));
-    } else if (HAS_DIRECTIONAL_LIGHTS && light_kind(light) == LIGHT_DIRECTIONAL) {
-        float r = frame.scene_sphere_radius;
-        dir = lights[light].direction.xyz;
-        origin = sample_bounding_disc(frame.scene_sphere_centre.xyz, r, dir, u_pos);
-        flux = lights[light].emission.rgb * (PI * r * r / p_select);
-    } else if (has_environment() && light_kind(light) == LIGHT_ENVIRONMENT) {
-        // Toward the scene from a sky direction w: Phi = L(w) pi r^2 / (pdf_w(w) p_select).
-        float r = frame.scene_sphere_radius;
-        float pdf_env_w;
-        vec3 w_sky = sample_environment(u_dir, pdf_env_w);
-        dir = -w_sky;
-        origin = sample_bounding_disc(frame.scene_sphere_centre.xyz, r, dir, u_pos);
-        flux = pdf_env_w > 0.0 ? environment_radiance(w_sky) * (PI * r * r / (pdf_env_w * p_select)) : vec3(0.0);
-    } else {
-        vec3 light_n;
-        vec3 y = sample_triangle_light(light, u_pos, light_n);
-        dir = sample_cosine_hemisphere(light_n, u_dir);
-        GpuLight l = lights[light];
-        origin = offset_ray_origin(y, triangle_scale(l.position.xyz, l.edge1.xyz, l.edge2.xyz), light_n, light_n);
-        flux = lights[light].emission.rgb * (PI * lights[light].area / p_select);
-    }
+    emit_photon_from_light(light, u_pos, u_dir, origin, dir, flux);
 }
 
 void main() {
