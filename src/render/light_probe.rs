@@ -48,7 +48,7 @@ impl LightProbe {
 }
 
 /// One emitter as the probe samples it.
-enum ProbeLight {
+pub enum ProbeLight {
     /// Emissive triangle: its corners; light leaves along (p1 - p0) x (p2 - p0).
     Triangle([Vec3; 3]),
     Point(Vec3),
@@ -138,9 +138,9 @@ pub fn probe_lights(scene: &Scene) -> LightProbe {
     probe
 }
 
-/// Every light of `scene` as the probe emits from it: emissive triangles, point, spot and
-/// directional lights, the environment.
-fn probe_lights_of(scene: &Scene) -> Vec<ProbeLight> {
+/// Every light of `scene` as the probe emits from it: emissive triangles (in the scene's order,
+/// not the GPU's), point, spot and directional lights, the environment.
+pub fn probe_lights_of(scene: &Scene) -> Vec<ProbeLight> {
     let material_of = |t: &crate::scene::Triangle| scene.materials.get(t.material as usize);
     let mut lights: Vec<ProbeLight> = scene
         .triangles
@@ -204,7 +204,12 @@ fn receivers_by_area(
 /// A ray leaving `light`, from four uniform numbers, toward the sphere (`center`, `radius`)
 /// around the triangles where the light is outside it (a far lamp would otherwise miss a small
 /// scene with every ray); None for a degenerate emitter or a direction the light does not emit.
-fn emit(light: &ProbeLight, u: [f32; 4], center: Vec3, radius: f32) -> Option<(Vec3, Vec3)> {
+/// Otherwise it is lib/photon_emission.glsl's photon for `u` = (u_pos, u_dir): the same origin
+/// and, for point, spot, sun and constant sky, the same direction (an emissive triangle's is
+/// uniform over its front hemisphere, the shader's cosine-distributed; a sky map's uniform over
+/// the sphere, the shader's by the map); tests/host_shader_agreement_device.rs holds the two
+/// together.
+pub fn emit(light: &ProbeLight, u: [f32; 4], center: Vec3, radius: f32) -> Option<(Vec3, Vec3)> {
     let toward_scene = |origin: Vec3, u: [f32; 2]| {
         let to_center = center - origin;
         let distance = to_center.length();
@@ -230,17 +235,18 @@ fn emit(light: &ProbeLight, u: [f32; 4], center: Vec3, radius: f32) -> Option<(V
         }
         ProbeLight::Point(p) => Some((
             p,
-            toward_scene(p, [u[0], u[1]])
-                .unwrap_or_else(|| uniform_cone(Vec3::Z, -1.0, [u[0], u[1]])),
+            toward_scene(p, [u[2], u[3]])
+                .unwrap_or_else(|| uniform_cone(Vec3::Z, -1.0, [u[2], u[3]])),
         )),
         ProbeLight::Spot(p, axis, cos_outer) => {
-            let d = toward_scene(p, [u[0], u[1]])
-                .unwrap_or_else(|| uniform_cone(axis, cos_outer, [u[0], u[1]]));
+            let d = toward_scene(p, [u[2], u[3]])
+                .unwrap_or_else(|| uniform_cone(axis, cos_outer, [u[2], u[3]]));
             (d.dot(axis) >= cos_outer).then_some((p, d))
         }
         ProbeLight::Directional(d) => Some((disc_origin(d, center, radius, [u[0], u[1]]), d)),
         ProbeLight::Environment => {
-            let d = uniform_cone(Vec3::Z, -1.0, [u[2], u[3]]);
+            // Travelling away from the sky direction w.
+            let d = -uniform_cone(Vec3::Z, -1.0, [u[2], u[3]]);
             Some((disc_origin(d, center, radius, [u[0], u[1]]), d))
         }
     }
@@ -291,11 +297,13 @@ fn shadow_ray(
     Some((origin, dir, distance * (1.0 - 1e-5)))
 }
 
-/// A uniform point of the triangle `corners` (square-root map, Osada et al. 2002).
+/// A uniform point of the triangle `corners` (square-root map, Osada et al. 2002), the one
+/// sampling.glsl's `sample_triangle_barycentrics` and lights.glsl's `sample_triangle_light` take
+/// for the same `u`: barycentrics (1 - sqrt(u0), u1 sqrt(u0)) of p1 and p2.
 fn triangle_point(corners: &[Vec3; 3], u: [f32; 2]) -> Vec3 {
     let [p0, p1, p2] = *corners;
     let s = u[0].sqrt();
-    p0 * (1.0 - s) + p1 * (s * (1.0 - u[1])) + p2 * (s * u[1])
+    p0 + (p1 - p0) * (1.0 - s) + (p2 - p0) * (u[1] * s)
 }
 
 /// trace.glsl's `ray_epsilon` at a point of the triangle with `corners`: 64 ulps of its largest
@@ -306,21 +314,35 @@ pub fn ray_epsilon(corners: &[Vec3; 3]) -> f32 {
 }
 
 /// Uniform direction within the cone of half-angle acos(cos_max) about `axis` (cos_max = -1:
-/// the whole sphere).
+/// the whole sphere): light_sampling.glsl's `sample_spot_cone` turned by `to_world_frame`.
 fn uniform_cone(axis: Vec3, cos_max: f32, u: [f32; 2]) -> Vec3 {
     let cos_theta = 1.0 - u[0] * (1.0 - cos_max);
     let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
     let phi = 2.0 * PI * u[1];
-    let (t, b) = axis.any_orthonormal_pair();
+    let (t, b) = make_basis(axis);
     (t * (sin_theta * phi.cos()) + b * (sin_theta * phi.sin()) + axis * cos_theta).normalize()
 }
 
-/// A point of the disc of the bounding sphere facing rays of direction `d`, outside the sphere.
+/// A point of the disc of the bounding sphere facing rays of direction `d`, outside the sphere
+/// (light_sampling.glsl's `sample_bounding_disc`).
 fn disc_origin(d: Vec3, center: Vec3, radius: f32, u: [f32; 2]) -> Vec3 {
-    let (t, b) = d.any_orthonormal_pair();
+    let (t, b) = make_basis(d);
     let r = radius * u[0].sqrt();
     let phi = 2.0 * PI * u[1];
-    center - d * (2.0 * radius) + t * (r * phi.cos()) + b * (r * phi.sin())
+    center - d * (1.01 * radius) + t * (r * phi.cos()) + b * (r * phi.sin())
+}
+
+/// Orthonormal basis around unit `n` (Duff et al. 2017), sampling.glsl's `make_basis`: glam's
+/// `any_orthonormal_pair` is the same but for n.z = -0.0, which it takes as negative (a sky
+/// photon's direction along the horizon is one).
+fn make_basis(n: Vec3) -> (Vec3, Vec3) {
+    let s = if n.z >= 0.0 { 1.0 } else { -1.0 };
+    let a = -1.0 / (s + n.z);
+    let c = n.x * n.y * a;
+    (
+        Vec3::new(1.0 + s * n.x * n.x * a, s * c, -s * n.x),
+        Vec3::new(c, s + n.y * n.y * a, -n.y),
+    )
 }
 
 /// SplitMix64 (Steele, Lea & Flood 2014): a fixed seed gives the same probe every load.
