@@ -2,9 +2,11 @@
 //! each side, a test between them): the camera ray (`sppm::render::camera_ray` against
 //! lib/camera.glsl, pinhole and thin lens), the ray epsilon (the light probe's against
 //! lib/trace.glsl) and bilinear texture filtering (`bilinear_srgb`, which integrates emissive
-//! textures, against lib/textures.glsl, in every wrap mode). Each comparison has a negative
-//! control that the same check catches. The GPU statistics update has its own test,
-//! tests/progressive_update.rs. Device tier.
+//! textures, against lib/textures.glsl, in every wrap mode), photon emission (the light probe's
+//! `emit` against lib/photon_emission.glsl, every light kind) and the photon-flux bound (the
+//! host's `max_photon_flux` and `flux_to_fixed_scale` against the flux the shader emits). Each
+//! comparison has a negative control that the same check catches. The GPU statistics update has
+//! its own test, tests/progressive_update_device.rs. Device tier.
 
 mod common;
 
@@ -12,25 +14,46 @@ use common::kernel::{run_kernel as run_kernel_on, KernelBuffer};
 use glam::{Vec2, Vec3};
 use sppm::gpu::GpuContext;
 use sppm::interface::*;
-use sppm::render::light_probe::ray_epsilon;
-use sppm::render::{bilinear_srgb, camera_ray, Renderer, SceneData};
-use sppm::scene::{Scene, Wrap};
+use sppm::render::light_probe::{emit, probe_lights_of, ray_epsilon, ProbeLight};
+use sppm::render::{bilinear_srgb, camera_ray, flux_to_fixed_scale, Renderer, SceneData};
+use sppm::scene::{MaterialKind, Scene, Wrap};
 
 /// shaders/tests/agreement_test.comp's functions and its vec4s per case.
 const CAMERA_RAY: u32 = 0;
 const RAY_EPSILON: u32 = 1;
 const TEXTURE: u32 = 2;
+const EMISSION: u32 = 3;
 const INPUTS: usize = 3;
-const OUTPUTS: usize = 2;
+const OUTPUTS: usize = 3;
+
+/// The scene buffers agreement_test.comp reads (each bound, empty where a function reads none).
+#[derive(Default)]
+struct SceneBuffers<'a> {
+    atlas: &'a [u32],
+    lights: &'a [GpuLight],
+    environment_texels: &'a [[f32; 4]],
+    environment_cdf: &'a [f32],
+}
+
+impl<'a> SceneBuffers<'a> {
+    fn of(data: &'a SceneData) -> SceneBuffers<'a> {
+        SceneBuffers {
+            atlas: &data.atlas_texels,
+            lights: &data.lights,
+            environment_texels: &data.environment_texels,
+            environment_cdf: &data.environment_cdf,
+        }
+    }
+}
 
 /// Runs agreement_test.comp's `function` over `cases` (INPUTS vec4s each) with `frame` and
-/// `atlas` bound, `lens` its HAS_LENS; OUTPUTS vec4s a case.
+/// `scene` bound, specialized by `spec`; OUTPUTS vec4s a case.
 fn run_kernel(
     ctx: &GpuContext,
     function: u32,
     frame: &FrameConstants,
-    atlas: &[u32],
-    lens: bool,
+    spec: &[(u32, u32)],
+    scene: &SceneBuffers,
     cases: &[[[f32; 4]; INPUTS]],
 ) -> Vec<[[f32; 4]; OUTPUTS]> {
     let inputs: Vec<[f32; 4]> = cases.iter().flatten().copied().collect();
@@ -54,7 +77,22 @@ fn run_kernel(
         KernelBuffer {
             binding: BINDING_TEXTURE_ATLAS,
             name: "agreement atlas",
-            bytes: bytemuck::cast_slice(atlas),
+            bytes: bytemuck::cast_slice(scene.atlas),
+        },
+        KernelBuffer {
+            binding: BINDING_LIGHTS,
+            name: "agreement lights",
+            bytes: bytemuck::cast_slice(scene.lights),
+        },
+        KernelBuffer {
+            binding: BINDING_ENVIRONMENT_TEXELS,
+            name: "agreement environment texels",
+            bytes: bytemuck::cast_slice(scene.environment_texels),
+        },
+        KernelBuffer {
+            binding: BINDING_ENVIRONMENT_CDF,
+            name: "agreement environment cdf",
+            bytes: bytemuck::cast_slice(scene.environment_cdf),
         },
     ];
     let push = PushConstants {
@@ -65,14 +103,14 @@ fn run_kernel(
     let after = run_kernel_on(
         ctx,
         ("agreement_test", sppm::shaders::AGREEMENT_TEST),
-        &[(SPEC_HAS_LENS, lens as u32)],
+        spec,
         &buffers,
         &push,
         cases.len() as u32,
     );
     bytemuck::cast_slice::<u8, [f32; 4]>(&after[2])
         .chunks(OUTPUTS)
-        .map(|c| [c[0], c[1]])
+        .map(|c| [c[0], c[1], c[2]])
         .collect()
 }
 
@@ -105,7 +143,7 @@ fn camera_ray_gap(
     gpu: &[[[f32; 4]; OUTPUTS]],
 ) -> (f32, f32) {
     let mut gap = (0.0f32, 0.0f32);
-    for (case, [origin, dir]) in cases.iter().zip(gpu) {
+    for (case, [origin, dir, _]) in cases.iter().zip(gpu) {
         let [x, y, lx, ly] = case[0];
         let (o, d) = camera_ray(frame, host_lens, Vec2::new(x, y), Vec2::new(lx, ly));
         gap.0 = gap.0.max(o.distance(v3(*origin)));
@@ -124,7 +162,8 @@ fn camera_rays_match_the_shader_with_a_pinhole_and_a_thin_lens() {
         let frame = *renderer.frame_constants();
         drop(renderer);
         let cases = camera_cases();
-        let gpu = run_kernel(&ctx, CAMERA_RAY, &frame, &[], lens, &cases);
+        let spec = [(SPEC_HAS_LENS, lens as u32)];
+        let gpu = run_kernel(&ctx, CAMERA_RAY, &frame, &spec, &Default::default(), &cases);
         let scale = v3(frame.camera_origin).abs().max_element().max(1.0);
         let (origin_gap, dir_gap) = camera_ray_gap(&frame, lens, &cases, &gpu);
         eprintln!("{name}: origins within {origin_gap:e} m, directions within {dir_gap:e}");
@@ -181,11 +220,11 @@ fn ray_epsilons_match_the_shader_at_every_scale() {
         RAY_EPSILON,
         &FrameConstants::default(),
         &[],
-        false,
+        &Default::default(),
         &cases,
     );
     let mut worst = 0.0f32;
-    for (corners, [out, _]) in triangles.iter().zip(&gpu) {
+    for (corners, [out, ..]) in triangles.iter().zip(&gpu) {
         let host = ray_epsilon(corners);
         let relative = (host - out[0]).abs() / host;
         worst = worst.max(relative);
@@ -254,14 +293,14 @@ fn bilinear_texture_lookups_match_the_shader_in_every_wrap_mode() {
             &ctx,
             TEXTURE,
             &FrameConstants::default(),
-            &data.atlas_texels,
-            false,
+            &[],
+            &SceneBuffers::of(&data),
             &cases,
         );
         let gap = |texture: &sppm::scene::Texture| {
             uvs.iter()
                 .zip(&gpu)
-                .map(|(uv, [out, _])| bilinear_srgb(texture, *uv).distance(v3(*out)))
+                .map(|(uv, [out, ..])| bilinear_srgb(texture, *uv).distance(v3(*out)))
                 .fold(0.0f32, f32::max)
         };
         let worst = gap(image);
@@ -279,6 +318,479 @@ fn bilinear_texture_lookups_match_the_shader_in_every_wrap_mode() {
             _ => (Wrap::Repeat, Wrap::Repeat),
         };
         assert!(gap(&other) > 1e-2, "{wrap:?} and {:?} agree", other.wrap_s);
+    }
+    common::assert_no_validation_messages(&ctx);
+}
+
+/// The bundled scenes whose lights are, together, every kind: emissive triangles (cornell), a
+/// point (plane-point), a spot (caustic), a sun with a constant sky (depth-of-field, where the
+/// photons pick between two lights) and a sky map (textured-environment).
+const LIGHT_SCENES: [&str; 5] = [
+    "cornell",
+    "plane-point",
+    "caustic",
+    "depth-of-field",
+    "textured-environment",
+];
+
+/// Bundled scene `name` without what raises the host's flux bound above the emitted flux (glTF
+/// BRDFs turned Lambert; no shading normals or normal maps): its `max_photon_flux` is then the
+/// largest flux a light emits. The lights are untouched.
+fn emission_only(name: &str) -> Scene {
+    let mut scene = common::load(name);
+    for m in &mut scene.materials {
+        if matches!(m.kind, MaterialKind::MetallicRoughness { .. }) {
+            m.kind = MaterialKind::Lambert;
+        }
+        m.textures.normal = None;
+    }
+    for t in &mut scene.triangles {
+        t.normals = None;
+        t.tangents = None;
+    }
+    scene
+}
+
+/// The frame constants and specialization of a render of `scene`, and its scene data.
+fn emission_setup(ctx: &GpuContext, scene: &Scene) -> (FrameConstants, Vec<(u32, u32)>, SceneData) {
+    let renderer = Renderer::new(ctx, scene, common::settings(16, 12, 1024)).expect("renderer");
+    let frame = *renderer.frame_constants();
+    // The kernel runner sets the workgroup size.
+    let spec = (renderer.plan.specialization().into_iter())
+        .filter(|(id, _)| *id != SPEC_WORKGROUP_SIZE)
+        .collect();
+    drop(renderer);
+    (frame, spec, SceneData::new(scene).expect("scene data"))
+}
+
+/// EMISSION cases: light `light` with each (u_pos, u_dir) of `samples`.
+fn emission_cases(light: usize, samples: &[[f32; 4]]) -> Vec<[[f32; 4]; INPUTS]> {
+    let light = f32::from_bits(light as u32);
+    samples
+        .iter()
+        .map(|u| [[light, 0.0, 0.0, 0.0], *u, [0.0; 4]])
+        .collect()
+}
+
+/// (u_pos, u_dir) over [0, 1)^4, corners included.
+fn emission_samples() -> Vec<[f32; 4]> {
+    let steps = [0.0, 0.13, 0.5, 0.77, 0.999];
+    let mut samples = Vec::new();
+    for a in steps {
+        for b in steps {
+            for c in steps {
+                for d in steps {
+                    samples.push([a, b, c, d]);
+                }
+            }
+        }
+    }
+    samples
+}
+
+fn v4(v: [f32; 4]) -> Vec3 {
+    Vec3::new(v[0], v[1], v[2])
+}
+
+/// The probe's emitter for the GPU's light `light` (the probe lists emissive triangles in the
+/// scene's order, the GPU in the BVH's).
+fn probe_light<'p>(light: &GpuLight, probe: &'p [ProbeLight]) -> &'p ProbeLight {
+    probe
+        .iter()
+        .find(|p| match (light.kind, p) {
+            (LIGHT_TRIANGLE, ProbeLight::Triangle([p0, p1, p2])) => {
+                *p0 == v4(light.position)
+                    && *p1 - *p0 == v4(light.edge1)
+                    && *p2 - *p0 == v4(light.edge2)
+            }
+            (LIGHT_POINT, ProbeLight::Point(p)) => *p == v4(light.position),
+            (LIGHT_SPOT, ProbeLight::Spot(p, ..)) => *p == v4(light.position),
+            (LIGHT_DIRECTIONAL, ProbeLight::Directional(d)) => *d == v4(light.direction),
+            (LIGHT_ENVIRONMENT, ProbeLight::Environment) => true,
+            _ => false,
+        })
+        .expect("the probe emits from every light the GPU does")
+}
+
+/// How far the probe's emission from `light` is from the GPU's photons `gpu` of `samples`:
+/// the largest origin gap over `origin_unit` (for a sky map, whose directions the two draw
+/// differently, the gaps in distance along and across the direction from the sphere's centre),
+/// the largest direction gap (point, spot, sun and constant sky, whose directions the two draw
+/// alike: `same_directions`), and the number of samples the probe emits nothing for or, from a
+/// triangle, emits toward the other side than the GPU.
+fn emission_gap(
+    light: &ProbeLight,
+    samples: &[[f32; 4]],
+    gpu: &[[[f32; 4]; OUTPUTS]],
+    (center, radius): (Vec3, f32),
+    same_directions: bool,
+    origin_unit: f32,
+) -> (f32, f32, usize) {
+    let map_sky =
+        (matches!(light, ProbeLight::Environment) && !same_directions).then_some((center, radius));
+    let mut gap = (0.0f32, 0.0f32, 0usize);
+    for (u, [origin, dir, _]) in samples.iter().zip(gpu) {
+        let Some((o, d)) = emit(light, *u, center, radius) else {
+            gap.2 += 1;
+            continue;
+        };
+        gap.0 = gap.0.max(match map_sky {
+            // The directions differ: the same disc, the same distance out from the centre.
+            Some((center, _)) => {
+                let (g, dir) = (v3(*origin) - center, v3(*dir));
+                let (p, along_p, along_g) = (o - center, (o - center).dot(d), g.dot(dir));
+                let lateral = |v: Vec3, along: f32, d: Vec3| (v - d * along).length();
+                (along_p - along_g)
+                    .abs()
+                    .max((lateral(p, along_p, d) - lateral(g, along_g, dir)).abs())
+                    / origin_unit
+            }
+            None => o.distance(v3(*origin)) / origin_unit,
+        });
+        if same_directions {
+            gap.1 = gap.1.max(d.distance(v3(*dir)));
+        } else if let ProbeLight::Triangle([p0, p1, p2]) = light {
+            let n = (*p1 - *p0).cross(*p2 - *p0);
+            if n.dot(d) <= 0.0 || n.dot(v3(*dir)) <= 0.0 {
+                gap.2 += 1;
+            }
+        }
+    }
+    gap
+}
+
+/// The light probe's rays (src/render/light_probe.rs `emit`, on the GPU's scene sphere, which
+/// holds every punctual light, so it emits as the photons do rather than aimed at the triangles)
+/// start where lib/photon_emission.glsl's photons start, for the same samples: the same point off
+/// the same side of an emissive triangle, the same point of the same disc for the sun and sky,
+/// and the same direction from a point, spot, sun or constant sky.
+#[test]
+fn the_light_probe_emits_as_the_photons_do_for_every_light_kind() {
+    let Some(ctx) = common::device() else { return };
+    let samples = emission_samples();
+    // Samples with u_pos and u_dir each turned about their diagonal: the negative control.
+    let swapped: Vec<[f32; 4]> = samples.iter().map(|u| [u[1], u[0], u[3], u[2]]).collect();
+    let mut kinds = std::collections::BTreeSet::new();
+    for name in LIGHT_SCENES {
+        let scene = emission_only(name);
+        let (frame, spec, data) = emission_setup(&ctx, &scene);
+        let probe = probe_lights_of(&scene);
+        assert_eq!(probe.len(), data.lights.len(), "{name}: lights");
+        let sphere = (data.scene_sphere_centre, data.scene_sphere_radius);
+        let scale = sphere.0.abs().max_element() + sphere.1;
+        for (i, light) in data.lights.iter().enumerate() {
+            let cases = emission_cases(i, &samples);
+            let gpu = run_kernel(
+                &ctx,
+                EMISSION,
+                &frame,
+                &spec,
+                &SceneBuffers::of(&data),
+                &cases,
+            );
+            let probe_light = probe_light(light, &probe);
+            let map = light.kind == LIGHT_ENVIRONMENT && data.environment_map_size[0] > 0;
+            let same_directions = light.kind != LIGHT_TRIANGLE && !map;
+            // Origins in units of the triangle's ray epsilon (the offset that puts them on its
+            // front), else of the scene's coordinate magnitude.
+            let (unit, tolerance) = match probe_light {
+                ProbeLight::Triangle(corners) => (ray_epsilon(corners), 0.25),
+                _ => (scale, 1e-5),
+            };
+            let (origin_gap, dir_gap, misses) =
+                emission_gap(probe_light, &samples, &gpu, sphere, same_directions, unit);
+            eprintln!(
+                "{name} light {i} (kind {}): origins within {origin_gap:e} (unit {unit:e}), \
+                 directions within {dir_gap:e}, {misses} misses",
+                light.kind
+            );
+            // lavapipe agrees to about 1e-7 (origins: 0.02 of a ray epsilon); the bounds leave
+            // room for a GPU's looser sin, cos and sqrt.
+            assert!(
+                origin_gap <= tolerance && dir_gap <= 1e-5 && misses == 0,
+                "{name} light {i}: the probe's emission differs from the photons' by \
+                 {origin_gap} (origin), {dir_gap} (direction), {misses} samples"
+            );
+            // Negative controls: the same check catches the probe drawing from other samples,
+            // and from a triangle wound the other way or a spot of a wider cone.
+            let (o, d, m) =
+                emission_gap(probe_light, &swapped, &gpu, sphere, same_directions, unit);
+            eprintln!("  swapped samples: {o:e}, {d:e}, {m} misses");
+            assert!(
+                o > tolerance || d > 1e-5 || m > 0,
+                "{name} light {i}: swapped samples gave the same emission ({o}, {d}, {m})"
+            );
+            let perturbed = match *probe_light {
+                ProbeLight::Triangle([p0, p1, p2]) => Some(ProbeLight::Triangle([p0, p2, p1])),
+                ProbeLight::Spot(p, axis, cos_outer) => {
+                    Some(ProbeLight::Spot(p, axis, (cos_outer.acos() * 1.1).cos()))
+                }
+                _ => None,
+            };
+            if let Some(perturbed) = perturbed {
+                let (o, d, m) =
+                    emission_gap(&perturbed, &samples, &gpu, sphere, same_directions, unit);
+                eprintln!("  perturbed light: {o:e}, {d:e}, {m} misses");
+                assert!(
+                    o > tolerance || d > 1e-5 || m > 0,
+                    "{name} light {i}: a perturbed light gave the same emission ({o}, {d}, {m})"
+                );
+            }
+            kinds.insert((light.kind, map));
+        }
+    }
+    assert_eq!(kinds.len(), 6, "every light kind and both skies: {kinds:?}");
+    common::assert_no_validation_messages(&ctx);
+}
+
+/// u_dir over a 128 x 128 grid of cell centres, u_pos fixed (the flux depends on u_dir alone).
+fn flux_samples() -> Vec<[f32; 4]> {
+    let n = 128;
+    let mut samples = Vec::with_capacity(n * n);
+    for j in 0..n {
+        for k in 0..n {
+            let (a, b) = ((j as f32 + 0.5) / n as f32, (k as f32 + 0.5) / n as f32);
+            samples.push([0.37, 0.61, a, b]);
+        }
+    }
+    samples
+}
+
+/// Samples that reach every texel of a sky map with weight, near each edge and in the middle
+/// (the sky's bound takes sin(theta) at the edge nearer the equator, and its brightest texel for
+/// L / pdf may be one the importance sampling rarely picks): u_dir inside the texel's interval of
+/// the marginal CDF over rows and of its row's CDF over columns (`SceneData::environment_cdf`).
+fn sky_texel_samples(data: &SceneData) -> Vec<[f32; 4]> {
+    let [w, h] = data.environment_map_size.map(|n| n as usize);
+    let cdf = &data.environment_cdf;
+    let interval = |first: usize, i: usize| {
+        let lo = if i > 0 { cdf[first + i - 1] } else { 0.0 };
+        (lo, cdf[first + i])
+    };
+    let mut samples = Vec::new();
+    for row in 0..h {
+        let (v_lo, v_hi) = interval(w * h, row);
+        for column in 0..w {
+            let (u_lo, u_hi) = interval(row * w, column);
+            if v_hi <= v_lo || u_hi <= u_lo {
+                continue;
+            }
+            for fv in [0.001, 0.5, 0.999] {
+                for fu in [0.001, 0.5, 0.999] {
+                    let a = v_lo + fv * (v_hi - v_lo);
+                    let b = u_lo + fu * (u_hi - u_lo);
+                    samples.push([0.37, 0.61, a, b]);
+                }
+            }
+        }
+    }
+    samples
+}
+
+/// The brightest channel of any photon the GPU emits from the lights of `data` (its lights
+/// buffer's emission, the sky's texels and the frame's sky radiance scaled by `gain`, 1 for the
+/// scene as it is) over `samples`,
+/// and the sum over lights of p_select times the mean of the channel mean: the expected flux of
+/// one photon, which the lights' total power is.
+fn emitted_flux(
+    ctx: &GpuContext,
+    (frame, spec, data): (&FrameConstants, &[(u32, u32)], &SceneData),
+    samples: &[[f32; 4]],
+    gain: f32,
+) -> (f32, f64) {
+    let mut lights = data.lights.clone();
+    for l in &mut lights {
+        for c in &mut l.emission[..3] {
+            *c *= gain;
+        }
+    }
+    let mut texels = data.environment_texels.clone();
+    for t in &mut texels {
+        for c in &mut t[..3] {
+            *c *= gain;
+        }
+    }
+    let buffers = SceneBuffers {
+        lights: &lights,
+        environment_texels: &texels,
+        ..SceneBuffers::of(data)
+    };
+    // A constant sky's radiance is read from the frame.
+    let mut frame = *frame;
+    for c in &mut frame.environment_radiance[..3] {
+        *c *= gain;
+    }
+    let frame = &frame;
+    let (mut brightest, mut expected) = (0.0f32, 0.0f64);
+    for (i, light) in lights.iter().enumerate() {
+        let gpu = run_kernel(
+            ctx,
+            EMISSION,
+            frame,
+            spec,
+            &buffers,
+            &emission_cases(i, samples),
+        );
+        let mut sum = 0.0f64;
+        for [_, _, flux] in &gpu {
+            brightest = brightest.max(flux[0].max(flux[1]).max(flux[2]));
+            sum += (flux[0] as f64 + flux[1] as f64 + flux[2] as f64) / 3.0;
+        }
+        expected += light.photon_pdf as f64 * sum / gpu.len() as f64;
+    }
+    (brightest, expected)
+}
+
+/// `scene` with only its lights of one kind (emissive triangles, point, spot or directional
+/// lights, the sky), one variant per kind it has.
+fn single_kind_variants(scene: &Scene) -> Vec<(&'static str, Scene)> {
+    let bare = |keep: &str| {
+        let mut s = scene.clone();
+        if keep != "triangles" {
+            for m in &mut s.materials {
+                m.emission = Vec3::ZERO;
+            }
+        }
+        if keep != "point" {
+            s.point_lights.clear();
+        }
+        if keep != "spot" {
+            s.spot_lights.clear();
+        }
+        if keep != "directional" {
+            s.directional_lights.clear();
+        }
+        if keep != "sky" {
+            s.environment = None;
+        }
+        s
+    };
+    let present = [
+        ("triangles", scene.materials.iter().any(|m| m.is_emissive())),
+        ("point", !scene.point_lights.is_empty()),
+        ("spot", !scene.spot_lights.is_empty()),
+        ("directional", !scene.directional_lights.is_empty()),
+        ("sky", scene.environment.is_some()),
+    ];
+    present
+        .into_iter()
+        .filter(|(_, has)| *has)
+        .map(|(kind, _)| (kind, bare(kind)))
+        .collect()
+}
+
+/// The host's bound on a photon's flux (`SceneData::max_photon_flux`, here with no bounce
+/// headroom) is the largest flux lib/photon_emission.glsl emits, for each light kind alone and
+/// for the scene's lights together (where p_select divides it); the fixed-point scale the frame
+/// takes from it (`flux_to_fixed_scale`) puts the brightest photon at 2^32 units; and the lights'
+/// total power (`total_light_power`) is the photons' expected flux.
+#[test]
+fn photon_flux_bound_and_fixed_point_scale_match_the_emitted_flux() {
+    let Some(ctx) = common::device() else { return };
+    let samples = flux_samples();
+    for name in LIGHT_SCENES {
+        let scene = emission_only(name);
+        let (frame, spec, data) = emission_setup(&ctx, &scene);
+        let map = data.environment_map_size[0] > 0;
+        // A sky map's bound takes sin(theta) at the texel edge nearer the equator; the samples
+        // come within 0.1% of a texel's height of it.
+        let tight = if map { 0.99 } else { 1.0 - 1e-5 };
+        let mut variants = vec![("all", scene.clone())];
+        variants.extend(single_kind_variants(&scene));
+        for (kind, variant) in &variants {
+            let data = SceneData::new(variant).expect("scene data");
+            let frame = FrameConstants {
+                scene_sphere_centre: [
+                    data.scene_sphere_centre.x,
+                    data.scene_sphere_centre.y,
+                    data.scene_sphere_centre.z,
+                    0.0,
+                ],
+                scene_sphere_radius: data.scene_sphere_radius,
+                light_count: data.lights.len() as u32,
+                environment_light: data.environment_light,
+                environment_map_width: data.environment_map_size[0],
+                environment_map_height: data.environment_map_size[1],
+                ..frame
+            };
+            let run = (&frame, spec.as_slice(), &data);
+            let sky_samples = sky_texel_samples(&data);
+            let brightest_of = |gain: f32| {
+                let (b, expected) = emitted_flux(&ctx, run, &samples, gain);
+                let sky = match sky_samples.is_empty() {
+                    true => 0.0,
+                    false => emitted_flux(&ctx, run, &sky_samples, gain).0,
+                };
+                (b.max(sky), expected)
+            };
+            let (brightest, expected) = brightest_of(1.0);
+            let ratio = brightest / data.max_photon_flux;
+            let power_gap = (expected / data.total_power as f64 - 1.0).abs();
+            eprintln!(
+                "{name} ({kind}): brightest photon {ratio} of the bound, expected flux within \
+                 {power_gap:e} of the power"
+            );
+            assert!(
+                ratio <= 1.0 + 1e-5 && ratio >= tight,
+                "{name} ({kind}): the brightest photon is {ratio} of the host's bound"
+            );
+            // The cell-centre grid integrates exactly what is constant over the light, to 1.3e-5
+            // a spot's falloff, to 1.6e-3 a sky map's L / pdf.
+            let power_tolerance = if map { 5e-3 } else { 1e-4 };
+            assert!(
+                power_gap <= power_tolerance,
+                "{name} ({kind}): the photons' expected flux is {expected}, the lights' power {}",
+                data.total_power
+            );
+            // The render's fixed-point scale is the host's from this bound (the variant "all"
+            // is the scene the renderer was made for): the brightest photon, as store_photon
+            // scales it, is 2^32 units.
+            let units =
+                |brightest: f32| brightest as f64 * frame.flux_to_fixed as f64 / 2f64.powi(32);
+            if *kind == "all" {
+                assert_eq!(
+                    frame.flux_to_fixed,
+                    flux_to_fixed_scale(data.max_photon_flux),
+                    "{name}"
+                );
+                eprintln!(
+                    "{name}: the brightest photon is {} x 2^32 fixed-point units",
+                    units(brightest)
+                );
+                assert!(
+                    units(brightest) <= 1.0 + 1e-5 && units(brightest) >= tight as f64,
+                    "{name}: the brightest photon is {} x 2^32 units",
+                    units(brightest)
+                );
+            }
+            // Negative controls: the same checks catch lights 1% brighter, or half as bright,
+            // on the GPU than the host bounded and weighed.
+            for gain in [1.01, 0.5] {
+                let (b, expected) = brightest_of(gain);
+                let r = b / data.max_photon_flux;
+                eprintln!(
+                    "  lights x{gain}: brightest {r} of the bound, {} x 2^32 units, power gap {:e}",
+                    units(b),
+                    (expected / data.total_power as f64 - 1.0).abs()
+                );
+                assert!(
+                    r > 1.0 + 1e-5 || r < tight,
+                    "{name} ({kind}): lights {gain}x as bright passed the bound ({r})"
+                );
+                let u = units(b);
+                assert!(
+                    *kind != "all" || u > 1.0 + 1e-5 || u < tight as f64,
+                    "{name}: lights {gain}x as bright passed the fixed-point scale ({u})"
+                );
+                if gain == 0.5 {
+                    let gap = (expected / data.total_power as f64 - 1.0).abs();
+                    assert!(
+                        gap > power_tolerance,
+                        "{name} ({kind}): half the power passed"
+                    );
+                }
+            }
+        }
     }
     common::assert_no_validation_messages(&ctx);
 }

@@ -8,8 +8,13 @@
 //                          with its triangle_scale; out[0].x;
 //   AGREEMENT_TEXTURE:     sample_texture (lib/textures.glsl), in[0] = the texture's GpuMaterial
 //                          slot (uint bits), in[1].xy = uv; out[0] the filtered texel.
+//   AGREEMENT_EMISSION:    emit_photon_from_light (lib/photon_emission.glsl), in[0].x = the light
+//                          (uint bits), in[1] = (u_pos, u_dir); out[0].xyz origin, out[1].xyz
+//                          direction, out[2].rgb flux.
 // Reads: the inputs, AGREEMENT_INPUTS vec4s a case, in the vec4 buffer at BINDING_ERROR_OUTPUT;
-//   frame (camera), atlas_texels (texture). Writes: AGREEMENT_OUTPUTS vec4s a case at BINDING_OUTPUT.
+//   frame (camera; scene sphere, lights and environment map for emission), atlas_texels
+//   (texture), lights, environment_texels and environment_cdf (emission).
+// Writes: AGREEMENT_OUTPUTS vec4s a case at BINDING_OUTPUT.
 // Dispatch: one invocation per case, push.emitted_lo of them.
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"
@@ -18,12 +23,16 @@
 #include "lib/trace.glsl"
 #include "lib/textures.glsl"
 #include "lib/camera.glsl"
+#include "lib/light_sampling.glsl"
+#include "lib/lights.glsl"
+#include "lib/photon_emission.glsl"
 
 #define AGREEMENT_CAMERA_RAY  0u
 #define AGREEMENT_RAY_EPSILON 1u
 #define AGREEMENT_TEXTURE     2u
+#define AGREEMENT_EMISSION    3u
 #define AGREEMENT_INPUTS      3u
-#define AGREEMENT_OUTPUTS     2u
+#define AGREEMENT_OUTPUTS     3u
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
@@ -33,6 +42,7 @@ void main() {
     vec4 c = error_pixels[AGREEMENT_INPUTS * i + 2u];
     vec4 out0 = vec4(0.0);
     vec4 out1 = vec4(0.0);
+    vec4 out2 = vec4(0.0);
     if (push.phase == AGREEMENT_CAMERA_RAY) {
         vec3 origin;
         vec3 dir;
@@ -44,7 +54,16 @@ void main() {
         out0.x = ray_epsilon(p0, triangle_scale(p0, b.xyz - p0, c.xyz - p0));
     } else if (push.phase == AGREEMENT_TEXTURE) {
         out0 = sample_texture(floatBitsToUint(a), b.xy);
+    } else if (push.phase == AGREEMENT_EMISSION) {
+        vec3 origin;
+        vec3 dir;
+        vec3 flux;
+        emit_photon_from_light(floatBitsToUint(a.x), b.xy, b.zw, origin, dir, flux);
+        out0 = vec4(origin, 0.0);
+        out1 = vec4(dir, 0.0);
+        out2 = vec4(flux, 0.0);
     }
     output_pixels[AGREEMENT_OUTPUTS * i] = out0;
     output_pixels[AGREEMENT_OUTPUTS * i + 1u] = out1;
+    output_pixels[AGREEMENT_OUTPUTS * i + 2u] = out2;
 }
