@@ -8,6 +8,8 @@
 //! environment 4 pi pi r^2 mean(L) (environment.rs), r the scene's bounding radius; photons and
 //! NEE pick lights in proportion to power. Each light also has a flux scale: a photon of light i
 //! carries at most its peak channel times that over p_select (the fixed-point headroom).
+//! tests/host_shader_agreement_device.rs holds the bound, the fixed-point scale and the powers
+//! against the flux lib/photon_emission.glsl emits.
 
 use glam::Vec3;
 
