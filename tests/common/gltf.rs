@@ -1,6 +1,9 @@
 //! One glTF scene writer for the tests that build their scenes from code: triangle meshes with
 //! optional per-vertex attributes in one base64 buffer, a perspective camera, KHR_lights_punctual
-//! lights, embedded PNG images, and any further top-level members a test needs.
+//! lights, embedded PNG images, and any further top-level members a test needs. Beneath it
+//! `GltfBuffer`, the buffer with its views and accessors, for the tests that write accessors
+//! themselves (sparse, quantized and normalized ones, morph targets, skins, animation samplers,
+//! broken files).
 
 use std::path::PathBuf;
 
@@ -8,6 +11,123 @@ use glam::{Quat, Vec3};
 use serde_json::{json, Value};
 
 use super::{data_uri, TempDir};
+
+/// One glTF buffer (a data URI) built view by view, with its accessors. Every view starts on a
+/// 4-byte boundary (zeros pad the bytes before it); the buffer ends where its last view does.
+#[derive(Default)]
+pub struct GltfBuffer {
+    pub bytes: Vec<u8>,
+    pub views: Vec<Value>,
+    pub accessors: Vec<Value>,
+}
+
+impl GltfBuffer {
+    /// A bufferView over `data`; its index.
+    pub fn view(&mut self, data: &[u8]) -> usize {
+        while self.bytes.len() % 4 != 0 {
+            self.bytes.push(0);
+        }
+        let offset = self.bytes.len();
+        self.bytes.extend_from_slice(data);
+        self.views
+            .push(json!({"buffer": 0, "byteOffset": offset, "byteLength": data.len()}));
+        self.views.len() - 1
+    }
+
+    /// `accessor` as written; its index.
+    pub fn accessor(&mut self, accessor: Value) -> usize {
+        self.accessors.push(accessor);
+        self.accessors.len() - 1
+    }
+
+    /// A float accessor over `values` in a view of its own, `components` (1 to 4: SCALAR to
+    /// VEC4) per element.
+    pub fn floats(&mut self, values: &[f32], components: usize) -> usize {
+        let view = self.view(&f32_bytes(values));
+        let kind = ["SCALAR", "VEC2", "VEC3", "VEC4"][components - 1];
+        self.accessor(json!({"bufferView": view, "componentType": 5126,
+            "count": values.len() / components, "type": kind}))
+    }
+
+    /// `floats` with each component's min and max over its finite values (POSITION and animation
+    /// inputs need them).
+    pub fn bounded_floats(&mut self, values: &[f32], components: usize) -> usize {
+        let accessor = self.floats(values, components);
+        let column = |k: usize| {
+            let finite = values
+                .iter()
+                .skip(k)
+                .step_by(components)
+                .filter(|v| v.is_finite());
+            finite.fold((f32::MAX, f32::MIN), |(lo, hi), v| (lo.min(*v), hi.max(*v)))
+        };
+        let (lo, hi): (Vec<f32>, Vec<f32>) = (0..components).map(column).unzip();
+        self.accessors[accessor]["min"] = json!(lo);
+        self.accessors[accessor]["max"] = json!(hi);
+        accessor
+    }
+
+    /// VEC3 floats with their bounds (a POSITION accessor, or one of a morph target).
+    pub fn vec3(&mut self, values: &[[f32; 3]]) -> usize {
+        self.bounded_floats(values.as_flattened(), 3)
+    }
+
+    /// An unsigned-int index accessor.
+    pub fn u32_indices(&mut self, indices: &[u32]) -> usize {
+        let bytes: Vec<u8> = indices.iter().flat_map(|i| i.to_le_bytes()).collect();
+        let view = self.view(&bytes);
+        self.accessor(json!({"bufferView": view, "componentType": 5125,
+            "count": indices.len(), "type": "SCALAR"}))
+    }
+
+    /// The primitive of `mesh`: its attributes' accessors (POSITION, then NORMAL, TEXCOORD_0 and
+    /// TANGENT where it has them), its indices' and its material.
+    pub fn primitive(&mut self, mesh: &Mesh) -> Value {
+        let mut attributes = json!({"POSITION": self.vec3(&mesh.positions)});
+        if let Some(normals) = &mesh.normals {
+            attributes["NORMAL"] = json!(self.floats(normals.as_flattened(), 3));
+        }
+        if let Some(uvs) = &mesh.texcoords {
+            attributes["TEXCOORD_0"] = json!(self.floats(uvs.as_flattened(), 2));
+        }
+        if let Some(tangents) = &mesh.tangents {
+            attributes["TANGENT"] = json!(self.floats(tangents.as_flattened(), 4));
+        }
+        let indices = self.u32_indices(&mesh.indices);
+        json!({"attributes": attributes, "indices": indices, "material": mesh.material})
+    }
+
+    /// The top-level `buffers`, `bufferViews` and `accessors` of a file holding this buffer.
+    pub fn members(&self) -> Value {
+        json!({
+            "buffers": [{"byteLength": self.bytes.len(), "uri": data_uri(&self.bytes)}],
+            "bufferViews": self.views,
+            "accessors": self.accessors,
+        })
+    }
+
+    /// `gltf` with this buffer's members (`members`) added.
+    pub fn with_members(&self, mut gltf: Value) -> Value {
+        if let Value::Object(members) = self.members() {
+            for (k, v) in members {
+                gltf[k] = v;
+            }
+        }
+        gltf
+    }
+}
+
+/// Little-endian bytes of `values`.
+pub fn f32_bytes<'a>(values: impl IntoIterator<Item = &'a f32>) -> Vec<u8> {
+    values.into_iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+/// Writes `gltf` as `file` into `dir` and returns its path.
+pub fn write_json(dir: &TempDir, file: &str, gltf: &Value) -> PathBuf {
+    let path = dir.path(file);
+    std::fs::write(&path, serde_json::to_vec_pretty(gltf).expect("json")).expect("write glTF");
+    path
+}
 
 /// A triangle mesh (one primitive) with optional per-vertex attributes, one per position.
 #[derive(Clone)]
@@ -112,68 +232,11 @@ impl GltfScene {
 
     /// The glTF JSON, every buffer view 4-byte aligned in one base64 buffer.
     pub fn to_json(&self) -> Value {
-        let mut buffer: Vec<u8> = Vec::new();
-        let mut views = Vec::new();
-        let mut accessors = Vec::new();
-        let mut push = |buffer: &mut Vec<u8>, bytes: &[u8], accessor: Value| {
-            let offset = buffer.len();
-            buffer.extend_from_slice(bytes);
-            while buffer.len() % 4 != 0 {
-                buffer.push(0);
-            }
-            views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()}));
-            let mut accessor = accessor;
-            accessor["bufferView"] = json!(views.len() - 1);
-            accessors.push(accessor);
-            accessors.len() - 1
-        };
+        let mut buffer = GltfBuffer::default();
         let mut gltf_meshes = Vec::new();
         let mut nodes = Vec::new();
         for (i, mesh) in self.meshes.iter().enumerate() {
-            let lo = mesh
-                .positions
-                .iter()
-                .fold([f32::MAX; 3], |a, p| [0, 1, 2].map(|k| a[k].min(p[k])));
-            let hi = mesh
-                .positions
-                .iter()
-                .fold([f32::MIN; 3], |a, p| [0, 1, 2].map(|k| a[k].max(p[k])));
-            let count = mesh.positions.len();
-            let position = push(
-                &mut buffer,
-                bytemuck::cast_slice(&mesh.positions),
-                json!({"componentType": 5126, "count": count, "type": "VEC3",
-                       "min": lo, "max": hi}),
-            );
-            let mut attributes = json!({"POSITION": position});
-            if let Some(normals) = &mesh.normals {
-                attributes["NORMAL"] = json!(push(
-                    &mut buffer,
-                    bytemuck::cast_slice(normals),
-                    json!({"componentType": 5126, "count": normals.len(), "type": "VEC3"})
-                ));
-            }
-            if let Some(uvs) = &mesh.texcoords {
-                attributes["TEXCOORD_0"] = json!(push(
-                    &mut buffer,
-                    bytemuck::cast_slice(uvs),
-                    json!({"componentType": 5126, "count": uvs.len(), "type": "VEC2"})
-                ));
-            }
-            if let Some(tangents) = &mesh.tangents {
-                attributes["TANGENT"] = json!(push(
-                    &mut buffer,
-                    bytemuck::cast_slice(tangents),
-                    json!({"componentType": 5126, "count": tangents.len(), "type": "VEC4"})
-                ));
-            }
-            let indices = push(
-                &mut buffer,
-                bytemuck::cast_slice(&mesh.indices),
-                json!({"componentType": 5125, "count": mesh.indices.len(), "type": "SCALAR"}),
-            );
-            gltf_meshes.push(json!({"primitives": [{"attributes": attributes,
-                "indices": indices, "material": mesh.material}]}));
+            gltf_meshes.push(json!({"primitives": [buffer.primitive(mesh)]}));
             nodes.push(json!({"name": format!("mesh{i}"), "mesh": i}));
         }
         let r = self.camera.rotation;
@@ -190,18 +253,15 @@ impl GltfScene {
         if let Some(aspect) = self.camera.aspect_ratio {
             perspective["aspectRatio"] = json!(aspect);
         }
-        let mut gltf = json!({
+        let mut gltf = buffer.with_members(json!({
             "asset": {"version": "2.0"},
             "scene": 0,
             "scenes": [{"nodes": (0..nodes.len()).collect::<Vec<_>>()}],
             "nodes": nodes,
-            "buffers": [{"byteLength": buffer.len(), "uri": data_uri(&buffer)}],
-            "bufferViews": views,
-            "accessors": accessors,
             "meshes": gltf_meshes,
             "materials": self.materials,
             "cameras": [{"type": "perspective", "perspective": perspective}],
-        });
+        }));
         if !self.images.is_empty() {
             gltf["images"] = self
                 .images
@@ -230,9 +290,7 @@ impl GltfScene {
 
     /// Writes `name.gltf` into `dir` and returns its path.
     pub fn write(&self, dir: &TempDir, name: &str) -> PathBuf {
-        let path = dir.path(&format!("{name}.gltf"));
-        std::fs::write(&path, serde_json::to_vec_pretty(&self.to_json()).unwrap()).unwrap();
-        path
+        write_json(dir, &format!("{name}.gltf"), &self.to_json())
     }
 }
 
