@@ -30,9 +30,10 @@ fn sparse_accessors_equal_their_dense_twins_bit_for_bit() {
     // The twin of the viewless variant has vertex 0 at the origin.
     let (mut positions, indices) = grid();
     positions[0] = [0.0; 3];
-    let mut b = Builder::default();
+    let mut b = GltfBuffer::default();
     let (p, i) = (b.vec3(&positions), b.u32_indices(&indices));
-    let dense_origin = b.write(
+    let dense_origin = write(
+        b,
         &dir,
         "dense0",
         one_mesh(p, i),
@@ -82,7 +83,7 @@ fn bad_sparse_accessors_are_errors_naming_the_accessor() {
         ("short values", vec![1, 2], 2, 1, "needs bytes 0..24"),
     ];
     for (what, sparse_indices, count, values, message) in cases {
-        let mut b = Builder::default();
+        let mut b = GltfBuffer::default();
         let base = b.view(&f32_bytes(positions.iter().flatten()));
         let at: Vec<u8> = sparse_indices
             .iter()
@@ -96,11 +97,9 @@ fn bad_sparse_accessors_are_errors_naming_the_accessor() {
             "sparse": {"count": count, "indices": {"bufferView": at, "componentType": 5123},
                 "values": {"bufferView": values}}}));
         let index = b.u32_indices(&indices);
-        let gltf = json!({"asset": {"version": "2.0"}, "scene": 0,
+        let gltf = b.with_members(json!({"asset": {"version": "2.0"}, "scene": 0,
             "scenes": [{"nodes": [0], "extras": {"environment": {"color": [1, 1, 1]}}}],
-            "nodes": [{"mesh": 0}], "meshes": one_mesh(position, index),
-            "buffers": [{"byteLength": b.bytes.len(), "uri": data_uri(&b.bytes)}],
-            "bufferViews": b.views, "accessors": b.accessors});
+            "nodes": [{"mesh": 0}], "meshes": one_mesh(position, index)}));
         let path = dir.path("bad.gltf");
         std::fs::write(&path, serde_json::to_vec(&gltf).unwrap()).unwrap();
         let error = Scene::load(&path, None).expect_err(what);
@@ -122,7 +121,7 @@ fn quantized_attributes_are_dequantized_as_the_spec_says() {
     let i16_positions: [[i16; 3]; 3] = [[0, 0, 0], [32767, 0, -32768], [0, 16384, 0]];
     let u16_positions: [[u16; 3]; 3] = [[0, 0, 0], [1000, 0, 2], [0, 65535, 0]];
     let i8_normals: [[i8; 3]; 3] = [[0, 0, 127], [-128, 0, 127], [0, 64, 127]];
-    let mut b = Builder::default();
+    let mut b = GltfBuffer::default();
     // Rows padded to 8 bytes (vertex attributes are 4-byte aligned).
     let pad = |rows: Vec<[u8; 6]>| -> Vec<u8> {
         rows.iter()
@@ -141,7 +140,7 @@ fn quantized_attributes_are_dequantized_as_the_spec_says() {
         .iter()
         .flat_map(|n| [n[0] as u8, n[1] as u8, n[2] as u8, 0])
         .collect();
-    let strided = |b: &mut Builder, bytes: &[u8], stride: usize| {
+    let strided = |b: &mut GltfBuffer, bytes: &[u8], stride: usize| {
         let view = b.view(bytes);
         b.views[view]["byteStride"] = json!(stride);
         view
@@ -169,7 +168,8 @@ fn quantized_attributes_are_dequantized_as_the_spec_says() {
     ]);
     let extension = json!({"extensionsUsed": ["KHR_mesh_quantization"],
         "extensionsRequired": ["KHR_mesh_quantization"]});
-    let scene = b.write(
+    let scene = write(
+        b,
         &dir,
         "quantized",
         meshes,
@@ -211,17 +211,17 @@ fn morph_targets_take_the_default_weights() {
     let delta0 = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]];
     let delta1 = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 2.0, 4.0]];
     let normal_delta0 = [[1.0, 0.0, 0.0]; 3];
-    let write = |name: &str, node: Value| {
-        let mut b = Builder::default();
+    let morphed = |name: &str, node: Value| {
+        let mut b = GltfBuffer::default();
         let p = b.vec3(&base);
         let normal = b.vec3(&[[0.0, 0.0, 1.0]; 3]);
         let (t0, t1, n0) = (b.vec3(&delta0), b.vec3(&delta1), b.vec3(&normal_delta0));
         let meshes = json!([{"weights": [0.25, 0.5], "primitives": [{
             "attributes": {"POSITION": p, "NORMAL": normal},
             "targets": [{"POSITION": t0, "NORMAL": n0}, {"POSITION": t1}]}]}]);
-        b.write(&dir, name, meshes, json!([node]), json!({}))
+        write(b, &dir, name, meshes, json!([node]), json!({}))
     };
-    let mesh_weights = write("mesh-weights", json!({"mesh": 0}));
+    let mesh_weights = morphed("mesh-weights", json!({"mesh": 0}));
     let t = &mesh_weights.triangles[0];
     // base + 0.25 * delta0 + 0.5 * delta1
     assert_eq!(
@@ -238,7 +238,7 @@ fn morph_targets_take_the_default_weights() {
         "{n}"
     );
 
-    let node_weights = write("node-weights", json!({"mesh": 0, "weights": [1.0, 0.0]}));
+    let node_weights = morphed("node-weights", json!({"mesh": 0, "weights": [1.0, 0.0]}));
     assert_eq!(
         node_weights.triangles[0].positions,
         [
@@ -254,7 +254,7 @@ fn morph_targets_take_the_default_weights() {
 /// node's own translation (100 m) is ignored (§3.7.3); normals go by the inverse transpose.
 fn skinned_scene(dir: &TempDir, name: &str, extra_nodes: Value, animations: Value) -> Scene {
     let positions = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
-    let mut b = Builder::default();
+    let mut b = GltfBuffer::default();
     let p = b.vec3(&positions);
     let normal = b.vec3(&[[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [1.0, 1.0, 1.0]]);
     let joints: Vec<u8> = [[0u8, 1, 0, 0], [1, 0, 0, 0], [1, 0, 0, 0]]
@@ -270,9 +270,7 @@ fn skinned_scene(dir: &TempDir, name: &str, extra_nodes: Value, animations: Valu
         [1.0, 0.0, 0.0, 0.0],
         [1.0, 0.0, 0.0, 0.0],
     ];
-    let weights_view = b.view(&f32_bytes(weights.iter().flatten()));
-    let weights = b.accessor(json!({"bufferView": weights_view, "componentType": 5126,
-        "count": 3, "type": "VEC4"}));
+    let weights = b.floats(weights.as_flattened(), 4);
     let inverse_bind = [
         Mat4::IDENTITY,
         Mat4::from_translation(Vec3::new(0.0, -1.0, 0.0)),
@@ -303,7 +301,7 @@ fn skinned_scene(dir: &TempDir, name: &str, extra_nodes: Value, animations: Valu
     if !animations.is_null() {
         extra["animations"] = animations;
     }
-    b.write(dir, name, meshes, nodes, extra)
+    write(b, dir, name, meshes, nodes, extra)
 }
 
 #[test]

@@ -28,16 +28,23 @@ fn posed_and_sparse_meshes_render_like_their_twins() {
     assert_eq!(image_bits(&a.image), image_bits(&b.image));
 
     // The morphed triangle against a plain one at the morphed positions.
-    let mut m = Builder::default();
+    let mut m = GltfBuffer::default();
     let p = m.vec3(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
     let t0 = m.vec3(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]);
     let meshes = json!([{"weights": [0.5], "primitives": [{"attributes": {"POSITION": p},
         "targets": [{"POSITION": t0}]}]}]);
-    let morphed = m.write(&dir, "morphed", meshes, json!([{"mesh": 0}]), json!({}));
-    let mut plain = Builder::default();
+    let morphed = write(m, &dir, "morphed", meshes, json!([{"mesh": 0}]), json!({}));
+    let mut plain = GltfBuffer::default();
     let p = plain.vec3(&[[0.0, 0.0, 0.0], [1.5, 0.0, 0.0], [0.0, 1.0, 0.0]]);
     let meshes = json!([{"primitives": [{"attributes": {"POSITION": p}}]}]);
-    let twin = plain.write(&dir, "plain", meshes, json!([{"mesh": 0}]), json!({}));
+    let twin = write(
+        plain,
+        &dir,
+        "plain",
+        meshes,
+        json!([{"mesh": 0}]),
+        json!({}),
+    );
     assert_eq!(triangle_bits(&morphed), triangle_bits(&twin));
     let (a, b) = (render(&ctx, &morphed, s(), 2), render(&ctx, &twin, s(), 2));
     assert_eq!(image_bits(&a.image), image_bits(&b.image));

@@ -3,101 +3,50 @@
 // Each of the two test binaries uses part of it.
 #![allow(dead_code)]
 
-use crate::common::{data_uri, TempDir};
+use crate::common::gltf::write_json;
+pub use crate::common::gltf::{f32_bytes, GltfBuffer};
+use crate::common::TempDir;
 use serde_json::{json, Value};
 use sppm::scene::Scene;
 
-/// One glTF buffer (a data URI) with its views and accessors, built up accessor by accessor.
-#[derive(Default)]
-pub struct Builder {
-    pub bytes: Vec<u8>,
-    pub views: Vec<Value>,
-    pub accessors: Vec<Value>,
-}
-
-impl Builder {
-    /// A bufferView over `data` (4-byte aligned); its index.
-    pub fn view(&mut self, data: &[u8]) -> usize {
-        while self.bytes.len() % 4 != 0 {
-            self.bytes.push(0);
+/// `buffer` written as `name.gltf` with `meshes`, `nodes` (those that are nobody's child the
+/// roots of the one scene) and `extra` merged into the root, lit by a white environment; the
+/// scene it loads as.
+pub fn write(
+    buffer: GltfBuffer,
+    dir: &TempDir,
+    name: &str,
+    meshes: Value,
+    nodes: Value,
+    extra: Value,
+) -> Scene {
+    let list = nodes.as_array().cloned().unwrap_or_default();
+    let children: Vec<u64> = list
+        .iter()
+        .filter_map(|n| n["children"].as_array())
+        .flatten()
+        .filter_map(Value::as_u64)
+        .collect();
+    let roots: Vec<usize> = (0..list.len())
+        .filter(|i| !children.contains(&(*i as u64)))
+        .collect();
+    let mut gltf = buffer.with_members(json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": roots, "extras": {"environment": {"color": [1, 1, 1]}}}],
+        "nodes": nodes,
+        "meshes": meshes,
+    }));
+    if let (Some(root), Some(extra)) = (gltf.as_object_mut(), extra.as_object()) {
+        for (k, v) in extra {
+            root.insert(k.clone(), v.clone());
         }
-        let offset = self.bytes.len();
-        self.bytes.extend_from_slice(data);
-        self.views
-            .push(json!({"buffer": 0, "byteOffset": offset, "byteLength": data.len()}));
-        self.views.len() - 1
     }
-
-    pub fn accessor(&mut self, accessor: Value) -> usize {
-        self.accessors.push(accessor);
-        self.accessors.len() - 1
-    }
-
-    /// A dense float VEC3 accessor with min and max (POSITION needs them).
-    pub fn vec3(&mut self, values: &[[f32; 3]]) -> usize {
-        let view = self.view(&f32_bytes(values.iter().flatten()));
-        let (lo, hi) = bounds(values);
-        self.accessor(
-            json!({"bufferView": view, "componentType": 5126, "count": values.len(),
-            "type": "VEC3", "min": lo, "max": hi}),
-        )
-    }
-
-    pub fn u32_indices(&mut self, indices: &[u32]) -> usize {
-        let bytes: Vec<u8> = indices.iter().flat_map(|i| i.to_le_bytes()).collect();
-        let view = self.view(&bytes);
-        self.accessor(
-            json!({"bufferView": view, "componentType": 5125, "count": indices.len(),
-            "type": "SCALAR"}),
-        )
-    }
-
-    /// The file: `meshes`, `nodes` (all roots of the one scene), `extra` merged into the root,
-    /// lit by a white environment.
-    pub fn write(
-        self,
-        dir: &TempDir,
-        name: &str,
-        meshes: Value,
-        nodes: Value,
-        extra: Value,
-    ) -> Scene {
-        // Roots: the nodes that are nobody's child.
-        let list = nodes.as_array().cloned().unwrap_or_default();
-        let children: Vec<u64> = list
-            .iter()
-            .filter_map(|n| n["children"].as_array())
-            .flatten()
-            .filter_map(Value::as_u64)
-            .collect();
-        let roots: Vec<usize> = (0..list.len())
-            .filter(|i| !children.contains(&(*i as u64)))
-            .collect();
-        let mut gltf = json!({
-            "asset": {"version": "2.0"},
-            "scene": 0,
-            "scenes": [{"nodes": roots, "extras": {"environment": {"color": [1, 1, 1]}}}],
-            "nodes": nodes,
-            "meshes": meshes,
-            "buffers": [{"byteLength": self.bytes.len(), "uri": data_uri(&self.bytes)}],
-            "bufferViews": self.views,
-            "accessors": self.accessors,
-        });
-        if let (Some(root), Some(extra)) = (gltf.as_object_mut(), extra.as_object()) {
-            for (k, v) in extra {
-                root.insert(k.clone(), v.clone());
-            }
-        }
-        let path = dir.path(&format!("{name}.gltf"));
-        std::fs::write(&path, serde_json::to_vec_pretty(&gltf).unwrap()).unwrap();
-        Scene::load(&path, None).unwrap_or_else(|e| panic!("{name}: {e}"))
-    }
+    let path = write_json(dir, &format!("{name}.gltf"), &gltf);
+    Scene::load(&path, None).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
-pub fn f32_bytes<'a>(values: impl IntoIterator<Item = &'a f32>) -> Vec<u8> {
-    values.into_iter().flat_map(|v| v.to_le_bytes()).collect()
-}
-
+/// The bounds of `values`, for the POSITION accessors written by hand (sparse ones).
 pub fn bounds(values: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
     let lo = values
         .iter()
@@ -147,10 +96,11 @@ pub fn triangle_bits(scene: &Scene) -> Vec<u32> {
 
 pub fn dense_grid(dir: &TempDir) -> Scene {
     let (positions, indices) = grid();
-    let mut b = Builder::default();
+    let mut b = GltfBuffer::default();
     let position = b.vec3(&positions);
     let index = b.u32_indices(&indices);
-    b.write(
+    write(
+        b,
         dir,
         "dense",
         one_mesh(position, index),
@@ -179,7 +129,7 @@ pub fn sparse_grid(dir: &TempDir, variant: SparseGrid) -> Scene {
     if let SparseGrid::NoBufferView = variant {
         positions[0] = [0.0; 3];
     }
-    let mut b = Builder::default();
+    let mut b = GltfBuffer::default();
     let (lo, hi) = bounds(&positions);
     let (replaced, index_type, index_bytes): SparseIndices = match variant {
         SparseGrid::FixedRows => ((5..10).chain(15..20).collect(), 5121, |i| vec![i as u8]),
@@ -236,7 +186,8 @@ pub fn sparse_grid(dir: &TempDir, variant: SparseGrid) -> Scene {
         }
         _ => b.u32_indices(&indices),
     };
-    b.write(
+    write(
+        b,
         dir,
         "sparse",
         one_mesh(position, index),
