@@ -13,8 +13,6 @@ use serde_json::{json, Value};
 use sppm::render::RenderPlan;
 use sppm::scene::{AlphaMode, Scene, TextureCoordinates};
 
-// ---- a small glTF writer: one buffer (a data URI), float and normalized-u8 accessors ----
-
 // ---- import (CPU) ----
 
 /// The extension's own example: offset (0, 1), rotation pi/2, scale 0.5 "utilizes only the lower

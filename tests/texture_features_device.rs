@@ -18,8 +18,6 @@ use serde_json::{json, Value};
 use sppm::render::{DirectLighting, RenderPlan, RenderSettings};
 use sppm::scene::Scene;
 
-// ---- a small glTF writer: one buffer (a data URI), float and normalized-u8 accessors ----
-
 const OPEN_FRACTION: f64 = 0.75;
 
 /// Rotation by -90 degrees about X (x, y, z, w): the camera's and the sun's -Z turns to -Y.

@@ -1,69 +1,27 @@
-//! The glTF writer and scenes of texture_features.rs and texture_features_device.rs: one buffer
-//! (a data URI), float and normalized-u8 accessors, the striped screen, the transformed texture
-//! and the external cut-outs.
+//! The scenes of texture_features.rs and texture_features_device.rs: quads with per-corner
+//! attributes (in a common::gltf::GltfBuffer), the striped screen, the transformed texture and the
+//! external cut-outs.
 // Each of the two test binaries uses part of it.
 #![allow(dead_code)]
 
-use crate::common::gltf::png_bytes;
+use crate::common::gltf::{png_bytes, write_json, GltfBuffer};
 use crate::common::*;
 use serde_json::{json, Value};
 use sppm::scene::Scene;
 use std::path::{Path, PathBuf};
 
+/// The quads of a scene on nodes of their own, their accessors in one `GltfBuffer` (every
+/// accessor with its bounds); `write` adds the camera, lights, textures and scene extras.
+#[derive(Default)]
 pub struct GltfBuilder {
-    pub buffer: Vec<u8>,
-    pub views: Vec<Value>,
-    pub accessors: Vec<Value>,
+    pub buffer: GltfBuffer,
     pub meshes: Vec<Value>,
     pub nodes: Vec<Value>,
 }
 
 impl GltfBuilder {
     pub fn new() -> Self {
-        GltfBuilder {
-            buffer: Vec::new(),
-            views: Vec::new(),
-            accessors: Vec::new(),
-            meshes: Vec::new(),
-            nodes: Vec::new(),
-        }
-    }
-
-    pub fn view(&mut self, bytes: &[u8]) -> usize {
-        while self.buffer.len() % 4 != 0 {
-            self.buffer.push(0);
-        }
-        self.views
-            .push(json!({"buffer": 0, "byteOffset": self.buffer.len(), "byteLength": bytes.len()}));
-        self.buffer.extend_from_slice(bytes);
-        self.views.len() - 1
-    }
-
-    /// A float accessor of `components` per element (with min/max, which POSITION needs).
-    pub fn floats(&mut self, data: &[f32], components: usize) -> usize {
-        let bytes: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
-        let view = self.view(&bytes);
-        let column = |k: usize| data.iter().skip(k).step_by(components).copied();
-        let min: Vec<f32> = (0..components)
-            .map(|k| column(k).fold(f32::MAX, f32::min))
-            .collect();
-        let max: Vec<f32> = (0..components)
-            .map(|k| column(k).fold(f32::MIN, f32::max))
-            .collect();
-        let ty = ["SCALAR", "VEC2", "VEC3", "VEC4"][components - 1];
-        self.accessors
-            .push(json!({"bufferView": view, "componentType": 5126,
-            "count": data.len() / components, "type": ty, "min": min, "max": max}));
-        self.accessors.len() - 1
-    }
-
-    pub fn indices(&mut self, data: &[u32]) -> usize {
-        let bytes: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
-        let view = self.view(&bytes);
-        self.accessors
-            .push(json!({"bufferView": view, "componentType": 5125,
-            "count": data.len(), "type": "SCALAR"}));
-        self.accessors.len() - 1
+        GltfBuilder::default()
     }
 
     /// A quad (two triangles, counter-clockwise seen along `normal`) with per-corner attributes
@@ -74,20 +32,19 @@ impl GltfBuilder {
         attributes: &[(&str, usize, Vec<f32>)],
         material: usize,
     ) {
-        let positions: Vec<f32> = corners.iter().flatten().copied().collect();
         let mut attrs = serde_json::Map::new();
-        attrs.insert("POSITION".into(), json!(self.floats(&positions, 3)));
+        attrs.insert("POSITION".into(), json!(self.buffer.vec3(&corners)));
         for (semantic, components, values) in attributes {
-            attrs.insert(
-                semantic.to_string(),
-                json!(self.floats(values, *components)),
-            );
+            let accessor = self.buffer.bounded_floats(values, *components);
+            attrs.insert(semantic.to_string(), json!(accessor));
         }
-        let indices = self.indices(&[0, 1, 2, 0, 2, 3]);
+        let indices = self.buffer.u32_indices(&[0, 1, 2, 0, 2, 3]);
         self.meshes.push(json!({"primitives": [{"attributes": attrs, "indices": indices, "material": material}]}));
         self.nodes.push(json!({"mesh": self.meshes.len() - 1}));
     }
 
+    /// `name.gltf` in `dir`: the quads, then `extra`'s nodes (all roots), its `scene_extras` on
+    /// the scene, and its other members as they are.
     pub fn write(mut self, dir: &TempDir, name: &str, mut extra: Value) -> PathBuf {
         let nodes: Vec<usize> =
             (0..self.nodes.len() + extra["nodes"].as_array().map_or(0, Vec::len)).collect();
@@ -97,12 +54,6 @@ impl GltfBuilder {
         let root = extra.as_object_mut().expect("object");
         root.remove("nodes");
         root.insert("asset".into(), json!({"version": "2.0"}));
-        root.insert(
-            "buffers".into(),
-            json!([{"uri": data_uri(&self.buffer), "byteLength": self.buffer.len()}]),
-        );
-        root.insert("bufferViews".into(), json!(self.views));
-        root.insert("accessors".into(), json!(self.accessors));
         root.insert("meshes".into(), json!(self.meshes));
         root.insert("nodes".into(), json!(self.nodes));
         let scene_extras = root.remove("scene_extras").unwrap_or(json!({}));
@@ -111,9 +62,11 @@ impl GltfBuilder {
             json!([{"nodes": nodes, "extras": scene_extras}]),
         );
         root.insert("scene".into(), json!(0));
-        let path = dir.path(&format!("{name}.gltf"));
-        std::fs::write(&path, serde_json::to_string_pretty(&extra).expect("json")).expect("write");
-        path
+        write_json(
+            dir,
+            &format!("{name}.gltf"),
+            &self.buffer.with_members(extra),
+        )
     }
 }
 
