@@ -463,26 +463,8 @@ fn a_moving_textured_mesh_keeps_its_texture_coordinates() {
         "VEC3",
     );
     let uv_values: [[f32; 2]; 4] = [[0.1, 0.2], [0.9, 0.2], [0.9, 0.8], [0.1, 0.7]];
-    let offset = g.bin.len();
-    g.bin
-        .extend(uv_values.iter().flatten().flat_map(|v| v.to_le_bytes()));
-    g.views
-        .push(json!({"buffer": 0, "byteOffset": offset, "byteLength": 32}));
-    g.accessors.push(
-        json!({"bufferView": g.views.len() - 1, "componentType": 5126,
-                            "count": 4, "type": "VEC2"}),
-    );
-    let uvs = g.accessors.len() - 1;
-    let offset = g.bin.len();
-    g.bin
-        .extend([0u32, 1, 2, 0, 2, 3].iter().flat_map(|i| i.to_le_bytes()));
-    g.views
-        .push(json!({"buffer": 0, "byteOffset": offset, "byteLength": 24}));
-    g.accessors.push(
-        json!({"bufferView": g.views.len() - 1, "componentType": 5125,
-                            "count": 6, "type": "SCALAR"}),
-    );
-    let indices = g.accessors.len() - 1;
+    let uvs = g.buffer.floats(uv_values.as_flattened(), 2);
+    let indices = g.buffer.u32_indices(&[0, 1, 2, 0, 2, 3]);
     g.materials.push(
         json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
                             "metallicFactor": 0.0, "roughnessFactor": 1.0},

@@ -3,17 +3,15 @@
 // Each of the two test binaries uses part of it.
 #![allow(dead_code)]
 
+use crate::common::gltf::GltfBuffer;
 use crate::common::*;
 use serde_json::{json, Value};
 use sppm::render::RenderSettings;
-use std::path::PathBuf;
 
 /// A glTF document under construction: one binary buffer (a data: URI), quads as meshes, nodes.
 #[derive(Default)]
 pub struct Gltf {
-    pub bin: Vec<u8>,
-    pub views: Vec<Value>,
-    pub accessors: Vec<Value>,
+    pub buffer: GltfBuffer,
     pub meshes: Vec<Value>,
     pub materials: Vec<Value>,
     pub nodes: Vec<Value>,
@@ -23,28 +21,14 @@ pub struct Gltf {
 }
 
 impl Gltf {
-    /// An accessor over `values` (f32) of glTF `kind` ("SCALAR", "VEC3", "VEC4").
+    /// An accessor over `values` (f32) of glTF `kind` ("SCALAR", "VEC3", "VEC4"); VEC3 ones
+    /// (positions and translations) with their bounds.
     pub fn floats(&mut self, values: &[f32], kind: &str) -> usize {
-        let per = match kind {
-            "SCALAR" => 1,
-            "VEC3" => 3,
-            _ => 4,
-        };
-        let offset = self.bin.len();
-        self.bin.extend(values.iter().flat_map(|v| v.to_le_bytes()));
-        self.views
-            .push(json!({"buffer": 0, "byteOffset": offset, "byteLength": values.len() * 4}));
-        let mut accessor = json!({"bufferView": self.views.len() - 1, "componentType": 5126,
-                                  "count": values.len() / per, "type": kind});
-        if kind == "VEC3" {
-            let bound = |k: usize, f: fn(f32, f32) -> f32, start: f32| {
-                values.chunks(3).map(|c| c[k]).fold(start, f)
-            };
-            accessor["min"] = json!([0, 1, 2].map(|k| bound(k, f32::min, f32::INFINITY)));
-            accessor["max"] = json!([0, 1, 2].map(|k| bound(k, f32::max, f32::NEG_INFINITY)));
+        match kind {
+            "SCALAR" => self.buffer.floats(values, 1),
+            "VEC3" => self.buffer.bounded_floats(values, 3),
+            _ => self.buffer.floats(values, 4),
         }
-        self.accessors.push(accessor);
-        self.accessors.len() - 1
     }
 
     /// A quad mesh (counter-clockwise corners, emitting along their normal) with a black
@@ -98,12 +82,11 @@ impl Gltf {
     }
 
     pub fn to_json(&self, yfov: f32) -> Value {
-        let uri = data_uri(&self.bin);
         let mut scene = json!({"nodes": self.roots});
         if let Some(extras) = &self.scene_extras {
             scene["extras"] = extras.clone();
         }
-        let mut root = json!({
+        let mut root = self.buffer.with_members(json!({
             "asset": {"version": "2.0"},
             "scene": 0,
             "scenes": [scene],
@@ -112,10 +95,7 @@ impl Gltf {
                          "perspective": {"yfov": yfov, "znear": 0.01}}],
             "meshes": self.meshes,
             "materials": self.materials,
-            "accessors": self.accessors,
-            "bufferViews": self.views,
-            "buffers": [{"uri": uri, "byteLength": self.bin.len()}]
-        });
+        }));
         if !self.animations.is_empty() {
             root["animations"] = json!(self.animations);
         }
@@ -123,11 +103,8 @@ impl Gltf {
     }
 }
 
-pub fn write(dir: &TempDir, name: &str, gltf: &Value) -> PathBuf {
-    let path = dir.path(name);
-    std::fs::write(&path, serde_json::to_vec_pretty(gltf).expect("json")).expect("write scene");
-    path
-}
+/// Writes `gltf` as the file `name` into a temp dir.
+pub use crate::common::gltf::write_json as write;
 
 pub const TAN_Y: f64 = 0.25;
 
