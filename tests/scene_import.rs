@@ -6,6 +6,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use common::gltf::{GltfBuffer, Mesh};
 use common::{data_uri, expect_error_any_case, geometry_bytes};
 use glam::Vec3;
 use serde_json::{json, Value};
@@ -50,23 +51,12 @@ const QUAD: [[f32; 3]; 4] = [
 ];
 const QUAD_INDICES: [u32; 6] = [0, 1, 2, 0, 2, 3];
 
-/// A small valid scene: one emissive mesh, a perspective camera, geometry in a data: URI.
+/// A small valid scene: one emissive mesh, a perspective camera, geometry in a data: URI
+/// (accessor 0 the positions, 1 the indices; view 0 the positions, 1 the indices).
 fn minimal_gltf(positions: &[[f32; 3]], indices: &[u32]) -> Value {
-    let bytes = geometry_bytes(positions, indices);
-    let finite = positions.iter().filter(|p| p.iter().all(|c| c.is_finite()));
-    let min = (0..3)
-        .map(|k| finite.clone().map(|p| p[k]).fold(f32::INFINITY, f32::min))
-        .collect::<Vec<_>>();
-    let max = (0..3)
-        .map(|k| {
-            finite
-                .clone()
-                .map(|p| p[k])
-                .fold(f32::NEG_INFINITY, f32::max)
-        })
-        .collect::<Vec<_>>();
-    let vertex_bytes = positions.len() * 12;
-    json!({
+    let mut buffer = GltfBuffer::default();
+    let shape = buffer.primitive(&Mesh::new(positions.to_vec(), indices.to_vec(), 0));
+    buffer.with_members(json!({
         "asset": {"version": "2.0"},
         "scene": 0,
         "scenes": [{"name": "test", "nodes": [0, 1]}],
@@ -76,23 +66,12 @@ fn minimal_gltf(positions: &[[f32; 3]], indices: &[u32]) -> Value {
         ],
         "cameras": [{"name": "main", "type": "perspective",
                      "perspective": {"yfov": 0.8, "aspectRatio": 1.5, "znear": 0.01}}],
-        "meshes": [{"name": "shape", "primitives": [
-            {"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}],
+        "meshes": [{"name": "shape", "primitives": [shape]}],
         "materials": [{"name": "lamp",
             "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1.0],
                                      "metallicFactor": 0.0, "roughnessFactor": 1.0},
             "emissiveFactor": [1.0, 1.0, 1.0]}],
-        "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": positions.len(), "type": "VEC3",
-             "min": min, "max": max},
-            {"bufferView": 1, "componentType": 5125, "count": indices.len(), "type": "SCALAR"}
-        ],
-        "bufferViews": [
-            {"buffer": 0, "byteOffset": 0, "byteLength": vertex_bytes},
-            {"buffer": 0, "byteOffset": vertex_bytes, "byteLength": indices.len() * 4}
-        ],
-        "buffers": [{"uri": data_uri(&bytes), "byteLength": bytes.len()}]
-    })
+    }))
 }
 
 fn quad_gltf() -> Value {

@@ -3,6 +3,7 @@
 // Each of the two test binaries uses part of it.
 #![allow(dead_code)]
 
+use crate::common::gltf::{floor, GltfBuffer};
 use crate::common::*;
 use glam::Vec3;
 use serde_json::{json, Value};
@@ -27,45 +28,31 @@ pub fn camera_looking_down() -> Value {
            "rotation": rotation_x(-std::f32::consts::FRAC_PI_2)})
 }
 
-/// The plane, the camera node and the light nodes, with `extensions`/`extras` merged in.
+/// The plane (common::gltf::floor: counter-clockwise seen from +Y), the camera node and the
+/// light nodes, with `extensions`/`extras` merged in.
 pub fn plane_scene(
     camera: Value,
     light_nodes: Vec<Value>,
     lights: Vec<Value>,
     extras: Value,
 ) -> Value {
-    let h = PLANE_HALF;
-    let positions: [[f32; 3]; 4] = [[-h, 0.0, -h], [h, 0.0, -h], [h, 0.0, h], [-h, 0.0, h]];
-    // Counter-clockwise seen from +Y.
-    let indices: [u32; 6] = [0, 2, 1, 0, 3, 2];
-    let bytes = geometry_bytes(&positions, &indices);
-    let uri = data_uri(&bytes);
+    let mut buffer = GltfBuffer::default();
+    let plane = buffer.primitive(&floor(PLANE_HALF, 0.0, 0));
     let mut nodes = vec![json!({"name": "plane", "mesh": 0}), camera];
     nodes.extend(light_nodes);
     let node_indices: Vec<usize> = (0..nodes.len()).collect();
-    let mut gltf = json!({
+    let mut gltf = buffer.with_members(json!({
         "asset": {"version": "2.0"},
         "scene": 0,
         "scenes": [{"name": "lights-test", "nodes": node_indices, "extras": extras}],
         "nodes": nodes,
         "cameras": [{"name": "camera", "type": "perspective",
                      "perspective": {"yfov": std::f32::consts::FRAC_PI_3, "aspectRatio": 1.0, "znear": 0.001}}],
-        "meshes": [{"name": "plane", "primitives": [
-            {"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}],
+        "meshes": [{"name": "plane", "primitives": [plane]}],
         "materials": [{"name": "diffuse",
             "pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0],
                                      "metallicFactor": 0.0, "roughnessFactor": 1.0}}],
-        "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
-             "min": [-h, 0.0, -h], "max": [h, 0.0, h]},
-            {"bufferView": 1, "componentType": 5125, "count": 6, "type": "SCALAR"}
-        ],
-        "bufferViews": [
-            {"buffer": 0, "byteOffset": 0, "byteLength": 48},
-            {"buffer": 0, "byteOffset": 48, "byteLength": 24}
-        ],
-        "buffers": [{"uri": uri, "byteLength": bytes.len()}]
-    });
+    }));
     if !lights.is_empty() {
         gltf["extensionsUsed"] = json!(["KHR_lights_punctual"]);
         gltf["extensions"] = json!({"KHR_lights_punctual": {"lights": lights}});
