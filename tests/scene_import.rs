@@ -7,7 +7,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::gltf::{GltfBuffer, Mesh};
-use common::{data_uri, expect_error_any_case, geometry_bytes};
+use common::{expect_error_any_case, geometry_bytes};
 use glam::Vec3;
 use serde_json::{json, Value};
 use sppm::interface::BvhChild;
@@ -54,8 +54,14 @@ const QUAD_INDICES: [u32; 6] = [0, 1, 2, 0, 2, 3];
 /// A small valid scene: one emissive mesh, a perspective camera, geometry in a data: URI
 /// (accessor 0 the positions, 1 the indices; view 0 the positions, 1 the indices).
 fn minimal_gltf(positions: &[[f32; 3]], indices: &[u32]) -> Value {
+    minimal_gltf_of(&Mesh::new(positions.to_vec(), indices.to_vec(), 0))
+}
+
+/// `minimal_gltf` with `mesh`'s attributes (accessor 0 its positions, then its other attributes,
+/// then its indices).
+fn minimal_gltf_of(mesh: &Mesh) -> Value {
     let mut buffer = GltfBuffer::default();
-    let shape = buffer.primitive(&Mesh::new(positions.to_vec(), indices.to_vec(), 0));
+    let shape = buffer.primitive(mesh);
     buffer.with_members(json!({
         "asset": {"version": "2.0"},
         "scene": 0,
@@ -313,26 +319,13 @@ fn node_transforms_compose_and_mirroring_keeps_the_ccw_normal() {
 
 #[test]
 fn normals_use_the_inverse_transpose() {
-    let mut gltf = quad_gltf();
-    // Append a NORMAL accessor: all normals (1, 0, 1)/sqrt2 on a plane; scale x by 2.
+    // The quad with all normals (1, 0, 1)/sqrt2 on a plane; scale x by 2.
     let h = std::f32::consts::FRAC_1_SQRT_2;
-    let normals: Vec<u8> = (0..4)
-        .flat_map(|_| [h, 0.0, h])
-        .flat_map(|v| v.to_le_bytes())
-        .collect();
-    let mut bytes = geometry_bytes(&QUAD, &QUAD_INDICES);
-    let normal_offset = bytes.len();
-    bytes.extend(&normals);
-    gltf["buffers"][0] = json!({"uri": data_uri(&bytes), "byteLength": bytes.len()});
-    gltf["bufferViews"]
-        .as_array_mut()
-        .unwrap()
-        .push(json!({"buffer": 0, "byteOffset": normal_offset, "byteLength": 48}));
-    gltf["accessors"]
-        .as_array_mut()
-        .unwrap()
-        .push(json!({"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC3"}));
-    gltf["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = json!(2);
+    let mesh = Mesh {
+        normals: Some(vec![[h, 0.0, h]; 4]),
+        ..Mesh::new(QUAD.to_vec(), QUAD_INDICES.to_vec(), 0)
+    };
+    let mut gltf = minimal_gltf_of(&mesh);
     gltf["nodes"][0]["scale"] = json!([2.0, 1.0, 1.0]);
     let scene = load_test("normals", &gltf).unwrap();
     let expected = Vec3::new(0.5, 0.0, 1.0).normalize();
