@@ -14,7 +14,7 @@ mod common;
 use serde_json::json;
 use sppm::scene::Scene;
 
-use common::{data_uri, device, render, settings, TempDir};
+use common::{device, render, settings, TempDir};
 
 /// A unit latitude-longitude sphere of `segments` around and `segments / 2` rings:
 /// `2 segments (segments / 2 - 1)` triangles, counter-clockwise seen from outside, lit by a sun
@@ -45,10 +45,12 @@ fn sphere_scene(dir: &TempDir, segments: u32) -> Scene {
             }
         }
     }
-    let mut bytes: Vec<u8> = positions.iter().flat_map(|v| v.to_le_bytes()).collect();
-    let index_offset = bytes.len();
-    bytes.extend(indices.iter().flat_map(|i| i.to_le_bytes()));
-    let gltf = json!({
+    let mut buffer = common::gltf::GltfBuffer::default();
+    let (position, index) = (
+        buffer.bounded_floats(&positions, 3),
+        buffer.u32_indices(&indices),
+    );
+    let gltf = buffer.with_members(json!({
         "asset": {"version": "2.0"},
         "extensionsUsed": ["KHR_lights_punctual"],
         "extensions": {"KHR_lights_punctual": {"lights": [
@@ -58,19 +60,11 @@ fn sphere_scene(dir: &TempDir, segments: u32) -> Scene {
         "nodes": [{"mesh": 0},
             {"extensions": {"KHR_lights_punctual": {"light": 0}},
              "rotation": [-0.3826834, 0.0, 0.0, 0.9238795]}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1,
+        "meshes": [{"primitives": [{"attributes": {"POSITION": position}, "indices": index,
             "material": 0}]}],
         "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.8, 0.8, 1.0],
             "metallicFactor": 0.0, "roughnessFactor": 1.0}}],
-        "buffers": [{"byteLength": bytes.len(), "uri": data_uri(&bytes)}],
-        "bufferViews": [
-            {"buffer": 0, "byteOffset": 0, "byteLength": index_offset},
-            {"buffer": 0, "byteOffset": index_offset, "byteLength": bytes.len() - index_offset}],
-        "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": positions.len() / 3,
-             "type": "VEC3", "min": [-1.0, -1.0, -1.0], "max": [1.0, 1.0, 1.0]},
-            {"bufferView": 1, "componentType": 5125, "count": indices.len(), "type": "SCALAR"}],
-    });
+    }));
     let path = dir.path(&format!("sphere-{segments}.gltf"));
     std::fs::write(&path, serde_json::to_vec(&gltf).unwrap()).unwrap();
     let scene = Scene::load(&path, None).expect("sphere loads");

@@ -4,6 +4,7 @@
 mod common;
 
 use common::cli::{scene_arg as scene, sppm, stderr};
+use common::gltf::{GltfBuffer, Mesh};
 use common::TempDir;
 
 use std::process::Command;
@@ -246,22 +247,15 @@ fn an_asset_without_camera_or_light_renders_under_an_environment() {
         [0., 1.5, 0.],
     ];
     let indices: [u32; 18] = [0, 2, 1, 0, 3, 2, 0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4];
-    let bytes = common::geometry_bytes(&positions, &indices);
-    let uri = common::data_uri(&bytes);
-    let gltf = serde_json::json!({
+    let mut buffer = GltfBuffer::default();
+    let pyramid = buffer.primitive(&Mesh::new(positions.to_vec(), indices.to_vec(), 0));
+    let gltf = buffer.with_members(serde_json::json!({
         "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
         "nodes": [{"mesh": 0}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}],
+        "meshes": [{"primitives": [pyramid]}],
         "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1.0],
                                                 "metallicFactor": 0.0, "roughnessFactor": 1.0}}],
-        "buffers": [{"byteLength": bytes.len(), "uri": uri}],
-        "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 60},
-                        {"buffer": 0, "byteOffset": 60, "byteLength": 72}],
-        "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": 5, "type": "VEC3",
-             "min": [-1, 0, -1], "max": [1, 1.5, 1]},
-            {"bufferView": 1, "componentType": 5125, "count": 18, "type": "SCALAR"}]
-    });
+    }));
     let dir = TempDir::new("asset");
     let scene = dir.path("pyramid.gltf");
     std::fs::write(&scene, serde_json::to_vec(&gltf).unwrap()).unwrap();

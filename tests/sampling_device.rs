@@ -373,26 +373,10 @@ fn test_scene() -> Scene {
         [0.0, 1.0, 2.0, 2.0, 1.0, 2.0, 0.0, 1.0, 3.5],
     ];
     let strengths = [1.0, 20.0, 0.05];
-    let bytes: Vec<u8> = triangles
-        .iter()
-        .flatten()
-        .flat_map(|v| v.to_le_bytes())
-        .collect();
-    let accessors: Vec<serde_json::Value> = triangles
-        .iter()
-        .enumerate()
-        .map(|(i, t)| {
-            let (lo, hi) = (0..3).fold(([f32::MAX; 3], [f32::MIN; 3]), |(mut lo, mut hi), v| {
-                for c in 0..3 {
-                    lo[c] = lo[c].min(t[3 * v + c]);
-                    hi[c] = hi[c].max(t[3 * v + c]);
-                }
-                (lo, hi)
-            });
-            serde_json::json!({"bufferView": 0, "byteOffset": 36 * i, "componentType": 5126,
-                "count": 3, "type": "VEC3", "min": lo, "max": hi})
-        })
-        .collect();
+    let mut buffer = common::gltf::GltfBuffer::default();
+    for t in &triangles {
+        buffer.bounded_floats(t, 3);
+    }
     let materials: Vec<serde_json::Value> = strengths
         .iter()
         .map(|k| {
@@ -418,22 +402,19 @@ fn test_scene() -> Scene {
             "extensions": {"KHR_lights_punctual": {"light": i}}}));
     }
     nodes.push(serde_json::json!({"camera": 0, "translation": [0.0, 1.0, 5.0]}));
-    let gltf = serde_json::json!({
+    let gltf = buffer.with_members(serde_json::json!({
         "asset": {"version": "2.0"},
         "extensionsUsed": ["KHR_lights_punctual", "KHR_materials_emissive_strength"],
         "extensions": {"KHR_lights_punctual": {"lights": lights.iter().map(|(name, color, intensity)| {
             serde_json::json!({"name": name, "type": "point", "color": color, "intensity": intensity})
         }).collect::<Vec<_>>()}},
-        "buffers": [{"byteLength": bytes.len(), "uri": common::data_uri(&bytes)}],
-        "bufferViews": [{"buffer": 0, "byteLength": bytes.len()}],
-        "accessors": accessors,
         "materials": materials,
         "meshes": meshes,
         "cameras": [{"type": "perspective", "perspective": {"yfov": 1.0, "znear": 0.01}}],
         "nodes": nodes,
         "scenes": [{"nodes": (0..7).collect::<Vec<_>>()}],
         "scene": 0,
-    });
+    }));
     // One folder per call: tests run in parallel threads of one process.
     static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
