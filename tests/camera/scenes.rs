@@ -9,6 +9,8 @@ use serde_json::{json, Value};
 use sppm::render::RenderSettings;
 
 /// A glTF document under construction: one binary buffer (a data: URI), quads as meshes, nodes.
+/// It stays here rather than in common::gltf: only the camera tests build node trees with chosen
+/// roots, animation channels and camera-node extras.
 #[derive(Default)]
 pub struct Gltf {
     pub buffer: GltfBuffer,

@@ -1,5 +1,5 @@
-//! The small glTF files of import_geometry.rs and import_geometry_device.rs: a buffer builder,
-//! the dense and sparse grid twins and the skinned scene.
+//! The small glTF files of import_geometry.rs and import_geometry_device.rs: their writer (over
+//! common::gltf::GltfBuffer), the dense and sparse grid twins.
 // Each of the two test binaries uses part of it.
 #![allow(dead_code)]
 
@@ -11,7 +11,8 @@ use sppm::scene::Scene;
 
 /// `buffer` written as `name.gltf` with `meshes`, `nodes` (those that are nobody's child the
 /// roots of the one scene) and `extra` merged into the root, lit by a white environment; the
-/// scene it loads as.
+/// scene it loads as. Only these tests give meshes and nodes as raw JSON (morph targets, skins),
+/// so the assembly stays here; the accessors are common::gltf's.
 pub fn write(
     buffer: GltfBuffer,
     dir: &TempDir,

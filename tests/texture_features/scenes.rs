@@ -11,7 +11,9 @@ use sppm::scene::Scene;
 use std::path::{Path, PathBuf};
 
 /// The quads of a scene on nodes of their own, their accessors in one `GltfBuffer` (every
-/// accessor with its bounds); `write` adds the camera, lights, textures and scene extras.
+/// accessor with its bounds); `write` adds the camera, lights, textures and scene extras. It
+/// stays here rather than in common::gltf: only these scenes give quads attributes by semantic
+/// (COLOR_0, TEXCOORD_1, ...) and take their camera, lights and nodes as raw JSON.
 #[derive(Default)]
 pub struct GltfBuilder {
     pub buffer: GltfBuffer,
