@@ -388,10 +388,6 @@ fn emission_samples() -> Vec<[f32; 4]> {
     samples
 }
 
-fn v4(v: [f32; 4]) -> Vec3 {
-    Vec3::new(v[0], v[1], v[2])
-}
-
 /// The probe's emitter for the GPU's light `light` (the probe lists emissive triangles in the
 /// scene's order, the GPU in the BVH's).
 fn probe_light<'p>(light: &GpuLight, probe: &'p [ProbeLight]) -> &'p ProbeLight {
@@ -399,13 +395,13 @@ fn probe_light<'p>(light: &GpuLight, probe: &'p [ProbeLight]) -> &'p ProbeLight 
         .iter()
         .find(|p| match (light.kind, p) {
             (LIGHT_TRIANGLE, ProbeLight::Triangle([p0, p1, p2])) => {
-                *p0 == v4(light.position)
-                    && *p1 - *p0 == v4(light.edge1)
-                    && *p2 - *p0 == v4(light.edge2)
+                *p0 == v3(light.position)
+                    && *p1 - *p0 == v3(light.edge1)
+                    && *p2 - *p0 == v3(light.edge2)
             }
-            (LIGHT_POINT, ProbeLight::Point(p)) => *p == v4(light.position),
-            (LIGHT_SPOT, ProbeLight::Spot(p, ..)) => *p == v4(light.position),
-            (LIGHT_DIRECTIONAL, ProbeLight::Directional(d)) => *d == v4(light.direction),
+            (LIGHT_POINT, ProbeLight::Point(p)) => *p == v3(light.position),
+            (LIGHT_SPOT, ProbeLight::Spot(p, ..)) => *p == v3(light.position),
+            (LIGHT_DIRECTIONAL, ProbeLight::Directional(d)) => *d == v3(light.direction),
             (LIGHT_ENVIRONMENT, ProbeLight::Environment) => true,
             _ => false,
         })
