@@ -11,7 +11,7 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use common::cli::{scene_arg as scene, stderr};
-use common::TempDir;
+use common::{checkpoint_iterations, TempDir};
 use sppm::output::{read_exr, read_exr_layer, read_exr_metadata, Checkpoint};
 
 fn text(path: &Path) -> String {
@@ -32,34 +32,17 @@ fn run(mut command: Command) -> Output {
     command.output().expect("sppm runs")
 }
 
-/// The bits of the image and of every layer the render wrote.
+/// The iteration count and the bits of the image and of every layer the render wrote.
 fn exr_bits(path: &Path) -> Vec<u32> {
     let metadata = read_exr_metadata(path).expect("metadata");
-    let mut images = vec![read_exr(path).expect("EXR reads")];
-    for layer in ["radius", "photon_count", "error_bound", "bias", "noise"] {
-        if let Ok(image) = read_exr_layer(path, layer) {
-            images.push(image);
-        }
-    }
-    let count = |name: &str| {
-        metadata
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, v)| v.parse::<u32>().unwrap_or(u32::MAX))
-            .unwrap_or(u32::MAX)
-    };
-    let mut bits = vec![count("iterations")];
-    for image in images {
-        bits.extend(image.pixels.iter().flatten().map(|v| v.to_bits()));
-    }
+    let iterations = metadata
+        .iter()
+        .find(|(n, _)| n == "iterations")
+        .map(|(_, v)| v.parse::<u32>().unwrap_or(u32::MAX))
+        .unwrap_or(u32::MAX);
+    let mut bits = vec![iterations];
+    bits.extend(common::exr_bits(path));
     bits
-}
-
-/// How many iterations the checkpoint at `path` holds; None while there is none.
-fn checkpoint_iterations(path: &Path) -> Option<u32> {
-    Checkpoint::read(path)
-        .ok()
-        .map(|c| c.header.totals.iterations)
 }
 
 /// Stopping and resuming at iteration 9 gives the bits of 24 iterations in one go: SPPM with

@@ -12,8 +12,7 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use common::cli::{scene_arg, stderr};
-use common::TempDir;
-use sppm::output::{read_exr, read_exr_layer, Checkpoint};
+use common::{checkpoint_iterations, exr_bits, TempDir};
 
 /// `mpirun` with what running it here needs: as root (the CI machine's user) and with no more
 /// slots than cores asked of.
@@ -70,20 +69,6 @@ fn run(mut command: Command) -> Output {
     command.output().expect("the command runs")
 }
 
-/// The bits of an EXR's image and every layer it holds.
-fn exr_bits(path: &Path) -> Vec<u32> {
-    let mut images = vec![read_exr(path).expect("EXR reads")];
-    for layer in ["radius", "photon_count", "error_bound", "bias", "noise"] {
-        if let Ok(image) = read_exr_layer(path, layer) {
-            images.push(image);
-        }
-    }
-    images
-        .iter()
-        .flat_map(|i| i.pixels.iter().flatten().map(|v| v.to_bits()))
-        .collect()
-}
-
 /// Two ranks give the bits of one process on two logical devices (and so of one device):
 /// SPPM with the error estimate, and PPM. Rank 0 alone writes the image and reports the split.
 #[test]
@@ -138,12 +123,6 @@ fn pids_of_rank(marker: &str, rank: u32) -> Vec<u32> {
                     .any(|var| var == wanted.as_bytes())
         })
         .collect()
-}
-
-fn checkpoint_iterations(path: &Path) -> Option<u32> {
-    Checkpoint::read(path)
-        .ok()
-        .map(|c| c.header.totals.iterations)
 }
 
 /// Rank 1 killed with SIGKILL after a checkpoint: mpirun ends the job with an error naming the

@@ -10,9 +10,8 @@ use std::path::Path;
 use std::process::Command;
 
 use common::cli::{scene_arg, stderr};
-use common::TempDir;
+use common::{exr_bits, TempDir};
 use sppm::gpu::{GpuContext, Validation};
-use sppm::output::{read_exr, read_exr_layer};
 use sppm::render::{Mode, RenderOutput, RenderSettings, RenderStats, Renderer};
 use sppm::scene::Scene;
 
@@ -168,20 +167,6 @@ fn split_renders_give_the_bits_of_one_device_whatever_the_split() {
             }
         }
     }
-}
-
-/// The bits of an EXR's image and every layer it holds.
-fn exr_bits(path: &Path) -> Vec<u32> {
-    let mut images = vec![read_exr(path).expect("EXR reads")];
-    for layer in ["radius", "photon_count", "error_bound", "bias", "noise"] {
-        if let Ok(image) = read_exr_layer(path, layer) {
-            images.push(image);
-        }
-    }
-    images
-        .iter()
-        .flat_map(|i| i.pixels.iter().flatten().map(|v| v.to_bits()))
-        .collect()
 }
 
 fn sppm_render(scene: &str, out: &Path, device: &str) -> std::process::Output {

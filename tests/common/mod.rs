@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use ash::vk;
 use sppm::gpu::{DescriptorBindings, GpuContext, Validation};
 use sppm::interface::{PushConstants, BINDING_BVH_TEXELS, BINDING_COUNT};
-use sppm::output::{compare, read_reference, Image, Metrics};
+use sppm::output::{compare, read_exr, read_exr_layer, read_reference, Checkpoint, Image, Metrics};
 use sppm::render::{DirectLighting, RenderOutput, RenderSettings, Renderer};
 use sppm::scene::{Scene, SceneError};
 
@@ -165,6 +165,28 @@ pub fn data_uri(bytes: &[u8]) -> String {
 /// Every channel of every pixel as its bits: images compared for the same bits.
 pub fn image_bits(image: &Image) -> Vec<u32> {
     image.pixels.iter().flatten().map(|v| v.to_bits()).collect()
+}
+
+/// The layers `sppm render` writes beside the image (with `--error`, the last three).
+pub const EXR_LAYERS: [&str; 5] = ["radius", "photon_count", "error_bound", "bias", "noise"];
+
+/// The bits of an EXR's image and of every layer of `EXR_LAYERS` it holds.
+pub fn exr_bits(path: &Path) -> Vec<u32> {
+    let mut bits = image_bits(&read_exr(path).expect("EXR reads"));
+    for layer in EXR_LAYERS {
+        if let Ok(image) = read_exr_layer(path, layer) {
+            bits.extend(image_bits(&image));
+        }
+    }
+    bits
+}
+
+/// How many iterations the checkpoint at `path` holds; None while there is none (or it does
+/// not load).
+pub fn checkpoint_iterations(path: &Path) -> Option<u32> {
+    Checkpoint::read(path)
+        .ok()
+        .map(|c| c.header.totals.iterations)
 }
 
 pub fn metrics(image: &Image, reference: &Image) -> Metrics {
