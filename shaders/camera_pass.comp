@@ -12,7 +12,7 @@
 //        maps).
 // Writes: visible_points, direct_accum (emission seen + NEE; PPM: visible_points.emitted only,
 //         direct_pass adds L_direct every iteration), pixel_stats (initial R^2),
-//         error_stats.branches (the Fresnel choices, with error estimation; not PPM),
+//         error_stats.*_branch_* (the Fresnel choices, with error estimation; not PPM),
 //         counters.grid_level_mask (or max_radius_bits), camera_rays, camera_paths_cut and camera_paths_done.
 // Dispatch: one invocation per hit point, ceil(hit_points / workgroup) x 1 x 1.
 #extension GL_GOOGLE_include_directive : require
@@ -79,12 +79,18 @@ void main() {
     float path_length = 0.0;
     uint rays = 0u;
     VisiblePoint vp;
-    vp.position_valid = vec4(0.0);
-    vp.normal_material = vec4(0.0);
-    vp.beta = vec4(0.0);
-    vp.emitted = vec4(0.0);
-    vp.w_o_alpha = vec4(0.0);
-    vp.base_color_metallic = vec4(0.0);
+    vp.position = vec3(0.0);
+    vp.valid = 0.0;
+    vp.normal = vec3(0.0);
+    vp.material = 0u;
+    vp.beta = vec3(0.0);
+    vp.hit_scale = 0.0;
+    vp.emitted = vec3(0.0);
+    vp.shading_normal = 0u;
+    vp.w_o = vec3(0.0);
+    vp.alpha = 0.0;
+    vp.base_color = vec3(0.0);
+    vp.metallic = 0.0;
 
     // Set after NEE at a near-specular glTF-BRDF vertex, whose estimate already covers the
     // emission the next hit could see (both MIS strategies): that emission is not added again.
@@ -92,7 +98,7 @@ void main() {
     // The share of the next vertex's emission the path itself carries: after a smooth dielectric
     // vertex, the probability of the branch it took (the other branch's is added at the vertex).
     float emission_share = 1.0;
-    // Fresnel-choice evidence of this pass (ErrorStats.branches): per level (the first branching
+    // Fresnel-choice evidence of this pass (ErrorStats.*_branch_*): per level (the first branching
     // vertex, the later ones) the probability that one of its vertices takes its less likely
     // branch, 1 - prod(1 - m), and whether one did.
     vec2 no_minority = vec2(1.0);
@@ -134,12 +140,17 @@ void main() {
         vec3 ns_ng = hit_shading_normal(hit.triangle, hit.barycentrics, ng);
         vec3 ns = shading_normal_on_side(ns_ng, ng, n);
         if (!specular && !glossy_pass) {
-            vp.position_valid = vec4(x, 1.0);
-            vp.normal_material = vec4(n, uintBitsToFloat(material));
-            vp.beta = vec4(beta, hit.scale);
-            vp.w_o_alpha = vec4(w_o, s.alpha);
-            vp.base_color_metallic = vec4(s.base_color, s.metallic);
-            if (HAS_SHADING_NORMALS) vp.emitted.w = pack_visible_point_normal(ns);
+            vp.position = x;
+            vp.valid = 1.0;
+            vp.normal = n;
+            vp.material = material;
+            vp.beta = beta;
+            vp.hit_scale = hit.scale;
+            vp.w_o = w_o;
+            vp.alpha = s.alpha;
+            vp.base_color = s.base_color;
+            vp.metallic = s.metallic;
+            if (HAS_SHADING_NORMALS) vp.shading_normal = pack_visible_point_normal(ns);
             if (DIRECT_PHOTONS) {
                 // photons carry direct light too
             } else if (FIXED_HIT_POINTS) {
@@ -199,13 +210,15 @@ void main() {
         origin = offset_ray_origin(x, hit.scale, ng, dir);
         if (max_component(beta) <= 0.0) break;
     }
-    if (FIXED_HIT_POINTS) vp.emitted.rgb = all_finite(radiance) ? radiance : vec3(0.0);
+    if (FIXED_HIT_POINTS) vp.emitted = all_finite(radiance) ? radiance : vec3(0.0);
     if (ERROR_ESTIMATE) {
         if (FIXED_HIT_POINTS) {
             // PPM: the hit points are traced once; their branches are not re-drawn per pass
         } else if (branching_vertices > 0u) {
-            error_stats[point].branches += vec4(1.0 - no_minority.x, drew_minority.x,
-                                                1.0 - no_minority.y, drew_minority.y);
+            error_stats[point].first_branch_exposure += 1.0 - no_minority.x;
+            error_stats[point].first_branch_draws += drew_minority.x;
+            error_stats[point].later_branch_exposure += 1.0 - no_minority.y;
+            error_stats[point].later_branch_draws += drew_minority.y;
         }
     }
     visible_points[point] = vp;
@@ -213,15 +226,15 @@ void main() {
     if (depth == frame.max_path_depth) atomicAdd(counters.camera_paths_cut, 1u);
     atomicAdd(counters.camera_paths_done, 1u);
 
-    if (vp.position_valid.w > 0.0) {
+    if (vp.valid > 0.0) {
         // Initial radius from the pixel footprint at the visible point (DESIGN.md §2), unless fixed.
         // Through a lens the path starts on the lens disc: its length differs from the pinhole's
         // by at most the aperture radius, so the footprint stays that of one pixel's cone.
-        float radius_sq = pixel_stats[point].tau_radius_sq.a;
+        float radius_sq = pixel_stats[point].radius_sq;
         if (radius_sq == 0.0) {
             float r0 = frame.initial_radius > 0.0 ? frame.initial_radius : frame.initial_radius_pixels * frame.pixel_angle * path_length;
             radius_sq = max(r0 * r0, 1e-30);
-            pixel_stats[point].tau_radius_sq.a = radius_sq;
+            pixel_stats[point].radius_sq = radius_sq;
         }
         grid_note_radius(sqrt(radius_sq));
     }

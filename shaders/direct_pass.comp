@@ -26,20 +26,20 @@ void main() {
     uint point = push.first_invocation + gl_GlobalInvocationID.x;
     if (point >= frame.hit_point_count) return;
     VisiblePoint vp = visible_points[point];
-    vec3 radiance = vp.emitted.rgb;
+    vec3 radiance = vp.emitted;
     uint rays = 0u;
-    if (vp.position_valid.w > 0.0) {
+    if (vp.valid > 0.0) {
         if (DIRECT_PHOTONS) {
             // photons carry direct light too
         } else {
             uvec4 rng = rng_seed(frame.seed, push.iteration, point, STREAM_DIRECT);
-            vec3 n = vp.normal_material.xyz;
+            vec3 n = vp.normal;
             vec3 ns = n;
-            if (HAS_SHADING_NORMALS) ns = unpack_visible_point_normal(vp.emitted.w);
-            radiance += vp.beta.rgb * estimate_direct(vp.position_valid.xyz, vp.beta.w, n, ns,
-                                                      vp.w_o_alpha.xyz, visible_point_surface(vp), rng, rays);
+            if (HAS_SHADING_NORMALS) ns = unpack_visible_point_normal(vp.shading_normal);
+            radiance += vp.beta * estimate_direct(vp.position, vp.hit_scale, n, ns, vp.w_o,
+                                                  visible_point_surface(vp), rng, rays);
         }
-        grid_note_radius(sqrt(pixel_stats[point].tau_radius_sq.a));
+        grid_note_radius(sqrt(pixel_stats[point].radius_sq));
     }
     accumulate_direct(point, radiance);
     atomicAdd(counters.camera_rays, rays);

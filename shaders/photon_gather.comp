@@ -47,18 +47,18 @@ void main() {
     uint scanned = 0u;
     VisiblePoint vp = visible_points[point];
     PixelStats stats = pixel_stats[point];
-    if (vp.position_valid.w > 0.0) {
-        vec3 center = vp.position_valid.xyz;
-        float radius_sq = stats.tau_radius_sq.a;
+    if (vp.valid > 0.0) {
+        vec3 center = vp.position;
+        float radius_sq = stats.radius_sq;
         float radius = sqrt(radius_sq);
         uint level = grid_level(radius);
         float cell_size = grid_cell_size(level);
         ivec3 lo, hi;
         grid_cell_range(center, radius, cell_size, lo, hi);
         Surface s = visible_point_surface(vp);
-        vec3 n = vp.normal_material.xyz;
+        vec3 n = vp.normal;
         vec3 ns = n;
-        if (HAS_SHADING_NORMALS) ns = unpack_visible_point_normal(vp.emitted.w);
+        if (HAS_SHADING_NORMALS) ns = unpack_visible_point_normal(vp.shading_normal);
         uint capacity = frame.grid_entry_capacity;
         // One loop over the cells (x fastest) rather than three nested ones: lavapipe runs every
         // loop level as its own masked SIMD loop.
@@ -102,10 +102,10 @@ void main() {
                 if (grid_cell(position, cell_size) != this_cell) continue;
                 vec3 w_photon = vec3(photons[index].direction_x, photons[index].direction_y, photons[index].direction_z);
                 vec3 flux_fixed = vec3(photons[index].flux_r, photons[index].flux_g, photons[index].flux_b);
-                vec3 f = reflection_f(s.kind, s, ns, vp.w_o_alpha.xyz, w_photon);
+                vec3 f = reflection_f(s.kind, s, ns, vp.w_o, w_photon);
                 // A photon from the other side of the true surface does not count.
                 if (HAS_SHADING_NORMALS) f *= dot(n, w_photon) > 0.0 ? shading_over_geometric(w_photon, n, ns) : 0.0;
-                vec3 phi = vp.beta.rgb * f * flux_fixed;
+                vec3 phi = vp.beta * f * flux_fixed;
                 if (max_component(phi) <= 0.0) continue;
                 float t_sq = dist_sq / radius_sq;
                 if (kernel_is_biweight()) {
@@ -117,7 +117,7 @@ void main() {
                 add_fixed64(phi_g, to_fixed64(phi.g));
                 add_fixed64(phi_b, to_fixed64(phi.b));
                 if (ERROR_ESTIMATE) {
-                    vec3 lap = vp.beta.rgb * f * flux_fixed * (24.0 * (2.0 * t_sq - 1.0));
+                    vec3 lap = vp.beta * f * flux_fixed * (24.0 * (2.0 * t_sq - 1.0));
                     add_fixed64(lap_r, to_fixed64_signed(lap.r));
                     add_fixed64(lap_g, to_fixed64_signed(lap.g));
                     add_fixed64(lap_b, to_fixed64_signed(lap.b));

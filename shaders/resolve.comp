@@ -33,10 +33,10 @@ void main() {
     for (uint k = 0u; k < hit_points_per_pixel; ++k) {
         uint point = pixel * hit_points_per_pixel + k;
         PixelStats stats = pixel_stats[point];
-        float radius_sq = stats.tau_radius_sq.a;
+        float radius_sq = stats.radius_sq;
         vec3 photon_radiance = vec3(0.0);
         if (radius_sq > 0.0 && emitted > 0.0) {
-            photon_radiance = stats.tau_radius_sq.rgb / (emitted * PI * radius_sq);
+            photon_radiance = stats.tau / (emitted * PI * radius_sq);
         }
         vec3 direct = direct_accum[point].sum.rgb / float(max(push.iterations_done, 1u));
         radiance_sum += direct + photon_radiance;
@@ -44,10 +44,10 @@ void main() {
 
         if (ERROR_ESTIMATE) {
             ErrorStats err = error_stats[point];
-            vec4 w = err.welford;
-            variance_sum += passes > 1.0 ? w.yw / (passes - 1.0) : vec2(0.0);
+            vec2 m2 = vec2(err.estimate_m2, err.bias_m2);
+            variance_sum += passes > 1.0 ? m2 / (passes - 1.0) : vec2(0.0);
             if (radius_sq > 0.0 && emitted > 0.0) {
-                float laplacian = mean_component(err.laplacian.rgb) / (emitted * PI * radius_sq * radius_sq);
+                float laplacian = mean_component(err.laplacian) / (emitted * PI * radius_sq * radius_sq);
                 bias_sum += 0.5 * radius_sq * frame.kernel_second_moment * laplacian;
             }
         }

@@ -1,6 +1,7 @@
 //! Rust mirror of `shaders/lib/interface.glsl`, the single source of truth for every struct,
 //! binding index and specialization constant the host shares with the shaders. Every type is
-//! `#[repr(C)]` + bytemuck and uses only 4-component vectors, so std430 and std140 agree with C
+//! `#[repr(C)]` + bytemuck and uses only 4-component vectors, or a 3-component one with a scalar
+//! after it (16 bytes together, as std430 and std140 place `vec3` + `float`), so they agree with C
 //! layout; `tests/shader_interface.rs` reflects the SPIR-V with naga and checks offsets and strides.
 
 use bytemuck::{Pod, Zeroable};
@@ -281,23 +282,53 @@ pub struct GpuLight {
     pub pad2: u32,
 }
 
+/// A hit point as the camera pass leaves it (GLSL `VisiblePoint`; 96 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct VisiblePoint {
-    pub position_valid: [f32; 4],
-    pub normal_material: [f32; 4],
-    pub beta: [f32; 4],
-    pub emitted: [f32; 4],
+    pub position: [f32; 3],
+    /// 1.0 when the camera path found a diffuse vertex, else 0.0.
+    pub valid: f32,
+    /// Geometric normal on the side of `w_o`.
+    pub normal: [f32; 3],
+    pub material: u32,
+    /// Camera path throughput up to this vertex.
+    pub beta: [f32; 3],
+    /// The vertex's `Hit.scale` (ray epsilons).
+    pub hit_scale: f32,
+    /// Emission seen on the camera path (PPM).
+    pub emitted: [f32; 3],
+    /// The shading normal, packed (`pack_visible_point_normal`), else 0.
+    pub shading_normal: u32,
     // ---- materials ----
-    pub w_o_alpha: [f32; 4],
-    pub base_color_metallic: [f32; 4],
+    /// Direction to the previous vertex.
+    pub w_o: [f32; 3],
+    /// GGX alpha = roughness^2.
+    pub alpha: f32,
+    pub base_color: [f32; 3],
+    pub metallic: f32,
 }
 
+/// A hit point's progressive statistics (GLSL `PixelStats`; 32 bytes, saved raw in checkpoints).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct PixelStats {
-    pub tau_radius_sq: [f32; 4],
-    pub photon_count: [u32; 4],
+    /// Accumulated flux tau.
+    pub tau: [f32; 3],
+    /// R^2 (0 until the first hit).
+    pub radius_sq: f32,
+    /// C, the raw photon count, as 64 bits (see [`PixelStats::photon_count`]).
+    pub photon_count_lo: u32,
+    pub photon_count_hi: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+}
+
+impl PixelStats {
+    /// C, the raw photon count.
+    pub fn photon_count(&self) -> u64 {
+        u64::from(self.photon_count_lo) | u64::from(self.photon_count_hi) << 32
+    }
 }
 
 #[repr(C)]
@@ -308,14 +339,27 @@ pub struct DirectAccum {
     pub last: [f32; 4],
 }
 
+/// A hit point's error-estimation statistics (GLSL `ErrorStats`; 48 bytes, saved raw in
+/// checkpoints).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct ErrorStats {
-    pub laplacian: [f32; 4],
-    pub welford: [f32; 4],
-    /// Fresnel-choice evidence of the camera paths, `[exposure, draws]` of the first branching
-    /// vertex, then of the later ones (lib/interface.glsl, [`crate::stats::BranchEvidence`]).
-    pub branches: [f32; 4],
+    /// Accumulated Laplacian flux.
+    pub laplacian: [f32; 3],
+    pub pad0: f32,
+    // ---- Welford's mean and M2 of the per-pass estimates L_i and bias estimates B_i ----
+    pub estimate_mean: f32,
+    pub estimate_m2: f32,
+    pub bias_mean: f32,
+    pub bias_m2: f32,
+    // ---- Fresnel-choice evidence of the camera paths ([`crate::stats::BranchEvidence`]) ----
+    /// First branching vertex: the sum over passes of its less likely branch's probability.
+    pub first_branch_exposure: f32,
+    /// First branching vertex: the passes that drew it.
+    pub first_branch_draws: f32,
+    /// The same for the later branching vertices.
+    pub later_branch_exposure: f32,
+    pub later_branch_draws: f32,
 }
 
 #[repr(C)]

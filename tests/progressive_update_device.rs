@@ -22,8 +22,11 @@ fn gpu_update(
     let stats: Vec<PixelStats> = states
         .iter()
         .map(|s| PixelStats {
-            tau_radius_sq: [s.tau[0], s.tau[1], s.tau[2], s.radius_sq],
-            photon_count: [s.count as u32, (s.count >> 32) as u32, 0, 0],
+            tau: s.tau,
+            radius_sq: s.radius_sq,
+            photon_count_lo: s.count as u32,
+            photon_count_hi: (s.count >> 32) as u32,
+            ..PixelStats::default()
         })
         .collect();
     let sums: Vec<[f32; 4]> = passes
@@ -81,9 +84,9 @@ fn gpu_update(
     bytemuck::cast_slice::<u8, PixelStats>(&after[1])
         .iter()
         .map(|p| PixelState {
-            count: u64::from(p.photon_count[0]) | (u64::from(p.photon_count[1]) << 32),
-            radius_sq: p.tau_radius_sq[3],
-            tau: [p.tau_radius_sq[0], p.tau_radius_sq[1], p.tau_radius_sq[2]],
+            count: p.photon_count(),
+            radius_sq: p.radius_sq,
+            tau: p.tau,
         })
         .collect()
 }

@@ -241,12 +241,19 @@ fn expected_resources() -> Vec<Resource> {
             Storage,
             "VisiblePointBuffer",
             StructArray(layout!(VisiblePoint {
-                position_valid,
-                normal_material,
+                position,
+                valid,
+                normal,
+                material,
                 beta,
+                hit_scale,
                 emitted,
-                w_o_alpha,
-                base_color_metallic
+                shading_normal,
+                // materials
+                w_o,
+                alpha,
+                base_color,
+                metallic,
             })),
         ),
         resource(
@@ -255,8 +262,12 @@ fn expected_resources() -> Vec<Resource> {
             Storage,
             "PixelStatsBuffer",
             StructArray(layout!(PixelStats {
-                tau_radius_sq,
-                photon_count
+                tau,
+                radius_sq,
+                photon_count_lo,
+                photon_count_hi,
+                pad0,
+                pad1,
             })),
         ),
         resource(
@@ -339,8 +350,17 @@ fn expected_resources() -> Vec<Resource> {
             "ErrorStatsBuffer",
             StructArray(layout!(ErrorStats {
                 laplacian,
-                welford,
-                branches
+                pad0,
+                // Welford's statistics
+                estimate_mean,
+                estimate_m2,
+                bias_mean,
+                bias_m2,
+                // branch evidence
+                first_branch_exposure,
+                first_branch_draws,
+                later_branch_exposure,
+                later_branch_draws,
             })),
         ),
         resource(

@@ -234,22 +234,33 @@ struct GpuLight {
     uint pad2;
 };
 
+// A hit point: the first diffuse or glossy vertex of its camera path (camera_pass.comp), what
+// the gather and (PPM) direct_pass read at it. Each vec3 with a scalar after it fills 16 bytes.
 struct VisiblePoint {
-    vec4 position_valid;   // xyz: world position; w: 1 when the camera path found a diffuse vertex
-    vec4 normal_material;  // xyz: geometric normal on the side of w_o; w: material (uintBitsToFloat)
-    vec4 beta;             // rgb: camera path throughput up to this vertex; w: the vertex's
-                           // Hit.scale (ray epsilons of direct_pass)
-    vec4 emitted;          // rgb: emission seen on the camera path (PPM only: direct_pass re-adds it);
-                           // w: the shading normal on the side of w_o (SPEC_HAS_SHADING_NORMALS;
+    vec3 position;         // world position
+    float valid;           // 1.0 when the camera path found a diffuse vertex, else 0.0
+    vec3 normal;           // geometric normal on the side of w_o
+    uint material;         // the vertex's material index
+    vec3 beta;             // camera path throughput up to this vertex
+    float hit_scale;       // the vertex's Hit.scale (ray epsilons of direct_pass)
+    vec3 emitted;          // emission seen on the camera path (PPM only: direct_pass re-adds it)
+    uint shading_normal;   // the shading normal on the side of w_o (SPEC_HAS_SHADING_NORMALS;
                            // pack_visible_point_normal in lib/shading_normals.glsl), else 0
     // ---- materials: what the deposit needs for f_r(x, w_o, w_p), textures already applied ----
-    vec4 w_o_alpha;          // xyz: direction to the previous vertex; w: GGX alpha = roughness^2
-    vec4 base_color_metallic; // rgb: base colour at x; a: metallic
+    vec3 w_o;              // direction to the previous vertex
+    float alpha;           // GGX alpha = roughness^2
+    vec3 base_color;       // base colour at x
+    float metallic;
 };
 
+// A hit point's progressive statistics (Hachisuka & Jensen 2009), 32 bytes.
 struct PixelStats {
-    vec4 tau_radius_sq;    // rgb: accumulated flux tau; a: R^2 (0 until the first hit)
-    uvec4 photon_count;    // xy: C, the raw photon count as 64 bits (lo, hi); N = alpha * C
+    vec3 tau;              // accumulated flux tau
+    float radius_sq;       // R^2 (0 until the first hit)
+    uint photon_count_lo;  // C, the raw photon count, as 64 bits; N = alpha * C
+    uint photon_count_hi;
+    uint pad0;             // to a whole vec4
+    uint pad1;
 };
 
 struct DirectAccum {
@@ -263,11 +274,20 @@ struct DirectAccum {
 // estimates L_i and of the per-pass bias estimates B_i (channel means; the number of passes is
 // the iteration count).
 struct ErrorStats {
-    vec4 laplacian;  // rgb: accumulated Laplacian flux (scaled by R'^2/R^2 like tau)
-    vec4 welford;    // x: mean of L_i; y: M2 of L_i; z: mean of B_i; w: M2 of B_i
-    vec4 branches;   // the camera paths' Fresnel choices (camera_pass.comp; SPPM, PM): at the
-                     // first branching vertex x: sum over passes of the probability of its less
-                     // likely branch, y: passes that drew it; z, w: the same for later vertices
+    vec3 laplacian;               // accumulated Laplacian flux (scaled by R'^2/R^2 like tau)
+    float pad0;
+    // Welford's running statistics of the per-pass estimates
+    float estimate_mean;          // mean of L_i
+    float estimate_m2;            // M2 of L_i
+    float bias_mean;              // mean of B_i
+    float bias_m2;                // M2 of B_i
+    // The camera paths' Fresnel choices (camera_pass.comp; SPPM, PM), at the first branching
+    // vertex and at the later ones: the sum over passes of the probability of the less likely
+    // branch (exposure), and the passes that drew it (draws).
+    float first_branch_exposure;
+    float first_branch_draws;
+    float later_branch_exposure;
+    float later_branch_draws;
 };
 
 struct Counters {

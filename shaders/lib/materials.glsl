@@ -144,10 +144,10 @@ struct Surface {
 // photon deposit and NEE at a PPM hit point need. Emission and ior are not stored.
 Surface visible_point_surface(VisiblePoint vp) {
     Surface s;
-    s.kind = material_kind(floatBitsToUint(vp.normal_material.w));
-    s.base_color = vp.base_color_metallic.rgb;
-    s.metallic = vp.base_color_metallic.a;
-    s.alpha = vp.w_o_alpha.w;
+    s.kind = material_kind(vp.material);
+    s.base_color = vp.base_color;
+    s.metallic = vp.metallic;
+    s.alpha = vp.alpha;
     s.ior = 1.5;
     s.emission = vec3(0.0);
     return s;

@@ -21,38 +21,43 @@
 void progressive_update(uint point, PixelStats stats, uint m, vec3 phi, vec3 lap) {
 
     if (ERROR_ESTIMATE) {
-        float radius_sq = stats.tau_radius_sq.a;
+        float radius_sq = stats.radius_sq;
         vec3 estimate = direct_accum[point].last.rgb;
         float bias = 0.0;
         if (radius_sq > 0.0) {
             float photons = float(frame.photons_per_pass);
             estimate += phi / (photons * PI * radius_sq);
             bias = 0.5 * frame.kernel_second_moment * mean_component(lap) / (photons * PI * radius_sq);
-            error_stats[point].laplacian.rgb += lap;  // scaled with tau below
+            error_stats[point].laplacian += lap;  // scaled with tau below
         }
-        vec4 w = error_stats[point].welford;
+        // Welford (1962): mean += delta / n, M2 += delta * (x - new mean), for L_i and B_i.
         float n = float(push.iteration + 1u);
         vec2 x = vec2(mean_component(estimate), bias);
-        vec2 delta = x - w.xz;
-        w.xz += delta / n;
-        w.yw += delta * (x - w.xz);
-        error_stats[point].welford = w;
+        vec2 mean = vec2(error_stats[point].estimate_mean, error_stats[point].bias_mean);
+        vec2 m2 = vec2(error_stats[point].estimate_m2, error_stats[point].bias_m2);
+        vec2 delta = x - mean;
+        mean += delta / n;
+        m2 += delta * (x - mean);
+        error_stats[point].estimate_mean = mean.x;
+        error_stats[point].estimate_m2 = m2.x;
+        error_stats[point].bias_mean = mean.y;
+        error_stats[point].bias_m2 = m2.y;
     }
     if (m == 0u) return;
 
     float alpha = frame.alpha;
-    float c = float(stats.photon_count.y) * 4294967296.0 + float(stats.photon_count.x);
+    float c = float(stats.photon_count_hi) * 4294967296.0 + float(stats.photon_count_lo);
     float shrink = (1.0 - alpha) * float(m) / (alpha * c + float(m));
-    vec3 tau = stats.tau_radius_sq.rgb + phi;
-    stats.tau_radius_sq.rgb = tau - tau * shrink;
-    stats.tau_radius_sq.a -= stats.tau_radius_sq.a * shrink;
-    uint lo = stats.photon_count.x + m;
-    stats.photon_count.y += lo < m ? 1u : 0u;
-    stats.photon_count.x = lo;
+    vec3 tau = stats.tau + phi;
+    stats.tau = tau - tau * shrink;
+    stats.radius_sq -= stats.radius_sq * shrink;
+    uint lo = stats.photon_count_lo + m;
+    stats.photon_count_hi += lo < m ? 1u : 0u;
+    stats.photon_count_lo = lo;
     pixel_stats[point] = stats;
     if (ERROR_ESTIMATE) {
-        vec3 lap_tau = error_stats[point].laplacian.rgb;
-        error_stats[point].laplacian.rgb = lap_tau - lap_tau * shrink;
+        vec3 lap_tau = error_stats[point].laplacian;
+        error_stats[point].laplacian = lap_tau - lap_tau * shrink;
     }
 }
 

@@ -42,17 +42,15 @@ vec3 unpack_triangle_normal(uint bits) {
     return octahedral_decode(max(vec2(q) * (1.0 / 32767.0), vec2(-1.0)));
 }
 
-// VisiblePoint.emitted.w: the octahedral coordinates as two 14-bit unorms (x in bits 0-13, y in
-// 14-27; about 2e-4 rad) with bit 30 set, so the float is always a normal finite number
-// (exponent 128..159), never a NaN whose payload a device might not keep, nor a denormal it
-// might flush.
-float pack_visible_point_normal(vec3 n) {
+// VisiblePoint.shading_normal: the octahedral coordinates as two 14-bit unorms (x in bits 0-13,
+// y in 14-27; about 2e-4 rad) with bit 30 set. The bit dates from when the word was stored as a
+// float (it kept that float normal and finite); it stays so checkpoints keep their bytes.
+uint pack_visible_point_normal(vec3 n) {
     uvec2 q = uvec2(round(clamp(octahedral_encode(n) * 0.5 + 0.5, 0.0, 1.0) * 16383.0));
-    return uintBitsToFloat(0x40000000u | (q.y << 14u) | q.x);
+    return 0x40000000u | (q.y << 14u) | q.x;
 }
 
-vec3 unpack_visible_point_normal(float packed) {
-    uint bits = floatBitsToUint(packed);
+vec3 unpack_visible_point_normal(uint bits) {
     vec2 q = vec2(uvec2(bits & 0x3fffu, (bits >> 14u) & 0x3fffu));
     return octahedral_decode(q * (2.0 / 16383.0) - 1.0);
 }

@@ -13,8 +13,17 @@
 
 use super::ErrorEstimate;
 use crate::convergence::pixel_values;
+use crate::interface::ErrorStats;
 use crate::output::Image;
 use crate::stats::{pooled_variance, unseen_branch_variance, BranchEvidence};
+
+/// A hit point's branch evidence as camera_pass.comp leaves it in its `ErrorStats`.
+pub(super) fn branch_evidence(s: &ErrorStats) -> BranchEvidence {
+    BranchEvidence::from_levels(
+        [s.first_branch_exposure, s.later_branch_exposure],
+        [s.first_branch_draws, s.later_branch_draws],
+    )
+}
 
 /// What the bound is made of, per pixel: resolve.comp's `[bias, noise, bound, bias excess]`,
 /// the branch evidence (None in PPM, whose camera paths are traced once), and the image.

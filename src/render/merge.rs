@@ -22,7 +22,7 @@ use crate::interface::{BINDING_ERROR_STATS, BINDING_PIXEL_STATS};
 use crate::output::{Checkpoint, Image};
 use crate::stats::{two_sided_t, BranchEvidence, Kernel};
 
-use super::error_bound::{error_estimate, BoundInputs};
+use super::error_bound::{branch_evidence, error_estimate, BoundInputs};
 use super::{ErrorEstimate, RenderOutput};
 
 /// What shapes the bound, as for a render (`--confidence`, `--variance-pooling`,
@@ -167,11 +167,11 @@ fn hit_point_estimate(run: &Run, point: usize, k2: f64) -> ([f64; 3], f64, f64) 
     let emitted = totals.photons_emitted as f64;
     let passes = totals.iterations.max(1) as f64;
     let s = &run.stats[point];
-    let radius_sq = s.tau_radius_sq[3] as f64;
+    let radius_sq = s.radius_sq as f64;
     let mut radiance = [0.0; 3];
     for (c, value) in radiance.iter_mut().enumerate() {
         let photons = if radius_sq > 0.0 && emitted > 0.0 {
-            s.tau_radius_sq[c] as f64 / (emitted * std::f64::consts::PI * radius_sq)
+            s.tau[c] as f64 / (emitted * std::f64::consts::PI * radius_sq)
         } else {
             0.0
         };
@@ -214,17 +214,21 @@ fn merge_error_stats(
     variance: &mut [f64; 2],
     evidence: &mut BranchEvidence,
 ) {
-    // Welford of L_i (x, y) and of B_i (z, w).
-    for (v, (mean, m2)) in variance.iter_mut().zip([(0, 1), (2, 3)]) {
+    // Welford of L_i and of B_i.
+    let welford = [
+        |s: &ErrorStats| (s.estimate_mean, s.estimate_m2),
+        |s: &ErrorStats| (s.bias_mean, s.bias_m2),
+    ];
+    for (v, statistic) in variance.iter_mut().zip(welford) {
         let (n, _, total_m2) = chan_merge(runs.iter().zip(errors).map(|(r, e)| {
-            let w = e[point].welford;
+            let (mean, m2) = statistic(&e[point]);
             let n = r.checkpoint.header.totals.iterations as f64;
-            (n, w[mean] as f64, w[m2] as f64)
+            (n, mean as f64, m2 as f64)
         }));
         *v += if n > 1.0 { total_m2 / (n - 1.0) } else { 0.0 };
     }
     for e in errors {
-        let b = BranchEvidence::from_branches(e[point].branches);
+        let b = branch_evidence(&e[point]);
         for level in 0..2 {
             evidence.exposure[level] += b.exposure[level];
             evidence.draws[level] += b.draws[level];
@@ -272,8 +276,7 @@ fn merge_runs(
                 }
                 bias += w * b;
                 radius_sum += w * r;
-                let count = run.stats[point].photon_count;
-                photon_count[pixel] += count[0] as u64 | (count[1] as u64) << 32;
+                photon_count[pixel] += run.stats[point].photon_count();
             }
             if let Some(errors) = &errors {
                 merge_error_stats(runs, errors, point, &mut variance, &mut branches[pixel]);

@@ -48,7 +48,7 @@ use crate::gpu::{
 use crate::interface::*;
 use crate::output::{Image, Trace};
 use crate::scene::Scene;
-use crate::stats::{two_sided_t, BranchEvidence};
+use crate::stats::two_sided_t;
 
 pub use crate::config::{
     DirectLighting, Mode, RenderSettings, SettingsError, DEFAULT_MAX_DISPATCH_MS,
@@ -492,12 +492,7 @@ impl<'a> Renderer<'a> {
         // C of a pixel: the photons found by its hit points.
         let photon_count = stats
             .chunks(self.frame.hit_points_per_pixel as usize)
-            .map(|pixel| {
-                pixel
-                    .iter()
-                    .map(|s| s.photon_count[0] as u64 | (s.photon_count[1] as u64) << 32)
-                    .sum()
-            })
+            .map(|pixel| pixel.iter().map(PixelStats::photon_count).sum())
             .collect();
         let error = if self.settings.error_estimate {
             let raw = self
@@ -515,7 +510,7 @@ impl<'a> Renderer<'a> {
                 Some(
                     stats
                         .iter()
-                        .map(|s| BranchEvidence::from_branches(s.branches))
+                        .map(error_bound::branch_evidence)
                         .collect::<Vec<_>>(),
                 )
             };

@@ -17,7 +17,7 @@ pub const MIN_BOUNDED_PASSES: u32 = 16;
 pub const POOLING_RADIUS: u32 = 1;
 
 /// A pixel's evidence of its camera paths' discrete choices (Fresnel's reflect-or-refract at
-/// glass, `ErrorStats.branches`), per level: the first branching vertex of the path, and the
+/// glass, `ErrorStats`' `*_branch_*`), per level: the first branching vertex of the path, and the
 /// later ones together. `exposure` is the sum over passes of the probability that the level
 /// takes its less likely branch, `draws` the passes that did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -27,11 +27,11 @@ pub struct BranchEvidence {
 }
 
 impl BranchEvidence {
-    /// From `ErrorStats.branches`: `[exposure_0, draws_0, exposure_1, draws_1]`.
-    pub fn from_branches(b: [f32; 4]) -> BranchEvidence {
+    /// From `ErrorStats`' `first_branch_*` and `later_branch_*` (each `[first, later]`).
+    pub fn from_levels(exposure: [f32; 2], draws: [f32; 2]) -> BranchEvidence {
         BranchEvidence {
-            exposure: [b[0] as f64, b[2] as f64],
-            draws: [b[1] as f64, b[3] as f64],
+            exposure: exposure.map(f64::from),
+            draws: draws.map(f64::from),
         }
     }
 
