@@ -19,7 +19,7 @@ pub struct BvhChild {
 }
 
 /// One inner node of the binary BVH with both children's bounds in it (64 bytes), so a
-/// traversal step is one node fetch (GLSL `BvhNode`: `left_*` is `children[0]`, `right_*` is
+/// traversal step is one node fetch (GLSL `BvhNode`: `left` is `children[0]`, `right` is
 /// `children[1]`). Leaves are child slots, not nodes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
@@ -171,12 +171,20 @@ pub fn bvh_image_texels(triangles: &[GpuTriangle], nodes: &[BvhNode]) -> Vec<[f3
     texels
 }
 
+/// A triangle in BVH order (GLSL `GpuTriangle`; 48 bytes, [`BVH_TRIANGLE_TEXELS`] texels).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuTriangle {
-    pub p0: [f32; 4],
-    pub e1: [f32; 4],
-    pub e2: [f32; 4],
+    /// Vertex 0.
+    pub p0: [f32; 3],
+    pub material: u32,
+    /// p1 - p0.
+    pub e1: [f32; 3],
+    /// Light index + 1 when emissive, else 0.
+    pub light_ref: u32,
+    /// p2 - p0.
+    pub e2: [f32; 3],
+    pub pad0: u32,
 }
 
 #[repr(C)]

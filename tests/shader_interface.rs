@@ -39,9 +39,9 @@ struct Layout {
     members: Vec<(&'static str, &'static str, usize)>,
 }
 
-/// `layout!(GpuTriangle { p0, e1, e2 })`: the GLSL struct `GpuTriangle` has exactly the members
-/// `p0, e1, e2`, in that order, at the offsets of the same-named fields of
-/// `sppm::interface::GpuTriangle`. `glsl_name = rust_field` pairs a GLSL member with a Rust field
+/// `layout!(BvhChild { aabb_min, index, aabb_max, count })`: the GLSL struct `BvhChild` has
+/// exactly those members, in that order, at the offsets of the same-named fields of
+/// `sppm::interface::BvhChild`. `glsl_name = rust_field` pairs a GLSL member with a Rust field
 /// of another name (same offset required).
 macro_rules! layout {
     ($ty:ident { $($glsl:ident $(= $rust:ident)?),* $(,)? }) => {
@@ -176,7 +176,14 @@ fn expected_resources() -> Vec<Resource> {
             Some(BINDING_TRIANGLES),
             Storage,
             "TriangleBuffer",
-            StructArray(layout!(GpuTriangle { p0, e1, e2 })),
+            StructArray(layout!(GpuTriangle {
+                p0,
+                material,
+                e1,
+                light_ref,
+                e2,
+                pad0,
+            })),
         ),
         // Read-only RGBA32F image: the triangles then the nodes as texels (BVH_*_TEXELS;
         // `bvh_image_holds_triangles_then_nodes` checks the packing).
@@ -473,40 +480,18 @@ fn expected_resources() -> Vec<Resource> {
     ]
 }
 
-/// `BvhNode` as GLSL sees it (four texels of the BVH image): (GLSL member, the Rust field at its
-/// xyz, at its w, their offsets).
-fn bvh_node_lanes() -> Vec<(&'static str, &'static str, &'static str, usize, usize)> {
+/// GLSL `BvhNode` (four texels of the BVH image, read child by child in trace.glsl's
+/// `bvh_node`): `left` and `right` are the Rust struct's `children[0]` and `children[1]`.
+fn bvh_node_layout() -> Layout {
     let slot = |i: usize| offset_of!(BvhNode, children) + i * size_of::<BvhChild>();
-    vec![
-        (
-            "left_min_index",
-            "children[0].aabb_min",
-            "children[0].index",
-            slot(0) + offset_of!(BvhChild, aabb_min),
-            slot(0) + offset_of!(BvhChild, index),
-        ),
-        (
-            "left_max_count",
-            "children[0].aabb_max",
-            "children[0].count",
-            slot(0) + offset_of!(BvhChild, aabb_max),
-            slot(0) + offset_of!(BvhChild, count),
-        ),
-        (
-            "right_min_index",
-            "children[1].aabb_min",
-            "children[1].index",
-            slot(1) + offset_of!(BvhChild, aabb_min),
-            slot(1) + offset_of!(BvhChild, index),
-        ),
-        (
-            "right_max_count",
-            "children[1].aabb_max",
-            "children[1].count",
-            slot(1) + offset_of!(BvhChild, aabb_max),
-            slot(1) + offset_of!(BvhChild, count),
-        ),
-    ]
+    Layout {
+        rust_name: "BvhNode",
+        size: size_of::<BvhNode>(),
+        members: vec![
+            ("left", "children[0]", slot(0)),
+            ("right", "children[1]", slot(1)),
+        ],
+    }
 }
 
 /// GLSL specialization constant name -> Rust `SPEC_*` id. `local_size_x_id` has no name.
@@ -1056,45 +1041,47 @@ fn resource_bindings_match_rust_layouts() {
     fail_on(errors);
 }
 
-/// GLSL `BvhNode` (four texels of the BVH image, read member by member in trace.glsl's `bvh_node`)
-/// is four vec4s whose w lanes carry each child's `index` and `count` (uintBitsToFloat); the Rust
-/// struct names those lanes as fields of its two `BvhChild` slots.
+/// Structs the resource check does not reach: structs held in no buffer (`BvhNode`, `BvhChild`:
+/// trace.glsl reads them from the BVH image's texels, whose w lanes carry the uints as float bits).
+fn nested_layouts() -> Vec<Layout> {
+    vec![
+        bvh_node_layout(),
+        layout!(BvhChild {
+            aabb_min,
+            index,
+            aabb_max,
+            count
+        }),
+    ]
+}
+
+/// Every module that declares one of [`nested_layouts`] lays it out as `sppm::interface` does,
+/// member by member; each is declared somewhere, and the BVH structs fill whole texels.
 #[test]
-fn bvh_node_index_and_count_are_the_w_lanes() {
-    let (name, spv) = sppm::shaders::ALL[0];
-    let module = interface_module(name, spv);
-    let (_, ty) = module
-        .types
-        .iter()
-        .find(|(_, t)| t.name.as_deref() == Some("BvhNode"))
-        .expect("BvhNode is reflected");
-    let TypeInner::Struct { members, .. } = &ty.inner else {
-        panic!("BvhNode is not a struct")
-    };
-    let member = |n: &str| {
-        members
-            .iter()
-            .find(|m| m.name.as_deref() == Some(n))
-            .unwrap_or_else(|| panic!("BvhNode.{n} is reflected"))
-    };
-    assert_eq!(members.len(), bvh_node_lanes().len());
-    for (glsl, xyz, w, rust_xyz, rust_w) in bvh_node_lanes() {
-        let m = member(glsl);
-        assert!(
-            matches!(module.types[m.ty].inner, TypeInner::Vector { size: VectorSize::Quad, scalar } if scalar.width == 4),
-            "BvhNode.{glsl} is not a 4-lane 32-bit vector"
-        );
-        assert_eq!(
-            rust_xyz, m.offset as usize,
-            "BvhNode.{xyz} is not at BvhNode.{glsl}.xyz"
-        );
-        assert_eq!(
-            rust_w,
-            m.offset as usize + 12,
-            "BvhNode.{w} is not at BvhNode.{glsl}.w"
-        );
+fn nested_structs_match_rust_layouts() {
+    let mut errors = Vec::new();
+    let mut seen = BTreeSet::new();
+    for (name, spv) in every_module() {
+        let module = interface_module(name, spv);
+        for expected in nested_layouts() {
+            let declared = module
+                .types
+                .iter()
+                .filter(|(_, t)| t.name.as_deref() == Some(expected.rust_name));
+            for (ty, _) in declared {
+                seen.insert(expected.rust_name);
+                let context = format!("{name}: {}", expected.rust_name);
+                check_struct(&module, ty, &expected, &context, &mut errors);
+            }
+        }
     }
-    assert_eq!(size_of::<BvhChild>(), 32);
+    for expected in nested_layouts() {
+        if !seen.contains(expected.rust_name) {
+            errors.push(format!("no module declares {}", expected.rust_name));
+        }
+    }
+    fail_on(errors);
+    assert_eq!(size_of::<BvhChild>(), 2 * 16);
     assert_eq!(size_of::<u32>(), size_of::<f32>());
     assert_eq!(size_of::<BvhNode>(), BVH_NODE_TEXELS as usize * 16);
     assert_eq!(size_of::<GpuTriangle>(), BVH_TRIANGLE_TEXELS as usize * 16);
@@ -1112,11 +1099,19 @@ fn bvh_image_holds_triangles_then_nodes() {
             f32::from_bits(k as u32),
         ]
     };
+    let xyz = |v: [f32; 4]| [v[0], v[1], v[2]];
+    let w = |v: [f32; 4]| v[3].to_bits();
     let triangles: Vec<GpuTriangle> = (0..1500)
-        .map(|j| GpuTriangle {
-            p0: value(3 * j),
-            e1: value(3 * j + 1),
-            e2: value(3 * j + 2),
+        .map(|j| {
+            let texel = |k: usize| value(3 * j + k);
+            GpuTriangle {
+                p0: xyz(texel(0)),
+                material: w(texel(0)),
+                e1: xyz(texel(1)),
+                light_ref: w(texel(1)),
+                e2: xyz(texel(2)),
+                pad0: w(texel(2)),
+            }
         })
         .collect();
     let t = triangles.len();
@@ -1124,10 +1119,10 @@ fn bvh_image_holds_triangles_then_nodes() {
         .map(|i| {
             let texel = |k: usize| value(3 * t + 4 * i + k);
             let child = |lo: [f32; 4], hi: [f32; 4]| BvhChild {
-                aabb_min: [lo[0], lo[1], lo[2]],
-                index: lo[3].to_bits(),
-                aabb_max: [hi[0], hi[1], hi[2]],
-                count: hi[3].to_bits(),
+                aabb_min: xyz(lo),
+                index: w(lo),
+                aabb_max: xyz(hi),
+                count: w(hi),
             };
             BvhNode {
                 children: [child(texel(0), texel(1)), child(texel(2), texel(3))],

@@ -38,7 +38,7 @@ float stochastic_alpha_draw(vec3 origin, vec3 dir, uint triangle) {
 
 // Whether the ray from `origin` along `dir` meets `triangle` at `barycentrics`.
 bool alpha_admits_hit(uint triangle, vec2 barycentrics, vec3 origin, vec3 dir) {
-    uint material = floatBitsToUint(triangles[triangle].p0.w);
+    uint material = triangles[triangle].material;
     uint mode = floatBitsToUint(materials[material].alpha.z);
     if (mode == ALPHA_MODE_OPAQUE) return true;
     float alpha = surface_alpha(material, triangle, barycentrics);

@@ -127,20 +127,33 @@
 #define BVH_NODE_TEXELS 4        // texels per BvhNode in the BVH image
 
 // ---- structs ----
+// A triangle in BVH order (48 bytes, three texels of the BVH image, whose w lanes hold the
+// uints as float bits).
 struct GpuTriangle {
-    vec4 p0;   // xyz: vertex 0; w: material index (uintBitsToFloat)
-    vec4 e1;   // xyz: p1 - p0; w: light index + 1 when emissive, else 0 (uintBitsToFloat)
-    vec4 e2;   // xyz: p2 - p0; w: unused
+    vec3 p0;         // vertex 0
+    uint material;   // material index
+    vec3 e1;         // p1 - p0
+    uint light_ref;  // light index + 1 when emissive, else 0
+    vec3 e2;         // p2 - p0
+    uint pad0;       // 0
+};
+
+// One child slot of a BvhNode: the child's bounds and what it is (32 bytes, two texels of the
+// BVH image, whose w lanes hold the uints as float bits). count 0: an inner node, index is its
+// BvhNode; otherwise a leaf of triangles index .. index + count.
+struct BvhChild {
+    vec3 aabb_min;
+    uint index;      // the child's BvhNode or first triangle
+    vec3 aabb_max;
+    uint count;      // triangles of the leaf, 0: inner node
 };
 
 // Inner node of the binary BVH with both children's bounds (64 bytes, four texels of the BVH
-// image; src/scene/bvh.rs). A child with count 0 is an inner node (index: its BvhNode), otherwise
-// a leaf of triangles index .. index + count. Node 0 is the root.
+// image; src/scene/bvh.rs, where left and right are children[0] and children[1]). Node 0 is the
+// root.
 struct BvhNode {
-    vec4 left_min_index;   // xyz: left child bounds min; w: node or first triangle (uintBitsToFloat)
-    vec4 left_max_count;   // xyz: left child bounds max; w: triangle count, 0: inner (uintBitsToFloat)
-    vec4 right_min_index;  // the same for the right child
-    vec4 right_max_count;
+    BvhChild left;
+    BvhChild right;
 };
 
 struct GpuMaterial {

@@ -13,7 +13,7 @@
 // perturbed by the triangle's material's normal map; `n` itself without one, or where the
 // tangent frame or the mapped normal degenerates.
 vec3 normal_mapped(uint triangle, vec2 barycentrics, vec3 n) {
-    uint material = floatBitsToUint(triangles[triangle].p0.w);
+    uint material = triangles[triangle].material;
     uvec4 map = materials[material].normal_texture;
     if (map.y == 0u) return n;
     GpuTriangleTangents corners = triangle_tangents[triangle];

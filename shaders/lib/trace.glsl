@@ -54,18 +54,28 @@ vec4 bvh_texel(uint texel) {
     return imageLoad(bvh_texels, ivec2(texel & ((1u << BVH_TEXELS_ROW_SHIFT) - 1u), texel >> BVH_TEXELS_ROW_SHIFT));
 }
 
+// The child slot at texels `texel`, `texel + 1` of the BVH image.
+BvhChild bvh_child(uint texel) {
+    vec4 lo = bvh_texel(texel);
+    vec4 hi = bvh_texel(texel + 1u);
+    BvhChild c;
+    c.aabb_min = lo.xyz;
+    c.index = floatBitsToUint(lo.w);
+    c.aabb_max = hi.xyz;
+    c.count = floatBitsToUint(hi.w);
+    return c;
+}
+
 // Node `node` of the BVH image; the nodes start at texel `nodes_base` (after the triangles).
 BvhNode bvh_node(uint nodes_base, uint node) {
     uint texel = nodes_base + node * BVH_NODE_TEXELS;
     BvhNode n;
-    n.left_min_index = bvh_texel(texel);
-    n.left_max_count = bvh_texel(texel + 1u);
-    n.right_min_index = bvh_texel(texel + 2u);
-    n.right_max_count = bvh_texel(texel + 3u);
+    n.left = bvh_child(texel);
+    n.right = bvh_child(texel + 2u);
     return n;
 }
 
-// Triangle `triangle` (BVH order) from the BVH image: xyz of p0, e1, e2.
+// Triangle `triangle` (BVH order) from the BVH image: its p0, e1, e2 (GpuTriangle).
 bool intersect_triangle(vec3 origin, vec3 dir, uint triangle, float t_max, out float t, out vec2 bary) {
     uint texel = triangle * BVH_TRIANGLE_TEXELS;
     vec3 p0 = bvh_texel(texel).xyz;
@@ -119,16 +129,12 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     uint nodes_base = triangle_count * BVH_TRIANGLE_TEXELS;
     while (true) {
         BvhNode node = bvh_node(nodes_base, node_index);
-        vec4 left_lo = node.left_min_index;
-        vec4 left_hi = node.left_max_count;
-        vec4 right_lo = node.right_min_index;
-        vec4 right_hi = node.right_max_count;
-        float t_left = intersect_aabb(origin, inv_dir, left_lo.xyz, left_hi.xyz, hit.t);
-        float t_right = intersect_aabb(origin, inv_dir, right_lo.xyz, right_hi.xyz, hit.t);
-        uint left_index = floatBitsToUint(left_lo.w);
-        uint left_count = floatBitsToUint(left_hi.w);
-        uint right_index = floatBitsToUint(right_lo.w);
-        uint right_count = floatBitsToUint(right_hi.w);
+        float t_left = intersect_aabb(origin, inv_dir, node.left.aabb_min, node.left.aabb_max, hit.t);
+        float t_right = intersect_aabb(origin, inv_dir, node.right.aabb_min, node.right.aabb_max, hit.t);
+        uint left_index = node.left.index;
+        uint left_count = node.left.count;
+        uint right_index = node.right.index;
+        uint right_count = node.right.count;
         bool left_hit = t_left != RAY_T_MAX;
         bool right_hit = t_right != RAY_T_MAX;
 
@@ -170,7 +176,7 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     }
     if (found) {
         GpuTriangle tri = triangles[hit.triangle];
-        hit.scale = triangle_scale(tri.p0.xyz, tri.e1.xyz, tri.e2.xyz);
+        hit.scale = triangle_scale(tri.p0, tri.e1, tri.e2);
     }
     return found;
 }
@@ -179,17 +185,17 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
 // by the triangle's vertex magnitudes (Hit.scale), however far the ray came from.
 vec3 hit_position(Hit hit) {
     GpuTriangle tri = triangles[hit.triangle];
-    return tri.p0.xyz + hit.barycentrics.x * tri.e1.xyz + hit.barycentrics.y * tri.e2.xyz;
+    return tri.p0 + hit.barycentrics.x * tri.e1 + hit.barycentrics.y * tri.e2;
 }
 
 // Unnormalized geometric normal along the counter-clockwise winding.
 vec3 triangle_normal(uint triangle) {
-    return cross(triangles[triangle].e1.xyz, triangles[triangle].e2.xyz);
+    return cross(triangles[triangle].e1, triangles[triangle].e2);
 }
 
-uint triangle_material(uint triangle) { return floatBitsToUint(triangles[triangle].p0.w); }
+uint triangle_material(uint triangle) { return triangles[triangle].material; }
 
 // Light index + 1 of an emissive triangle, 0 otherwise.
-uint triangle_light(uint triangle) { return floatBitsToUint(triangles[triangle].e1.w); }
+uint triangle_light(uint triangle) { return triangles[triangle].light_ref; }
 
 #endif

@@ -210,9 +210,12 @@ fn triangles_and_area_lights(
             light_ref = lights.push_triangle(t, le) + 1;
         }
         triangles.push(GpuTriangle {
-            p0: [p0.x, p0.y, p0.z, uint_bits(t.material)],
-            e1: [e1.x, e1.y, e1.z, uint_bits(light_ref)],
-            e2: [e2.x, e2.y, e2.z, 0.0],
+            p0: p0.to_array(),
+            material: t.material,
+            e1: e1.to_array(),
+            light_ref,
+            e2: e2.to_array(),
+            pad0: 0,
         });
     }
     triangles
