@@ -115,9 +115,9 @@ pub const TEXTURE_WRAP_REPEAT: u32 = 0;
 pub const TEXTURE_WRAP_CLAMP: u32 = 1;
 pub const TEXTURE_WRAP_MIRROR: u32 = 2;
 pub const TEXTURE_SRGB_BIT: u32 = 65536;
-/// `GpuMaterial.*_texture[3]` bit: the texture reads TEXCOORD_1.
+/// [`TextureSlot::wrap_srgb`] bit: the texture reads TEXCOORD_1.
 pub const TEXTURE_SET1_BIT: u32 = 131072;
-/// `GpuMaterial.alpha[2]` (as bits): glTF 2.0 `material.alphaMode`.
+/// `GpuMaterial::alpha_mode`: glTF 2.0 `material.alphaMode`.
 pub const ALPHA_MODE_OPAQUE: u32 = 0;
 pub const ALPHA_MODE_MASK: u32 = 1;
 pub const ALPHA_MODE_BLEND: u32 = 2;
@@ -187,21 +187,45 @@ pub struct GpuTriangle {
     pub pad0: u32,
 }
 
+/// A texture of the atlas (GLSL `TextureSlot`); width 0: none.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq, Eq)]
+pub struct TextureSlot {
+    pub first_texel: u32,
+    pub width: u32,
+    /// Rows from the top (glTF uv (0, 0)).
+    pub height: u32,
+    /// `TEXTURE_*` bits: wrap modes, sRGB, TEXCOORD set.
+    pub wrap_srgb: u32,
+}
+
+/// A material as the shaders read it (GLSL `GpuMaterial`; 240 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuMaterial {
-    pub base_color_kind: [f32; 4],
-    pub emission_ior: [f32; 4],
+    /// Albedo, reflectance or tint.
+    pub base_color: [f32; 3],
+    /// `MATERIAL_*`.
+    pub kind: u32,
+    /// Emitted radiance.
+    pub emission: [f32; 3],
+    pub ior: f32,
     // ---- materials ----
-    /// x: perceptual roughness; y: metallic.
-    pub roughness_metallic: [f32; 4],
-    /// Atlas textures: (first texel, width, height, wrap_srgb bits); width 0: none.
-    pub base_color_texture: [u32; 4],
-    pub metallic_roughness_texture: [u32; 4],
-    pub emissive_texture: [u32; 4],
+    /// Perceptual roughness.
+    pub roughness: f32,
+    pub metallic: f32,
+    pub pad0: f32,
+    pub pad1: f32,
+    pub base_color_texture: TextureSlot,
+    pub metallic_roughness_texture: TextureSlot,
+    pub emissive_texture: TextureSlot,
     // ---- texture coordinates, vertex colours, alpha ----
-    /// x: baseColorFactor alpha; y: alphaCutoff; z: `ALPHA_MODE_*` (as bits).
-    pub alpha: [f32; 4],
+    /// baseColorFactor alpha.
+    pub alpha_factor: f32,
+    pub alpha_cutoff: f32,
+    /// `ALPHA_MODE_*`.
+    pub alpha_mode: u32,
+    pub pad2: u32,
     /// KHR_texture_transform rows of each texture (xyz; identity without the extension).
     pub base_color_uv_u: [f32; 4],
     pub base_color_uv_v: [f32; 4],
@@ -211,10 +235,11 @@ pub struct GpuMaterial {
     pub emissive_uv_v: [f32; 4],
     // ---- normal maps and volumes ----
     /// Linear tangent-space normal map (glTF 2.0 §3.9.3).
-    pub normal_texture: [u32; 4],
-    /// rgb: KHR_materials_volume absorption coefficient sigma_a (1/m), 0 without; a: the
-    /// normalTexture's scale.
-    pub absorption_normal_scale: [f32; 4],
+    pub normal_texture: TextureSlot,
+    /// KHR_materials_volume absorption coefficient sigma_a (1/m), 0 without.
+    pub absorption: [f32; 3],
+    /// The normalTexture's scale.
+    pub normal_scale: f32,
 }
 
 /// TEXCOORD_0 of a triangle's corners, BVH order (GLSL `GpuTriangleUv`).

@@ -244,7 +244,8 @@ fn bilinear_texture_lookups_match_the_shader_in_every_wrap_mode() {
         let data = SceneData::new(&scene).expect("scene data");
         let slot = data.materials[material].base_color_texture;
         let image = &scene.textures[texture];
-        assert_eq!([slot[1], slot[2]], [image.width, image.height]);
+        assert_eq!([slot.width, slot.height], [image.width, image.height]);
+        let slot = [slot.first_texel, slot.width, slot.height, slot.wrap_srgb];
         let uvs = texture_uvs(image.width, image.height);
         let cases: Vec<[[f32; 4]; INPUTS]> = uvs
             .iter()

@@ -200,21 +200,33 @@ fn expected_resources() -> Vec<Resource> {
             Storage,
             "MaterialBuffer",
             StructArray(layout!(GpuMaterial {
-                base_color_kind,
-                emission_ior,
-                roughness_metallic,
+                base_color,
+                kind,
+                emission,
+                ior,
+                // materials
+                roughness,
+                metallic,
+                pad0,
+                pad1,
                 base_color_texture,
                 metallic_roughness_texture,
                 emissive_texture,
-                alpha,
+                // texture coordinates, vertex colours, alpha
+                alpha_factor,
+                alpha_cutoff,
+                alpha_mode,
+                pad2,
                 base_color_uv_u,
                 base_color_uv_v,
                 metallic_roughness_uv_u,
                 metallic_roughness_uv_v,
                 emissive_uv_u,
                 emissive_uv_v,
+                // normal maps and volumes
                 normal_texture,
-                absorption_normal_scale
+                absorption,
+                normal_scale,
             })),
         ),
         resource(
@@ -1041,7 +1053,8 @@ fn resource_bindings_match_rust_layouts() {
     fail_on(errors);
 }
 
-/// Structs the resource check does not reach: structs held in no buffer (`BvhNode`, `BvhChild`:
+/// Structs the resource check does not reach: members of a buffer's element struct
+/// (`TextureSlot` in `GpuMaterial`) and structs held in no buffer (`BvhNode`, `BvhChild`:
 /// trace.glsl reads them from the BVH image's texels, whose w lanes carry the uints as float bits).
 fn nested_layouts() -> Vec<Layout> {
     vec![
@@ -1051,6 +1064,12 @@ fn nested_layouts() -> Vec<Layout> {
             index,
             aabb_max,
             count
+        }),
+        layout!(TextureSlot {
+            first_texel,
+            width,
+            height,
+            wrap_srgb
         }),
     ]
 }

@@ -13,10 +13,10 @@
 
 // alpha at barycentrics (b1, b2) of `triangle` with `material`.
 float surface_alpha(uint material, uint triangle, vec2 barycentrics) {
-    float alpha = materials[material].alpha.x;
+    float alpha = materials[material].alpha_factor;
     if (HAS_TEXTURES) {
-        uvec4 texture = materials[material].base_color_texture;
-        if (texture.y != 0u) {
+        TextureSlot texture = materials[material].base_color_texture;
+        if (texture.width != 0u) {
             vec2 uv = texture_uv(texture, materials[material].base_color_uv_u, materials[material].base_color_uv_v, triangle, barycentrics);
             alpha *= sample_texture(texture, uv).a;
         }
@@ -39,10 +39,10 @@ float stochastic_alpha_draw(vec3 origin, vec3 dir, uint triangle) {
 // Whether the ray from `origin` along `dir` meets `triangle` at `barycentrics`.
 bool alpha_admits_hit(uint triangle, vec2 barycentrics, vec3 origin, vec3 dir) {
     uint material = triangles[triangle].material;
-    uint mode = floatBitsToUint(materials[material].alpha.z);
+    uint mode = materials[material].alpha_mode;
     if (mode == ALPHA_MODE_OPAQUE) return true;
     float alpha = surface_alpha(material, triangle, barycentrics);
-    if (mode == ALPHA_MODE_MASK) return alpha >= materials[material].alpha.y;
+    if (mode == ALPHA_MODE_MASK) return alpha >= materials[material].alpha_cutoff;
     return stochastic_alpha_draw(origin, dir, triangle) < alpha;
 }
 

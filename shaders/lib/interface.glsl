@@ -89,14 +89,14 @@
 // weigh it by up to this: the host widens the fixed-point headroom by both factors.
 #define SHADING_RATIO_MAX 8u
 
-// Texture wrap_srgb bits (GpuMaterial.*_texture.w): wrap mode per axis (bits 0-7: s, 8-15: t), bit 16: sRGB-encoded.
+// TextureSlot.wrap_srgb bits: wrap mode per axis (bits 0-7: s, 8-15: t), bit 16: sRGB-encoded.
 #define TEXTURE_WRAP_REPEAT 0u
 #define TEXTURE_WRAP_CLAMP  1u
 #define TEXTURE_WRAP_MIRROR 2u
 #define TEXTURE_SRGB_BIT    65536u
 #define TEXTURE_SET1_BIT    131072u  // bit 17: the texture reads TEXCOORD_1 (textureInfo.texCoord 1)
 
-// GpuMaterial.alpha.z: glTF 2.0 material.alphaMode.
+// GpuMaterial.alpha_mode: glTF 2.0 material.alphaMode.
 #define ALPHA_MODE_OPAQUE 0u
 #define ALPHA_MODE_MASK   1u
 #define ALPHA_MODE_BLEND  2u
@@ -156,22 +156,36 @@ struct BvhNode {
     BvhChild right;
 };
 
+// A texture of the atlas (16 bytes). Width 0: no texture.
+struct TextureSlot {
+    uint first_texel;  // of atlas_texels
+    uint width;
+    uint height;       // rows from the top, glTF uv (0, 0)
+    uint wrap_srgb;    // TEXTURE_* bits: wrap modes, sRGB, TEXCOORD set
+};
+
+// A material (240 bytes); each vec3 with a scalar after it fills 16 bytes.
 struct GpuMaterial {
-    vec4 base_color_kind;  // rgb: albedo / reflectance / tint; a: MATERIAL_* (uintBitsToFloat)
-    vec4 emission_ior;     // rgb: emitted radiance (cd/m^2); a: index of refraction
+    vec3 base_color;       // albedo / reflectance / tint
+    uint kind;             // MATERIAL_*
+    vec3 emission;         // emitted radiance (cd/m^2)
+    float ior;             // index of refraction
     // ---- materials ----
-    vec4 roughness_metallic;   // x: perceptual roughness; y: metallic; zw: unused
-    // Textures of the atlas, each x: first texel of atlas_texels; y: width; z: height (rows
-    // from the top, glTF uv (0, 0)); w: wrap_srgb bits (TEXTURE_*). Width 0: no texture.
-    uvec4 base_color_texture;          // sRGB, multiplies base_color_kind.rgb
-    uvec4 metallic_roughness_texture;  // linear; G scales roughness, B scales metallic
-    uvec4 emissive_texture;            // sRGB, multiplies emission_ior.rgb
+    float roughness;       // perceptual roughness
+    float metallic;
+    float pad0;            // to a whole vec4
+    float pad1;
+    TextureSlot base_color_texture;          // sRGB, multiplies base_color
+    TextureSlot metallic_roughness_texture;  // linear; G scales roughness, B scales metallic
+    TextureSlot emissive_texture;            // sRGB, multiplies emission
     // ---- texture coordinates, vertex colours, alpha ----
-    // glTF 2.0 alpha: x: baseColorFactor.a; y: alphaCutoff; z: ALPHA_MODE_* (uintBitsToFloat;
-    // OPAQUE for emissive materials, see lib/alpha_test.glsl); w: unused.
-    vec4 alpha;
+    // glTF 2.0 alpha (ALPHA_MODE_* is OPAQUE for emissive materials, see lib/alpha_test.glsl).
+    float alpha_factor;    // baseColorFactor.a
+    float alpha_cutoff;    // alphaCutoff
+    uint alpha_mode;       // ALPHA_MODE_*
+    uint pad2;
     // KHR_texture_transform of each texture as the two rows of its 2x3 matrix T * R * S:
-    // uv' = (dot(u_row.xyz, (u, v, 1)), dot(v_row.xyz, (u, v, 1))); w: unused. Identity without
+    // uv' = (dot(u_row.xyz, (u, v, 1)), dot(v_row.xyz, (u, v, 1))); w: 0. Identity without
     // the extension.
     vec4 base_color_uv_u;
     vec4 base_color_uv_v;
@@ -180,9 +194,9 @@ struct GpuMaterial {
     vec4 emissive_uv_u;
     vec4 emissive_uv_v;
     // ---- normal maps and volumes ----
-    uvec4 normal_texture;              // linear; tangent-space normal (glTF 2.0 §3.9.3)
-    vec4 absorption_normal_scale;      // rgb: KHR_materials_volume sigma_a (1/m), 0: none;
-                                       // a: normalTexture scale
+    TextureSlot normal_texture;  // linear; tangent-space normal (glTF 2.0 §3.9.3)
+    vec3 absorption;       // KHR_materials_volume sigma_a (1/m), 0: none
+    float normal_scale;    // normalTexture scale
 };
 
 // TEXCOORD_0 of a triangle's three corners (BVH order, like GpuTriangle). Where a material reads

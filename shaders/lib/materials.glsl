@@ -10,9 +10,9 @@
 
 #include "vertex_colors.glsl"
 
-uint material_kind(uint material) { return floatBitsToUint(materials[material].base_color_kind.w); }
-vec3 material_base_color(uint material) { return materials[material].base_color_kind.rgb; }
-vec3 material_emission(uint material) { return materials[material].emission_ior.rgb; }
+uint material_kind(uint material) { return materials[material].kind; }
+vec3 material_base_color(uint material) { return materials[material].base_color; }
+vec3 material_emission(uint material) { return materials[material].emission; }
 
 // Lambert: f = albedo / pi for w_o, w_i on the same side of the surface (the side `n` points to),
 // 0 for transmission. Diffuse surfaces reflect on both sides (n is flipped to face w_o). With
@@ -51,7 +51,7 @@ struct DielectricBranches {
 };
 
 DielectricBranches dielectric_branches(uint material, vec3 base_color, vec3 ng, vec3 ns, vec3 dir_in, bool carries_radiance) {
-    float ior = materials[material].emission_ior.a;
+    float ior = materials[material].ior;
     bool entering = dot(dir_in, ng) < 0.0;
     vec3 n = entering ? ng : -ng;
     vec3 m = entering ? ns : -ns;  // the interface's normal on the incident side
@@ -156,27 +156,28 @@ Surface visible_point_surface(VisiblePoint vp) {
 Surface surface_at(uint material, uint triangle, vec2 barycentrics) {
     GpuMaterial m = materials[material];
     Surface s;
-    s.kind = floatBitsToUint(m.base_color_kind.w);
-    s.base_color = m.base_color_kind.rgb;
-    s.emission = m.emission_ior.rgb;
-    s.ior = m.emission_ior.a;
-    float roughness = m.roughness_metallic.x;
-    s.metallic = m.roughness_metallic.y;
+    s.kind = m.kind;
+    s.base_color = m.base_color;
+    s.emission = m.emission;
+    s.ior = m.ior;
+    float roughness = m.roughness;
+    s.metallic = m.metallic;
     if (HAS_TEXTURES) {
-        bool textured = m.base_color_texture.y != 0u || m.metallic_roughness_texture.y != 0u || m.emissive_texture.y != 0u;
+        bool textured = m.base_color_texture.width != 0u || m.metallic_roughness_texture.width != 0u
+            || m.emissive_texture.width != 0u;
         if (textured) {
             // Each texture at its own TEXCOORD set and KHR_texture_transform (textures.glsl).
-            if (m.base_color_texture.y != 0u) {
+            if (m.base_color_texture.width != 0u) {
                 vec2 uv = texture_uv(m.base_color_texture, m.base_color_uv_u, m.base_color_uv_v, triangle, barycentrics);
                 s.base_color *= sample_texture(m.base_color_texture, uv).rgb;
             }
-            if (m.metallic_roughness_texture.y != 0u) {
+            if (m.metallic_roughness_texture.width != 0u) {
                 vec2 uv = texture_uv(m.metallic_roughness_texture, m.metallic_roughness_uv_u, m.metallic_roughness_uv_v, triangle, barycentrics);
                 vec4 mr = sample_texture(m.metallic_roughness_texture, uv);
                 roughness *= mr.g;
                 s.metallic *= mr.b;
             }
-            if (m.emissive_texture.y != 0u) {
+            if (m.emissive_texture.width != 0u) {
                 vec2 uv = texture_uv(m.emissive_texture, m.emissive_uv_u, m.emissive_uv_v, triangle, barycentrics);
                 s.emission *= sample_texture(m.emissive_texture, uv).rgb;
             }

@@ -14,8 +14,8 @@
 // tangent frame or the mapped normal degenerates.
 vec3 normal_mapped(uint triangle, vec2 barycentrics, vec3 n) {
     uint material = triangles[triangle].material;
-    uvec4 map = materials[material].normal_texture;
-    if (map.y == 0u) return n;
+    TextureSlot map = materials[material].normal_texture;
+    if (map.width == 0u) return n;
     GpuTriangleTangents corners = triangle_tangents[triangle];
     vec3 b = vec3(1.0 - barycentrics.x - barycentrics.y, barycentrics);
     vec3 tangent = b.x * unpack_triangle_normal(corners.tangent0)
@@ -35,7 +35,7 @@ vec3 normal_mapped(uint triangle, vec2 barycentrics, vec3 n) {
     vec3 bitangent = cross(n, tangent) * handedness;
     // §3.9.3: scaledNormal = normalize((sample * 2 - 1) * vec3(scale, scale, 1)); the texel is
     // linear data, filtered like every other texture (sample_texture).
-    float scale = materials[material].absorption_normal_scale.a;
+    float scale = materials[material].normal_scale;
     vec3 local = (sample_texture(map, triangle_uv(triangle, barycentrics)).xyz * 2.0 - 1.0) * vec3(scale, scale, 1.0);
     vec3 mapped = local.x * tangent + local.y * bitangent + local.z * n;
     float mapped_sq = dot(mapped, mapped);

@@ -26,19 +26,19 @@ int wrap_texel(int i, int size, uint mode) {
     return ((i % size) + size) % size;
 }
 
-vec4 texture_texel(uvec4 texture, int x, int y) {
-    uint texel = texture.x + uint(y) * texture.y + uint(x);
+vec4 texture_texel(TextureSlot texture, int x, int y) {
+    uint texel = texture.first_texel + uint(y) * texture.width + uint(x);
     vec4 c = unpackUnorm4x8(atlas_texels[texel]);
-    if ((texture.w & TEXTURE_SRGB_BIT) != 0u) c.rgb = srgb_to_linear(c.rgb);
+    if ((texture.wrap_srgb & TEXTURE_SRGB_BIT) != 0u) c.rgb = srgb_to_linear(c.rgb);
     return c;
 }
 
 // Bilinear lookup at glTF uv (origin at the image's top-left), filtered in linear space.
-vec4 sample_texture(uvec4 texture, vec2 uv) {
-    int width = int(texture.y);
-    int height = int(texture.z);
-    uint wrap_s = texture.w & 255u;
-    uint wrap_t = (texture.w >> 8u) & 255u;
+vec4 sample_texture(TextureSlot texture, vec2 uv) {
+    int width = int(texture.width);
+    int height = int(texture.height);
+    uint wrap_s = texture.wrap_srgb & 255u;
+    uint wrap_t = (texture.wrap_srgb >> 8u) & 255u;
     vec2 p = vec2(wrap_reduce(uv.x, wrap_s) * float(width), wrap_reduce(uv.y, wrap_t) * float(height)) - 0.5;
     vec2 p0 = floor(p);
     vec2 f = p - p0;
@@ -63,8 +63,8 @@ vec2 triangle_uv(uint triangle, vec2 barycentrics) {
 // stored after every triangle's TEXCOORD_0) through its KHR_texture_transform rows
 // (GpuMaterial.*_uv_u, *_uv_v). The identity rows of a texture without the extension give the
 // coordinates bit for bit (u * 1 + v * 0 + 0 is exact).
-vec2 texture_uv(uvec4 texture, vec4 uv_u, vec4 uv_v, uint triangle, vec2 barycentrics) {
-    uint set_offset = (texture.w & TEXTURE_SET1_BIT) != 0u ? frame.triangle_count : 0u;
+vec2 texture_uv(TextureSlot texture, vec4 uv_u, vec4 uv_v, uint triangle, vec2 barycentrics) {
+    uint set_offset = (texture.wrap_srgb & TEXTURE_SET1_BIT) != 0u ? frame.triangle_count : 0u;
     vec3 uv1 = vec3(triangle_uv(triangle + set_offset, barycentrics), 1.0);
     return vec2(dot(uv_u.xyz, uv1), dot(uv_v.xyz, uv1));
 }

@@ -1,7 +1,7 @@
 // KHR_materials_volume absorption inside dielectrics (SPEC_HAS_VOLUME): Beer-Lambert,
 // throughput *= exp(-sigma_a d) over the distance d a path travels inside, with
 // sigma_a = -ln(attenuationColor) / attenuationDistance per channel (the host packs it into
-// GpuMaterial.absorption_normal_scale.rgb). thicknessFactor is not used: the extension allows
+// GpuMaterial.absorption). thicknessFactor is not used: the extension allows
 // a renderer that traces closed meshes to take the real distance instead.
 // Which medium a path is in is the side it took at its last transmission: crossing a
 // dielectric surface against its counter-clockwise normal enters that material's volume,
@@ -24,7 +24,7 @@ vec3 volume_transmittance(vec3 sigma_a, float distance) {
 vec3 medium_after_scattering(uint material, vec3 ng, vec3 dir_in, vec3 dir_out, vec3 sigma_a) {
     bool crossed = (dot(dir_in, ng) < 0.0) == (dot(dir_out, ng) < 0.0);
     if (!crossed) return sigma_a;
-    return dot(dir_out, ng) < 0.0 ? materials[material].absorption_normal_scale.rgb : vec3(0.0);
+    return dot(dir_out, ng) < 0.0 ? materials[material].absorption : vec3(0.0);
 }
 
 #endif

@@ -6,8 +6,9 @@
 //                          out[0].xyz origin, out[1].xyz direction;
 //   AGREEMENT_RAY_EPSILON: ray_epsilon (lib/trace.glsl) at corner 0 of the triangle in[0..3].xyz,
 //                          with its triangle_scale; out[0].x;
-//   AGREEMENT_TEXTURE:     sample_texture (lib/textures.glsl), in[0] = the texture's GpuMaterial
-//                          slot (uint bits), in[1].xy = uv; out[0] the filtered texel.
+//   AGREEMENT_TEXTURE:     sample_texture (lib/textures.glsl), in[0] = the texture's TextureSlot
+//                          (first_texel, width, height, wrap_srgb as float bits), in[1].xy =
+//                          uv; out[0] the filtered texel.
 // Reads: the inputs, AGREEMENT_INPUTS vec4s a case, in the vec4 buffer at BINDING_ERROR_OUTPUT;
 //   frame (camera), atlas_texels (texture). Writes: AGREEMENT_OUTPUTS vec4s a case at BINDING_OUTPUT.
 // Dispatch: one invocation per case, push.emitted_lo of them.
@@ -43,7 +44,8 @@ void main() {
         vec3 p0 = a.xyz;
         out0.x = ray_epsilon(p0, triangle_scale(p0, b.xyz - p0, c.xyz - p0));
     } else if (push.phase == AGREEMENT_TEXTURE) {
-        out0 = sample_texture(floatBitsToUint(a), b.xy);
+        uvec4 slot = floatBitsToUint(a);
+        out0 = sample_texture(TextureSlot(slot.x, slot.y, slot.z, slot.w), b.xy);
     }
     output_pixels[AGREEMENT_OUTPUTS * i] = out0;
     output_pixels[AGREEMENT_OUTPUTS * i + 1u] = out1;

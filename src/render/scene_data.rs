@@ -70,11 +70,6 @@ pub struct SceneData {
     pub environment_cdf: Vec<f32>,
 }
 
-/// A `u32` stored in an `f32` slot of a GPU struct (the shaders read it with floatBitsToUint).
-fn uint_bits(v: u32) -> f32 {
-    f32::from_bits(v)
-}
-
 /// The channel mean of a radiance, intensity or illuminance.
 fn mean(v: Vec3) -> f32 {
     (v.x + v.y + v.z) / 3.0

@@ -4,8 +4,6 @@
 use crate::interface::*;
 use crate::scene::{AlphaMode, Material, MaterialKind, Scene, Texture, TextureCoordinates, Wrap};
 
-use super::uint_bits;
-
 /// Every texture's texels one after the other, when some triangle's material samples one.
 pub(super) struct TextureAtlas {
     /// Whether a triangle's material samples a texture: only then are the textures here.
@@ -48,13 +46,13 @@ impl TextureAtlas {
         index: Option<usize>,
         srgb: bool,
         uv: TextureCoordinates,
-    ) -> [u32; 4] {
+    ) -> TextureSlot {
         match (index, self.textured) {
             (Some(i), true) => match (scene.textures.get(i), self.first_texels.get(i)) {
                 (Some(t), Some(&first)) => texture_slot(t, first, srgb, uv.set),
-                _ => [0; 4],
+                _ => TextureSlot::default(),
             },
-            _ => [0; 4],
+            _ => TextureSlot::default(),
         }
     }
 }
@@ -71,7 +69,7 @@ pub(super) fn gpu_materials(scene: &Scene, atlas: &TextureAtlas) -> Vec<GpuMater
 /// Material `m` as `GpuMaterial`; `slot(texture, srgb, coordinates)`: a texture's slot.
 fn gpu_material(
     m: &Material,
-    slot: impl Fn(Option<usize>, bool, TextureCoordinates) -> [u32; 4],
+    slot: impl Fn(Option<usize>, bool, TextureCoordinates) -> TextureSlot,
 ) -> GpuMaterial {
     let (kind, ior, roughness, metallic) = match m.kind {
         MaterialKind::Lambert => (MATERIAL_LAMBERT, 1.0, 1.0, 0.0),
@@ -88,14 +86,12 @@ fn gpu_material(
     let textures = &m.textures;
     let coordinates = &m.texture_coordinates;
     GpuMaterial {
-        base_color_kind: [
-            m.base_color.x,
-            m.base_color.y,
-            m.base_color.z,
-            uint_bits(kind),
-        ],
-        emission_ior: [m.emission.x, m.emission.y, m.emission.z, ior],
-        roughness_metallic: [roughness, metallic, 0.0, 0.0],
+        base_color: m.base_color.to_array(),
+        kind,
+        emission: m.emission.to_array(),
+        ior,
+        roughness,
+        metallic,
         base_color_texture: slot(textures.base_color, true, coordinates.base_color),
         metallic_roughness_texture: slot(
             textures.metallic_roughness,
@@ -106,12 +102,8 @@ fn gpu_material(
         // The normal map reads TEXCOORD_0 untransformed (its texCoord and
         // KHR_texture_transform are approximated, `sppm info` says so).
         normal_texture: slot(textures.normal, false, TextureCoordinates::default()),
-        absorption_normal_scale: [
-            m.absorption.x,
-            m.absorption.y,
-            m.absorption.z,
-            m.normal_scale,
-        ],
+        absorption: m.absorption.to_array(),
+        normal_scale: m.normal_scale,
         ..texture_coordinates_and_alpha(m)
     }
 }
@@ -133,7 +125,9 @@ fn texture_coordinates_and_alpha(m: &Material) -> GpuMaterial {
         AlphaMode::Blend => (ALPHA_MODE_BLEND, 0.0),
     };
     GpuMaterial {
-        alpha: [m.alpha, cutoff, uint_bits(mode), 0.0],
+        alpha_factor: m.alpha,
+        alpha_cutoff: cutoff,
+        alpha_mode: mode,
         base_color_uv_u,
         base_color_uv_v,
         metallic_roughness_uv_u,
@@ -144,9 +138,8 @@ fn texture_coordinates_and_alpha(m: &Material) -> GpuMaterial {
     }
 }
 
-/// A texture's `GpuMaterial` slot: (first texel, width, height, wrap and sRGB bits); `set`: the
-/// TEXCOORD set it reads (`TEXTURE_SET1_BIT`).
-fn texture_slot(texture: &Texture, first_texel: u32, srgb: bool, set: u32) -> [u32; 4] {
+/// A texture's `GpuMaterial` slot; `set`: the TEXCOORD set it reads (`TEXTURE_SET1_BIT`).
+fn texture_slot(texture: &Texture, first_texel: u32, srgb: bool, set: u32) -> TextureSlot {
     let wrap = |w: Wrap| match w {
         Wrap::Repeat => TEXTURE_WRAP_REPEAT,
         Wrap::ClampToEdge => TEXTURE_WRAP_CLAMP,
@@ -156,5 +149,10 @@ fn texture_slot(texture: &Texture, first_texel: u32, srgb: bool, set: u32) -> [u
         | wrap(texture.wrap_t) << 8
         | if srgb { TEXTURE_SRGB_BIT } else { 0 }
         | if set == 1 { TEXTURE_SET1_BIT } else { 0 };
-    [first_texel, texture.width, texture.height, bits]
+    TextureSlot {
+        first_texel,
+        width: texture.width,
+        height: texture.height,
+        wrap_srgb: bits,
+    }
 }
