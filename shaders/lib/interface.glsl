@@ -1,7 +1,8 @@
 // The host/shader contract: every struct, binding index, specialization id and push constant
 // the host sees. `src/interface.rs` mirrors it with #[repr(C)] types, and
 // tests/shader_interface.rs checks the two against the SPIR-V reflected by naga.
-// Buffers hold only 4-component vectors and scalars (no bare vec3), so std430 = C layout.
+// Buffers hold only 4-component vectors, scalars, structs of them, and vec3s with a scalar right
+// after (the two fill 16 bytes; no bare vec3), so std430 = C layout.
 #ifndef INTERFACE_GLSL
 #define INTERFACE_GLSL
 
