@@ -1,6 +1,7 @@
 //! Rust mirror of `shaders/lib/interface.glsl`, the single source of truth for every struct,
 //! binding index and specialization constant the host shares with the shaders. Every type is
-//! `#[repr(C)]` + bytemuck and uses only 4-component vectors, so std430 and std140 agree with C
+//! `#[repr(C)]` + bytemuck and uses only 4-component vectors, or a 3-component one with a scalar
+//! after it (16 bytes together, as std430 and std140 place `vec3` + `float`), so they agree with C
 //! layout; `tests/shader_interface.rs` reflects the SPIR-V with naga and checks offsets and strides.
 
 use bytemuck::{Pod, Zeroable};
@@ -18,7 +19,7 @@ pub struct BvhChild {
 }
 
 /// One inner node of the binary BVH with both children's bounds in it (64 bytes), so a
-/// traversal step is one node fetch (GLSL `BvhNode`: `left_*` is `children[0]`, `right_*` is
+/// traversal step is one node fetch (GLSL `BvhNode`: `left` is `children[0]`, `right` is
 /// `children[1]`). Leaves are child slots, not nodes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
@@ -116,9 +117,9 @@ pub const TEXTURE_WRAP_REPEAT: u32 = 0;
 pub const TEXTURE_WRAP_CLAMP: u32 = 1;
 pub const TEXTURE_WRAP_MIRROR: u32 = 2;
 pub const TEXTURE_SRGB_BIT: u32 = 65536;
-/// `GpuMaterial.*_texture[3]` bit: the texture reads TEXCOORD_1.
+/// [`TextureSlot::wrap_srgb`] bit: the texture reads TEXCOORD_1.
 pub const TEXTURE_SET1_BIT: u32 = 131072;
-/// `GpuMaterial.alpha[2]` (as bits): glTF 2.0 `material.alphaMode`.
+/// `GpuMaterial::alpha_mode`: glTF 2.0 `material.alphaMode`.
 pub const ALPHA_MODE_OPAQUE: u32 = 0;
 pub const ALPHA_MODE_MASK: u32 = 1;
 pub const ALPHA_MODE_BLEND: u32 = 2;
@@ -178,29 +179,61 @@ pub fn bvh_image_texels(triangles: &[GpuTriangle], nodes: &[BvhNode]) -> Vec<[f3
     texels
 }
 
+/// A triangle in BVH order (GLSL `GpuTriangle`; 48 bytes, [`BVH_TRIANGLE_TEXELS`] texels).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuTriangle {
-    pub p0: [f32; 4],
-    pub e1: [f32; 4],
-    pub e2: [f32; 4],
+    /// Vertex 0.
+    pub p0: [f32; 3],
+    pub material: u32,
+    /// p1 - p0.
+    pub e1: [f32; 3],
+    /// Light index + 1 when emissive, else 0.
+    pub light_ref: u32,
+    /// p2 - p0.
+    pub e2: [f32; 3],
+    pub pad0: u32,
 }
 
+/// A texture of the atlas (GLSL `TextureSlot`); width 0: none.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq, Eq)]
+pub struct TextureSlot {
+    pub first_texel: u32,
+    pub width: u32,
+    /// Rows from the top (glTF uv (0, 0)).
+    pub height: u32,
+    /// `TEXTURE_*` bits: wrap modes, sRGB, TEXCOORD set.
+    pub wrap_srgb: u32,
+}
+
+/// A material as the shaders read it (GLSL `GpuMaterial`; 240 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuMaterial {
-    pub base_color_kind: [f32; 4],
-    pub emission_ior: [f32; 4],
+    /// Albedo, reflectance or tint.
+    pub base_color: [f32; 3],
+    /// `MATERIAL_*`.
+    pub kind: u32,
+    /// Emitted radiance.
+    pub emission: [f32; 3],
+    pub ior: f32,
     // ---- materials ----
-    /// x: perceptual roughness; y: metallic.
-    pub roughness_metallic: [f32; 4],
-    /// Atlas textures: (first texel, width, height, wrap_srgb bits); width 0: none.
-    pub base_color_texture: [u32; 4],
-    pub metallic_roughness_texture: [u32; 4],
-    pub emissive_texture: [u32; 4],
+    /// Perceptual roughness.
+    pub roughness: f32,
+    pub metallic: f32,
+    pub pad0: f32,
+    pub pad1: f32,
+    pub base_color_texture: TextureSlot,
+    pub metallic_roughness_texture: TextureSlot,
+    pub emissive_texture: TextureSlot,
     // ---- texture coordinates, vertex colours, alpha ----
-    /// x: baseColorFactor alpha; y: alphaCutoff; z: `ALPHA_MODE_*` (as bits).
-    pub alpha: [f32; 4],
+    /// baseColorFactor alpha.
+    pub alpha_factor: f32,
+    pub alpha_cutoff: f32,
+    /// `ALPHA_MODE_*`.
+    pub alpha_mode: u32,
+    pub pad2: u32,
     /// KHR_texture_transform rows of each texture (xyz; identity without the extension).
     pub base_color_uv_u: [f32; 4],
     pub base_color_uv_v: [f32; 4],
@@ -210,10 +243,11 @@ pub struct GpuMaterial {
     pub emissive_uv_v: [f32; 4],
     // ---- normal maps and volumes ----
     /// Linear tangent-space normal map (glTF 2.0 §3.9.3).
-    pub normal_texture: [u32; 4],
-    /// rgb: KHR_materials_volume absorption coefficient sigma_a (1/m), 0 without; a: the
-    /// normalTexture's scale.
-    pub absorption_normal_scale: [f32; 4],
+    pub normal_texture: TextureSlot,
+    /// KHR_materials_volume absorption coefficient sigma_a (1/m), 0 without.
+    pub absorption: [f32; 3],
+    /// The normalTexture's scale.
+    pub normal_scale: f32,
 }
 
 /// TEXCOORD_0 of a triangle's corners, BVH order (GLSL `GpuTriangleUv`).
@@ -289,23 +323,53 @@ pub struct GpuLight {
     pub pad2: u32,
 }
 
+/// A hit point as the camera pass leaves it (GLSL `VisiblePoint`; 96 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct VisiblePoint {
-    pub position_valid: [f32; 4],
-    pub normal_material: [f32; 4],
-    pub beta: [f32; 4],
-    pub emitted: [f32; 4],
+    pub position: [f32; 3],
+    /// 1.0 when the camera path found a diffuse vertex, else 0.0.
+    pub valid: f32,
+    /// Geometric normal on the side of `w_o`.
+    pub normal: [f32; 3],
+    pub material: u32,
+    /// Camera path throughput up to this vertex.
+    pub beta: [f32; 3],
+    /// The vertex's `Hit.scale` (ray epsilons).
+    pub hit_scale: f32,
+    /// Emission seen on the camera path (PPM).
+    pub emitted: [f32; 3],
+    /// The shading normal, packed (`pack_visible_point_normal`), else 0.
+    pub shading_normal: u32,
     // ---- materials ----
-    pub w_o_alpha: [f32; 4],
-    pub base_color_metallic: [f32; 4],
+    /// Direction to the previous vertex.
+    pub w_o: [f32; 3],
+    /// GGX alpha = roughness^2.
+    pub alpha: f32,
+    pub base_color: [f32; 3],
+    pub metallic: f32,
 }
 
+/// A hit point's progressive statistics (GLSL `PixelStats`; 32 bytes, saved raw in checkpoints).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct PixelStats {
-    pub tau_radius_sq: [f32; 4],
-    pub photon_count: [u32; 4],
+    /// Accumulated flux tau.
+    pub tau: [f32; 3],
+    /// R^2 (0 until the first hit).
+    pub radius_sq: f32,
+    /// C, the raw photon count, as 64 bits (see [`PixelStats::photon_count`]).
+    pub photon_count_lo: u32,
+    pub photon_count_hi: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+}
+
+impl PixelStats {
+    /// C, the raw photon count.
+    pub fn photon_count(&self) -> u64 {
+        u64::from(self.photon_count_lo) | u64::from(self.photon_count_hi) << 32
+    }
 }
 
 #[repr(C)]
@@ -316,14 +380,27 @@ pub struct DirectAccum {
     pub last: [f32; 4],
 }
 
+/// A hit point's error-estimation statistics (GLSL `ErrorStats`; 48 bytes, saved raw in
+/// checkpoints).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct ErrorStats {
-    pub laplacian: [f32; 4],
-    pub welford: [f32; 4],
-    /// Fresnel-choice evidence of the camera paths, `[exposure, draws]` of the first branching
-    /// vertex, then of the later ones (lib/interface.glsl, [`crate::stats::BranchEvidence`]).
-    pub branches: [f32; 4],
+    /// Accumulated Laplacian flux.
+    pub laplacian: [f32; 3],
+    pub pad0: f32,
+    // ---- Welford's mean and M2 of the per-pass estimates L_i and bias estimates B_i ----
+    pub estimate_mean: f32,
+    pub estimate_m2: f32,
+    pub bias_mean: f32,
+    pub bias_m2: f32,
+    // ---- Fresnel-choice evidence of the camera paths ([`crate::stats::BranchEvidence`]) ----
+    /// First branching vertex: the sum over passes of its less likely branch's probability.
+    pub first_branch_exposure: f32,
+    /// First branching vertex: the passes that drew it.
+    pub first_branch_draws: f32,
+    /// The same for the later branching vertices.
+    pub later_branch_exposure: f32,
+    pub later_branch_draws: f32,
 }
 
 /// One photon pass's gather at a hit point (lib/interface.glsl `PassSums`): M, then Phi and the

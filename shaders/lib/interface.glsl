@@ -1,7 +1,8 @@
 // The host/shader contract: every struct, binding index, specialization id and push constant
 // the host sees. `src/interface.rs` mirrors it with #[repr(C)] types, and
 // tests/shader_interface.rs checks the two against the SPIR-V reflected by naga.
-// Buffers hold only 4-component vectors and scalars (no bare vec3), so std430 = C layout.
+// Buffers hold only 4-component vectors, scalars, structs of them, and vec3s with a scalar right
+// after (the two fill 16 bytes; no bare vec3), so std430 = C layout.
 #ifndef INTERFACE_GLSL
 #define INTERFACE_GLSL
 
@@ -91,14 +92,14 @@
 // weigh it by up to this: the host widens the fixed-point headroom by both factors.
 #define SHADING_RATIO_MAX 8u
 
-// Texture wrap_srgb bits (GpuMaterial.*_texture.w): wrap mode per axis (bits 0-7: s, 8-15: t), bit 16: sRGB-encoded.
+// TextureSlot.wrap_srgb bits: wrap mode per axis (bits 0-7: s, 8-15: t), bit 16: sRGB-encoded.
 #define TEXTURE_WRAP_REPEAT 0u
 #define TEXTURE_WRAP_CLAMP  1u
 #define TEXTURE_WRAP_MIRROR 2u
 #define TEXTURE_SRGB_BIT    65536u
 #define TEXTURE_SET1_BIT    131072u  // bit 17: the texture reads TEXCOORD_1 (textureInfo.texCoord 1)
 
-// GpuMaterial.alpha.z: glTF 2.0 material.alphaMode.
+// GpuMaterial.alpha_mode: glTF 2.0 material.alphaMode.
 #define ALPHA_MODE_OPAQUE 0u
 #define ALPHA_MODE_MASK   1u
 #define ALPHA_MODE_BLEND  2u
@@ -135,38 +136,65 @@
 #define BVH_NODE_TEXELS 4        // texels per BvhNode in the BVH image
 
 // ---- structs ----
+// A triangle in BVH order (48 bytes, three texels of the BVH image, whose w lanes hold the
+// uints as float bits).
 struct GpuTriangle {
-    vec4 p0;   // xyz: vertex 0; w: material index (uintBitsToFloat)
-    vec4 e1;   // xyz: p1 - p0; w: light index + 1 when emissive, else 0 (uintBitsToFloat)
-    vec4 e2;   // xyz: p2 - p0; w: unused
+    vec3 p0;         // vertex 0
+    uint material;   // material index
+    vec3 e1;         // p1 - p0
+    uint light_ref;  // light index + 1 when emissive, else 0
+    vec3 e2;         // p2 - p0
+    uint pad0;       // 0
+};
+
+// One child slot of a BvhNode: the child's bounds and what it is (32 bytes, two texels of the
+// BVH image, whose w lanes hold the uints as float bits). count 0: an inner node, index is its
+// BvhNode; otherwise a leaf of triangles index .. index + count.
+struct BvhChild {
+    vec3 aabb_min;
+    uint index;      // the child's BvhNode or first triangle
+    vec3 aabb_max;
+    uint count;      // triangles of the leaf, 0: inner node
 };
 
 // Inner node of the binary BVH with both children's bounds (64 bytes, four texels of the BVH
-// image; src/scene/bvh.rs). A child with count 0 is an inner node (index: its BvhNode), otherwise
-// a leaf of triangles index .. index + count. Node 0 is the root.
+// image; src/scene/bvh.rs, where left and right are children[0] and children[1]). Node 0 is the
+// root.
 struct BvhNode {
-    vec4 left_min_index;   // xyz: left child bounds min; w: node or first triangle (uintBitsToFloat)
-    vec4 left_max_count;   // xyz: left child bounds max; w: triangle count, 0: inner (uintBitsToFloat)
-    vec4 right_min_index;  // the same for the right child
-    vec4 right_max_count;
+    BvhChild left;
+    BvhChild right;
 };
 
+// A texture of the atlas (16 bytes). Width 0: no texture.
+struct TextureSlot {
+    uint first_texel;  // of atlas_texels
+    uint width;
+    uint height;       // rows from the top, glTF uv (0, 0)
+    uint wrap_srgb;    // TEXTURE_* bits: wrap modes, sRGB, TEXCOORD set
+};
+
+// A material (240 bytes); each vec3 with a scalar after it fills 16 bytes.
 struct GpuMaterial {
-    vec4 base_color_kind;  // rgb: albedo / reflectance / tint; a: MATERIAL_* (uintBitsToFloat)
-    vec4 emission_ior;     // rgb: emitted radiance (cd/m^2); a: index of refraction
+    vec3 base_color;       // albedo / reflectance / tint
+    uint kind;             // MATERIAL_*
+    vec3 emission;         // emitted radiance (cd/m^2)
+    float ior;             // index of refraction
     // ---- materials ----
-    vec4 roughness_metallic;   // x: perceptual roughness; y: metallic; zw: unused
-    // Textures of the atlas, each x: first texel of atlas_texels; y: width; z: height (rows
-    // from the top, glTF uv (0, 0)); w: wrap_srgb bits (TEXTURE_*). Width 0: no texture.
-    uvec4 base_color_texture;          // sRGB, multiplies base_color_kind.rgb
-    uvec4 metallic_roughness_texture;  // linear; G scales roughness, B scales metallic
-    uvec4 emissive_texture;            // sRGB, multiplies emission_ior.rgb
+    float roughness;       // perceptual roughness
+    float metallic;
+    float pad0;            // to a whole vec4
+    float pad1;
+    TextureSlot base_color_texture;          // sRGB, multiplies base_color
+    TextureSlot metallic_roughness_texture;  // linear; G scales roughness, B scales metallic
+    TextureSlot emissive_texture;            // sRGB, multiplies emission
     // ---- texture coordinates, vertex colours, alpha ----
-    // glTF 2.0 alpha: x: baseColorFactor.a; y: alphaCutoff; z: ALPHA_MODE_* (uintBitsToFloat;
-    // OPAQUE for emissive materials, see lib/alpha_test.glsl); w: unused.
-    vec4 alpha;
+    // glTF 2.0 alpha (ALPHA_MODE_* is OPAQUE for emissive materials, see lib/alpha_test.glsl).
+    float alpha_factor;    // baseColorFactor.a
+    float alpha_cutoff;    // alphaCutoff
+    uint alpha_mode;       // ALPHA_MODE_*
+    uint pad2;
     // KHR_texture_transform of each texture as the two rows of its 2x3 matrix T * R * S:
-    // uv' = (dot(u_row.xyz, (u, v, 1)), dot(v_row.xyz, (u, v, 1))); w: unused. Identity without
+    // uv' = (dot(u_row.xyz, (u, v, 1)), dot(v_row.xyz, (u, v, 1))); w: 0. Identity without
     // the extension.
     vec4 base_color_uv_u;
     vec4 base_color_uv_v;
@@ -175,9 +203,9 @@ struct GpuMaterial {
     vec4 emissive_uv_u;
     vec4 emissive_uv_v;
     // ---- normal maps and volumes ----
-    uvec4 normal_texture;              // linear; tangent-space normal (glTF 2.0 §3.9.3)
-    vec4 absorption_normal_scale;      // rgb: KHR_materials_volume sigma_a (1/m), 0: none;
-                                       // a: normalTexture scale
+    TextureSlot normal_texture;  // linear; tangent-space normal (glTF 2.0 §3.9.3)
+    vec3 absorption;       // KHR_materials_volume sigma_a (1/m), 0: none
+    float normal_scale;    // normalTexture scale
 };
 
 // TEXCOORD_0 of a triangle's three corners (BVH order, like GpuTriangle). Where a material reads
@@ -242,22 +270,33 @@ struct GpuLight {
     uint pad2;
 };
 
+// A hit point: the first diffuse or glossy vertex of its camera path (camera_pass.comp), what
+// the gather and (PPM) direct_pass read at it. Each vec3 with a scalar after it fills 16 bytes.
 struct VisiblePoint {
-    vec4 position_valid;   // xyz: world position; w: 1 when the camera path found a diffuse vertex
-    vec4 normal_material;  // xyz: geometric normal on the side of w_o; w: material (uintBitsToFloat)
-    vec4 beta;             // rgb: camera path throughput up to this vertex; w: the vertex's
-                           // Hit.scale (ray epsilons of direct_pass)
-    vec4 emitted;          // rgb: emission seen on the camera path (PPM only: direct_pass re-adds it);
-                           // w: the shading normal on the side of w_o (SPEC_HAS_SHADING_NORMALS;
+    vec3 position;         // world position
+    float valid;           // 1.0 when the camera path found a diffuse vertex, else 0.0
+    vec3 normal;           // geometric normal on the side of w_o
+    uint material;         // the vertex's material index
+    vec3 beta;             // camera path throughput up to this vertex
+    float hit_scale;       // the vertex's Hit.scale (ray epsilons of direct_pass)
+    vec3 emitted;          // emission seen on the camera path (PPM only: direct_pass re-adds it)
+    uint shading_normal;   // the shading normal on the side of w_o (SPEC_HAS_SHADING_NORMALS;
                            // pack_visible_point_normal in lib/shading_normals.glsl), else 0
     // ---- materials: what the deposit needs for f_r(x, w_o, w_p), textures already applied ----
-    vec4 w_o_alpha;          // xyz: direction to the previous vertex; w: GGX alpha = roughness^2
-    vec4 base_color_metallic; // rgb: base colour at x; a: metallic
+    vec3 w_o;              // direction to the previous vertex
+    float alpha;           // GGX alpha = roughness^2
+    vec3 base_color;       // base colour at x
+    float metallic;
 };
 
+// A hit point's progressive statistics (Hachisuka & Jensen 2009), 32 bytes.
 struct PixelStats {
-    vec4 tau_radius_sq;    // rgb: accumulated flux tau; a: R^2 (0 until the first hit)
-    uvec4 photon_count;    // xy: C, the raw photon count as 64 bits (lo, hi); N = alpha * C
+    vec3 tau;              // accumulated flux tau
+    float radius_sq;       // R^2 (0 until the first hit)
+    uint photon_count_lo;  // C, the raw photon count, as 64 bits; N = alpha * C
+    uint photon_count_hi;
+    uint pad0;             // to a whole vec4
+    uint pad1;
 };
 
 struct DirectAccum {
@@ -271,11 +310,20 @@ struct DirectAccum {
 // estimates L_i and of the per-pass bias estimates B_i (channel means; the number of passes is
 // the iteration count).
 struct ErrorStats {
-    vec4 laplacian;  // rgb: accumulated Laplacian flux (scaled by R'^2/R^2 like tau)
-    vec4 welford;    // x: mean of L_i; y: M2 of L_i; z: mean of B_i; w: M2 of B_i
-    vec4 branches;   // the camera paths' Fresnel choices (camera_pass.comp; SPPM, PM): at the
-                     // first branching vertex x: sum over passes of the probability of its less
-                     // likely branch, y: passes that drew it; z, w: the same for later vertices
+    vec3 laplacian;               // accumulated Laplacian flux (scaled by R'^2/R^2 like tau)
+    float pad0;
+    // Welford's running statistics of the per-pass estimates
+    float estimate_mean;          // mean of L_i
+    float estimate_m2;            // M2 of L_i
+    float bias_mean;              // mean of B_i
+    float bias_m2;                // M2 of B_i
+    // The camera paths' Fresnel choices (camera_pass.comp; SPPM, PM), at the first branching
+    // vertex and at the later ones: the sum over passes of the probability of the less likely
+    // branch (exposure), and the passes that drew it (draws).
+    float first_branch_exposure;
+    float first_branch_draws;
+    float later_branch_exposure;
+    float later_branch_draws;
 };
 
 // One photon pass's gather at a hit point as 64-bit fixed point (two's complement for the

@@ -11,7 +11,6 @@ use crate::interface::{
 };
 use crate::output::Image;
 use crate::shaders;
-use crate::stats::BranchEvidence;
 
 use super::passes::{no_capacity_buffers, BufferSizing, Invocations, Pass, PassId, PlannedBuffer};
 use super::{error_bound, Mode, RenderError, RenderOutput, RenderPlan, Renderer};
@@ -82,12 +81,7 @@ impl Renderer<'_> {
         // C of a pixel: the photons found by its hit points.
         let photon_count = stats
             .chunks(self.frame.hit_points_per_pixel as usize)
-            .map(|pixel| {
-                pixel
-                    .iter()
-                    .map(|s| s.photon_count[0] as u64 | (s.photon_count[1] as u64) << 32)
-                    .sum()
-            })
+            .map(|pixel| pixel.iter().map(PixelStats::photon_count).sum())
             .collect();
         let error = if self.settings.error_estimate {
             let raw = self
@@ -105,7 +99,7 @@ impl Renderer<'_> {
                 Some(
                     stats
                         .iter()
-                        .map(|s| BranchEvidence::from_branches(s.branches))
+                        .map(error_bound::branch_evidence)
                         .collect::<Vec<_>>(),
                 )
             };
