@@ -26,9 +26,12 @@ pub(crate) struct BenchArgs {
     /// Photon paths per iteration.
     #[arg(long, default_value_t = 1 << 19)]
     pub(crate) photons: u32,
-    /// Vulkan device: index or name substring.
+    /// Vulkan device: index or name substring; a list (`0,1`) or `all` splits the render.
     #[arg(long)]
     pub(crate) device: Option<String>,
+    /// Invocations per workgroup (a 4096^2 image needs 512 on a device of 65535 workgroups).
+    #[arg(long, default_value_t = RenderSettings::default().workgroup_size)]
+    pub(crate) workgroup_size: u32,
     /// Algorithm measured.
     #[arg(long, value_enum, default_value_t = ModeArg::Sppm)]
     pub(crate) mode: ModeArg,
@@ -95,6 +98,7 @@ pub(crate) fn bench(args: &BenchArgs) -> CliResult {
             mode: args.mode.mode(&scene),
             hit_points_per_pixel: args.hit_points_per_pixel,
             error_estimate: args.error,
+            workgroup_size: args.workgroup_size,
             ..RenderSettings::default()
         };
         if args.long_run {
