@@ -1,10 +1,11 @@
-//! Arguments that render, info and bench share, and the settings and scene options they give.
+//! Arguments that render, info and bench share, the settings and scene options they give, and
+//! the devices (and MPI ranks) they name.
 
 use clap::{Args, ValueEnum};
 
 use sppm::gpu::{GpuContext, GpuError, Validation};
 use sppm::render::plan::distribution_effects;
-use sppm::render::{DirectLighting, Mode, RenderSettings};
+use sppm::render::{DirectLighting, Mode, Ranks, RenderSettings};
 use sppm::scene::{EnvironmentOverride, LoadOptions, Scene};
 use sppm::stats::Kernel;
 
@@ -275,4 +276,34 @@ pub(crate) fn open_devices(
         );
     }
     Ok(contexts)
+}
+
+/// The ranks of a render on several machines, when an MPI launcher started this process among
+/// two or more (src/cluster.rs).
+#[cfg(feature = "mpi")]
+pub(crate) fn join_ranks() -> Result<Option<Box<dyn Ranks>>, Box<dyn std::error::Error>> {
+    let ranks = sppm::cluster::MpiRanks::join()?;
+    Ok(ranks.map(|r| Box::new(r) as Box<dyn Ranks>))
+}
+
+/// Without the `mpi` feature: a process an MPI launcher started among others is refused, rather
+/// than rendering the whole image alone beside the others.
+#[cfg(not(feature = "mpi"))]
+pub(crate) fn join_ranks() -> Result<Option<Box<dyn Ranks>>, Box<dyn std::error::Error>> {
+    match std::env::var("OMPI_COMM_WORLD_SIZE").or_else(|_| std::env::var("PMI_SIZE")) {
+        Ok(size) if size != "1" => Err(format!(
+            "started by an MPI launcher as one of {size} processes, but this sppm was built \
+             without the `mpi` feature: build it with `cargo build --release --features mpi`"
+        )
+        .into()),
+        _ => Ok(None),
+    }
+}
+
+/// This rank's place among the ranks on its machine (picks its entry of a --device list).
+pub(crate) fn local_rank() -> usize {
+    #[cfg(feature = "mpi")]
+    return sppm::cluster::MpiRanks::local_rank();
+    #[cfg(not(feature = "mpi"))]
+    0
 }

@@ -13,10 +13,11 @@ use sppm::output::{
 };
 use sppm::render::plan::distribution_effects;
 use sppm::render::{
-    state_settings, Mode, Ranks, RenderError, RenderOutput, RenderSettings, Renderer, SettingsError,
+    state_settings, Mode, RenderError, RenderOutput, RenderSettings, Renderer, SettingsError,
 };
 use sppm::scene::{Scene, AUTO_CAMERA_RULE};
 
+use super::common_args::{join_ranks, local_rank};
 use super::signals::StopSignals;
 use super::{
     device_selectors, open_device, open_devices, settings_from, CliResult, CommonArgs, Interrupted,
@@ -399,36 +400,6 @@ impl Progress<'_> {
             _ => e,
         }
     }
-}
-
-/// The ranks of a render on several machines, when an MPI launcher started this process among
-/// two or more (src/cluster.rs).
-#[cfg(feature = "mpi")]
-fn join_ranks() -> Result<Option<Box<dyn Ranks>>, Box<dyn std::error::Error>> {
-    let ranks = sppm::cluster::MpiRanks::join()?;
-    Ok(ranks.map(|r| Box::new(r) as Box<dyn Ranks>))
-}
-
-/// Without the `mpi` feature: a process an MPI launcher started among others is refused, rather
-/// than rendering the whole image alone beside the others.
-#[cfg(not(feature = "mpi"))]
-fn join_ranks() -> Result<Option<Box<dyn Ranks>>, Box<dyn std::error::Error>> {
-    match std::env::var("OMPI_COMM_WORLD_SIZE").or_else(|_| std::env::var("PMI_SIZE")) {
-        Ok(size) if size != "1" => Err(format!(
-            "started by an MPI launcher as one of {size} processes, but this sppm was built \
-             without the `mpi` feature: build it with `cargo build --release --features mpi`"
-        )
-        .into()),
-        _ => Ok(None),
-    }
-}
-
-/// This rank's place among the ranks on its machine (picks its entry of a --device list).
-fn local_rank() -> usize {
-    #[cfg(feature = "mpi")]
-    return sppm::cluster::MpiRanks::local_rank();
-    #[cfg(not(feature = "mpi"))]
-    0
 }
 
 pub(crate) fn render(args: &RenderArgs) -> CliResult {

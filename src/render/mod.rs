@@ -74,6 +74,7 @@ pub use plan::RenderPlan;
 use profile::Profile;
 pub use ranks::Ranks;
 use resources::RenderBuffers;
+pub use resources::{memory_plan, BufferSizes};
 pub use scene_data::{bilinear_srgb, flux_to_fixed_scale, SceneData};
 
 /// One pipeline per pass of `PASSES`, indexed by `PassId`.
@@ -572,36 +573,4 @@ impl Drop for Renderer<'_> {
         self.pipelines.destroy(self.ctx);
         self.bindings.destroy(self.ctx);
     }
-}
-
-/// (buffer name, bytes) of every buffer a render allocates.
-pub type BufferSizes = Vec<(&'static str, u64)>;
-
-/// What `Renderer::new` would allocate for this scene and these settings, without a device,
-/// plus the BVH depth and its build time.
-pub fn memory_plan(
-    scene: &Scene,
-    settings: &RenderSettings,
-) -> Result<(BufferSizes, u32, std::time::Duration), RenderError> {
-    settings.validate()?;
-    let render_plan = RenderPlan::new(scene, settings);
-    let data = SceneData::build(scene, render_plan.shading_normals_compiled_in())?;
-    let unlimited = PhotonLimits {
-        max_range: u32::MAX as u64,
-        max_invocations: u64::MAX,
-    };
-    let capacity = PhotonCapacity::initial(settings, unlimited);
-    let frame = frame_constants(scene, settings, &data, 0.0, capacity);
-    let buffers = resources::buffer_plan(&data, &frame, &render_plan);
-    let snapshots: Vec<(&'static str, u64)> = passes::lasting_bindings()
-        .iter()
-        .filter_map(|b| buffers.iter().find(|(binding, _, _)| binding == b))
-        .map(|(_, _, bytes)| ("state snapshot", *bytes))
-        .collect();
-    let plan = buffers
-        .into_iter()
-        .map(|(_, name, bytes)| (name, bytes))
-        .chain(snapshots)
-        .collect();
-    Ok((plan, data.bvh_depth, data.bvh_build))
 }

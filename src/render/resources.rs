@@ -9,10 +9,13 @@ use crate::gpu::{
 };
 use crate::interface::*;
 
+use super::frame::frame_constants;
 use super::passes::{
     capacity_buffers, lasting_bindings, pass_buffers, BufferSizing, PlannedBuffer,
 };
-use super::{DeviceLimitError, RenderError, RenderPlan, SceneData};
+use super::photon_grid::{PhotonCapacity, PhotonLimits};
+use super::{passes, DeviceLimitError, RenderError, RenderPlan, RenderSettings, SceneData};
+use crate::scene::Scene;
 
 /// Every buffer of a render, in binding order, and the BVH image.
 pub struct RenderBuffers {
@@ -355,4 +358,36 @@ fn allocate_and_fill(
         }
     })?;
     Ok(())
+}
+
+/// (buffer name, bytes) of every buffer a render allocates.
+pub type BufferSizes = Vec<(&'static str, u64)>;
+
+/// What `Renderer::new` would allocate for this scene and these settings, without a device,
+/// plus the BVH depth and its build time.
+pub fn memory_plan(
+    scene: &Scene,
+    settings: &RenderSettings,
+) -> Result<(BufferSizes, u32, std::time::Duration), RenderError> {
+    settings.validate()?;
+    let render_plan = RenderPlan::new(scene, settings);
+    let data = SceneData::build(scene, render_plan.shading_normals_compiled_in())?;
+    let unlimited = PhotonLimits {
+        max_range: u32::MAX as u64,
+        max_invocations: u64::MAX,
+    };
+    let capacity = PhotonCapacity::initial(settings, unlimited);
+    let frame = frame_constants(scene, settings, &data, 0.0, capacity);
+    let buffers = buffer_plan(&data, &frame, &render_plan);
+    let snapshots: Vec<(&'static str, u64)> = passes::lasting_bindings()
+        .iter()
+        .filter_map(|b| buffers.iter().find(|(binding, _, _)| binding == b))
+        .map(|(_, _, bytes)| ("state snapshot", *bytes))
+        .collect();
+    let plan = buffers
+        .into_iter()
+        .map(|(_, name, bytes)| (name, bytes))
+        .chain(snapshots)
+        .collect();
+    Ok((plan, data.bvh_depth, data.bvh_build))
 }
