@@ -15,6 +15,36 @@ pub struct GpuBuffer {
     pub name: String,
 }
 
+impl GpuBuffer {
+    /// The bytes of a host-visible buffer (`create_host_buffer`); the device must not be using
+    /// it. An error names the buffer when it is not mapped.
+    pub fn mapped(&self) -> Result<&[u8], GpuError> {
+        let size = self.size as usize;
+        self.allocation
+            .as_ref()
+            .and_then(|a| a.mapped_slice())
+            .map(|s| &s[..size])
+            .ok_or_else(|| GpuError::NotHostVisible {
+                purpose: "host access",
+                buffer: self.name.clone(),
+            })
+    }
+
+    /// The bytes of a host-visible buffer, to write (`mapped`).
+    pub fn mapped_mut(&mut self) -> Result<&mut [u8], GpuError> {
+        let size = self.size as usize;
+        let name = self.name.clone();
+        self.allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .map(|s| &mut s[..size])
+            .ok_or(GpuError::NotHostVisible {
+                purpose: "host access",
+                buffer: name,
+            })
+    }
+}
+
 /// A 2D `R32G32B32A32_SFLOAT` storage image (read-only in the shaders, `GENERAL` layout once
 /// uploaded) with its view.
 pub struct GpuImage {
@@ -112,6 +142,17 @@ impl GpuContext {
             size,
             name: name.to_string(),
         })
+    }
+
+    /// A host-visible buffer that copies go to and come from, mapped for as long as it lives:
+    /// the host reads and writes it between submissions (`GpuBuffer::mapped`).
+    pub fn create_host_buffer(&self, name: &str, size: u64) -> Result<GpuBuffer, GpuError> {
+        self.create_buffer(
+            name,
+            size,
+            vk::BufferUsageFlags::TRANSFER_SRC | vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )
     }
 
     /// A device-local storage buffer that can also be filled, copied to and read back.

@@ -40,6 +40,8 @@ pub(super) struct DeviceSplit {
     exchange_bytes: u64,
     /// Host milliseconds of each iteration's exchange.
     exchange_ms: Vec<f64>,
+    /// The added pass sums, as 64-bit words (kept to spare an allocation every iteration).
+    sums: Vec<u64>,
 }
 
 /// One device's part of the last iteration (`Renderer::device_shares`).
@@ -69,6 +71,7 @@ impl DeviceSplit {
             last: Vec::new(),
             exchange_bytes: 0,
             exchange_ms: Vec::new(),
+            sums: Vec::new(),
         }
     }
 
@@ -284,6 +287,26 @@ impl<'a> Renderer<'a> {
         ] {
             self.record_stage(rec, iteration, stage, &mut None);
         }
+        // The sums to the host for the exchange, in the same submission.
+        let sums = self.buffers().get(BINDING_PASS_SUMS);
+        rec.copy_buffer(sums, 0, self.exchange_buffer(), 0, sums.size);
+        rec.barrier_to_host();
+    }
+
+    /// The second submission of a split iteration: the added sums from the host, then the
+    /// update.
+    fn record_split_update(&self, rec: &mut crate::gpu::Recorder, iteration: u32) {
+        let sums = self.buffers().get(BINDING_PASS_SUMS);
+        rec.barrier();
+        rec.copy_buffer(self.exchange_buffer(), 0, sums, 0, sums.size);
+        rec.barrier();
+        self.record_stage(rec, iteration, Stage::UpdateFromSums, &mut None);
+    }
+
+    fn exchange_buffer(&self) -> &crate::gpu::GpuBuffer {
+        self.exchange_buffer
+            .as_ref()
+            .expect("a render on several devices has its exchange buffer")
     }
 
     /// Waits for one submission per device; returns the seconds from `start` until each was
@@ -306,23 +329,22 @@ impl<'a> Renderer<'a> {
         Ok(done.into_iter().flatten().collect())
     }
 
-    /// Adds every device's pass sums (of every rank) and writes the total to every device;
-    /// returns the bytes moved to and from this process's devices and, across ranks, through
-    /// the all-reduce.
-    fn exchange_pass_sums(&self) -> Result<u64, RenderError> {
-        let points = self.frame.hit_point_count as usize;
-        let bytes = points * std::mem::size_of::<PassSums>();
+    /// Adds every device's pass sums (of every rank), which the first submission left in its
+    /// exchange buffer, and writes the total into every exchange buffer; returns the bytes read
+    /// and written there and, across ranks, through the all-reduce.
+    fn exchange_pass_sums(&mut self) -> Result<u64, RenderError> {
+        let bytes = self.frame.hit_point_count as usize * std::mem::size_of::<PassSums>();
+        let split = self.split.as_mut().expect("a split render has its split");
         // As 64-bit words for the all-reduce (PassSums is 8 of them), viewed as PassSums here.
-        let words = bytes / 8;
-        let mut total = vec![0u64; words];
+        let mut total = std::mem::take(&mut split.sums);
+        total.clear();
+        total.resize(bytes / 8, 0);
         let mut moved = 0;
         for device in self.devices() {
-            let raw = device
-                .ctx
-                .download(device.buffers().get(BINDING_PASS_SUMS))?;
+            let host = &device.exchange_buffer().mapped()?[..bytes];
             add_pass_sums(
                 bytemuck::cast_slice_mut(&mut total),
-                bytemuck::cast_slice(&raw[..bytes]),
+                bytemuck::cast_slice(host),
             );
             moved += bytes as u64;
         }
@@ -330,14 +352,20 @@ impl<'a> Renderer<'a> {
             ranks.sum(&mut total);
             moved += 2 * bytes as u64;
         }
-        for device in self.devices() {
-            device.ctx.upload(
-                device.buffers().get(BINDING_PASS_SUMS),
-                0,
-                bytemuck::cast_slice(&total),
-            )?;
+        let added: &[u8] = bytemuck::cast_slice(&total);
+        let peers = self.peers.iter_mut().map(|p| &mut p.exchange_buffer);
+        for buffer in std::iter::once(&mut self.exchange_buffer).chain(peers) {
+            let host = buffer
+                .as_mut()
+                .expect("a render on several devices has its exchange buffer")
+                .mapped_mut()?;
+            host[..bytes].copy_from_slice(added);
             moved += bytes as u64;
         }
+        self.split
+            .as_mut()
+            .expect("a split render has its split")
+            .sums = total;
         Ok(moved)
     }
 
@@ -455,10 +483,8 @@ impl<'a> Renderer<'a> {
         let updates = self
             .devices()
             .map(|d| {
-                d.ctx.submit(&what, |rec| {
-                    rec.barrier();
-                    d.record_stage(rec, iteration, Stage::UpdateFromSums, &mut None);
-                })
+                d.ctx
+                    .submit(&what, |rec| d.record_split_update(rec, iteration))
             })
             .collect::<Result<Vec<_>, _>>()?;
         Renderer::wait_for_all(updates, start)?;

@@ -234,8 +234,11 @@ pub struct Renderer<'a> {
     peers: Vec<Renderer<'a>>,
     /// How the photon paths are split across the devices, and the exchange's cost; None on one.
     split: Option<device_split::DeviceSplit>,
-    /// The other processes of a render on several machines (`Renderer::join_ranks`).
+    /// The other processes of a render on several machines (`Renderer::on_ranks`).
     ranks: Option<&'a dyn Ranks>,
+    /// On several devices, the host-visible copy of the pass sums the exchange reads and
+    /// writes (device_split.rs).
+    exchange_buffer: Option<crate::gpu::GpuBuffer>,
 }
 
 /// An iteration's stages in the order they run, each ending at a barrier: `record_iteration`
@@ -369,6 +372,7 @@ impl<'a> Renderer<'a> {
             peers: Vec::new(),
             split: None,
             ranks: None,
+            exchange_buffer: None,
         };
         // From here on Drop releases whatever was created.
         renderer.buffers = Some(resources::create_buffers(
@@ -379,6 +383,10 @@ impl<'a> Renderer<'a> {
             &renderer.plan,
         )?);
         renderer.timer = PassTimer::new(ctx, timed_spans_per_iteration() * MAX_BATCH + 1)?;
+        if renderer.plan.devices > 1 {
+            let size = renderer.buffers().get(BINDING_PASS_SUMS).size;
+            renderer.exchange_buffer = Some(ctx.create_host_buffer("pass sums exchange", size)?);
+        }
         Ok(renderer)
     }
 
@@ -569,6 +577,9 @@ impl Drop for Renderer<'_> {
         }
         if let Some(b) = self.buffers.take() {
             b.destroy(self.ctx);
+        }
+        if let Some(b) = self.exchange_buffer.take() {
+            self.ctx.destroy_buffer(b);
         }
         self.pipelines.destroy(self.ctx);
         self.bindings.destroy(self.ctx);

@@ -384,10 +384,17 @@ pub fn memory_plan(
         .filter_map(|b| buffers.iter().find(|(binding, _, _)| binding == b))
         .map(|(_, _, bytes)| ("state snapshot", *bytes))
         .collect();
+    // On several devices the pass sums have a host-visible twin the exchange reads and writes.
+    let exchange: Vec<(&'static str, u64)> = buffers
+        .iter()
+        .filter(|(binding, _, _)| *binding == BINDING_PASS_SUMS && render_plan.devices > 1)
+        .map(|(_, _, bytes)| ("pass sums exchange (host-visible)", *bytes))
+        .collect();
     let plan = buffers
         .into_iter()
         .map(|(_, name, bytes)| (name, bytes))
         .chain(snapshots)
+        .chain(exchange)
         .collect();
     Ok((plan, data.bvh_depth, data.bvh_build))
 }
