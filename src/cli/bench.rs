@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use clap::Args;
 
-use super::{open_devices, CliResult, ModeArg};
+use super::{open_devices, CliError, CliResult, ModeArg};
 use sppm::gpu::GpuContext;
 use sppm::output::{compare, read_reference};
 use sppm::render::plan::{feature_spec_ids, spec_constant_names};
@@ -79,12 +79,16 @@ pub(crate) fn median(values: &mut [f64]) -> f64 {
 
 pub(crate) fn bench(args: &BenchArgs) -> CliResult {
     if args.profile.is_some() && args.scenes.len() != 1 {
-        return Err("--profile traces one scene: give exactly one".into());
+        return Err(CliError::flag("--profile", "traces one scene: give exactly one").into());
     }
     let contexts = open_devices(args.device.as_deref(), false)?;
     let ctx = &contexts[0];
     if contexts.len() > 1 && (args.long_run || args.all_features || args.one_grid_level) {
-        return Err("--long-run, --all-features and --one-grid-level run on one device".into());
+        return Err(CliError::flag(
+            "--device",
+            "lists several devices, and --long-run, --all-features and --one-grid-level run on one",
+        )
+        .into());
     }
     for c in &contexts {
         println!("device: {} ({})", c.info.name, c.info.driver);

@@ -4,6 +4,8 @@
 use clap::{Args, ValueEnum};
 
 use sppm::gpu::{GpuContext, GpuError, Validation};
+
+use super::CliError;
 use sppm::render::plan::distribution_effects;
 use sppm::render::{DirectLighting, Mode, Ranks, RenderSettings};
 use sppm::scene::{EnvironmentOverride, LoadOptions, Scene};
@@ -165,7 +167,11 @@ pub(crate) fn settings_from(
     // Options that the mode would ignore are refused rather than silently dropped.
     match (mode, common.alpha) {
         (Mode::Pm, Some(alpha)) if alpha != 1.0 => {
-            return Err(format!("--alpha {alpha} contradicts --mode pm (alpha 1)").into())
+            return Err(CliError::flag(
+                "--alpha",
+                format!("{alpha} contradicts --mode pm (alpha 1)"),
+            )
+            .into())
         }
         _ => {}
     }
@@ -173,7 +179,11 @@ pub(crate) fn settings_from(
         && common.hit_points_per_pixel.is_some()
         && !matches!(common.mode, ModeArg::Auto)
     {
-        return Err("--hit-points-per-pixel applies to --mode ppm (or auto) only".into());
+        return Err(CliError::flag(
+            "--hit-points-per-pixel",
+            "applies to --mode ppm (or auto) only",
+        )
+        .into());
     }
     let defaults = RenderSettings::default();
     let (width, height) = scene.image_size(common.width, common.height);
@@ -245,7 +255,11 @@ pub(crate) fn device_selectors(
         Some(list) => {
             let items: Vec<String> = list.split(',').map(|s| s.trim().to_string()).collect();
             if items.iter().any(String::is_empty) {
-                return Err(format!("--device {list}: an entry of the list is empty").into());
+                return Err(CliError::flag(
+                    "--device",
+                    format!("{list}: an entry of the list is empty"),
+                )
+                .into());
             }
             items.into_iter().map(Some).collect()
         }
@@ -291,11 +305,7 @@ pub(crate) fn join_ranks() -> Result<Option<Box<dyn Ranks>>, Box<dyn std::error:
 #[cfg(not(feature = "mpi"))]
 pub(crate) fn join_ranks() -> Result<Option<Box<dyn Ranks>>, Box<dyn std::error::Error>> {
     match std::env::var("OMPI_COMM_WORLD_SIZE").or_else(|_| std::env::var("PMI_SIZE")) {
-        Ok(size) if size != "1" => Err(format!(
-            "started by an MPI launcher as one of {size} processes, but this sppm was built \
-             without the `mpi` feature: build it with `cargo build --release --features mpi`"
-        )
-        .into()),
+        Ok(processes) if processes != "1" => Err(CliError::MpiNotBuiltIn { processes }.into()),
         _ => Ok(None),
     }
 }

@@ -8,7 +8,7 @@ use sppm::output::{write_exr, write_png, Checkpoint, Image};
 use sppm::render::merge::{merge as merge_runs, BoundSettings};
 
 use super::render::{check_output_folders, output_layers};
-use super::{BoundArgs, CliResult};
+use super::{BoundArgs, CliError, CliResult};
 
 #[derive(Args)]
 pub(crate) struct MergeArgs {
@@ -31,7 +31,11 @@ pub(crate) struct MergeArgs {
 pub(crate) fn merge(args: &MergeArgs) -> CliResult {
     check_output_folders(std::iter::once(&args.output).chain(&args.png))?;
     if !(args.bound.confidence > 0.0 && args.bound.confidence < 1.0) {
-        return Err(format!("--confidence {} must be in (0, 1)", args.bound.confidence).into());
+        return Err(CliError::flag(
+            "--confidence",
+            format!("{} must be in (0, 1)", args.bound.confidence),
+        )
+        .into());
     }
     let checkpoints = args
         .checkpoints

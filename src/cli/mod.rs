@@ -5,6 +5,7 @@ mod bench;
 mod common_args;
 mod compare;
 mod devices;
+mod error;
 mod info;
 mod merge;
 mod plot;
@@ -17,6 +18,7 @@ pub(crate) use common_args::{
 };
 pub(crate) use compare::compare_images;
 pub(crate) use devices::devices;
+pub(crate) use error::CliError;
 pub(crate) use info::info;
 pub(crate) use merge::{merge, MergeArgs};
 pub(crate) use plot::plot;

@@ -2,12 +2,12 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{CliResult, MetricArg};
+use super::{CliError, CliResult, MetricArg};
 use sppm::output::{plot_reports, PlotMetric, Report};
 
 pub(crate) fn plot(paths: &[PathBuf], output: &Path, metric: MetricArg) -> CliResult {
     if paths.is_empty() {
-        return Err("give at least one report".into());
+        return Err(CliError::NoReports.into());
     }
     let reports = paths
         .iter()

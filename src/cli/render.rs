@@ -20,7 +20,8 @@ use sppm::scene::{Scene, AUTO_CAMERA_RULE};
 use super::common_args::{join_ranks, local_rank};
 use super::signals::StopSignals;
 use super::{
-    device_selectors, open_device, open_devices, settings_from, CliResult, CommonArgs, Interrupted,
+    device_selectors, open_device, open_devices, settings_from, CliError, CliResult, CommonArgs,
+    Interrupted,
 };
 
 #[derive(Args)]
@@ -167,8 +168,11 @@ pub(crate) fn check_output_folders<'a>(targets: impl Iterator<Item = &'a PathBuf
             .filter(|d| !d.as_os_str().is_empty())
             .unwrap_or(Path::new("."));
         if !dir.is_dir() {
-            let (dir, target) = (dir.display(), target.display());
-            return Err(format!("output folder {dir} of {target} does not exist").into());
+            return Err(CliError::OutputFolder {
+                dir: dir.to_path_buf(),
+                target: target.clone(),
+            }
+            .into());
         }
     }
     Ok(())
@@ -210,22 +214,28 @@ fn check_arguments(args: &RenderArgs) -> Result<Option<Duration>, Box<dyn std::e
             .chain(&args.checkpoint),
     )?;
     if !(args.checkpoint_every > 0.0 && args.checkpoint_every.is_finite()) {
-        return Err(format!(
-            "--checkpoint-every {} must be a positive number of seconds",
+        let problem = format!(
+            "{} must be a positive number of seconds",
             args.checkpoint_every
-        )
-        .into());
+        );
+        return Err(CliError::flag("--checkpoint-every", problem).into());
     }
     if !(args.fraction > 0.0 && args.fraction <= 1.0) {
-        return Err(format!("--fraction {} must be in (0, 1]", args.fraction).into());
+        return Err(
+            CliError::flag("--fraction", format!("{} must be in (0, 1]", args.fraction)).into(),
+        );
     }
     if let Some(e) = args.target_error {
         if !(e > 0.0 && e.is_finite()) {
-            return Err(format!("--target-error {e} must be a positive radiance").into());
+            return Err(CliError::flag(
+                "--target-error",
+                format!("{e} must be a positive radiance"),
+            )
+            .into());
         }
     }
     if args.bounded_png.is_some() && args.threshold.or(args.target_error).is_none() {
-        return Err("--bounded-png needs --threshold or --target-error".into());
+        return Err(CliError::flag("--bounded-png", "needs --threshold or --target-error").into());
     }
     match std::env::var(CHECKPOINT_PAUSE_VARIABLE) {
         Ok(ms) => Ok(Some(Duration::from_millis(ms.parse().map_err(|_| {
@@ -278,7 +288,11 @@ fn checkpoint_to_resume(
     let this = state_settings(scene, settings);
     let source = scene.source.display().to_string();
     if let Some(why) = checkpoint.refusal(&source, &scene.content_hash, &this) {
-        return Err(format!("cannot resume from {}: {why}", path.display()).into());
+        return Err(CliError::Resume {
+            path: path.to_path_buf(),
+            why,
+        }
+        .into());
     }
     Ok(Some(checkpoint))
 }
@@ -292,7 +306,10 @@ fn resume(
 ) -> CliResult {
     renderer
         .resume(checkpoint)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+        .map_err(|error| CliError::ResumeFailed {
+            path: path.to_path_buf(),
+            error,
+        })?;
     let saved = &checkpoint.header;
     if saved.device != device {
         eprintln!(
@@ -391,11 +408,11 @@ impl Progress<'_> {
     /// A failure (a lost device, memory) says what the checkpoint still holds.
     fn with_checkpoint_note(&self, e: Box<dyn std::error::Error>) -> Box<dyn std::error::Error> {
         match (&self.args.checkpoint, self.saved) {
-            (Some(path), Some(n)) => format!(
-                "{e}\nthe checkpoint {} is intact, with {n} iterations: continue with --resume {}",
-                path.display(),
-                path.display()
-            )
+            (Some(path), Some(iterations)) => CliError::CheckpointIntact {
+                error: e,
+                path: path.clone(),
+                iterations,
+            }
             .into(),
             _ => e,
         }
@@ -404,8 +421,7 @@ impl Progress<'_> {
 
 pub(crate) fn render(args: &RenderArgs) -> CliResult {
     let checkpoint_pause = check_arguments(args)?;
-    let signals = StopSignals::install()
-        .map_err(|e| format!("installing the SIGINT/SIGTERM handlers: {e}"))?;
+    let signals = StopSignals::install().map_err(CliError::SignalHandlers)?;
     let (scene, settings) = scene_and_settings(args)?;
     let reference = match &args.reference {
         Some(path) => Some(read_reference(path, settings.width, settings.height)?),
