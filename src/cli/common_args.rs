@@ -1,11 +1,13 @@
 //! Arguments that render, info and bench share, the settings and scene options they give, and
 //! the devices (and MPI ranks) they name.
 
+use std::path::{Path, PathBuf};
+
 use clap::{Args, ValueEnum};
 
 use sppm::gpu::{GpuContext, GpuError, Validation};
 
-use super::CliError;
+use super::{CliError, CliResult};
 use sppm::render::plan::distribution_effects;
 use sppm::render::{DirectLighting, Mode, Ranks, RenderSettings};
 use sppm::scene::{EnvironmentOverride, LoadOptions, Scene};
@@ -316,4 +318,22 @@ pub(crate) fn local_rank() -> usize {
     return sppm::cluster::MpiRanks::local_rank();
     #[cfg(not(feature = "mpi"))]
     0
+}
+
+/// Refuses an output whose folder does not exist, before anything is rendered.
+pub(crate) fn check_output_folders<'a>(targets: impl Iterator<Item = &'a PathBuf>) -> CliResult {
+    for target in targets {
+        let dir = target
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if !dir.is_dir() {
+            return Err(CliError::OutputFolder {
+                dir: dir.to_path_buf(),
+                target: target.clone(),
+            }
+            .into());
+        }
+    }
+    Ok(())
 }

@@ -7,7 +7,8 @@ use clap::Args;
 use sppm::output::{write_exr, write_png, Checkpoint, Image};
 use sppm::render::merge::{merge as merge_runs, BoundSettings};
 
-use super::render::{check_output_folders, output_layers};
+use super::common_args::check_output_folders;
+use super::render::output_layers;
 use super::{BoundArgs, CliError, CliResult};
 
 #[derive(Args)]

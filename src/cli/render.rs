@@ -17,7 +17,7 @@ use sppm::render::{
 };
 use sppm::scene::{Scene, AUTO_CAMERA_RULE};
 
-use super::common_args::{join_ranks, local_rank};
+use super::common_args::{check_output_folders, join_ranks, local_rank};
 use super::signals::StopSignals;
 use super::{
     device_selectors, open_device, open_devices, settings_from, CliError, CliResult, CommonArgs,
@@ -157,23 +157,6 @@ pub(crate) fn save(
     write_exr(&args.output, &out.image, &layer_refs, &metadata)?;
     if let Some(png) = &args.png {
         write_png(png, &out.image, args.exposure)?;
-    }
-    Ok(())
-}
-
-pub(crate) fn check_output_folders<'a>(targets: impl Iterator<Item = &'a PathBuf>) -> CliResult {
-    for target in targets {
-        let dir = target
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        if !dir.is_dir() {
-            return Err(CliError::OutputFolder {
-                dir: dir.to_path_buf(),
-                target: target.clone(),
-            }
-            .into());
-        }
     }
     Ok(())
 }
@@ -419,6 +402,22 @@ impl Progress<'_> {
     }
 }
 
+/// The devices of `--device`; one per rank on several machines: this rank's entry of the list,
+/// by its place on its machine.
+fn render_devices(
+    common: &CommonArgs,
+    ranked: bool,
+) -> Result<Vec<GpuContext>, Box<dyn std::error::Error>> {
+    if !ranked {
+        return open_devices(common.device.as_deref(), common.validation);
+    }
+    let selectors = device_selectors(common.device.as_deref())?;
+    let mine = &selectors[local_rank() % selectors.len()];
+    Ok(vec![open_device(mine.as_deref(), common.validation)?])
+}
+
+/// `sppm render`, top to bottom: arguments, scene, devices (and ranks), resume, the render loop,
+/// outputs. Long (about 85 lines) because it is that one sequence; each step is a call.
 pub(crate) fn render(args: &RenderArgs) -> CliResult {
     let checkpoint_pause = check_arguments(args)?;
     let signals = StopSignals::install().map_err(CliError::SignalHandlers)?;
@@ -429,15 +428,7 @@ pub(crate) fn render(args: &RenderArgs) -> CliResult {
     };
     let resume_from = checkpoint_to_resume(args, &scene, &settings)?;
     let ranks = join_ranks()?;
-    let contexts = match &ranks {
-        // One device per rank: this rank's entry of a --device list, by its place on its machine.
-        Some(_) => {
-            let selectors = device_selectors(args.common.device.as_deref())?;
-            let mine = &selectors[local_rank() % selectors.len()];
-            vec![open_device(mine.as_deref(), args.common.validation)?]
-        }
-        None => open_devices(args.common.device.as_deref(), args.common.validation)?,
-    };
+    let contexts = render_devices(&args.common, ranks.is_some())?;
     let ctx = &contexts[0];
     let mut renderer = match ranks.as_deref() {
         Some(r) => Renderer::on_ranks(ctx, r, &scene, settings)?,

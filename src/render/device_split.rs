@@ -414,6 +414,61 @@ impl<'a> Renderer<'a> {
             .collect()
     }
 
+    /// The first submission of iteration `iteration` on every device, each its `ranges` entry
+    /// of the photon pass's workgroups; returns their counters and busy seconds from `start`.
+    fn submit_split_sums(
+        &self,
+        iteration: u32,
+        ranges: &[(u32, u32)],
+        start: Instant,
+    ) -> Result<(Vec<Counters>, Vec<f64>), RenderError> {
+        let what = format!(
+            "iteration {} on {} devices (camera, photon, grid and gather passes)",
+            iteration + 1,
+            self.split.as_ref().map_or(1, |s| s.throughput.len())
+        );
+        let submissions = self
+            .devices()
+            .zip(ranges)
+            .map(|(d, range)| {
+                d.ctx
+                    .submit(&what, |rec| d.record_split_sums(rec, iteration, *range))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let busy = Renderer::wait_for_all(submissions, start)?;
+        let counters = self
+            .devices()
+            .map(|d| d.read_counters())
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok((counters, busy))
+    }
+
+    /// Whether a submission that left `counters` fitted this device's photon buffers.
+    fn fits(&self, counters: &Counters) -> bool {
+        self.capacity
+            .holds(counters.photons_peak, counters.grid_entries_peak)
+    }
+
+    /// After an overflow on some device (of some rank): every device put back as the iteration
+    /// found it, those whose photons did not fit (`counters`) with larger buffers.
+    fn restore_after_overflow(&mut self, counters: &[Counters]) -> Result<(), RenderError> {
+        let mut peers = std::mem::take(&mut self.peers);
+        let devices = std::iter::once(&mut *self).chain(peers.iter_mut());
+        let restored = devices.zip(counters).try_for_each(|(d, c)| {
+            if d.fits(c) {
+                d.ctx.submit_and_wait(
+                    "restoring the state before an overflowed submission",
+                    |rec| d.buffers().record_snapshot(rec, true),
+                )?;
+                Ok(())
+            } else {
+                d.restore_and_grow(c.photons_peak, c.grid_entries_peak)
+            }
+        });
+        self.peers = peers;
+        restored
+    }
+
     /// One iteration on every device: each device's share of the photon paths and its pass
     /// sums, the exchange, then the same update on every device. An iteration whose photons
     /// did not fit some device's buffers is run again on all, from the state it started with.
@@ -434,47 +489,14 @@ impl<'a> Renderer<'a> {
             let split = self.split.as_ref().expect("a split render has its split");
             let ranges = split.ranges(groups)[first_device..first_device + local].to_vec();
             let start = Instant::now();
-            let what = format!(
-                "iteration {} on {} devices (camera, photon, grid and gather passes)",
-                iteration + 1,
-                split.throughput.len()
-            );
-            let submissions = self
-                .devices()
-                .zip(&ranges)
-                .map(|(d, range)| {
-                    d.ctx
-                        .submit(&what, |rec| d.record_split_sums(rec, iteration, *range))
-                })
-                .collect::<Result<Vec<_>, _>>()?;
-            let busy = Renderer::wait_for_all(submissions, start)?;
-            let counters = self
-                .devices()
-                .map(|d| d.read_counters())
-                .collect::<Result<Vec<_>, _>>()?;
-            let fits =
-                |d: &Renderer, c: &Counters| d.capacity.holds(c.photons_peak, c.grid_entries_peak);
-            let overflowed = !self.devices().zip(&counters).all(|(d, c)| fits(d, c));
+            let (counters, busy) = self.submit_split_sums(iteration, &ranges, start)?;
+            let overflowed = !self.devices().zip(&counters).all(|(d, c)| d.fits(c));
             if !self.on_any_rank(overflowed) {
                 break (counters, busy, ranges, start);
             }
             // The wasted submission still counts against --time.
             self.stats.elapsed += start.elapsed();
-            let mut peers = std::mem::take(&mut self.peers);
-            let devices = std::iter::once(&mut *self).chain(peers.iter_mut());
-            let restored = devices.zip(&counters).try_for_each(|(d, c)| {
-                if fits(d, c) {
-                    d.ctx.submit_and_wait(
-                        "restoring the state before an overflowed submission",
-                        |rec| d.buffers().record_snapshot(rec, true),
-                    )?;
-                    Ok(())
-                } else {
-                    d.restore_and_grow(c.photons_peak, c.grid_entries_peak)
-                }
-            });
-            self.peers = peers;
-            restored?;
+            self.restore_after_overflow(&counters)?;
         };
         let exchange_start = Instant::now();
         let moved = self.exchange_pass_sums()?;
