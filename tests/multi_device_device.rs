@@ -28,13 +28,7 @@ fn devices(n: usize) -> Option<Vec<GpuContext>> {
 
 /// The bits of the image, the radii, the photon counts and the error layers.
 fn output_bits(out: &RenderOutput) -> Vec<u32> {
-    let mut bits: Vec<u32> = out
-        .image
-        .pixels
-        .iter()
-        .flatten()
-        .map(|v| v.to_bits())
-        .collect();
+    let mut bits = common::image_bits(&out.image);
     bits.extend(out.radius.iter().map(|r| r.to_bits()));
     bits.extend(
         out.photon_count

@@ -23,10 +23,7 @@ impl Renderer<'_> {
             } else {
                 self.submit_batch(count)?
             };
-            if self
-                .capacity
-                .holds(counters.photons_peak, counters.grid_entries_peak)
-            {
+            if self.fits(&counters) {
                 self.finish_batch(count, &counters)?;
                 return Ok(true);
             }
@@ -55,14 +52,7 @@ impl Renderer<'_> {
             if let Some(t) = timer.as_mut() {
                 t.reset(rec);
             }
-            self.buffers().record_snapshot(rec, false);
-            rec.fill(
-                self.buffers().get(BINDING_COUNTERS),
-                0,
-                ash::vk::WHOLE_SIZE,
-                0,
-            );
-            rec.barrier();
+            self.record_submission_start(rec);
             for i in 0..count {
                 self.record_iteration(rec, first + i, &mut timer);
             }
@@ -83,6 +73,33 @@ impl Renderer<'_> {
         self.read_counters()
     }
 
+    /// What every submission of iterations starts with: the lasting state copied aside (to
+    /// run it again after an overflow, or to abandon it), the counters zeroed.
+    pub(super) fn record_submission_start(&self, rec: &mut Recorder) {
+        self.buffers().record_snapshot(rec, false);
+        rec.fill(
+            self.buffers().get(BINDING_COUNTERS),
+            0,
+            ash::vk::WHOLE_SIZE,
+            0,
+        );
+        rec.barrier();
+    }
+
+    /// Puts the lasting state back as the last submission found it (`record_submission_start`).
+    pub(super) fn restore_state(&self, what: &str) -> Result<(), RenderError> {
+        self.ctx.submit_and_wait(what, |rec| {
+            self.buffers().record_snapshot(rec, true);
+        })?;
+        Ok(())
+    }
+
+    /// Whether the photons of a submission that left `counters` fitted their buffers.
+    pub(super) fn fits(&self, counters: &Counters) -> bool {
+        self.capacity
+            .holds(counters.photons_peak, counters.grid_entries_peak)
+    }
+
     /// The counters the last submission left.
     pub(super) fn read_counters(&self) -> Result<Counters, RenderError> {
         Ok(*bytemuck::from_bytes(
@@ -99,12 +116,7 @@ impl Renderer<'_> {
         entries: u32,
     ) -> Result<(), RenderError> {
         let start = Instant::now();
-        self.ctx.submit_and_wait(
-            "restoring the state before an overflowed submission",
-            |rec| {
-                self.buffers().record_snapshot(rec, true);
-            },
-        )?;
+        self.restore_state("restoring the state before an overflowed submission")?;
         let capacity =
             self.capacity
                 .grown(photons, entries, photon_limits(self.ctx, &self.settings))?;

@@ -136,43 +136,42 @@ impl DeviceSplit {
     }
 }
 
-/// `sum += add` for 64-bit fixed point held as `[lo, hi]` (two's complement wraps, so the signed
-/// Laplacian sums add the same way).
-fn add_fixed64(sum: &mut [u32; 2], add: [u32; 2]) {
-    let total =
-        (sum[0] as u64 | (sum[1] as u64) << 32).wrapping_add(add[0] as u64 | (add[1] as u64) << 32);
-    *sum = [total as u32, (total >> 32) as u32];
-}
-
-/// Adds one device's pass sums into the running total, hit point by hit point.
-fn add_pass_sums(total: &mut [PassSums], device: &[PassSums]) {
-    for (t, d) in total.iter_mut().zip(device) {
-        t.photons = t.photons.wrapping_add(d.photons);
-        add_fixed64(&mut t.phi_r, d.phi_r);
-        add_fixed64(&mut t.phi_g, d.phi_g);
-        add_fixed64(&mut t.phi_b, d.phi_b);
-        add_fixed64(&mut t.laplacian_r, d.laplacian_r);
-        add_fixed64(&mut t.laplacian_g, d.laplacian_g);
-        add_fixed64(&mut t.laplacian_b, d.laplacian_b);
+/// Adds one device's pass sums, as little-endian 64-bit words, into `total`, wrapping. A
+/// `PassSums` is 8 such words: M (with its zero pad above) and the `[lo, hi]` halves of each
+/// fixed-point sum, so a word add is the exact 64-bit add of each (two's complement for the
+/// Laplacian's); the all-reduce across ranks (ranks.rs) adds the same words.
+fn add_words(total: &mut [u64], device: &[u8]) {
+    for (t, word) in total.iter_mut().zip(device.chunks_exact(8)) {
+        let bytes: [u8; 8] = word.try_into().expect("chunks_exact gives 8 bytes");
+        *t = t.wrapping_add(u64::from_le_bytes(bytes));
     }
 }
 
-/// The iteration's counters across the devices: the photon counts summed, the camera counts
-/// (the same on every device) the lead's.
-fn combined_counters(lead: &Counters, all: &[Counters]) -> Counters {
-    fn wide(lo: u32, hi: u32) -> u64 {
-        lo as u64 | (hi as u64) << 32
-    }
-    let sum = |f: fn(&Counters) -> u32| all.iter().map(f).fold(0u32, u32::wrapping_add);
-    let sum_wide = |f: fn(&Counters) -> u64| all.iter().map(f).sum::<u64>();
-    let flux_cut = sum_wide(|c| wide(c.photon_flux_cut_lo, c.photon_flux_cut_hi));
-    let scanned = sum_wide(|c| wide(c.grid_entries_scanned_lo, c.grid_entries_scanned_hi));
+/// The counters the devices' photon paths add to: stored photons, photon rays, grid entries,
+/// paths cut, paths done, flux cut and entries scanned (64-bit ones whole).
+fn photon_counts(c: &Counters) -> [u64; 7] {
+    let wide = |lo: u32, hi: u32| lo as u64 | (hi as u64) << 32;
+    [
+        c.photons_stored as u64,
+        c.photon_rays as u64,
+        c.grid_entries as u64,
+        c.photon_paths_cut as u64,
+        c.photon_paths_done as u64,
+        wide(c.photon_flux_cut_lo, c.photon_flux_cut_hi),
+        wide(c.grid_entries_scanned_lo, c.grid_entries_scanned_hi),
+    ]
+}
+
+/// `lead`'s counters (the camera ones are the same on every device) with the photon counts
+/// `counts` (`photon_counts`, summed over the devices).
+fn with_photon_counts(lead: &Counters, counts: [u64; 7]) -> Counters {
+    let [stored, rays, entries, cut, done, flux_cut, scanned] = counts;
     Counters {
-        photons_stored: sum(|c| c.photons_stored),
-        photon_rays: sum(|c| c.photon_rays),
-        grid_entries: sum(|c| c.grid_entries),
-        photon_paths_cut: sum(|c| c.photon_paths_cut),
-        photon_paths_done: sum(|c| c.photon_paths_done),
+        photons_stored: stored as u32,
+        photon_rays: rays as u32,
+        grid_entries: entries as u32,
+        photon_paths_cut: cut as u32,
+        photon_paths_done: done as u32,
         photon_flux_cut_lo: flux_cut as u32,
         photon_flux_cut_hi: (flux_cut >> 32) as u32,
         grid_entries_scanned_lo: scanned as u32,
@@ -268,14 +267,7 @@ impl<'a> Renderer<'a> {
     /// The first submission of a split iteration: the visible points, this device's photon
     /// paths (workgroups `range`), its grid and its pass sums.
     fn record_split_sums(&self, rec: &mut crate::gpu::Recorder, iteration: u32, range: (u32, u32)) {
-        self.buffers().record_snapshot(rec, false);
-        rec.fill(
-            self.buffers().get(BINDING_COUNTERS),
-            0,
-            ash::vk::WHOLE_SIZE,
-            0,
-        );
-        rec.barrier();
+        self.record_submission_start(rec);
         let photons = Stage::Photons {
             groups: Some(range),
         };
@@ -335,17 +327,13 @@ impl<'a> Renderer<'a> {
     fn exchange_pass_sums(&mut self) -> Result<u64, RenderError> {
         let bytes = self.frame.hit_point_count as usize * std::mem::size_of::<PassSums>();
         let split = self.split.as_mut().expect("a split render has its split");
-        // As 64-bit words for the all-reduce (PassSums is 8 of them), viewed as PassSums here.
+        // As 64-bit words (`add_words`).
         let mut total = std::mem::take(&mut split.sums);
         total.clear();
         total.resize(bytes / 8, 0);
         let mut moved = 0;
         for device in self.devices() {
-            let host = &device.exchange_buffer().mapped()?[..bytes];
-            add_pass_sums(
-                bytemuck::cast_slice_mut(&mut total),
-                bytemuck::cast_slice(host),
-            );
+            add_words(&mut total, &device.exchange_buffer().mapped()?[..bytes]);
             moved += bytes as u64;
         }
         if let Some(ranks) = self.ranks {
@@ -369,36 +357,19 @@ impl<'a> Renderer<'a> {
         Ok(moved)
     }
 
-    /// The iteration's counters over this process's devices (`combined_counters`) and then
-    /// over the ranks: the photon counts summed.
+    /// The iteration's counters: the photon counts summed over this process's devices and the
+    /// ranks, the camera counts the lead's.
     fn counters_over_ranks(&self, counters: &[Counters]) -> Counters {
-        let mut combined = combined_counters(&counters[0], counters);
-        let Some(ranks) = self.ranks else {
-            return combined;
-        };
-        let wide = |lo: u32, hi: u32| lo as u64 | (hi as u64) << 32;
-        let c = &combined;
-        let mut sums = [
-            c.photons_stored as u64,
-            c.photon_rays as u64,
-            c.grid_entries as u64,
-            c.photon_paths_cut as u64,
-            c.photon_paths_done as u64,
-            wide(c.photon_flux_cut_lo, c.photon_flux_cut_hi),
-            wide(c.grid_entries_scanned_lo, c.grid_entries_scanned_hi),
-        ];
-        ranks.sum(&mut sums);
-        let [stored, rays, entries, cut, done, flux_cut, scanned] = sums;
-        combined.photons_stored = stored as u32;
-        combined.photon_rays = rays as u32;
-        combined.grid_entries = entries as u32;
-        combined.photon_paths_cut = cut as u32;
-        combined.photon_paths_done = done as u32;
-        combined.photon_flux_cut_lo = flux_cut as u32;
-        combined.photon_flux_cut_hi = (flux_cut >> 32) as u32;
-        combined.grid_entries_scanned_lo = scanned as u32;
-        combined.grid_entries_scanned_hi = (scanned >> 32) as u32;
-        combined
+        let mut counts = [0u64; 7];
+        for c in counters {
+            for (sum, count) in counts.iter_mut().zip(photon_counts(c)) {
+                *sum += count;
+            }
+        }
+        if let Some(ranks) = self.ranks {
+            ranks.sum(&mut counts);
+        }
+        with_photon_counts(&counters[0], counts)
     }
 
     /// Every device's (photon paths, busy seconds) of the iteration, of every rank in order.
@@ -443,12 +414,6 @@ impl<'a> Renderer<'a> {
         Ok((counters, busy))
     }
 
-    /// Whether a submission that left `counters` fitted this device's photon buffers.
-    fn fits(&self, counters: &Counters) -> bool {
-        self.capacity
-            .holds(counters.photons_peak, counters.grid_entries_peak)
-    }
-
     /// After an overflow on some device (of some rank): every device put back as the iteration
     /// found it, those whose photons did not fit (`counters`) with larger buffers.
     fn restore_after_overflow(&mut self, counters: &[Counters]) -> Result<(), RenderError> {
@@ -456,11 +421,7 @@ impl<'a> Renderer<'a> {
         let devices = std::iter::once(&mut *self).chain(peers.iter_mut());
         let restored = devices.zip(counters).try_for_each(|(d, c)| {
             if d.fits(c) {
-                d.ctx.submit_and_wait(
-                    "restoring the state before an overflowed submission",
-                    |rec| d.buffers().record_snapshot(rec, true),
-                )?;
-                Ok(())
+                d.restore_state("restoring the state before an overflowed submission")
             } else {
                 d.restore_and_grow(c.photons_peak, c.grid_entries_peak)
             }
@@ -562,13 +523,47 @@ mod tests {
     }
 
     #[test]
-    fn fixed_point_sums_add_with_carry_and_wrap_for_negative_values() {
-        let mut sum = [u32::MAX, 0];
-        add_fixed64(&mut sum, [1, 0]);
-        assert_eq!(sum, [0, 1]);
-        // -1 in two's complement plus 5 is 4.
-        let mut signed = [u32::MAX, u32::MAX];
-        add_fixed64(&mut signed, [5, 0]);
-        assert_eq!(signed, [4, 0]);
+    fn pass_sums_add_as_words_with_carry_and_wrap_for_negative_values() {
+        let device = |sums: PassSums| bytemuck::bytes_of(&sums).to_vec();
+        let one = PassSums {
+            photons: 3,
+            phi_r: [u32::MAX, 0],
+            laplacian_g: [u32::MAX, u32::MAX], // -1
+            ..PassSums::default()
+        };
+        let other = PassSums {
+            photons: 4,
+            phi_r: [1, 0],
+            laplacian_g: [5, 0],
+            ..PassSums::default()
+        };
+        let mut total = vec![0u64; std::mem::size_of::<PassSums>() / 8];
+        add_words(&mut total, &device(one));
+        add_words(&mut total, &device(other));
+        let sum: &PassSums = bytemuck::from_bytes(bytemuck::cast_slice(&total));
+        assert_eq!(sum.photons, 7);
+        assert_eq!(sum.pad0, 0);
+        // The carry out of the low half reaches the high one.
+        assert_eq!(sum.phi_r, [0, 1]);
+        // -1 + 5 = 4 in two's complement.
+        assert_eq!(sum.laplacian_g, [4, 0]);
+        assert_eq!(sum.phi_g, [0, 0]);
+    }
+
+    #[test]
+    fn photon_counts_round_trip_and_keep_the_lead_camera_counts() {
+        let lead = Counters {
+            camera_rays: 11,
+            photons_stored: 2,
+            photon_flux_cut_lo: u32::MAX,
+            photon_flux_cut_hi: 1,
+            ..Counters::default()
+        };
+        let mut counts = photon_counts(&lead);
+        counts[5] += 1;
+        let back = with_photon_counts(&lead, counts);
+        assert_eq!(back.camera_rays, 11);
+        assert_eq!(back.photons_stored, 2);
+        assert_eq!((back.photon_flux_cut_lo, back.photon_flux_cut_hi), (0, 2));
     }
 }

@@ -65,22 +65,11 @@ impl<'a> Renderer<'a> {
         }
         self.ctx
             .submit_and_wait("the state snapshot of a staged iteration", |rec| {
-                self.buffers().record_snapshot(rec, false);
-                rec.fill(
-                    self.buffers().get(BINDING_COUNTERS),
-                    0,
-                    ash::vk::WHOLE_SIZE,
-                    0,
-                );
+                self.record_submission_start(rec)
             })?;
         for stage in self.stages() {
             if self.stop_check.as_ref().is_some_and(|(stop, _)| stop()) {
-                self.ctx.submit_and_wait(
-                    "restoring the state of an abandoned iteration",
-                    |rec| {
-                        self.buffers().record_snapshot(rec, true);
-                    },
-                )?;
+                self.restore_state("restoring the state of an abandoned iteration")?;
                 self.stats.elapsed += start.elapsed();
                 return Ok(None);
             }
