@@ -14,8 +14,9 @@
 // |w_p.n_s| / |w_p.n_g|: the photons' density per unit of true surface measures the irradiance
 // through it (|w_p.n_g|), the shading-normal BSDF integrates against |w_p.n_s| (as NEE does;
 // lib/shading_normals.glsl, Veach 1997 §5.3).
-// Reads: frame, visible_points, pixel_stats, direct_accum.last, photons, grid_count, grid_end,
-//        grid_entries, counters.grid_level_mask (or max_radius_bits), error_stats.
+// Reads: frame, visible_points, pixel_stats, direct_accum.last, photon_texels (the photons),
+//        grid_count, grid_end, grid_entry_texels (the grid entries), counters.grid_level_mask
+//        (or max_radius_bits), error_stats.
 // Writes: pixel_stats, error_stats (with error estimation), counters.grid_entries_scanned and
 //         gather_points_done; pass_sums (several devices: read by the update phase).
 // Dispatch: one invocation per hit point.
@@ -86,6 +87,7 @@ void main() {
         vec3 ns = n;
         if (HAS_SHADING_NORMALS) ns = unpack_visible_point_normal(vp.shading_normal);
         uint capacity = frame.grid_entry_capacity;
+        uint hash_cells = frame.hash_cells;  // read once: a storage-buffer load inside the loop loops over the lanes
         // One loop over the cells (x fastest) rather than three nested ones: lavapipe runs every
         // loop level as its own masked SIMD loop.
         ivec3 cell = lo;
@@ -108,26 +110,27 @@ void main() {
             vec3 cell_lo = vec3(this_cell) * cell_size;
             vec3 gap = center - clamp(center, cell_lo, cell_lo + vec3(cell_size));
             if (dot(gap, gap) > radius_sq * 1.001) continue;
-            uint bucket = grid_hash(this_cell, level);
+            uint bucket = grid_hash(this_cell, level, hash_cells);
             uint end = grid_end[bucket];
             uint begin = end - grid_count[bucket];
             end = min(end, capacity);  // an overflowed pass is run again (photon_scatter.comp)
             scanned += end - min(begin, end);
             for (uint e = begin; e < end; ++e) {
-                uint entry = grid_entries[e];
+                // One texel: the photon's position and its index with the level. Most photons
+                // of the buckets lie outside the radius and need nothing more.
+                uvec4 entry_texel = imageLoad(grid_entry_texels, int(e));
+                uint entry = entry_texel.w;
                 if (grid_entry_level(entry) != level) continue;
-                // The position first: most photons of the buckets lie outside the radius, and
-                // every member read is a gather across the lanes.
                 uint index = grid_entry_photon(entry);
-                vec3 position = photon_position(index);
+                vec3 position = uintBitsToFloat(entry_texel.xyz);
                 vec3 d = position - center;
                 float dist_sq = dot(d, d);
                 if (dist_sq > radius_sq) continue;
                 // Two of the cells may share a bucket: a photon counts only from its own cell,
                 // so once (every photon within the radius lies in one of the cells).
                 if (grid_cell(position, cell_size) != this_cell) continue;
-                vec3 w_photon = vec3(photons[index].direction_x, photons[index].direction_y, photons[index].direction_z);
-                vec3 flux_fixed = vec3(photons[index].flux_r, photons[index].flux_g, photons[index].flux_b);
+                vec3 w_photon = imageLoad(photon_texels, int(index * 3u + 1u)).xyz;
+                vec3 flux_fixed = imageLoad(photon_texels, int(index * 3u + 2u)).xyz;
                 vec3 f = reflection_f(s.kind, s, ns, vp.w_o, w_photon);
                 // A photon from the other side of the true surface does not count.
                 if (HAS_SHADING_NORMALS) f *= dot(n, w_photon) > 0.0 ? shading_over_geometric(w_photon, n, ns) : 0.0;

@@ -3,7 +3,7 @@
 // slot in its bucket of every level that holds hit points; grid_end starts as the exclusive
 // scan and ends as each bucket's end, so bucket b lists photons
 // grid_entries[grid_end[b] - grid_count[b] .. grid_end[b]] (in no particular order: the gather's
-// fixed-point sums do not depend on it).
+// fixed-point sums do not depend on it), each entry with the photon's position.
 // Reads: frame, photons, counters.photons_stored and grid_level_mask (or max_radius_bits),
 //        grid_count.
 // Writes: grid_end, grid_entries (none past grid_entry_capacity; the host then runs the submission
@@ -22,7 +22,7 @@ void main() {
         for (uint left = grid_level_word(w); left != 0u; left &= left - 1u) {
             uint level = w * 32u + uint(findLSB(left));
             uint slot = atomicAdd(grid_end[grid_bucket_of(x, level)], 1u);
-            if (slot < capacity) grid_entries[slot] = grid_entry(photon, level);
+            if (slot < capacity) grid_entries[slot] = GridEntry(x, grid_entry(photon, level));
         }
     }
 }

@@ -60,7 +60,12 @@ pub const BINDING_VERTEX_COLORS: u32 = 22;
 pub const BINDING_TANGENTS: u32 = 23;
 // ---- several devices (src/render/device_split.rs) ----
 pub const BINDING_PASS_SUMS: u32 = 24;
-pub const BINDING_COUNT: u32 = 25;
+// ---- texel views for the gather's reads ----
+/// RGBA32F storage texel buffer over [`BINDING_PHOTONS`]: 3 texels per [`PhotonHit`].
+pub const BINDING_PHOTON_TEXELS: u32 = 25;
+/// RGBA32UI storage texel buffer over [`BINDING_GRID_ENTRIES`]: 1 texel per [`GridEntry`].
+pub const BINDING_GRID_ENTRY_TEXELS: u32 = 26;
+pub const BINDING_COUNT: u32 = 27;
 
 // ---- specialization constant ids (SPEC_*), in order ----
 pub const SPEC_WORKGROUP_SIZE: u32 = 0;
@@ -448,15 +453,21 @@ pub struct Counters {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct PhotonHit {
-    pub position_x: f32,
-    pub position_y: f32,
-    pub position_z: f32,
-    pub direction_x: f32,
-    pub direction_y: f32,
-    pub direction_z: f32,
-    pub flux_r: f32,
-    pub flux_g: f32,
-    pub flux_b: f32,
+    pub position: [f32; 3],
+    pub pad0: f32,
+    pub direction: [f32; 3],
+    pub pad1: f32,
+    pub flux: [f32; 3],
+    pub pad2: f32,
+}
+
+/// One photon of a grid bucket (shaders/lib/interface.glsl `GridEntry`): its position and the
+/// photon index with its level (`GRID_ENTRY_LEVEL_SHIFT`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GridEntry {
+    pub position: [f32; 3],
+    pub photon_and_level: u32,
 }
 
 /// Per-render constants, one named field each, grouped by topic as `FrameConstants` in

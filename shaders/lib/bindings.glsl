@@ -18,7 +18,7 @@ layout(set = 0, binding = BINDING_PIXEL_STATS, std430) buffer PixelStatsBuffer {
 layout(set = 0, binding = BINDING_DIRECT_ACCUM, std430) buffer DirectAccumBuffer { DirectAccum direct_accum[]; };
 layout(set = 0, binding = BINDING_GRID_COUNT, std430) buffer GridCountBuffer { uint grid_count[]; };
 layout(set = 0, binding = BINDING_GRID_END, std430) buffer GridEndBuffer { uint grid_end[]; };
-layout(set = 0, binding = BINDING_GRID_ENTRIES, std430) buffer GridEntryBuffer { uint grid_entries[]; };
+layout(set = 0, binding = BINDING_GRID_ENTRIES, std430) buffer GridEntryBuffer { GridEntry grid_entries[]; };
 layout(set = 0, binding = BINDING_SCAN_BLOCKS, std430) buffer ScanBlockBuffer { uint scan_blocks[]; };
 layout(set = 0, binding = BINDING_COUNTERS, std430) buffer CounterBuffer { Counters counters; };
 layout(set = 0, binding = BINDING_OUTPUT, std430) buffer OutputBuffer { vec4 output_pixels[]; };
@@ -43,6 +43,9 @@ layout(set = 0, binding = BINDING_VERTEX_COLORS, std430) readonly buffer VertexC
 layout(set = 0, binding = BINDING_TANGENTS, std430) readonly buffer TangentBuffer { GpuTriangleTangents triangle_tangents[]; };
 // Several devices: one pass's gather sums, added across the devices by the host.
 layout(set = 0, binding = BINDING_PASS_SUMS, std430) buffer PassSumsBuffer { PassSums pass_sums[]; };
+// The gather's reads of the photons and the grid entries, as texels of views over those buffers.
+layout(set = 0, binding = BINDING_PHOTON_TEXELS, rgba32f) uniform readonly imageBuffer photon_texels;
+layout(set = 0, binding = BINDING_GRID_ENTRY_TEXELS, rgba32ui) uniform readonly uimageBuffer grid_entry_texels;
 
 layout(push_constant, std430) uniform PushBlock { PushConstants push; };
 

@@ -75,14 +75,16 @@ ivec3 grid_cell(vec3 p, float cell_size) {
 
 // Teschner et al. 2003 spatial hash, with the level as a fourth coordinate; hash_cells
 // (frame.hash_cells) is a power of two.
-uint grid_hash(ivec3 c, uint level) {
+uint grid_hash(ivec3 c, uint level, uint hash_cells) {
     uint h = (uint(c.x) * 73856093u) ^ (uint(c.y) * 19349663u) ^ (uint(c.z) * 83492791u) ^ (level * 2654435761u);
-    return h & (frame.hash_cells - 1u);
+    return h & (hash_cells - 1u);
 }
 
 // The bucket of the level-`level` cell that holds point `x` (a photon's, in photon_count and
 // photon_scatter).
-uint grid_bucket_of(vec3 x, uint level) { return grid_hash(grid_cell(x, grid_cell_size(level)), level); }
+uint grid_bucket_of(vec3 x, uint level) {
+    return grid_hash(grid_cell(x, grid_cell_size(level)), level, frame.hash_cells);
+}
 
 // The cells of `level` that a sphere (center, radius below that level's cell) overlaps: lo .. hi
 // per axis, at most 3.
@@ -98,9 +100,7 @@ uint grid_entry(uint photon, uint level) { return photon | (level << GRID_ENTRY_
 uint grid_entry_photon(uint entry) { return entry & ((1u << GRID_ENTRY_LEVEL_SHIFT) - 1u); }
 uint grid_entry_level(uint entry) { return entry >> GRID_ENTRY_LEVEL_SHIFT; }
 
-// Only the position of a stored photon: each member read is a load of its own.
-vec3 photon_position(uint index) {
-    return vec3(photons[index].position_x, photons[index].position_y, photons[index].position_z);
-}
+// Only the position of a stored photon.
+vec3 photon_position(uint index) { return photons[index].position; }
 
 #endif

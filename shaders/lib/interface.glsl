@@ -17,7 +17,7 @@
 #define BINDING_DIRECT_ACCUM    7  // DirectAccum[hit point]: compensated sum of L_direct
 #define BINDING_GRID_COUNT      8  // uint[hash_size]: photon grid entries per hash bucket
 #define BINDING_GRID_END        9  // uint[hash_size]: exclusive scan, then bucket end after scatter
-#define BINDING_GRID_ENTRIES   10  // uint[grid_entry_capacity]: photon indices by bucket
+#define BINDING_GRID_ENTRIES   10  // GridEntry[grid_entry_capacity]: photons by bucket, with their positions
 #define BINDING_SCAN_BLOCKS    11  // uint[hash_size / (SCAN_BLOCK * SCAN_ITEMS)]: per-workgroup sums of the scan
 #define BINDING_COUNTERS       12  // Counters: grid levels, photons stored, ray counts, paths cut
 #define BINDING_OUTPUT         13  // vec4[pixel]: resolved radiance (rgb), radius (a)
@@ -41,7 +41,11 @@
 #define BINDING_TANGENTS        23  // GpuTriangleTangents[], BVH order (16 bytes when no material has a normalTexture)
 // ---- several devices (src/render/device_split.rs) ----
 #define BINDING_PASS_SUMS       24  // PassSums[] per hit point (16 bytes on one device)
-#define BINDING_COUNT          25
+// ---- texel views for the gather's reads (an image load is one vector load per lane on lavapipe,
+// a storage-buffer load a loop over the lanes per component) ----
+#define BINDING_PHOTON_TEXELS      25  // rgba32f imageBuffer over BINDING_PHOTONS: 3 texels per PhotonHit
+#define BINDING_GRID_ENTRY_TEXELS  26  // rgba32ui imageBuffer over BINDING_GRID_ENTRIES: 1 texel per GridEntry
+#define BINDING_COUNT          27
 
 // ---- specialization constants (DESIGN.md §4: only what the scene needs), ids in order ----
 #define SPEC_WORKGROUP_SIZE          0  // local_size_x
@@ -369,17 +373,24 @@ struct Counters {
 };
 
 // A photon stored where the photon pass met a diffuse or glossy surface (one per bounce), for
-// the gather (photon_gather.comp). Scalars only: 36 bytes, no vec3 padding.
+// the gather (photon_gather.comp). Three 16-byte texels (BINDING_PHOTON_TEXELS): the gather
+// loads the direction and the flux as texels 1 and 2.
 struct PhotonHit {
-    float position_x;    // hit point x (world)
-    float position_y;
-    float position_z;
-    float direction_x;   // w_p: unit direction toward where the photon came from
-    float direction_y;
-    float direction_z;
-    float flux_r;        // Phi_p times the fixed-point scale (FrameConstants.flux_to_fixed)
-    float flux_g;
-    float flux_b;
+    vec3 position;       // hit point (world)
+    float pad0;
+    vec3 direction;      // w_p: unit direction toward where the photon came from
+    float pad1;
+    vec3 flux;           // Phi_p times the fixed-point scale (FrameConstants.flux_to_fixed)
+    float pad2;
+};
+
+// One photon of a grid bucket (photon_scatter.comp writes them, the gather reads them as one
+// rgba32ui texel, BINDING_GRID_ENTRY_TEXELS): the photon's position as float bits, so that a
+// gather tests the distance without loading the photon, and the photon with its level
+// (lib/grid.glsl grid_entry).
+struct GridEntry {
+    vec3 position;
+    uint photon_and_level;
 };
 
 // Per-render constants (per iteration: shutter_time, the capacities), one named field each,

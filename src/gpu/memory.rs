@@ -13,6 +13,9 @@ pub struct GpuBuffer {
     allocation: Option<Allocation>,
     pub size: u64,
     pub name: String,
+    /// A view of the whole buffer as texels (`create_texel_storage_buffer`): shaders read it as
+    /// an `imageBuffer`, whose loads lavapipe does as vector loads.
+    pub texel_view: Option<vk::BufferView>,
 }
 
 impl GpuBuffer {
@@ -141,7 +144,46 @@ impl GpuContext {
             allocation: Some(allocation),
             size,
             name: name.to_string(),
+            texel_view: None,
         })
+    }
+
+    /// A storage buffer that shaders also read through a storage texel buffer view of `format`
+    /// (16-byte texels; `size` a multiple of 16 and at most maxTexelBufferElements texels).
+    pub fn create_texel_storage_buffer(
+        &self,
+        name: &str,
+        size: u64,
+        format: vk::Format,
+    ) -> Result<GpuBuffer, GpuError> {
+        let mut buffer = self.create_buffer(
+            name,
+            size,
+            vk::BufferUsageFlags::STORAGE_BUFFER
+                | vk::BufferUsageFlags::STORAGE_TEXEL_BUFFER
+                | vk::BufferUsageFlags::TRANSFER_DST
+                | vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::GpuOnly,
+        )?;
+        let info = vk::BufferViewCreateInfo::default()
+            .buffer(buffer.buffer)
+            .format(format)
+            .offset(0)
+            .range(vk::WHOLE_SIZE);
+        // SAFETY: the buffer was made with STORAGE_TEXEL_BUFFER usage; the view is destroyed with
+        // it in destroy_buffer.
+        match unsafe { self.device.create_buffer_view(&info, None) } {
+            Ok(view) => {
+                self.set_name(view, name);
+                buffer.texel_view = Some(view);
+                Ok(buffer)
+            }
+            Err(e) => {
+                let message = format!("creating the texel view of buffer {name:?} ({size} bytes)");
+                self.destroy_buffer(buffer);
+                Err(vk_err(message)(e))
+            }
+        }
     }
 
     /// A host-visible buffer that copies go to and come from, mapped for as long as it lives:
@@ -168,6 +210,10 @@ impl GpuContext {
     }
 
     pub fn destroy_buffer(&self, mut buffer: GpuBuffer) {
+        if let Some(view) = buffer.texel_view.take() {
+            // SAFETY: the caller has waited for all work using the buffer and its view.
+            unsafe { self.device.destroy_buffer_view(view, None) };
+        }
         if let Some(allocation) = buffer.allocation.take() {
             if let Ok(mut allocator) = self.allocator.lock() {
                 let _ = allocator.free(allocation);

@@ -115,6 +115,17 @@ impl DescriptorBindings {
         unsafe { ctx.device.update_descriptor_sets(&write, &[]) };
     }
 
+    /// Points binding `binding` (a `STORAGE_TEXEL_BUFFER`) at `view`.
+    pub fn bind_texel_buffer(&self, ctx: &GpuContext, binding: u32, view: vk::BufferView) {
+        let views = [view];
+        let write = [vk::WriteDescriptorSet::default()
+            .dst_set(self.set)
+            .dst_binding(binding)
+            .descriptor_type(vk::DescriptorType::STORAGE_TEXEL_BUFFER)
+            .texel_buffer_view(&views)];
+        unsafe { ctx.device.update_descriptor_sets(&write, &[]) };
+    }
+
     /// Points binding `binding` (a `STORAGE_IMAGE`) at `image` in the `GENERAL` layout.
     pub fn bind_storage_image(&self, ctx: &GpuContext, binding: u32, image: &GpuImage) {
         let info = [vk::DescriptorImageInfo {

@@ -9,6 +9,7 @@ pub(super) fn photon_limits(ctx: &GpuContext, settings: &RenderSettings) -> Phot
         max_range: ctx.limits.max_storage_buffer_range as u64,
         max_invocations: ctx.limits.max_compute_work_group_count[0] as u64
             * settings.workgroup_size as u64,
+        max_texels: ctx.limits.max_texel_buffer_elements as u64,
     }
 }
 

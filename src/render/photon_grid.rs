@@ -6,7 +6,7 @@
 
 use crate::gpu::{PassTimer, Recorder};
 use crate::interface::{
-    FrameConstants, PhotonHit, BINDING_GRID_COUNT, BINDING_GRID_END, BINDING_GRID_ENTRIES,
+    FrameConstants, GridEntry, PhotonHit, BINDING_GRID_COUNT, BINDING_GRID_END, BINDING_GRID_ENTRIES,
     BINDING_SCAN_BLOCKS, GRID_ENTRY_LEVEL_SHIFT, SCAN_BLOCK, SCAN_TILE,
 };
 use crate::shaders;
@@ -51,13 +51,16 @@ pub(super) const PHOTON_SCATTER: Pass = Pass {
     timed_spans: 1,
     buffers: no_buffers,
     capacity_buffers: |frame| {
-        let entries = frame.grid_entry_capacity as u64 * 4;
+        let entries = frame.grid_entry_capacity as u64 * GRID_ENTRY_BYTES;
         vec![(BINDING_GRID_ENTRIES, "photon grid entries", entries)]
     },
     lasting: &[],
     zeroed_each_iteration: &[],
     schedule: |_| Some("every iteration".into()),
 };
+
+/// Bytes of one grid entry (`GridEntry`: the photon's position, index and level).
+const GRID_ENTRY_BYTES: u64 = std::mem::size_of::<GridEntry>() as u64;
 
 /// A u32 per hash cell.
 fn cells_bytes(frame: &FrameConstants) -> u64 {
@@ -100,15 +103,30 @@ pub struct PhotonLimits {
     /// Invocations one dispatch of photon_count or photon_scatter can have
     /// (maxComputeWorkGroupCount[0] times the workgroup size).
     pub max_invocations: u64,
+    /// maxTexelBufferElements: the gather reads the photons (3 texels each) and the grid
+    /// entries (1 each) through texel views.
+    pub max_texels: u64,
 }
 
 impl PhotonLimits {
-    /// Photons the buffers may hold: a buffer's range, a dispatch's invocations, and the
-    /// GRID_ENTRY_LEVEL_SHIFT bits of a grid entry's photon index.
+    /// Photons the buffers may hold: a buffer's range, its texel view, a dispatch's
+    /// invocations, and the GRID_ENTRY_LEVEL_SHIFT bits of a grid entry's photon index.
     fn max_photons(&self) -> u64 {
-        (self.max_range / std::mem::size_of::<PhotonHit>() as u64)
+        let photon_bytes = std::mem::size_of::<PhotonHit>() as u64;
+        (self.max_range / photon_bytes)
+            .min(self.max_texels / (photon_bytes / 16))
             .min(self.max_invocations)
             .min((1 << GRID_ENTRY_LEVEL_SHIFT) - 1)
+    }
+
+    /// Grid entries the buffer may hold: its range and its texel view (one texel each).
+    fn max_entries(&self) -> u64 {
+        (self.max_range / GRID_ENTRY_BYTES).min(self.max_texels)
+    }
+
+    /// Hash cells: a u32 each in the count and end buffers.
+    fn max_cells(&self) -> u64 {
+        self.max_range / 4
     }
 }
 
@@ -122,14 +140,14 @@ impl PhotonCapacity {
 
     fn holding(photons: u64, entries: u64, limits: PhotonLimits) -> PhotonCapacity {
         let photon_limit = limits.max_photons();
-        let entry_limit = limits.max_range / 4;
         let photons = photons.min(photon_limit).max(1) as u32;
-        let entries = entries.min(entry_limit).max(1) as u32;
+        let entries = entries.min(limits.max_entries()).max(1) as u32;
+        let cell_limit = limits.max_cells().min(u32::MAX as u64) as u32;
         let hash_cells = (entries / HASH_ENTRIES_PER_CELL)
             .max(SCAN_TILE)
             .checked_next_power_of_two()
             .unwrap_or(1 << 31)
-            .min((entry_limit as u32).next_power_of_two().max(SCAN_TILE));
+            .min(cell_limit.next_power_of_two().max(SCAN_TILE));
         PhotonCapacity {
             photons,
             entries,
@@ -146,14 +164,14 @@ impl PhotonCapacity {
     /// would pass the device's limits.
     /// Whether buffers of this capacity fit `limits` (a checkpoint's, from another device).
     pub fn fits(&self, limits: PhotonLimits) -> bool {
-        let entry_limit = limits.max_range / 4;
         self.photons >= 1
             && self.entries >= 1
             && self.photons as u64 <= limits.max_photons()
-            && self.entries as u64 <= entry_limit
+            && self.entries as u64 <= limits.max_entries()
             && self.hash_cells.is_power_of_two()
             && self.hash_cells >= SCAN_TILE
-            && self.hash_cells as u64 <= entry_limit.next_power_of_two().max(SCAN_TILE as u64)
+            && self.hash_cells as u64
+                <= limits.max_cells().next_power_of_two().max(SCAN_TILE as u64)
     }
 
     pub fn grown(
@@ -165,13 +183,14 @@ impl PhotonCapacity {
         let max_range = limits.max_range;
         let want = |need: u32, have: u32| ((need as f64 * GROWTH) as u64).max(have as u64);
         let photon_bytes = photons as u64 * std::mem::size_of::<PhotonHit>() as u64;
-        let entry_bytes = entries as u64 * 4;
+        let entry_bytes = entries as u64 * GRID_ENTRY_BYTES;
         if photon_bytes > max_range
             || entry_bytes > max_range
             || photons as u64 > limits.max_photons()
+            || entries as u64 > limits.max_entries()
         {
             return Err(RenderError::Settings(SettingsError(format!(
-                "one photon pass stored {photons} photons ({photon_bytes} bytes) in {entries} grid entries ({entry_bytes} bytes), more than one buffer or dispatch of this device holds (maxStorageBufferRange {max_range} bytes, {} photons); use fewer --photons per iteration", limits.max_photons()
+                "one photon pass stored {photons} photons ({photon_bytes} bytes) in {entries} grid entries ({entry_bytes} bytes), more than one buffer, texel view or dispatch of this device holds (maxStorageBufferRange {max_range} bytes, maxTexelBufferElements {}, {} photons); use fewer --photons per iteration", limits.max_texels, limits.max_photons()
             ))));
         }
         Ok(PhotonCapacity::holding(
@@ -219,6 +238,7 @@ mod tests {
     const LIMITS: PhotonLimits = PhotonLimits {
         max_range: 128 << 20,
         max_invocations: 65535 * 64,
+        max_texels: 128 << 20,
     };
 
     fn paths(photons_per_iteration: u32) -> RenderSettings {

@@ -19,7 +19,8 @@ use crate::scene::Scene;
 
 /// Every buffer of a render, in binding order, and the BVH image.
 pub struct RenderBuffers {
-    /// Indexed by binding; `None` only at `BINDING_BVH_TEXELS`, which is `bvh_texels`.
+    /// Indexed by binding; `None` at `BINDING_BVH_TEXELS`, which is `bvh_texels`, and at the
+    /// texel views (`TEXEL_VIEWS`), which are views of other bindings' buffers.
     pub buffers: Vec<Option<GpuBuffer>>,
     pub bvh_texels: Option<GpuImage>,
     /// Copies of the `lasting_bindings()` buffers, in that order.
@@ -27,7 +28,8 @@ pub struct RenderBuffers {
 }
 
 impl RenderBuffers {
-    /// The buffer at `binding`, which must be a buffer binding (not `BINDING_BVH_TEXELS`).
+    /// The buffer at `binding`, which must be a buffer binding (not `BINDING_BVH_TEXELS` or a
+    /// texel view).
     pub fn get(&self, binding: u32) -> &GpuBuffer {
         match self.buffers.get(binding as usize) {
             Some(Some(buffer)) => buffer,
@@ -60,8 +62,9 @@ impl RenderBuffers {
             if let Some(old) = slot.take() {
                 ctx.destroy_buffer(old);
             }
-            let buffer = slot.insert(ctx.create_storage_buffer(name, *size)?);
+            let buffer = slot.insert(create_buffer(ctx, *binding, name, *size)?);
             bindings.bind_buffer(ctx, *binding, vk::DescriptorType::STORAGE_BUFFER, buffer);
+            bind_texel_views_of(ctx, bindings, *binding, buffer);
         }
         Ok(())
     }
@@ -72,14 +75,15 @@ impl RenderBuffers {
             ctx.destroy_buffer(snapshot);
         }
         let mut image = self.bvh_texels;
-        for buffer in self.buffers.into_iter().rev() {
+        for (binding, buffer) in self.buffers.into_iter().enumerate().rev() {
             match buffer {
                 Some(buffer) => ctx.destroy_buffer(buffer),
-                None => {
+                None if binding as u32 == BINDING_BVH_TEXELS => {
                     if let Some(image) = image.take() {
                         ctx.destroy_image(image);
                     }
                 }
+                None => {}
             }
         }
         // Created but not yet recorded in `buffers` (a failed upload).
@@ -89,15 +93,68 @@ impl RenderBuffers {
     }
 }
 
-/// Every binding is a storage buffer but the BVH image. The frame constants too, not a uniform
-/// buffer: lavapipe (Mesa 22.3) inlines uniform-buffer values into a shader and keeps every
-/// such variant until the pipeline is destroyed, recompiling it at each bind (650 KB a camera
-/// pass; see `tests/memory_growth_device.rs`).
+/// The storage texel buffer views over other bindings' buffers: (view binding, buffer binding,
+/// texel format). The gather reads the photons and the grid entries through them: on lavapipe
+/// an image load fetches each lane's 16 bytes with one vector load, where a storage-buffer load
+/// loops over the lanes once per component (Mesa's gallivm `emit_load_mem`).
+pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 2] = [
+    (
+        BINDING_PHOTON_TEXELS,
+        BINDING_PHOTONS,
+        vk::Format::R32G32B32A32_SFLOAT,
+    ),
+    (
+        BINDING_GRID_ENTRY_TEXELS,
+        BINDING_GRID_ENTRIES,
+        vk::Format::R32G32B32A32_UINT,
+    ),
+];
+
+/// Bytes of one texel of every `TEXEL_VIEWS` format.
+pub const VIEW_TEXEL_BYTES: u64 = 16;
+
+fn is_texel_view(binding: u32) -> bool {
+    TEXEL_VIEWS.iter().any(|(view, _, _)| *view == binding)
+}
+
+/// The buffer of `binding`: with a texel view where `TEXEL_VIEWS` names one over it.
+fn create_buffer(
+    ctx: &GpuContext,
+    binding: u32,
+    name: &str,
+    size: u64,
+) -> Result<GpuBuffer, GpuError> {
+    match TEXEL_VIEWS.iter().find(|(_, source, _)| *source == binding) {
+        Some((_, _, format)) => ctx.create_texel_storage_buffer(name, size, *format),
+        None => ctx.create_storage_buffer(name, size),
+    }
+}
+
+/// Points the texel views over `buffer` (the buffer of `binding`) at it.
+fn bind_texel_views_of(
+    ctx: &GpuContext,
+    bindings: &DescriptorBindings,
+    binding: u32,
+    buffer: &GpuBuffer,
+) {
+    for (view_binding, _, _) in TEXEL_VIEWS.iter().filter(|(_, b, _)| *b == binding) {
+        if let Some(view) = buffer.texel_view {
+            bindings.bind_texel_buffer(ctx, *view_binding, view);
+        }
+    }
+}
+
+/// Every binding is a storage buffer but the BVH image and the texel views. The frame constants
+/// too, not a uniform buffer: lavapipe (Mesa 22.3) inlines uniform-buffer values into a shader
+/// and keeps every such variant until the pipeline is destroyed, recompiling it at each bind
+/// (650 KB a camera pass; see `tests/memory_growth_device.rs`).
 pub fn descriptor_kinds() -> Vec<vk::DescriptorType> {
     (0..BINDING_COUNT)
         .map(|b| {
             if b == BINDING_BVH_TEXELS {
                 vk::DescriptorType::STORAGE_IMAGE
+            } else if is_texel_view(b) {
+                vk::DescriptorType::STORAGE_TEXEL_BUFFER
             } else {
                 vk::DescriptorType::STORAGE_BUFFER
             }
@@ -184,11 +241,19 @@ pub fn buffer_plan(
         ),
     ];
     // The passes' own buffers (src/render/passes.rs); the plan is in binding order
-    // (`RenderBuffers::buffers` is indexed by binding).
+    // (`RenderBuffers::buffers` is indexed by binding). The texel views own no memory.
     plan.extend(pass_buffers(&BufferSizing {
         frame,
         plan: render_plan,
     }));
+    plan.extend([
+        (BINDING_PHOTON_TEXELS, "photon texels (a view of photons)", 0),
+        (
+            BINDING_GRID_ENTRY_TEXELS,
+            "grid entry texels (a view of grid entries)",
+            0,
+        ),
+    ]);
     plan.sort_by_key(|(binding, _, _)| *binding);
     plan
 }
@@ -237,7 +302,12 @@ pub fn create_buffers(
             Some(image) if binding == BINDING_BVH_TEXELS => {
                 bindings.bind_storage_image(ctx, binding, image)
             }
-            _ => bindings.bind_buffer(ctx, binding, kind, render_buffers.get(binding)),
+            _ if is_texel_view(binding) => {}
+            _ => {
+                let buffer = render_buffers.get(binding);
+                bindings.bind_buffer(ctx, binding, kind, buffer);
+                bind_texel_views_of(ctx, bindings, binding, buffer);
+            }
         }
     }
     Ok(render_buffers)
@@ -252,6 +322,19 @@ fn check_buffer_ranges(
     frame: &FrameConstants,
 ) -> Result<(), DeviceLimitError> {
     let max_range = ctx.limits.max_storage_buffer_range as u64;
+    let max_texels = ctx.limits.max_texel_buffer_elements as u64;
+    let over_texels = sizes.iter().find(|(b, _, size)| {
+        TEXEL_VIEWS.iter().any(|(_, source, _)| source == b) && *size / VIEW_TEXEL_BYTES > max_texels
+    });
+    if let Some((_, name, size)) = over_texels {
+        return Err(DeviceLimitError {
+            what: format!("the texel view of buffer {name:?}"),
+            needs: format!("{} texels", size / VIEW_TEXEL_BYTES),
+            limit: "maxTexelBufferElements",
+            allowed: max_texels.to_string(),
+            advice: "use fewer --photons per iteration".to_string(),
+        });
+    }
     let Some((binding, name, size)) = sizes
         .iter()
         .find(|(b, _, size)| *b != BINDING_FRAME && *b != BINDING_BVH_TEXELS && *size > max_range)
@@ -299,8 +382,10 @@ fn allocate_and_fill(
             let image = render_buffers.bvh_texels.insert(image);
             ctx.upload_image(image, &scene.bvh_texels)?;
             None
+        } else if is_texel_view(binding) {
+            None
         } else {
-            Some(ctx.create_storage_buffer(name, size)?)
+            Some(create_buffer(ctx, binding, name, size)?)
         };
         render_buffers.buffers.push(buffer);
     }
@@ -375,6 +460,7 @@ pub fn memory_plan(
     let unlimited = PhotonLimits {
         max_range: u32::MAX as u64,
         max_invocations: u64::MAX,
+        max_texels: u64::MAX,
     };
     let capacity = PhotonCapacity::initial(settings, unlimited);
     let frame = frame_constants(scene, settings, &data, 0.0, capacity);
@@ -392,6 +478,7 @@ pub fn memory_plan(
         .collect();
     let plan = buffers
         .into_iter()
+        .filter(|(binding, _, _)| !is_texel_view(*binding))
         .map(|(_, name, bytes)| (name, bytes))
         .chain(snapshots)
         .chain(exchange)
