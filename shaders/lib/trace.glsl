@@ -175,27 +175,31 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
         }
     }
     if (found) {
-        GpuTriangle tri = triangles[hit.triangle];
-        hit.scale = triangle_scale(tri.p0, tri.e1, tri.e2);
+        uint texel = hit.triangle * BVH_TRIANGLE_TEXELS;
+        hit.scale = triangle_scale(bvh_texel(texel).xyz, bvh_texel(texel + 1u).xyz, bvh_texel(texel + 2u).xyz);
     }
     return found;
 }
 
 // The hit point from its barycentrics rather than origin + t * dir: its error is then bounded
 // by the triangle's vertex magnitudes (Hit.scale), however far the ray came from.
+// The triangle accessors read the BVH image's copy of `triangles` (texels p0 | material,
+// e1 | light_ref, e2 | 0): an image load is one vector load per lane on lavapipe, a
+// storage-buffer load a loop over the lanes per component.
 vec3 hit_position(Hit hit) {
-    GpuTriangle tri = triangles[hit.triangle];
-    return tri.p0 + hit.barycentrics.x * tri.e1 + hit.barycentrics.y * tri.e2;
+    uint texel = hit.triangle * BVH_TRIANGLE_TEXELS;
+    return bvh_texel(texel).xyz + hit.barycentrics.x * bvh_texel(texel + 1u).xyz + hit.barycentrics.y * bvh_texel(texel + 2u).xyz;
 }
 
 // Unnormalized geometric normal along the counter-clockwise winding.
 vec3 triangle_normal(uint triangle) {
-    return cross(triangles[triangle].e1, triangles[triangle].e2);
+    uint texel = triangle * BVH_TRIANGLE_TEXELS;
+    return cross(bvh_texel(texel + 1u).xyz, bvh_texel(texel + 2u).xyz);
 }
 
-uint triangle_material(uint triangle) { return triangles[triangle].material; }
+uint triangle_material(uint triangle) { return floatBitsToUint(bvh_texel(triangle * BVH_TRIANGLE_TEXELS).w); }
 
 // Light index + 1 of an emissive triangle, 0 otherwise.
-uint triangle_light(uint triangle) { return triangles[triangle].light_ref; }
+uint triangle_light(uint triangle) { return floatBitsToUint(bvh_texel(triangle * BVH_TRIANGLE_TEXELS + 1u).w); }
 
 #endif
