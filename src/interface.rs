@@ -65,7 +65,12 @@ pub const BINDING_PASS_SUMS: u32 = 24;
 pub const BINDING_PHOTON_TEXELS: u32 = 25;
 /// RGBA32UI storage texel buffer over [`BINDING_GRID_ENTRIES`]: 1 texel per [`GridEntry`].
 pub const BINDING_GRID_ENTRY_TEXELS: u32 = 26;
-pub const BINDING_COUNT: u32 = 27;
+/// RGBA32F storage texel buffer over [`BINDING_MATERIALS`]: [`MATERIAL_TEXELS`] per [`GpuMaterial`].
+pub const BINDING_MATERIAL_TEXELS: u32 = 27;
+pub const BINDING_COUNT: u32 = 28;
+/// 16-byte texels of one [`GpuMaterial`].
+pub const MATERIAL_TEXELS: u32 = 15;
+const _: () = assert!(std::mem::size_of::<GpuMaterial>() == MATERIAL_TEXELS as usize * 16);
 
 // ---- specialization constant ids (SPEC_*), in order ----
 pub const SPEC_WORKGROUP_SIZE: u32 = 0;

@@ -45,7 +45,8 @@
 // a storage-buffer load a loop over the lanes per component) ----
 #define BINDING_PHOTON_TEXELS      25  // rgba32f imageBuffer over BINDING_PHOTONS: 3 texels per PhotonHit
 #define BINDING_GRID_ENTRY_TEXELS  26  // rgba32ui imageBuffer over BINDING_GRID_ENTRIES: 1 texel per GridEntry
-#define BINDING_COUNT          27
+#define BINDING_MATERIAL_TEXELS    27  // rgba32f imageBuffer over BINDING_MATERIALS: MATERIAL_TEXELS per GpuMaterial
+#define BINDING_COUNT          28
 
 // ---- specialization constants (DESIGN.md §4: only what the scene needs), ids in order ----
 #define SPEC_WORKGROUP_SIZE          0  // local_size_x
@@ -177,7 +178,8 @@ struct TextureSlot {
     uint wrap_srgb;    // TEXTURE_* bits: wrap modes, sRGB, TEXCOORD set
 };
 
-// A material (240 bytes); each vec3 with a scalar after it fills 16 bytes.
+// A material (240 bytes, MATERIAL_TEXELS texels); each vec3 with a scalar after it fills 16 bytes.
+#define MATERIAL_TEXELS 15u
 struct GpuMaterial {
     vec3 base_color;       // albedo / reflectance / tint
     uint kind;             // MATERIAL_*

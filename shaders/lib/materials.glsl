@@ -10,9 +10,13 @@
 
 #include "vertex_colors.glsl"
 
-uint material_kind(uint material) { return materials[material].kind; }
-vec3 material_base_color(uint material) { return materials[material].base_color; }
-vec3 material_emission(uint material) { return materials[material].emission; }
+// Texel `k` of material `material` (GpuMaterial: texel 0 base_color | kind, 1 emission | ior,
+// 2 roughness, metallic): an image load is one vector load per lane on lavapipe.
+vec4 material_texel(uint material, uint k) { return imageLoad(material_texels, int(material * MATERIAL_TEXELS + k)); }
+
+uint material_kind(uint material) { return floatBitsToUint(material_texel(material, 0u).w); }
+vec3 material_base_color(uint material) { return material_texel(material, 0u).xyz; }
+vec3 material_emission(uint material) { return material_texel(material, 1u).xyz; }
 
 // Lambert: f = albedo / pi for w_o, w_i on the same side of the surface (the side `n` points to),
 // 0 for transmission. Diffuse surfaces reflect on both sides (n is flipped to face w_o). With
@@ -51,7 +55,7 @@ struct DielectricBranches {
 };
 
 DielectricBranches dielectric_branches(uint material, vec3 base_color, vec3 ng, vec3 ns, vec3 dir_in, bool carries_radiance) {
-    float ior = materials[material].ior;
+    float ior = material_texel(material, 1u).w;
     bool entering = dot(dir_in, ng) < 0.0;
     vec3 n = entering ? ng : -ng;
     vec3 m = entering ? ns : -ns;  // the interface's normal on the incident side
@@ -154,15 +158,18 @@ Surface visible_point_surface(VisiblePoint vp) {
 }
 
 Surface surface_at(uint material, uint triangle, vec2 barycentrics) {
-    GpuMaterial m = materials[material];
+    vec4 colour_kind = material_texel(material, 0u);
+    vec4 emission_ior = material_texel(material, 1u);
+    vec4 roughness_metallic = material_texel(material, 2u);
     Surface s;
-    s.kind = m.kind;
-    s.base_color = m.base_color;
-    s.emission = m.emission;
-    s.ior = m.ior;
-    float roughness = m.roughness;
-    s.metallic = m.metallic;
+    s.kind = floatBitsToUint(colour_kind.w);
+    s.base_color = colour_kind.xyz;
+    s.emission = emission_ior.xyz;
+    s.ior = emission_ior.w;
+    float roughness = roughness_metallic.x;
+    s.metallic = roughness_metallic.y;
     if (HAS_TEXTURES) {
+        GpuMaterial m = materials[material];
         bool textured = m.base_color_texture.width != 0u || m.metallic_roughness_texture.width != 0u
             || m.emissive_texture.width != 0u;
         if (textured) {

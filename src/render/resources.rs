@@ -97,7 +97,7 @@ impl RenderBuffers {
 /// texel format). The gather reads the photons and the grid entries through them: on lavapipe
 /// an image load fetches each lane's 16 bytes with one vector load, where a storage-buffer load
 /// loops over the lanes once per component (Mesa's gallivm `emit_load_mem`).
-pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 2] = [
+pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 3] = [
     (
         BINDING_PHOTON_TEXELS,
         BINDING_PHOTONS,
@@ -107,6 +107,11 @@ pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 2] = [
         BINDING_GRID_ENTRY_TEXELS,
         BINDING_GRID_ENTRIES,
         vk::Format::R32G32B32A32_UINT,
+    ),
+    (
+        BINDING_MATERIAL_TEXELS,
+        BINDING_MATERIALS,
+        vk::Format::R32G32B32A32_SFLOAT,
     ),
 ];
 
@@ -251,6 +256,11 @@ pub fn buffer_plan(
         (
             BINDING_GRID_ENTRY_TEXELS,
             "grid entry texels (a view of grid entries)",
+            0,
+        ),
+        (
+            BINDING_MATERIAL_TEXELS,
+            "material texels (a view of materials)",
             0,
         ),
     ]);
