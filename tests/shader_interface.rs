@@ -86,6 +86,8 @@ enum Content {
     Single(Layout),
     /// `layout(rgba32f) uniform readonly image2D name;` (the `block` field is the variable name).
     StorageImage,
+    /// `layout(FORMAT) uniform readonly imageBuffer name;`, a view over another binding's buffer.
+    TexelBuffer(StorageFormat),
 }
 
 struct Resource {
@@ -319,7 +321,10 @@ fn expected_resources() -> Vec<Resource> {
             Some(BINDING_GRID_ENTRIES),
             Storage,
             "GridEntryBuffer",
-            PlainArray(Plain::Uint),
+            StructArray(layout!(GridEntry {
+                position,
+                photon_and_level
+            })),
         ),
         resource(
             "BINDING_SCAN_BLOCKS",
@@ -425,15 +430,12 @@ fn expected_resources() -> Vec<Resource> {
             Storage,
             "PhotonBuffer",
             StructArray(layout!(PhotonHit {
-                position_x,
-                position_y,
-                position_z,
-                direction_x,
-                direction_y,
-                direction_z,
-                flux_r,
-                flux_g,
-                flux_b
+                position,
+                pad0,
+                direction,
+                pad1,
+                flux,
+                pad2
             })),
         ),
         // ---- shading normals ----
@@ -490,6 +492,28 @@ fn expected_resources() -> Vec<Resource> {
                 laplacian_b,
                 pad1
             })),
+        ),
+        // ---- texel views over the photons, grid entries and materials (resources.rs TEXEL_VIEWS) ----
+        resource(
+            "BINDING_PHOTON_TEXELS",
+            Some(BINDING_PHOTON_TEXELS),
+            Image,
+            "photon_texels",
+            TexelBuffer(StorageFormat::Rgba32Float),
+        ),
+        resource(
+            "BINDING_GRID_ENTRY_TEXELS",
+            Some(BINDING_GRID_ENTRY_TEXELS),
+            Image,
+            "grid_entry_texels",
+            TexelBuffer(StorageFormat::Rgba32Uint),
+        ),
+        resource(
+            "BINDING_MATERIAL_TEXELS",
+            Some(BINDING_MATERIAL_TEXELS),
+            Image,
+            "material_texels",
+            TexelBuffer(StorageFormat::Rgba32Float),
         ),
         resource(
             "push constants",
@@ -575,7 +599,11 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("BINDING_VERTEX_COLORS", BINDING_VERTEX_COLORS),
     ("BINDING_TANGENTS", BINDING_TANGENTS),
     ("BINDING_PASS_SUMS", BINDING_PASS_SUMS),
+    ("BINDING_PHOTON_TEXELS", BINDING_PHOTON_TEXELS),
+    ("BINDING_GRID_ENTRY_TEXELS", BINDING_GRID_ENTRY_TEXELS),
+    ("BINDING_MATERIAL_TEXELS", BINDING_MATERIAL_TEXELS),
     ("BINDING_COUNT", BINDING_COUNT),
+    ("MATERIAL_TEXELS", MATERIAL_TEXELS),
     ("SPEC_WORKGROUP_SIZE", SPEC_WORKGROUP_SIZE),
     ("SPEC_DIRECT_PHOTONS", SPEC_DIRECT_PHOTONS),
     ("SPEC_KERNEL", SPEC_KERNEL),
@@ -880,6 +908,39 @@ fn check_storage_image(
     }
 }
 
+fn check_texel_buffer(
+    module: &Module,
+    global: &naga::GlobalVariable,
+    expected: &Resource,
+    format: StorageFormat,
+    context: &str,
+    errors: &mut Vec<String>,
+) {
+    if global.name.as_deref() != Some(expected.block) {
+        errors.push(format!(
+            "{context}: texel buffer is {:?}, expected {}",
+            global.name, expected.block
+        ));
+    }
+    let inner = &module.types[global.ty].inner;
+    let ok = matches!(
+        inner,
+        TypeInner::Image {
+            dim: ImageDimension::D1,
+            arrayed: false,
+            class: ImageClass::Storage {
+                format: f,
+                access,
+            },
+        } if *access == StorageAccess::LOAD && *f == format
+    );
+    if !ok {
+        errors.push(format!(
+            "{context}: {inner:?}, expected a readonly {format:?} imageBuffer"
+        ));
+    }
+}
+
 fn fail_on(errors: Vec<String>) {
     assert!(
         errors.is_empty(),
@@ -1059,6 +1120,9 @@ fn resource_bindings_match_rust_layouts() {
             match resource.content {
                 Content::StorageImage => {
                     check_storage_image(&module, global, resource, &context, &mut errors)
+                }
+                Content::TexelBuffer(format) => {
+                    check_texel_buffer(&module, global, resource, format, &context, &mut errors)
                 }
                 _ => check_block(&module, global.ty, resource, &context, &mut errors),
             }

@@ -179,7 +179,7 @@ struct TextureSlot {
 };
 
 // A material (240 bytes, MATERIAL_TEXELS texels); each vec3 with a scalar after it fills 16 bytes.
-#define MATERIAL_TEXELS 15u
+#define MATERIAL_TEXELS 15
 struct GpuMaterial {
     vec3 base_color;       // albedo / reflectance / tint
     uint kind;             // MATERIAL_*

@@ -6,8 +6,8 @@
 
 use crate::gpu::{PassTimer, Recorder};
 use crate::interface::{
-    FrameConstants, GridEntry, PhotonHit, BINDING_GRID_COUNT, BINDING_GRID_END, BINDING_GRID_ENTRIES,
-    BINDING_SCAN_BLOCKS, GRID_ENTRY_LEVEL_SHIFT, SCAN_BLOCK, SCAN_TILE,
+    FrameConstants, GridEntry, PhotonHit, BINDING_GRID_COUNT, BINDING_GRID_END,
+    BINDING_GRID_ENTRIES, BINDING_SCAN_BLOCKS, GRID_ENTRY_LEVEL_SHIFT, SCAN_BLOCK, SCAN_TILE,
 };
 use crate::shaders;
 

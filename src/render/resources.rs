@@ -252,7 +252,11 @@ pub fn buffer_plan(
         plan: render_plan,
     }));
     plan.extend([
-        (BINDING_PHOTON_TEXELS, "photon texels (a view of photons)", 0),
+        (
+            BINDING_PHOTON_TEXELS,
+            "photon texels (a view of photons)",
+            0,
+        ),
         (
             BINDING_GRID_ENTRY_TEXELS,
             "grid entry texels (a view of grid entries)",
@@ -334,7 +338,8 @@ fn check_buffer_ranges(
     let max_range = ctx.limits.max_storage_buffer_range as u64;
     let max_texels = ctx.limits.max_texel_buffer_elements as u64;
     let over_texels = sizes.iter().find(|(b, _, size)| {
-        TEXEL_VIEWS.iter().any(|(_, source, _)| source == b) && *size / VIEW_TEXEL_BYTES > max_texels
+        TEXEL_VIEWS.iter().any(|(_, source, _)| source == b)
+            && *size / VIEW_TEXEL_BYTES > max_texels
     });
     if let Some((_, name, size)) = over_texels {
         return Err(DeviceLimitError {

@@ -101,8 +101,38 @@ pub fn to_bytes(words: &[u32]) -> Vec<u8> {
     words.iter().flat_map(|w| w.to_le_bytes()).collect()
 }
 
+/// Parses SPIR-V with naga, its texel buffers read as 1D storage images (`texel_buffers_as_1d`).
 pub fn parse(bytes: &[u8]) -> Result<Module, naga::front::spv::Error> {
-    naga::front::spv::parse_u8_slice(bytes, &naga::front::spv::Options::default())
+    let words: Vec<u32> = bytes
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    let bytes = to_bytes(&texel_buffers_as_1d(&words));
+    naga::front::spv::parse_u8_slice(&bytes, &naga::front::spv::Options::default())
+}
+
+pub const OP_CAPABILITY: u32 = 17;
+pub const OP_TYPE_IMAGE: u32 = 25;
+pub const CAPABILITY_SHADER: u32 = 1;
+pub const CAPABILITY_IMAGE_BUFFER: u32 = 47;
+pub const DIM_1D: u32 = 0;
+pub const DIM_BUFFER: u32 = 5;
+
+/// naga 31 has no texel buffers (`imageBuffer`; "unsupported capability ImageBuffer"): their
+/// image types become 1D storage images, which load the same way, and the capability becomes
+/// a second `Shader`. Everything else is kept word for word.
+pub fn texel_buffers_as_1d(words: &[u32]) -> Vec<u32> {
+    let mut out = words[..5].to_vec();
+    for inst in instructions(words) {
+        let mut inst = inst.to_vec();
+        match opcode(&inst) {
+            OP_CAPABILITY if inst[1] == CAPABILITY_IMAGE_BUFFER => inst[1] = CAPABILITY_SHADER,
+            OP_TYPE_IMAGE if inst[3] == DIM_BUFFER => inst[3] = DIM_1D,
+            _ => {}
+        }
+        out.extend(inst);
+    }
+    out
 }
 
 /// The naga module reflecting `name`'s interface (see `interface_only`).
