@@ -52,9 +52,10 @@ void emit_photon(uint photon, out uvec4 rng, out vec3 origin, out vec3 dir, out 
 void main() {
     // Path regeneration: an invocation that finishes a path starts the next photon of its
     // fixed sequence (id, id + stride, ...) at once, so SIMD lanes stay busy despite Russian
-    // roulette's uneven path lengths. The assignment is static, hence still deterministic. The
-    // host gives each invocation PATHS_PER_INVOCATION paths (src/render/photon_pass.rs; 1 for
-    // now: llvmpipe's loop limit).
+    // roulette's uneven path lengths. The assignment is static, hence still deterministic, and
+    // the image does not depend on it. The host gives each invocation
+    // FrameConstants.photon_paths_per_invocation paths (src/render/photon_pass.rs: 16 on a CPU
+    // device, 1 on a GPU; fewer after llvmpipe's loop limit cut a submission short).
     uint stride = push.invocation_count;
     uint next_photon = push.first_invocation + gl_GlobalInvocationID.x;
     bool any_visible_point = grid_any_level();

@@ -36,6 +36,9 @@ pub enum Mode {
     Pm,
 }
 
+/// Most photon paths one photon_pass invocation may be given (`--photon-paths-per-invocation`).
+pub const MAX_PATHS_PER_INVOCATION: u32 = 1024;
+
 #[derive(Clone, Debug)]
 pub struct RenderSettings {
     pub width: u32,
@@ -50,6 +53,9 @@ pub struct RenderSettings {
     pub max_depth: u32,
     pub direct: DirectLighting,
     pub workgroup_size: u32,
+    /// Photon paths one photon_pass invocation traces in turn; None: by the device's kind
+    /// (`photon_pass::initial_paths_per_invocation`). The image is the same for any count.
+    pub photon_paths_per_invocation: Option<u32>,
     /// Density estimation kernel (the progressive update is the same for all).
     pub kernel: Kernel,
     /// Keep the statistics of the progressive error estimate (Hachisuka, Jarosz & Jensen 2010).
@@ -91,6 +97,7 @@ impl Default for RenderSettings {
             max_depth: 32,
             direct: DirectLighting::Auto,
             workgroup_size: 64,
+            photon_paths_per_invocation: None,
             kernel: Kernel::Box,
             error_estimate: false,
             confidence: 0.9,
@@ -211,6 +218,13 @@ impl RenderSettings {
             if !(ms > 0.0 && ms.is_finite()) {
                 return bad(format!(
                     "--max-dispatch-ms {ms} must be a positive number of milliseconds (0: no bound)"
+                ));
+            }
+        }
+        if let Some(n) = self.photon_paths_per_invocation {
+            if !(1..=MAX_PATHS_PER_INVOCATION).contains(&n) {
+                return bad(format!(
+                    "--photon-paths-per-invocation {n} must be in 1..={MAX_PATHS_PER_INVOCATION} (0: by the device's kind)"
                 ));
             }
         }

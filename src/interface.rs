@@ -537,7 +537,9 @@ pub struct FrameConstants {
     pub alpha: f32,
     /// k2 of the density kernel (error estimation).
     pub kernel_second_moment: f32,
-    pub pad0: u32,
+    /// Photon paths one photon_pass invocation traces in turn (src/render/photon_pass.rs); the
+    /// host sizes the dispatch from it, the shader strides by its invocation count.
+    pub photon_paths_per_invocation: u32,
 }
 
 #[repr(C)]

@@ -170,7 +170,7 @@ fn expected_resources() -> Vec<Resource> {
                 initial_radius_pixels,
                 alpha,
                 kernel_second_moment,
-                pad0,
+                photon_paths_per_invocation,
             })),
         ),
         resource(

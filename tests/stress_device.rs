@@ -595,12 +595,9 @@ fn total_internal_reflection_in_a_glass_slab_is_cut_and_reported() {
     assert_no_validation_messages(&ctx);
 }
 
-/// A point light inside a closed mirror box with a small hole over the plane: paths bounce until
-/// they find the hole or the depth limit; the lost energy is reported and falls as the limit
-/// rises, and the light through the hole reaches the plane.
-#[test]
-fn light_in_a_mirror_box_with_a_hole_is_bounded_and_reported() {
-    let Some(ctx) = device() else { return };
+/// plane-point with its light inside a closed mirror box whose bottom face has a 2 cm hole
+/// over the plane.
+fn mirror_box_with_a_hole() -> Scene {
     let mut scene = load("plane-point");
     scene.materials.push(material(
         &scene.materials[0],
@@ -631,6 +628,16 @@ fn light_in_a_mirror_box_with_a_hole_is_bounded_and_reported() {
     }
     scene.point_lights[0].position = Vec3::new(0.03, 0.6, 0.02);
     recompute_bounds(&mut scene);
+    scene
+}
+
+/// A point light inside a closed mirror box with a small hole over the plane: paths bounce until
+/// they find the hole or the depth limit; the lost energy is reported and falls as the limit
+/// rises, and the light through the hole reaches the plane.
+#[test]
+fn light_in_a_mirror_box_with_a_hole_is_bounded_and_reported() {
+    let Some(ctx) = device() else { return };
+    let scene = mirror_box_with_a_hole();
     let mut cuts = Vec::new();
     for max_depth in [8, 64] {
         let s = RenderSettings {
@@ -691,6 +698,57 @@ fn furnace_albedo_extremes_reach_the_depth_limited_analytic_value() {
         assert!(
             (mean / expected - 1.0).abs() <= tolerance,
             "albedo {albedo}: mean {mean:.4}, expected {expected:.4}"
+        );
+    }
+    assert_no_validation_messages(&ctx);
+}
+
+/// Photon paths per invocation change nothing in the image. In the mirror box with a hole most
+/// photon paths bounce until the depth limit of 1000, so an invocation of 16 of them passes
+/// llvmpipe's 65535 loop iterations and is cut short; asked for 16 paths per invocation, the
+/// render gives the bits and the totals of one path each. On llvmpipe the cut submission runs
+/// again with fewer paths per invocation (`photon_paths_cut_short`), and the render reports the
+/// count it ended with.
+#[test]
+fn photon_paths_per_invocation_leave_the_image_unchanged_past_the_loop_limit() {
+    let Some(ctx) = device() else { return };
+    let scene = mirror_box_with_a_hole();
+    // 16384 paths over at least 1024 invocations: 16 paths each.
+    let with = |per_invocation: u32| RenderSettings {
+        max_depth: 1000,
+        photon_paths_per_invocation: Some(per_invocation),
+        ..settings(16, 16, 16_384)
+    };
+    let (one, one_stats) = render_with_stats(&ctx, &scene, with(1), 2);
+    let (many, many_stats) = render_with_stats(&ctx, &scene, with(16), 2);
+    eprintln!(
+        "mirror box at depth 1000: {} paths per invocation at the end (16 asked), {} photon rays, image mean {:.3e}",
+        many_stats.photon_paths_per_invocation,
+        many_stats.photon_rays,
+        many.image.mean_all()
+    );
+    assert_eq!(one_stats.photon_paths_per_invocation, 1);
+    assert!(one.image.mean_all() > 0.0, "no light left the box");
+    assert_eq!(
+        one.image.pixels, many.image.pixels,
+        "the image depends on paths per invocation"
+    );
+    assert_eq!(
+        (
+            one_stats.photon_rays,
+            one_stats.grid_entries,
+            one_stats.photon_paths_cut
+        ),
+        (
+            many_stats.photon_rays,
+            many_stats.grid_entries,
+            many_stats.photon_paths_cut
+        )
+    );
+    if ctx.info.name.contains("llvmpipe") {
+        assert!(
+            many_stats.photon_paths_per_invocation < 16,
+            "llvmpipe's loop limit was expected to cut 16 paths of depth 1000 per invocation short"
         );
     }
     assert_no_validation_messages(&ctx);

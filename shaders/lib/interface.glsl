@@ -443,7 +443,7 @@ struct FrameConstants {
     float initial_radius_pixels; // the footprint's initial radius in pixel widths
     float alpha;                 // the progressive update's alpha
     float kernel_second_moment;  // k2 of the density kernel (error estimation)
-    uint pad0;                   // to a whole vec4
+    uint photon_paths_per_invocation;  // host only: the photon pass's invocation count (photon_pass.rs)
 };
 
 struct PushConstants {

@@ -32,6 +32,9 @@ pub(crate) struct BenchArgs {
     /// Invocations per workgroup (a 4096^2 image needs 512 on a device of 65535 workgroups).
     #[arg(long, default_value_t = RenderSettings::default().workgroup_size)]
     pub(crate) workgroup_size: u32,
+    /// Photon paths each photon-pass invocation traces in turn; 0: by the device's kind.
+    #[arg(long, default_value_t = 0)]
+    pub(crate) photon_paths_per_invocation: u32,
     /// Algorithm measured.
     #[arg(long, value_enum, default_value_t = ModeArg::Sppm)]
     pub(crate) mode: ModeArg,
@@ -103,6 +106,8 @@ pub(crate) fn bench(args: &BenchArgs) -> CliResult {
             hit_points_per_pixel: args.hit_points_per_pixel,
             error_estimate: args.error,
             workgroup_size: args.workgroup_size,
+            photon_paths_per_invocation: (args.photon_paths_per_invocation != 0)
+                .then_some(args.photon_paths_per_invocation),
             ..RenderSettings::default()
         };
         if args.long_run {
@@ -200,8 +205,9 @@ fn print_throughput(path: &str, args: &BenchArgs, warm: &RenderStats, st: &Rende
         (st.grid_entries_scanned - warm.grid_entries_scanned) as f64 / photons.max(1.0)
     );
     println!(
-        "  per hit point: {:.2} camera rays",
-        (st.camera_rays - warm.camera_rays) as f64 / camera.max(1.0)
+        "  per hit point: {:.2} camera rays; {} photon paths per photon-pass invocation",
+        (st.camera_rays - warm.camera_rays) as f64 / camera.max(1.0),
+        st.photon_paths_per_invocation
     );
 }
 

@@ -122,6 +122,10 @@ pub(crate) struct CommonArgs {
     /// Invocations per workgroup of the per-pixel and per-photon passes (power of two).
     #[arg(long, default_value_t = RenderSettings::default().workgroup_size)]
     pub(crate) workgroup_size: u32,
+    /// Photon paths each photon-pass invocation traces in turn (the same image for any count);
+    /// 0: by the device's kind, 16 on a CPU device, 1 on a GPU.
+    #[arg(long, default_value_t = 0)]
+    pub(crate) photon_paths_per_invocation: u32,
     /// Algorithm: sppm (default), ppm (fixed hit points), pm (alpha 1, biased baseline) or auto
     /// (ppm where nothing needs distribution effects).
     #[arg(long, value_enum, default_value_t = ModeArg::Sppm)]
@@ -204,6 +208,8 @@ pub(crate) fn settings_from(
             DirectArg::Auto => DirectLighting::Auto,
         },
         workgroup_size: common.workgroup_size,
+        photon_paths_per_invocation: (common.photon_paths_per_invocation != 0)
+            .then_some(common.photon_paths_per_invocation),
         kernel: match common.kernel {
             KernelArg::Box => Kernel::Box,
             KernelArg::Biweight => Kernel::Biweight,

@@ -23,13 +23,18 @@ impl Renderer<'_> {
             } else {
                 self.submit_batch(count)?
             };
-            if self.fits(&counters) {
+            if self.fits(&counters) && !self.photon_paths_cut_short(&counters, count) {
                 self.finish_batch(count, &counters)?;
                 return Ok(true);
             }
             // The wasted submission still counts against --time.
             self.stats.elapsed += self.batch_elapsed;
-            self.restore_and_grow(counters.photons_peak, counters.grid_entries_peak)?;
+            if self.photon_paths_cut_short(&counters, count) {
+                self.restore_state("restoring the state before photon paths were cut short")?;
+                self.halve_paths_per_invocation();
+            } else {
+                self.restore_and_grow(counters.photons_peak, counters.grid_entries_peak)?;
+            }
         }
     }
 
@@ -179,6 +184,7 @@ impl Renderer<'_> {
             count as u64 * self.settings.hit_point_count(),
         )?;
         self.stats.iterations += count;
+        self.stats.photon_paths_per_invocation = self.frame.photon_paths_per_invocation;
         self.stats.photons_emitted += count as u64 * self.settings.photons_per_iteration as u64;
         self.stats.camera_rays += counters.camera_rays as u64;
         self.stats.photon_rays += counters.photon_rays as u64;

@@ -64,7 +64,7 @@ pub(super) fn frame_constants(
         initial_radius_pixels: settings.radius_pixels,
         alpha: settings.effective_alpha(),
         kernel_second_moment: settings.kernel.second_moment() as f32,
-        pad0: 0,
+        photon_paths_per_invocation: 1,
     }
 }
 

@@ -74,7 +74,7 @@ pub use plan::RenderPlan;
 use profile::Profile;
 pub use ranks::Ranks;
 use resources::RenderBuffers;
-pub use resources::{memory_plan, BufferSizes};
+pub use resources::{descriptor_kinds, memory_plan, BufferSizes, TEXEL_VIEWS};
 pub use scene_data::{bilinear_srgb, flux_to_fixed_scale, SceneData};
 
 /// One pipeline per pass of `PASSES`, indexed by `PassId`.
@@ -135,6 +135,9 @@ pub struct RenderStats {
     pub camera_paths_cut: u64,
     /// Photon paths the depth limit ended while they still carried flux.
     pub photon_paths_cut: u64,
+    /// Photon paths each photon-pass invocation traced in the last iteration (lowered when a
+    /// device's loop limit cut a submission's paths short: `photon_paths_cut_short`).
+    pub photon_paths_per_invocation: u32,
     /// Channel-mean flux of those photon paths at the cut, summed (the units of emitted power
     /// times photon paths: see `photon_energy_cut`).
     pub photon_flux_cut: f64,
@@ -315,6 +318,12 @@ impl<'a> Renderer<'a> {
         lead.ranks = ranks;
         if devices > 1 {
             lead.split = Some(device_split::DeviceSplit::new(devices));
+            // The devices of a split must assign photon paths to invocations alike, whatever
+            // their kinds: one path each.
+            lead.frame.photon_paths_per_invocation = 1;
+            for peer in &mut lead.peers {
+                peer.frame.photon_paths_per_invocation = 1;
+            }
         }
         Ok(lead)
     }
@@ -329,8 +338,11 @@ impl<'a> Renderer<'a> {
     ) -> Result<Renderer<'a>, RenderError> {
         let start_time = scene.motion.as_ref().map_or(0.0, |m| m.shutter[0]);
         let capacity = PhotonCapacity::initial(&settings, photon_limits(ctx, &settings));
-        let frame = frame_constants(scene, &settings, data, start_time, capacity);
+        let mut frame = frame_constants(scene, &settings, data, start_time, capacity);
         check_dispatch_limits(ctx, &settings, &frame, &plan)?;
+        frame.photon_paths_per_invocation = settings
+            .photon_paths_per_invocation
+            .unwrap_or_else(|| photon_pass::initial_paths_per_invocation(ctx.info.device_type));
         let bindings = DescriptorBindings::new(
             ctx,
             &resources::descriptor_kinds(),

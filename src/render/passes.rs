@@ -109,7 +109,10 @@ impl Invocations {
     pub fn count(self, frame: &FrameConstants, workgroup_size: u32) -> u32 {
         match self {
             Invocations::HitPoints => frame.hit_point_count,
-            Invocations::PhotonPaths => photon_pass::photon_invocations(frame.photons_per_pass),
+            Invocations::PhotonPaths => photon_pass::photon_invocations(
+                frame.photons_per_pass,
+                frame.photon_paths_per_invocation,
+            ),
             Invocations::PhotonSlots => frame.photon_capacity,
             Invocations::ScanTiles => frame.hash_cells / SCAN_TILE * workgroup_size,
             Invocations::Pixels => frame.pixel_count,

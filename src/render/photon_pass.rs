@@ -3,7 +3,7 @@
 //! capacity (photon_grid.rs).
 
 use crate::gpu::{PassTimer, Recorder};
-use crate::interface::{FrameConstants, PhotonHit, PushConstants, BINDING_PHOTONS};
+use crate::interface::{Counters, FrameConstants, PhotonHit, PushConstants, BINDING_PHOTONS};
 use crate::shaders;
 
 use super::passes::{no_buffers, Invocations, Pass, PassId, PlannedBuffer};
@@ -49,18 +49,76 @@ impl Renderer<'_> {
     }
 }
 
-/// Photon paths one invocation traces in turn (path regeneration keeps SIMD lanes busy despite
-/// Russian roulette). Kept small: llvmpipe ends any shader loop after 65535 iterations, counting
-/// the BVH traversal and grid scans nested inside, so an invocation's whole sequence of paths
-/// must stay well inside that (tests/stress_device.rs found 16 paths of depth 64 cut short;
-/// `check_paths_done` reports any that still are).
-pub const PATHS_PER_INVOCATION: u32 = 1;
+/// Photon paths one invocation traces in turn on a CPU device (path regeneration: a SIMD batch
+/// runs until its longest path ends, and one Russian-roulette path per lane left most lanes
+/// idle). A GPU has lanes enough for one path each. Whatever the count, each path's random
+/// numbers depend only on its index and the gather's sums on no order, so the image is the same.
+pub const CPU_PATHS_PER_INVOCATION: u32 = 16;
 
-/// Invocations of the photon pass: `PATHS_PER_INVOCATION` paths each, at least 1024 (or all
-/// photons, if fewer).
-pub(super) fn photon_invocations(photons: u32) -> u32 {
+/// Paths per invocation to start with on `device_type`.
+pub(super) fn initial_paths_per_invocation(device_type: ash::vk::PhysicalDeviceType) -> u32 {
+    match device_type {
+        ash::vk::PhysicalDeviceType::CPU => CPU_PATHS_PER_INVOCATION,
+        _ => 1,
+    }
+}
+
+/// Invocations of the photon pass: `per_invocation` paths each, at least 1024 (or all photons,
+/// if fewer).
+pub(super) fn photon_invocations(photons: u32, per_invocation: u32) -> u32 {
     photons
-        .div_ceil(PATHS_PER_INVOCATION)
+        .div_ceil(per_invocation.max(1))
         .max(1024)
         .min(photons)
+}
+
+impl Renderer<'_> {
+    /// Whether the last submission's photon paths were cut short while an invocation traced
+    /// several: llvmpipe ends any shader loop after 65535 iterations, counting the BVH traversal
+    /// nested inside, so a long sequence of deep paths can pass it. The submission is then run
+    /// again with half as many paths per invocation (`check_paths_done` reports a shortfall at
+    /// one path per invocation as an error).
+    pub(super) fn photon_paths_cut_short(&self, counters: &Counters, iterations: u32) -> bool {
+        let launched = iterations as u64 * self.settings.photons_per_iteration as u64;
+        self.frame.photon_paths_per_invocation > 1 && (counters.photon_paths_done as u64) < launched
+    }
+
+    /// Halves the photon paths per invocation (after `photon_paths_cut_short`).
+    pub(super) fn halve_paths_per_invocation(&mut self) {
+        self.frame.photon_paths_per_invocation =
+            (self.frame.photon_paths_per_invocation / 2).max(1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn invocations_take_the_paths_per_invocation_down_to_1024_or_every_photon() {
+        assert_eq!(photon_invocations(524_288, 16), 32_768);
+        assert_eq!(photon_invocations(524_288, 1), 524_288);
+        // At least 1024 invocations: fewer leave a device's cores idle.
+        assert_eq!(photon_invocations(16_384, 16), 1024);
+        // Never more invocations than photons, and 0 treated as 1.
+        assert_eq!(photon_invocations(100, 16), 100);
+        assert_eq!(photon_invocations(5000, 0), 5000);
+    }
+
+    #[test]
+    fn cpu_devices_start_with_several_paths_per_invocation_gpus_with_one() {
+        use ash::vk::PhysicalDeviceType as Kind;
+        assert_eq!(
+            initial_paths_per_invocation(Kind::CPU),
+            CPU_PATHS_PER_INVOCATION
+        );
+        for kind in [
+            Kind::DISCRETE_GPU,
+            Kind::INTEGRATED_GPU,
+            Kind::VIRTUAL_GPU,
+            Kind::OTHER,
+        ] {
+            assert_eq!(initial_paths_per_invocation(kind), 1);
+        }
+    }
 }

@@ -33,7 +33,8 @@ impl Renderer<'_> {
         )?;
         // `posed` is static, so the image is padded here to the size allocated for the motion.
         data.pad_bvh_image(scene)?;
-        let frame = frame_constants(&posed, &self.settings, &data, time, self.capacity);
+        let mut frame = frame_constants(&posed, &self.settings, &data, time, self.capacity);
+        frame.photon_paths_per_invocation = self.frame.photon_paths_per_invocation;
         let buffers = self.buffers();
         self.ctx
             .upload(buffers.get(BINDING_FRAME), 0, bytemuck::bytes_of(&frame))?;

@@ -4,6 +4,7 @@
 use ash::vk;
 use sppm::gpu::{ComputePipeline, GpuContext};
 use sppm::interface::{PushConstants, SPEC_WORKGROUP_SIZE};
+use sppm::render::TEXEL_VIEWS;
 
 /// Workgroup size of the test kernels.
 pub const WORKGROUP: u32 = 64;
@@ -28,11 +29,22 @@ pub fn run_kernel(
     let bindings = super::kernel_bindings(ctx);
     let mut made = Vec::new();
     for b in buffers {
-        let buffer = ctx
-            .create_storage_buffer(b.name, b.bytes.len().max(4) as u64)
-            .expect("test kernel buffer");
+        // A buffer the renderer also reads through a texel view (materials, photons, grid
+        // entries) gets that view too, at the view's binding.
+        let view = TEXEL_VIEWS
+            .iter()
+            .find(|(_, source, _)| *source == b.binding);
+        let size = (b.bytes.len().max(4) as u64).next_multiple_of(16);
+        let buffer = match view {
+            Some((_, _, format)) => ctx.create_texel_storage_buffer(b.name, size, *format),
+            None => ctx.create_storage_buffer(b.name, size),
+        }
+        .expect("test kernel buffer");
         ctx.upload(&buffer, 0, b.bytes).expect("upload");
         bindings.bind_buffer(ctx, b.binding, vk::DescriptorType::STORAGE_BUFFER, &buffer);
+        if let (Some((view_binding, _, _)), Some(texel_view)) = (view, buffer.texel_view) {
+            bindings.bind_texel_buffer(ctx, *view_binding, texel_view);
+        }
         made.push(buffer);
     }
     let spec: Vec<(u32, u32)> = [(SPEC_WORKGROUP_SIZE, WORKGROUP)]

@@ -12,9 +12,8 @@ pub mod reflection;
 
 use std::path::{Path, PathBuf};
 
-use ash::vk;
 use sppm::gpu::{DescriptorBindings, GpuContext, Validation};
-use sppm::interface::{PushConstants, BINDING_BVH_TEXELS, BINDING_COUNT};
+use sppm::interface::PushConstants;
 use sppm::output::{compare, read_exr, read_exr_layer, read_reference, Checkpoint, Image, Metrics};
 use sppm::render::{DirectLighting, RenderOutput, RenderSettings, Renderer};
 use sppm::scene::{Scene, SceneError};
@@ -34,15 +33,10 @@ pub fn device() -> Option<GpuContext> {
     }
 }
 
-/// The renderer's descriptor set layout (every binding a storage buffer, the BVH a storage
-/// image) and push-constant block, for a test kernel dispatched on its own.
+/// The renderer's descriptor set layout (storage buffers, the BVH a storage image, the texel
+/// views storage texel buffers) and push-constant block, for a test kernel dispatched on its own.
 pub fn kernel_bindings(ctx: &GpuContext) -> DescriptorBindings {
-    let kinds: Vec<vk::DescriptorType> = (0..BINDING_COUNT)
-        .map(|b| match b {
-            BINDING_BVH_TEXELS => vk::DescriptorType::STORAGE_IMAGE,
-            _ => vk::DescriptorType::STORAGE_BUFFER,
-        })
-        .collect();
+    let kinds = sppm::render::descriptor_kinds();
     DescriptorBindings::new(ctx, &kinds, std::mem::size_of::<PushConstants>() as u32)
         .expect("descriptor bindings")
 }
