@@ -67,7 +67,12 @@ pub const BINDING_PHOTON_TEXELS: u32 = 25;
 pub const BINDING_GRID_ENTRY_TEXELS: u32 = 26;
 /// RGBA32F storage texel buffer over [`BINDING_MATERIALS`]: [`MATERIAL_TEXELS`] per [`GpuMaterial`].
 pub const BINDING_MATERIAL_TEXELS: u32 = 27;
-pub const BINDING_COUNT: u32 = 28;
+/// RGBA32F storage texel buffer over [`BINDING_LIGHTS`]: [`LIGHT_TEXELS`] per [`GpuLight`].
+pub const BINDING_LIGHT_TEXELS: u32 = 28;
+pub const BINDING_COUNT: u32 = 29;
+/// 16-byte texels of one [`GpuLight`].
+pub const LIGHT_TEXELS: u32 = 8;
+const _: () = assert!(std::mem::size_of::<GpuLight>() == LIGHT_TEXELS as usize * 16);
 /// 16-byte texels of one [`GpuMaterial`].
 pub const MATERIAL_TEXELS: u32 = 15;
 const _: () = assert!(std::mem::size_of::<GpuMaterial>() == MATERIAL_TEXELS as usize * 16);

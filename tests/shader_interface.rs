@@ -516,6 +516,13 @@ fn expected_resources() -> Vec<Resource> {
             TexelBuffer(StorageFormat::Rgba32Float),
         ),
         resource(
+            "BINDING_LIGHT_TEXELS",
+            Some(BINDING_LIGHT_TEXELS),
+            Image,
+            "light_texels",
+            TexelBuffer(StorageFormat::Rgba32Float),
+        ),
+        resource(
             "push constants",
             None,
             PushConstant,
@@ -602,6 +609,8 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("BINDING_PHOTON_TEXELS", BINDING_PHOTON_TEXELS),
     ("BINDING_GRID_ENTRY_TEXELS", BINDING_GRID_ENTRY_TEXELS),
     ("BINDING_MATERIAL_TEXELS", BINDING_MATERIAL_TEXELS),
+    ("BINDING_LIGHT_TEXELS", BINDING_LIGHT_TEXELS),
+    ("LIGHT_TEXELS", LIGHT_TEXELS),
     ("BINDING_COUNT", BINDING_COUNT),
     ("MATERIAL_TEXELS", MATERIAL_TEXELS),
     ("SPEC_WORKGROUP_SIZE", SPEC_WORKGROUP_SIZE),

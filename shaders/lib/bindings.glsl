@@ -49,6 +49,36 @@ layout(set = 0, binding = BINDING_GRID_ENTRY_TEXELS, rgba32ui) uniform readonly 
 // The materials' first three texels (kind and colours, ior, roughness and metallic), read at
 // every hit, through a texel view too.
 layout(set = 0, binding = BINDING_MATERIAL_TEXELS, rgba32f) uniform readonly imageBuffer material_texels;
+// The lights, read at every emission and NEE sample, through a texel view too (light_at).
+layout(set = 0, binding = BINDING_LIGHT_TEXELS, rgba32f) uniform readonly imageBuffer light_texels;
+
+// Light `light` from its texels (the GpuLight layout, uints as float bits); the texel loads a
+// caller does not use are dropped by the compiler.
+GpuLight light_at(uint light) {
+    int t = int(light * LIGHT_TEXELS);
+    GpuLight l;
+    l.position = imageLoad(light_texels, t);
+    l.edge1 = imageLoad(light_texels, t + 1);
+    l.edge2 = imageLoad(light_texels, t + 2);
+    l.direction = imageLoad(light_texels, t + 3);
+    l.emission = imageLoad(light_texels, t + 4);
+    vec4 kind_cone = imageLoad(light_texels, t + 5);
+    vec4 falloff_cdf = imageLoad(light_texels, t + 6);
+    vec4 nee = imageLoad(light_texels, t + 7);
+    l.kind = floatBitsToUint(kind_cone.x);
+    l.area = kind_cone.y;
+    l.cos_outer = kind_cone.z;
+    l.falloff_scale = kind_cone.w;
+    l.falloff_offset = falloff_cdf.x;
+    l.photon_cdf_start = floatBitsToUint(falloff_cdf.y);
+    l.photon_pdf = falloff_cdf.z;
+    l.nee_cdf_start = floatBitsToUint(falloff_cdf.w);
+    l.nee_pdf = nee.x;
+    l.pad0 = 0u;
+    l.pad1 = 0u;
+    l.pad2 = 0u;
+    return l;
+}
 
 layout(push_constant, std430) uniform PushBlock { PushConstants push; };
 

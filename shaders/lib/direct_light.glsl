@@ -24,7 +24,7 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 ns, vec3 w_o, Surface s, 
     Hit hit;
 
     if (HAS_POINT_LIGHTS && light_kind(light) == LIGHT_POINT) {
-        vec3 to_light = lights[light].position.xyz - origin;
+        vec3 to_light = light_at(light).position.xyz - origin;
         float dist_sq = dot(to_light, to_light);
         vec3 w_i = to_light * inversesqrt(dist_sq);
         float cos_x = shading_cosine(n, ns, w_i);
@@ -33,13 +33,13 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 ns, vec3 w_o, Surface s, 
             if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-5), true, hit)) {
                 // L = f I cos / d^2 (KHR_lights_punctual intensity in cd).
                 vec3 f = reflection_f(s.kind, s, ns, w_o, w_i);
-                radiance += f * lights[light].emission.rgb * cos_x / (dist_sq * p_select);
+                radiance += f * light_at(light).emission.rgb * cos_x / (dist_sq * p_select);
             }
         }
     }
 
     if (HAS_SPOT_LIGHTS && light_kind(light) == LIGHT_SPOT) {
-        GpuLight l = lights[light];
+        GpuLight l = light_at(light);
         vec3 to_light = l.position.xyz - origin;
         float dist_sq = dot(to_light, to_light);
         vec3 w_i = to_light * inversesqrt(dist_sq);
@@ -57,14 +57,14 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 ns, vec3 w_o, Surface s, 
     }
 
     if (HAS_DIRECTIONAL_LIGHTS && light_kind(light) == LIGHT_DIRECTIONAL) {
-        vec3 w_i = -lights[light].direction.xyz;
+        vec3 w_i = -light_at(light).direction.xyz;
         float cos_x = shading_cosine(n, ns, w_i);
         if (cos_x > 0.0) {
             rays += 1u;
             if (!trace_ray(origin, w_i, RAY_T_MAX, true, hit)) {
                 // E in lux on a surface facing the light: L = f E cos.
                 vec3 f = reflection_f(s.kind, s, ns, w_o, w_i);
-                radiance += f * lights[light].emission.rgb * (cos_x / p_select);
+                radiance += f * light_at(light).emission.rgb * (cos_x / p_select);
             }
         }
     }
@@ -95,13 +95,13 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 ns, vec3 w_o, Surface s, 
         float cos_x = shading_cosine(n, ns, w_i);
         float cos_y = -dot(light_n, w_i);
         if (cos_x > 0.0 && cos_y > 0.0) {
-            float pdf_light_w = p_select * dist_sq / (cos_y * lights[light].area);
+            float pdf_light_w = p_select * dist_sq / (cos_y * light_at(light).area);
             float pdf_bsdf_w = reflection_pdf(s.kind, s, ns, w_o, w_i);
             rays += 1u;
             if (!trace_ray(origin, w_i, sqrt(dist_sq) * (1.0 - 1e-4), true, hit)) {
                 float weight = power_heuristic(pdf_light_w, pdf_bsdf_w);
                 vec3 f = reflection_f(s.kind, s, ns, w_o, w_i);
-                radiance += f * lights[light].emission.rgb * cos_x * weight / pdf_light_w;
+                radiance += f * light_at(light).emission.rgb * cos_x * weight / pdf_light_w;
             }
         }
     }
@@ -141,9 +141,9 @@ vec3 estimate_direct(vec3 x, float scale, vec3 n, vec3 ns, vec3 w_o, Surface s, 
                 float cos_y = -dot(normalize(ng), w_i);
                 if (hit_light != 0u && cos_y > 0.0) {
                     uint l = hit_light - 1u;
-                    float pdf_light_w = light_nee_selection_pdf(l) * hit.t * hit.t / (cos_y * lights[l].area);
+                    float pdf_light_w = light_nee_selection_pdf(l) * hit.t * hit.t / (cos_y * light_at(l).area);
                     float weight = power_heuristic(pdf_bsdf_w, pdf_light_w);
-                    radiance += f_cos_over_pdf * lights[l].emission.rgb * weight;
+                    radiance += f_cos_over_pdf * light_at(l).emission.rgb * weight;
                 }
             }
             if (has_environment() && !hit_any) {

@@ -46,7 +46,8 @@
 #define BINDING_PHOTON_TEXELS      25  // rgba32f imageBuffer over BINDING_PHOTONS: 3 texels per PhotonHit
 #define BINDING_GRID_ENTRY_TEXELS  26  // rgba32ui imageBuffer over BINDING_GRID_ENTRIES: 1 texel per GridEntry
 #define BINDING_MATERIAL_TEXELS    27  // rgba32f imageBuffer over BINDING_MATERIALS: MATERIAL_TEXELS per GpuMaterial
-#define BINDING_COUNT          28
+#define BINDING_LIGHT_TEXELS       28  // rgba32f imageBuffer over BINDING_LIGHTS: LIGHT_TEXELS per GpuLight
+#define BINDING_COUNT          29
 
 // ---- specialization constants (DESIGN.md §4: only what the scene needs), ids in order ----
 #define SPEC_WORKGROUP_SIZE          0  // local_size_x
@@ -252,7 +253,8 @@ struct GpuTriangleTangents {
 };
 
 // One light of the list photons and NEE pick from; each kind reads the fields its comment names
-// (the others are 0).
+// (the others are 0). 128 bytes, LIGHT_TEXELS texels (shaders read it with light_at).
+#define LIGHT_TEXELS 8
 struct GpuLight {
     vec4 position;            // xyz: triangle vertex 0, point or spot position
     vec4 edge1;               // xyz: triangle p1 - p0

@@ -12,7 +12,7 @@ uint search_light_cdf(uint u, bool nee) {
     uint hi = frame.light_count - 1u;
     while (lo < hi) {
         uint mid = (lo + hi + 1u) >> 1u;
-        uint start = nee ? lights[mid].nee_cdf_start : lights[mid].photon_cdf_start;
+        uint start = nee ? light_at(mid).nee_cdf_start : light_at(mid).photon_cdf_start;
         if (start <= u) lo = mid; else hi = mid - 1u;
     }
     return lo;
@@ -21,21 +21,21 @@ uint search_light_cdf(uint u, bool nee) {
 uint select_light(uint u) { return search_light_cdf(u, false); }
 uint select_light_for_nee(uint u) { return search_light_cdf(u, true); }
 
-uint light_kind(uint light) { return lights[light].kind; }
-float light_selection_pdf(uint light) { return lights[light].photon_pdf; }
-float light_nee_selection_pdf(uint light) { return lights[light].nee_pdf; }
+uint light_kind(uint light) { return light_at(light).kind; }
+float light_selection_pdf(uint light) { return light_at(light).photon_pdf; }
+float light_nee_selection_pdf(uint light) { return light_at(light).nee_pdf; }
 
 // Uniform point on an emissive triangle: pdf_a = 1 / area. Returns the point; `normal` is the
 // unit emitting (counter-clockwise) normal.
 vec3 sample_triangle_light(uint light, vec2 u, out vec3 normal) {
-    GpuLight l = lights[light];
+    GpuLight l = light_at(light);
     vec2 b = sample_triangle_barycentrics(u);
     normal = normalize(cross(l.edge1.xyz, l.edge2.xyz));
     return l.position.xyz + b.x * l.edge1.xyz + b.y * l.edge2.xyz;
 }
 
 // pdf_a of sample_triangle_light at a point p of the light's triangle: 1 / area.
-float triangle_light_pdf_a(uint light, vec3 p) { return 1.0 / lights[light].area; }
+float triangle_light_pdf_a(uint light, vec3 p) { return 1.0 / light_at(light).area; }
 // ---- environment (requires light_sampling.glsl) ----
 
 // The map texel holding unit direction `dir`.

@@ -17,11 +17,11 @@
 void emit_photon_from_light(uint light, vec2 u_pos, vec2 u_dir, out vec3 origin, out vec3 dir, out vec3 flux) {
     float p_select = max(light_selection_pdf(light), 1e-30);
     if (HAS_POINT_LIGHTS && light_kind(light) == LIGHT_POINT) {
-        origin = lights[light].position.xyz;
+        origin = light_at(light).position.xyz;
         dir = sample_uniform_sphere(u_dir);
-        flux = lights[light].emission.rgb * (4.0 * PI / p_select);
+        flux = light_at(light).emission.rgb * (4.0 * PI / p_select);
     } else if (HAS_SPOT_LIGHTS && light_kind(light) == LIGHT_SPOT) {
-        GpuLight l = lights[light];
+        GpuLight l = light_at(light);
         float cos_outer = l.cos_outer;
         vec3 local = sample_spot_cone(cos_outer, u_dir);
         origin = l.position.xyz;
@@ -30,9 +30,9 @@ void emit_photon_from_light(uint light, vec2 u_pos, vec2 u_dir, out vec3 origin,
         flux = l.emission.rgb * (falloff / (spot_cone_pdf(cos_outer) * p_select));
     } else if (HAS_DIRECTIONAL_LIGHTS && light_kind(light) == LIGHT_DIRECTIONAL) {
         float r = frame.scene_sphere_radius;
-        dir = lights[light].direction.xyz;
+        dir = light_at(light).direction.xyz;
         origin = sample_bounding_disc(frame.scene_sphere_centre.xyz, r, dir, u_pos);
-        flux = lights[light].emission.rgb * (PI * r * r / p_select);
+        flux = light_at(light).emission.rgb * (PI * r * r / p_select);
     } else if (has_environment() && light_kind(light) == LIGHT_ENVIRONMENT) {
         // Toward the scene from a sky direction w: Phi = L(w) pi r^2 / (pdf_w(w) p_select).
         float r = frame.scene_sphere_radius;
@@ -45,9 +45,9 @@ void emit_photon_from_light(uint light, vec2 u_pos, vec2 u_dir, out vec3 origin,
         vec3 light_n;
         vec3 y = sample_triangle_light(light, u_pos, light_n);
         dir = sample_cosine_hemisphere(light_n, u_dir);
-        GpuLight l = lights[light];
+        GpuLight l = light_at(light);
         origin = offset_ray_origin(y, triangle_scale(l.position.xyz, l.edge1.xyz, l.edge2.xyz), light_n, light_n);
-        flux = lights[light].emission.rgb * (PI * lights[light].area / p_select);
+        flux = light_at(light).emission.rgb * (PI * light_at(light).area / p_select);
     }
 }
 

@@ -97,7 +97,7 @@ impl RenderBuffers {
 /// texel format). The gather reads the photons and the grid entries through them: on lavapipe
 /// an image load fetches each lane's 16 bytes with one vector load, where a storage-buffer load
 /// loops over the lanes once per component (Mesa's gallivm `emit_load_mem`).
-pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 3] = [
+pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 4] = [
     (
         BINDING_PHOTON_TEXELS,
         BINDING_PHOTONS,
@@ -111,6 +111,11 @@ pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 3] = [
     (
         BINDING_MATERIAL_TEXELS,
         BINDING_MATERIALS,
+        vk::Format::R32G32B32A32_SFLOAT,
+    ),
+    (
+        BINDING_LIGHT_TEXELS,
+        BINDING_LIGHTS,
         vk::Format::R32G32B32A32_SFLOAT,
     ),
 ];
@@ -267,6 +272,7 @@ pub fn buffer_plan(
             "material texels (a view of materials)",
             0,
         ),
+        (BINDING_LIGHT_TEXELS, "light texels (a view of lights)", 0),
     ]);
     plan.sort_by_key(|(binding, _, _)| *binding);
     plan
