@@ -129,8 +129,11 @@ void main() {
                 // Two of the cells may share a bucket: a photon counts only from its own cell,
                 // so once (every photon within the radius lies in one of the cells).
                 if (grid_cell(position, cell_size) != this_cell) continue;
-                vec3 w_photon = imageLoad(photon_texels, int(index * 3u + 1u)).xyz;
-                vec3 flux_fixed = imageLoad(photon_texels, int(index * 3u + 2u)).xyz;
+                int photon = int(index * PHOTON_FLOATS);  // PhotonHit's floats
+                vec3 w_photon = vec3(imageLoad(photon_texels, photon + 3).x, imageLoad(photon_texels, photon + 4).x,
+                                     imageLoad(photon_texels, photon + 5).x);
+                vec3 flux_fixed = vec3(imageLoad(photon_texels, photon + 6).x, imageLoad(photon_texels, photon + 7).x,
+                                       imageLoad(photon_texels, photon + 8).x);
                 vec3 f = reflection_f(s.kind, s, ns, vp.w_o, w_photon);
                 // A photon from the other side of the true surface does not count.
                 if (HAS_SHADING_NORMALS) f *= dot(n, w_photon) > 0.0 ? shading_over_geometric(w_photon, n, ns) : 0.0;

@@ -36,7 +36,8 @@ void store_photon(vec3 x, vec3 w_photon, vec3 flux) {
     uint slot = atomicAdd(counters.photons_stored, 1u);
     if (slot >= frame.photon_capacity) return;
     vec3 flux_fixed = flux * frame.flux_to_fixed;  // Phi_p in fixed-point units
-    photons[slot] = PhotonHit(x, 0.0, w_photon, 0.0, flux_fixed, 0.0);
+    photons[slot] = PhotonHit(x.x, x.y, x.z, w_photon.x, w_photon.y, w_photon.z,
+                              flux_fixed.r, flux_fixed.g, flux_fixed.b);
 }
 
 // Starts photon path `photon`: its random numbers (the light by power, then the position and

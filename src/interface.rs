@@ -61,7 +61,7 @@ pub const BINDING_TANGENTS: u32 = 23;
 // ---- several devices (src/render/device_split.rs) ----
 pub const BINDING_PASS_SUMS: u32 = 24;
 // ---- texel views for the gather's reads ----
-/// RGBA32F storage texel buffer over [`BINDING_PHOTONS`]: 3 texels per [`PhotonHit`].
+/// R32F storage texel buffer over [`BINDING_PHOTONS`]: [`PHOTON_FLOATS`] texels per [`PhotonHit`].
 pub const BINDING_PHOTON_TEXELS: u32 = 25;
 /// RGBA32UI storage texel buffer over [`BINDING_GRID_ENTRIES`]: 1 texel per [`GridEntry`].
 pub const BINDING_GRID_ENTRY_TEXELS: u32 = 26;
@@ -463,13 +463,20 @@ pub struct Counters {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct PhotonHit {
-    pub position: [f32; 3],
-    pub pad0: f32,
-    pub direction: [f32; 3],
-    pub pad1: f32,
-    pub flux: [f32; 3],
-    pub pad2: f32,
+    pub position_x: f32,
+    pub position_y: f32,
+    pub position_z: f32,
+    pub direction_x: f32,
+    pub direction_y: f32,
+    pub direction_z: f32,
+    pub flux_r: f32,
+    pub flux_g: f32,
+    pub flux_b: f32,
 }
+
+/// Floats of one [`PhotonHit`]: its r32f texels in the view [`BINDING_PHOTON_TEXELS`].
+pub const PHOTON_FLOATS: u32 = 9;
+const _: () = assert!(std::mem::size_of::<PhotonHit>() == PHOTON_FLOATS as usize * 4);
 
 /// One photon of a grid bucket (shaders/lib/interface.glsl `GridEntry`): its position and the
 /// photon index with its level (`GRID_ENTRY_LEVEL_SHIFT`).

@@ -430,12 +430,15 @@ fn expected_resources() -> Vec<Resource> {
             Storage,
             "PhotonBuffer",
             StructArray(layout!(PhotonHit {
-                position,
-                pad0,
-                direction,
-                pad1,
-                flux,
-                pad2
+                position_x,
+                position_y,
+                position_z,
+                direction_x,
+                direction_y,
+                direction_z,
+                flux_r,
+                flux_g,
+                flux_b
             })),
         ),
         // ---- shading normals ----
@@ -499,7 +502,7 @@ fn expected_resources() -> Vec<Resource> {
             Some(BINDING_PHOTON_TEXELS),
             Image,
             "photon_texels",
-            TexelBuffer(StorageFormat::Rgba32Float),
+            TexelBuffer(StorageFormat::R32Float),
         ),
         resource(
             "BINDING_GRID_ENTRY_TEXELS",
@@ -611,6 +614,7 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("BINDING_MATERIAL_TEXELS", BINDING_MATERIAL_TEXELS),
     ("BINDING_LIGHT_TEXELS", BINDING_LIGHT_TEXELS),
     ("LIGHT_TEXELS", LIGHT_TEXELS),
+    ("PHOTON_FLOATS", PHOTON_FLOATS),
     ("BINDING_COUNT", BINDING_COUNT),
     ("MATERIAL_TEXELS", MATERIAL_TEXELS),
     ("SPEC_WORKGROUP_SIZE", SPEC_WORKGROUP_SIZE),

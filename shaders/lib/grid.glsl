@@ -101,6 +101,8 @@ uint grid_entry_photon(uint entry) { return entry & ((1u << GRID_ENTRY_LEVEL_SHI
 uint grid_entry_level(uint entry) { return entry >> GRID_ENTRY_LEVEL_SHIFT; }
 
 // Only the position of a stored photon.
-vec3 photon_position(uint index) { return photons[index].position; }
+vec3 photon_position(uint index) {
+    return vec3(photons[index].position_x, photons[index].position_y, photons[index].position_z);
+}
 
 #endif

@@ -43,7 +43,7 @@
 #define BINDING_PASS_SUMS       24  // PassSums[] per hit point (16 bytes on one device)
 // ---- texel views for the gather's reads (an image load is one vector load per lane on lavapipe,
 // a storage-buffer load a loop over the lanes per component) ----
-#define BINDING_PHOTON_TEXELS      25  // rgba32f imageBuffer over BINDING_PHOTONS: 3 texels per PhotonHit
+#define BINDING_PHOTON_TEXELS      25  // r32f imageBuffer over BINDING_PHOTONS: PHOTON_FLOATS texels per PhotonHit
 #define BINDING_GRID_ENTRY_TEXELS  26  // rgba32ui imageBuffer over BINDING_GRID_ENTRIES: 1 texel per GridEntry
 #define BINDING_MATERIAL_TEXELS    27  // rgba32f imageBuffer over BINDING_MATERIALS: MATERIAL_TEXELS per GpuMaterial
 #define BINDING_LIGHT_TEXELS       28  // rgba32f imageBuffer over BINDING_LIGHTS: LIGHT_TEXELS per GpuLight
@@ -377,15 +377,19 @@ struct Counters {
 };
 
 // A photon stored where the photon pass met a diffuse or glossy surface (one per bounce), for
-// the gather (photon_gather.comp). Three 16-byte texels (BINDING_PHOTON_TEXELS): the gather
-// loads the direction and the flux as texels 1 and 2.
+// the gather (photon_gather.comp). Scalars only: 36 bytes, no vec3 padding (PHOTON_FLOATS
+// r32f texels of BINDING_PHOTON_TEXELS, from which the gather loads the direction and flux).
+#define PHOTON_FLOATS 9
 struct PhotonHit {
-    vec3 position;       // hit point (world)
-    float pad0;
-    vec3 direction;      // w_p: unit direction toward where the photon came from
-    float pad1;
-    vec3 flux;           // Phi_p times the fixed-point scale (FrameConstants.flux_to_fixed)
-    float pad2;
+    float position_x;    // hit point x (world)
+    float position_y;
+    float position_z;
+    float direction_x;   // w_p: unit direction toward where the photon came from
+    float direction_y;
+    float direction_z;
+    float flux_r;        // Phi_p times the fixed-point scale (FrameConstants.flux_to_fixed)
+    float flux_g;
+    float flux_b;
 };
 
 // One photon of a grid bucket (photon_scatter.comp writes them, the gather reads them as one

@@ -149,7 +149,7 @@ impl GpuContext {
     }
 
     /// A storage buffer that shaders also read through a storage texel buffer view of `format`
-    /// (16-byte texels; `size` a multiple of 16 and at most maxTexelBufferElements texels).
+    /// (`size` a multiple of the texel size and at most maxTexelBufferElements texels).
     pub fn create_texel_storage_buffer(
         &self,
         name: &str,

@@ -7,7 +7,8 @@
 use crate::gpu::{PassTimer, Recorder};
 use crate::interface::{
     FrameConstants, GridEntry, PhotonHit, BINDING_GRID_COUNT, BINDING_GRID_END,
-    BINDING_GRID_ENTRIES, BINDING_SCAN_BLOCKS, GRID_ENTRY_LEVEL_SHIFT, SCAN_BLOCK, SCAN_TILE,
+    BINDING_GRID_ENTRIES, BINDING_SCAN_BLOCKS, GRID_ENTRY_LEVEL_SHIFT, PHOTON_FLOATS, SCAN_BLOCK,
+    SCAN_TILE,
 };
 use crate::shaders;
 
@@ -103,8 +104,8 @@ pub struct PhotonLimits {
     /// Invocations one dispatch of photon_count or photon_scatter can have
     /// (maxComputeWorkGroupCount[0] times the workgroup size).
     pub max_invocations: u64,
-    /// maxTexelBufferElements: the gather reads the photons (3 texels each) and the grid
-    /// entries (1 each) through texel views.
+    /// maxTexelBufferElements: the gather reads the photons (`PHOTON_FLOATS` r32f texels
+    /// each) and the grid entries (1 texel each) through texel views.
     pub max_texels: u64,
 }
 
@@ -114,7 +115,7 @@ impl PhotonLimits {
     fn max_photons(&self) -> u64 {
         let photon_bytes = std::mem::size_of::<PhotonHit>() as u64;
         (self.max_range / photon_bytes)
-            .min(self.max_texels / (photon_bytes / 16))
+            .min(self.max_texels / PHOTON_FLOATS as u64)
             .min(self.max_invocations)
             .min((1 << GRID_ENTRY_LEVEL_SHIFT) - 1)
     }

@@ -101,7 +101,7 @@ pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 4] = [
     (
         BINDING_PHOTON_TEXELS,
         BINDING_PHOTONS,
-        vk::Format::R32G32B32A32_SFLOAT,
+        vk::Format::R32_SFLOAT,
     ),
     (
         BINDING_GRID_ENTRY_TEXELS,
@@ -120,8 +120,13 @@ pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 4] = [
     ),
 ];
 
-/// Bytes of one texel of every `TEXEL_VIEWS` format.
-pub const VIEW_TEXEL_BYTES: u64 = 16;
+/// Bytes of one texel of a `TEXEL_VIEWS` format.
+pub fn view_texel_bytes(format: vk::Format) -> u64 {
+    match format {
+        vk::Format::R32_SFLOAT | vk::Format::R32_UINT => 4,
+        _ => 16,
+    }
+}
 
 fn is_texel_view(binding: u32) -> bool {
     TEXEL_VIEWS.iter().any(|(view, _, _)| *view == binding)
@@ -343,14 +348,19 @@ fn check_buffer_ranges(
 ) -> Result<(), DeviceLimitError> {
     let max_range = ctx.limits.max_storage_buffer_range as u64;
     let max_texels = ctx.limits.max_texel_buffer_elements as u64;
-    let over_texels = sizes.iter().find(|(b, _, size)| {
-        TEXEL_VIEWS.iter().any(|(_, source, _)| source == b)
-            && *size / VIEW_TEXEL_BYTES > max_texels
-    });
-    if let Some((_, name, size)) = over_texels {
+    let texels = |binding: u32, size: u64| {
+        TEXEL_VIEWS
+            .iter()
+            .find(|(_, source, _)| *source == binding)
+            .map_or(0, |(_, _, format)| size / view_texel_bytes(*format))
+    };
+    let over_texels = sizes
+        .iter()
+        .find(|(b, _, size)| texels(*b, *size) > max_texels);
+    if let Some((binding, name, size)) = over_texels {
         return Err(DeviceLimitError {
             what: format!("the texel view of buffer {name:?}"),
-            needs: format!("{} texels", size / VIEW_TEXEL_BYTES),
+            needs: format!("{} texels", texels(*binding, *size)),
             limit: "maxTexelBufferElements",
             allowed: max_texels.to_string(),
             advice: "use fewer --photons per iteration".to_string(),
