@@ -55,7 +55,7 @@ void main() {
     // fixed sequence (id, id + stride, ...) at once, so SIMD lanes stay busy despite Russian
     // roulette's uneven path lengths. The assignment is static, hence still deterministic, and
     // the image does not depend on it. The host gives each invocation
-    // FrameConstants.photon_paths_per_invocation paths (src/render/photon_pass.rs: 16 on a CPU
+    // FrameConstants.photon_paths_per_invocation paths (src/render/photon_pass.rs: 32 on a CPU
     // device, 1 on a GPU; fewer after llvmpipe's loop limit cut a submission short).
     uint stride = push.invocation_count;
     uint next_photon = push.first_invocation + gl_GlobalInvocationID.x;

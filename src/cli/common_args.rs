@@ -123,7 +123,7 @@ pub(crate) struct CommonArgs {
     #[arg(long, default_value_t = RenderSettings::default().workgroup_size)]
     pub(crate) workgroup_size: u32,
     /// Photon paths each photon-pass invocation traces in turn (the same image for any count);
-    /// 0: by the device's kind, 16 on a CPU device, 1 on a GPU.
+    /// 0: by the device's kind, 32 on a CPU device, 1 on a GPU.
     #[arg(long, default_value_t = 0)]
     pub(crate) photon_paths_per_invocation: u32,
     /// Algorithm: sppm (default), ppm (fixed hit points), pm (alpha 1, biased baseline) or auto

@@ -53,7 +53,7 @@ impl Renderer<'_> {
 /// runs until its longest path ends, and one Russian-roulette path per lane left most lanes
 /// idle). A GPU has lanes enough for one path each. Whatever the count, each path's random
 /// numbers depend only on its index and the gather's sums on no order, so the image is the same.
-pub const CPU_PATHS_PER_INVOCATION: u32 = 16;
+pub const CPU_PATHS_PER_INVOCATION: u32 = 32;
 
 /// Paths per invocation to start with on `device_type`.
 pub(super) fn initial_paths_per_invocation(device_type: ash::vk::PhysicalDeviceType) -> u32 {
