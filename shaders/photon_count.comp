@@ -14,10 +14,11 @@ void main() {
     if (photon == 0u) atomicMax(counters.photons_peak, stored);
     if (photon >= min(stored, frame.photon_capacity)) return;
     vec3 x = photon_position(photon);
+    uint hash_cells = frame.hash_cells;
     for (uint w = 0u; w < GRID_LEVEL_WORDS; ++w) {
         for (uint left = grid_level_word(w); left != 0u; left &= left - 1u) {
             uint level = w * 32u + uint(findLSB(left));
-            atomicAdd(grid_count[grid_bucket_of(x, level)], 1u);
+            atomicAdd(grid_count[grid_bucket_of(x, level, hash_cells)], 1u);
         }
     }
 }

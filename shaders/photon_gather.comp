@@ -111,8 +111,8 @@ void main() {
             vec3 gap = center - clamp(center, cell_lo, cell_lo + vec3(cell_size));
             if (dot(gap, gap) > radius_sq * 1.001) continue;
             uint bucket = grid_hash(this_cell, level, hash_cells);
-            uint end = grid_end[bucket];
-            uint begin = end - grid_count[bucket];
+            uint end = imageLoad(grid_end_texels, int(bucket)).x;
+            uint begin = end - imageLoad(grid_count_texels, int(bucket)).x;
             end = min(end, capacity);  // an overflowed pass is run again (photon_scatter.comp)
             scanned += end - min(begin, end);
             for (uint e = begin; e < end; ++e) {

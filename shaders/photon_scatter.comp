@@ -18,10 +18,11 @@ void main() {
     if (photon >= min(counters.photons_stored, frame.photon_capacity)) return;
     vec3 x = photon_position(photon);
     uint capacity = frame.grid_entry_capacity;
+    uint hash_cells = frame.hash_cells;
     for (uint w = 0u; w < GRID_LEVEL_WORDS; ++w) {
         for (uint left = grid_level_word(w); left != 0u; left &= left - 1u) {
             uint level = w * 32u + uint(findLSB(left));
-            uint slot = atomicAdd(grid_end[grid_bucket_of(x, level)], 1u);
+            uint slot = atomicAdd(grid_end[grid_bucket_of(x, level, hash_cells)], 1u);
             if (slot < capacity) grid_entries[slot] = GridEntry(x, grid_entry(photon, level));
         }
     }

@@ -69,7 +69,11 @@ pub const BINDING_GRID_ENTRY_TEXELS: u32 = 26;
 pub const BINDING_MATERIAL_TEXELS: u32 = 27;
 /// RGBA32F storage texel buffer over [`BINDING_LIGHTS`]: [`LIGHT_TEXELS`] per [`GpuLight`].
 pub const BINDING_LIGHT_TEXELS: u32 = 28;
-pub const BINDING_COUNT: u32 = 29;
+/// R32UI storage texel buffer over [`BINDING_GRID_COUNT`].
+pub const BINDING_GRID_COUNT_TEXELS: u32 = 29;
+/// R32UI storage texel buffer over [`BINDING_GRID_END`].
+pub const BINDING_GRID_END_TEXELS: u32 = 30;
+pub const BINDING_COUNT: u32 = 31;
 /// 16-byte texels of one [`GpuLight`].
 pub const LIGHT_TEXELS: u32 = 8;
 const _: () = assert!(std::mem::size_of::<GpuLight>() == LIGHT_TEXELS as usize * 16);

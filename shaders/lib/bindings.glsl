@@ -51,6 +51,9 @@ layout(set = 0, binding = BINDING_GRID_ENTRY_TEXELS, rgba32ui) uniform readonly 
 layout(set = 0, binding = BINDING_MATERIAL_TEXELS, rgba32f) uniform readonly imageBuffer material_texels;
 // The lights, read at every emission and NEE sample, through a texel view too (light_at).
 layout(set = 0, binding = BINDING_LIGHT_TEXELS, rgba32f) uniform readonly imageBuffer light_texels;
+// The photon grid's bucket counts and ends, as the gather reads them.
+layout(set = 0, binding = BINDING_GRID_COUNT_TEXELS, r32ui) uniform readonly uimageBuffer grid_count_texels;
+layout(set = 0, binding = BINDING_GRID_END_TEXELS, r32ui) uniform readonly uimageBuffer grid_end_texels;
 
 // Light `light` from its texels (the GpuLight layout, uints as float bits); the texel loads a
 // caller does not use are dropped by the compiler.

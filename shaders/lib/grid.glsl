@@ -82,8 +82,8 @@ uint grid_hash(ivec3 c, uint level, uint hash_cells) {
 
 // The bucket of the level-`level` cell that holds point `x` (a photon's, in photon_count and
 // photon_scatter).
-uint grid_bucket_of(vec3 x, uint level) {
-    return grid_hash(grid_cell(x, grid_cell_size(level)), level, frame.hash_cells);
+uint grid_bucket_of(vec3 x, uint level, uint hash_cells) {
+    return grid_hash(grid_cell(x, grid_cell_size(level)), level, hash_cells);
 }
 
 // The cells of `level` that a sphere (center, radius below that level's cell) overlaps: lo .. hi
@@ -100,9 +100,11 @@ uint grid_entry(uint photon, uint level) { return photon | (level << GRID_ENTRY_
 uint grid_entry_photon(uint entry) { return entry & ((1u << GRID_ENTRY_LEVEL_SHIFT) - 1u); }
 uint grid_entry_level(uint entry) { return entry >> GRID_ENTRY_LEVEL_SHIFT; }
 
-// Only the position of a stored photon.
+// Only the position of a stored photon, from the photons' r32f view.
 vec3 photon_position(uint index) {
-    return vec3(photons[index].position_x, photons[index].position_y, photons[index].position_z);
+    int photon = int(index * PHOTON_FLOATS);
+    return vec3(imageLoad(photon_texels, photon).x, imageLoad(photon_texels, photon + 1).x,
+                imageLoad(photon_texels, photon + 2).x);
 }
 
 #endif

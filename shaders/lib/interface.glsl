@@ -47,7 +47,9 @@
 #define BINDING_GRID_ENTRY_TEXELS  26  // rgba32ui imageBuffer over BINDING_GRID_ENTRIES: 1 texel per GridEntry
 #define BINDING_MATERIAL_TEXELS    27  // rgba32f imageBuffer over BINDING_MATERIALS: MATERIAL_TEXELS per GpuMaterial
 #define BINDING_LIGHT_TEXELS       28  // rgba32f imageBuffer over BINDING_LIGHTS: LIGHT_TEXELS per GpuLight
-#define BINDING_COUNT          29
+#define BINDING_GRID_COUNT_TEXELS  29  // r32ui imageBuffer over BINDING_GRID_COUNT
+#define BINDING_GRID_END_TEXELS    30  // r32ui imageBuffer over BINDING_GRID_END
+#define BINDING_COUNT          31
 
 // ---- specialization constants (DESIGN.md §4: only what the scene needs), ids in order ----
 #define SPEC_WORKGROUP_SIZE          0  // local_size_x

@@ -125,9 +125,9 @@ impl PhotonLimits {
         (self.max_range / GRID_ENTRY_BYTES).min(self.max_texels)
     }
 
-    /// Hash cells: a u32 each in the count and end buffers.
+    /// Hash cells: a u32 each in the count and end buffers and a texel of their views.
     fn max_cells(&self) -> u64 {
-        self.max_range / 4
+        (self.max_range / 4).min(self.max_texels)
     }
 }
 

@@ -97,7 +97,7 @@ impl RenderBuffers {
 /// texel format). The gather reads the photons and the grid entries through them: on lavapipe
 /// an image load fetches each lane's 16 bytes with one vector load, where a storage-buffer load
 /// loops over the lanes once per component (Mesa's gallivm `emit_load_mem`).
-pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 4] = [
+pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 6] = [
     (
         BINDING_PHOTON_TEXELS,
         BINDING_PHOTONS,
@@ -117,6 +117,16 @@ pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 4] = [
         BINDING_LIGHT_TEXELS,
         BINDING_LIGHTS,
         vk::Format::R32G32B32A32_SFLOAT,
+    ),
+    (
+        BINDING_GRID_COUNT_TEXELS,
+        BINDING_GRID_COUNT,
+        vk::Format::R32_UINT,
+    ),
+    (
+        BINDING_GRID_END_TEXELS,
+        BINDING_GRID_END,
+        vk::Format::R32_UINT,
     ),
 ];
 
@@ -278,6 +288,16 @@ pub fn buffer_plan(
             0,
         ),
         (BINDING_LIGHT_TEXELS, "light texels (a view of lights)", 0),
+        (
+            BINDING_GRID_COUNT_TEXELS,
+            "grid count texels (a view of photon grid counts)",
+            0,
+        ),
+        (
+            BINDING_GRID_END_TEXELS,
+            "grid end texels (a view of photon grid ends)",
+            0,
+        ),
     ]);
     plan.sort_by_key(|(binding, _, _)| *binding);
     plan
