@@ -73,7 +73,19 @@ pub const BINDING_LIGHT_TEXELS: u32 = 28;
 pub const BINDING_GRID_COUNT_TEXELS: u32 = 29;
 /// R32UI storage texel buffer over [`BINDING_GRID_END`].
 pub const BINDING_GRID_END_TEXELS: u32 = 30;
-pub const BINDING_COUNT: u32 = 31;
+/// R32UI storage texel buffer over [`BINDING_COUNTERS`]: the grid levels' words, which every
+/// photon of photon_count and photon_scatter reads.
+pub const BINDING_COUNTER_TEXELS: u32 = 31;
+pub const BINDING_COUNT: u32 = 32;
+/// Word of `Counters::max_radius_bits` in [`BINDING_COUNTER_TEXELS`].
+pub const COUNTERS_MAX_RADIUS_WORD: u32 = 0;
+/// First word of `Counters::grid_level_mask` in [`BINDING_COUNTER_TEXELS`].
+pub const COUNTERS_GRID_LEVEL_MASK_WORD: u32 = 2;
+const _: () = assert!(
+    std::mem::offset_of!(Counters, max_radius_bits) == COUNTERS_MAX_RADIUS_WORD as usize * 4
+        && std::mem::offset_of!(Counters, grid_level_mask)
+            == COUNTERS_GRID_LEVEL_MASK_WORD as usize * 4
+);
 /// 16-byte texels of one [`GpuLight`].
 pub const LIGHT_TEXELS: u32 = 8;
 const _: () = assert!(std::mem::size_of::<GpuLight>() == LIGHT_TEXELS as usize * 16);

@@ -540,6 +540,13 @@ fn expected_resources() -> Vec<Resource> {
             TexelBuffer(StorageFormat::R32Uint),
         ),
         resource(
+            "BINDING_COUNTER_TEXELS",
+            Some(BINDING_COUNTER_TEXELS),
+            Image,
+            "counter_texels",
+            TexelBuffer(StorageFormat::R32Uint),
+        ),
+        resource(
             "push constants",
             None,
             PushConstant,
@@ -629,6 +636,12 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("BINDING_LIGHT_TEXELS", BINDING_LIGHT_TEXELS),
     ("BINDING_GRID_COUNT_TEXELS", BINDING_GRID_COUNT_TEXELS),
     ("BINDING_GRID_END_TEXELS", BINDING_GRID_END_TEXELS),
+    ("BINDING_COUNTER_TEXELS", BINDING_COUNTER_TEXELS),
+    ("COUNTERS_MAX_RADIUS_WORD", COUNTERS_MAX_RADIUS_WORD),
+    (
+        "COUNTERS_GRID_LEVEL_MASK_WORD",
+        COUNTERS_GRID_LEVEL_MASK_WORD,
+    ),
     ("LIGHT_TEXELS", LIGHT_TEXELS),
     ("PHOTON_FLOATS", PHOTON_FLOATS),
     ("BINDING_COUNT", BINDING_COUNT),

@@ -54,6 +54,8 @@ layout(set = 0, binding = BINDING_LIGHT_TEXELS, rgba32f) uniform readonly imageB
 // The photon grid's bucket counts and ends, as the gather reads them.
 layout(set = 0, binding = BINDING_GRID_COUNT_TEXELS, r32ui) uniform readonly uimageBuffer grid_count_texels;
 layout(set = 0, binding = BINDING_GRID_END_TEXELS, r32ui) uniform readonly uimageBuffer grid_end_texels;
+// The counters' words, for the grid levels an earlier pass recorded (lib/grid.glsl).
+layout(set = 0, binding = BINDING_COUNTER_TEXELS, r32ui) uniform readonly uimageBuffer counter_texels;
 
 // Light `light` from its texels (the GpuLight layout, uints as float bits); the texel loads a
 // caller does not use are dropped by the compiler.

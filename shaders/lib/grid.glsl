@@ -34,9 +34,13 @@ bool grid_one_level() {
     return levels == 1u;
 }
 
+// Word `word` of the counters, as recorded by an earlier pass (the grid levels): through the
+// counters' texel view, whose loads lavapipe does as vector loads, not a loop over the lanes.
+uint recorded_counter(int word) { return imageLoad(counter_texels, word).x; }
+
 // The level a hit point of radius `radius` scans (its own, or with one level that of R_max).
 uint grid_level(float radius) {
-    return grid_level_of(grid_one_level() ? uintBitsToFloat(counters.max_radius_bits) : radius);
+    return grid_level_of(grid_one_level() ? uintBitsToFloat(recorded_counter(COUNTERS_MAX_RADIUS_WORD)) : radius);
 }
 
 // Records, in the camera (or direct) pass, that a hit point of radius `radius` exists.
@@ -52,12 +56,12 @@ void grid_note_radius(float radius) {
 // Word `word` of the set of levels that hold hit points (read once per invocation).
 uint grid_level_word(uint word) {
     if (grid_one_level()) {
-        uint r_max_bits = counters.max_radius_bits;
+        uint r_max_bits = recorded_counter(COUNTERS_MAX_RADIUS_WORD);
         if (r_max_bits == 0u) return 0u;
         uint level = grid_level_of(uintBitsToFloat(r_max_bits));
         return (level >> 5u) == word ? 1u << (level & 31u) : 0u;
     }
-    return counters.grid_level_mask[word];
+    return recorded_counter(COUNTERS_GRID_LEVEL_MASK_WORD + int(word));
 }
 
 bool grid_any_level() {

@@ -49,7 +49,8 @@
 #define BINDING_LIGHT_TEXELS       28  // rgba32f imageBuffer over BINDING_LIGHTS: LIGHT_TEXELS per GpuLight
 #define BINDING_GRID_COUNT_TEXELS  29  // r32ui imageBuffer over BINDING_GRID_COUNT
 #define BINDING_GRID_END_TEXELS    30  // r32ui imageBuffer over BINDING_GRID_END
-#define BINDING_COUNT          31
+#define BINDING_COUNTER_TEXELS     31  // r32ui imageBuffer over BINDING_COUNTERS (the grid levels' words)
+#define BINDING_COUNT          32
 
 // ---- specialization constants (DESIGN.md §4: only what the scene needs), ids in order ----
 #define SPEC_WORKGROUP_SIZE          0  // local_size_x
@@ -346,6 +347,9 @@ struct PassSums {
     uvec2 pad1;
 };
 
+// Words of Counters read through BINDING_COUNTER_TEXELS.
+#define COUNTERS_MAX_RADIUS_WORD 0
+#define COUNTERS_GRID_LEVEL_MASK_WORD 2
 struct Counters {
     // Zeroed before every iteration (COUNTERS_PER_ITERATION words):
     uint max_radius_bits;    // floatBitsToUint of the largest hit-point radius (one-level grid)

@@ -97,7 +97,7 @@ impl RenderBuffers {
 /// texel format). The gather reads the photons and the grid entries through them: on lavapipe
 /// an image load fetches each lane's 16 bytes with one vector load, where a storage-buffer load
 /// loops over the lanes once per component (Mesa's gallivm `emit_load_mem`).
-pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 6] = [
+pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 7] = [
     (
         BINDING_PHOTON_TEXELS,
         BINDING_PHOTONS,
@@ -126,6 +126,11 @@ pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 6] = [
     (
         BINDING_GRID_END_TEXELS,
         BINDING_GRID_END,
+        vk::Format::R32_UINT,
+    ),
+    (
+        BINDING_COUNTER_TEXELS,
+        BINDING_COUNTERS,
         vk::Format::R32_UINT,
     ),
 ];
@@ -296,6 +301,11 @@ pub fn buffer_plan(
         (
             BINDING_GRID_END_TEXELS,
             "grid end texels (a view of photon grid ends)",
+            0,
+        ),
+        (
+            BINDING_COUNTER_TEXELS,
+            "counter texels (a view of counters)",
             0,
         ),
     ]);
