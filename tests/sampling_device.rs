@@ -34,7 +34,6 @@ mod common;
 
 use std::f64::consts::PI;
 
-use ash::vk;
 use bytemuck::Zeroable;
 use common::chi_square::*;
 use glam::Vec3;
@@ -103,83 +102,46 @@ impl<'a> Harness<'a> {
         let mut frame = FrameConstants::zeroed();
         frame.light_count = lights.len() as u32;
         [frame.environment_map_width, frame.environment_map_height] = sky.environment_map_size;
-        let frame_buffer = ctx
-            .create_storage_buffer(
-                "sampling test frame",
-                std::mem::size_of::<FrameConstants>() as u64,
-            )
-            .expect("frame buffer");
-        ctx.upload(&frame_buffer, 0, bytemuck::bytes_of(&frame))
-            .expect("frame upload");
-        let light_buffer = ctx
-            .create_storage_buffer(
-                "sampling test lights",
-                std::mem::size_of_val(&lights[..]) as u64,
-            )
-            .expect("light buffer");
-        ctx.upload(&light_buffer, 0, bytemuck::cast_slice(&lights))
-            .expect("light upload");
-        let sky_texels = ctx
-            .create_storage_buffer(
-                "sampling test environment",
-                std::mem::size_of_val(&sky.environment_texels[..]) as u64,
-            )
-            .expect("environment buffer");
-        ctx.upload(
-            &sky_texels,
-            0,
-            bytemuck::cast_slice(&sky.environment_texels),
-        )
-        .expect("environment upload");
-        let sky_cdf = ctx
-            .create_storage_buffer(
-                "sampling test environment CDF",
-                std::mem::size_of_val(&sky.environment_cdf[..]) as u64,
-            )
-            .expect("environment CDF buffer");
-        ctx.upload(&sky_cdf, 0, bytemuck::cast_slice(&sky.environment_cdf))
-            .expect("environment CDF upload");
-        let input = ctx
-            .create_storage_buffer("sampling test input", ((PARAMS + MAX_VALUES) * 16) as u64)
-            .expect("input buffer");
-        let output = ctx
-            .create_storage_buffer("sampling test output", (MAX_VALUES * 16) as u64)
-            .expect("output buffer");
-        bindings.bind_buffer(
-            ctx,
+        let buffer = |binding, name, bytes: &[u8]| {
+            let buffer =
+                common::kernel::bound_buffer(ctx, &bindings, binding, name, bytes.len() as u64);
+            ctx.upload(&buffer, 0, bytes)
+                .unwrap_or_else(|e| panic!("{name} upload: {e}"));
+            buffer
+        };
+        let frame_buffer = buffer(
             BINDING_FRAME,
-            vk::DescriptorType::STORAGE_BUFFER,
-            &frame_buffer,
+            "sampling test frame",
+            bytemuck::bytes_of(&frame),
         );
-        bindings.bind_buffer(
-            ctx,
+        let light_buffer = buffer(
             BINDING_LIGHTS,
-            vk::DescriptorType::STORAGE_BUFFER,
-            &light_buffer,
+            "sampling test lights",
+            bytemuck::cast_slice(&lights),
         );
-        bindings.bind_buffer(
-            ctx,
-            BINDING_ERROR_OUTPUT,
-            vk::DescriptorType::STORAGE_BUFFER,
-            &input,
-        );
-        bindings.bind_buffer(
-            ctx,
-            BINDING_OUTPUT,
-            vk::DescriptorType::STORAGE_BUFFER,
-            &output,
-        );
-        bindings.bind_buffer(
-            ctx,
+        let sky_texels = buffer(
             BINDING_ENVIRONMENT_TEXELS,
-            vk::DescriptorType::STORAGE_BUFFER,
-            &sky_texels,
+            "sampling test environment",
+            bytemuck::cast_slice(&sky.environment_texels),
         );
-        bindings.bind_buffer(
-            ctx,
+        let sky_cdf = buffer(
             BINDING_ENVIRONMENT_CDF,
-            vk::DescriptorType::STORAGE_BUFFER,
-            &sky_cdf,
+            "sampling test environment CDF",
+            bytemuck::cast_slice(&sky.environment_cdf),
+        );
+        let input = common::kernel::bound_buffer(
+            ctx,
+            &bindings,
+            BINDING_ERROR_OUTPUT,
+            "sampling test input",
+            ((PARAMS + MAX_VALUES) * 16) as u64,
+        );
+        let output = common::kernel::bound_buffer(
+            ctx,
+            &bindings,
+            BINDING_OUTPUT,
+            "sampling test output",
+            (MAX_VALUES * 16) as u64,
         );
         Harness {
             ctx,

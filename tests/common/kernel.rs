@@ -2,7 +2,7 @@
 //! layout: buffers uploaded to the bindings it reads, read back after.
 
 use ash::vk;
-use sppm::gpu::{ComputePipeline, GpuContext};
+use sppm::gpu::{ComputePipeline, DescriptorBindings, GpuBuffer, GpuContext};
 use sppm::interface::{PushConstants, SPEC_WORKGROUP_SIZE};
 use sppm::render::TEXEL_VIEWS;
 
@@ -16,6 +16,30 @@ pub struct KernelBuffer<'b> {
     pub bytes: &'b [u8],
 }
 
+/// A storage buffer of at least `size` bytes bound at `binding`. A buffer the renderer also
+/// reads through a texel view (lights, materials, photons, grid entries, counters) gets that
+/// view too, at the view's binding (`sppm::render::TEXEL_VIEWS`).
+pub fn bound_buffer(
+    ctx: &GpuContext,
+    bindings: &DescriptorBindings,
+    binding: u32,
+    name: &str,
+    size: u64,
+) -> GpuBuffer {
+    let view = TEXEL_VIEWS.iter().find(|(_, source, _)| *source == binding);
+    let size = size.max(4).next_multiple_of(16);
+    let buffer = match view {
+        Some((_, _, format)) => ctx.create_texel_storage_buffer(name, size, *format),
+        None => ctx.create_storage_buffer(name, size),
+    }
+    .unwrap_or_else(|e| panic!("test buffer {name}: {e}"));
+    bindings.bind_buffer(ctx, binding, vk::DescriptorType::STORAGE_BUFFER, &buffer);
+    if let (Some((view_binding, _, _)), Some(texel_view)) = (view, buffer.texel_view) {
+        bindings.bind_texel_buffer(ctx, *view_binding, texel_view);
+    }
+    buffer
+}
+
 /// Runs kernel `name` (`spirv`, specialized by `spec` besides its workgroup size) once with
 /// `push` over `invocations` invocations, `buffers` bound; the buffers' bytes after, in order.
 pub fn run_kernel(
@@ -27,26 +51,14 @@ pub fn run_kernel(
     invocations: u32,
 ) -> Vec<Vec<u8>> {
     let bindings = super::kernel_bindings(ctx);
-    let mut made = Vec::new();
-    for b in buffers {
-        // A buffer the renderer also reads through a texel view (materials, photons, grid
-        // entries) gets that view too, at the view's binding.
-        let view = TEXEL_VIEWS
-            .iter()
-            .find(|(_, source, _)| *source == b.binding);
-        let size = (b.bytes.len().max(4) as u64).next_multiple_of(16);
-        let buffer = match view {
-            Some((_, _, format)) => ctx.create_texel_storage_buffer(b.name, size, *format),
-            None => ctx.create_storage_buffer(b.name, size),
-        }
-        .expect("test kernel buffer");
-        ctx.upload(&buffer, 0, b.bytes).expect("upload");
-        bindings.bind_buffer(ctx, b.binding, vk::DescriptorType::STORAGE_BUFFER, &buffer);
-        if let (Some((view_binding, _, _)), Some(texel_view)) = (view, buffer.texel_view) {
-            bindings.bind_texel_buffer(ctx, *view_binding, texel_view);
-        }
-        made.push(buffer);
-    }
+    let made: Vec<GpuBuffer> = buffers
+        .iter()
+        .map(|b| {
+            let buffer = bound_buffer(ctx, &bindings, b.binding, b.name, b.bytes.len() as u64);
+            ctx.upload(&buffer, 0, b.bytes).expect("upload");
+            buffer
+        })
+        .collect();
     let spec: Vec<(u32, u32)> = [(SPEC_WORKGROUP_SIZE, WORKGROUP)]
         .into_iter()
         .chain(spec.iter().copied())
