@@ -190,11 +190,12 @@ fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
             "camera_pass: every iteration",
             "hit points: 1024 (1 per pixel)",
             // 1024 hit points x 96 bytes; room for 4 photons of 36 bytes per photon path and 2
-            // grid entries of 4 bytes per photon before anything is measured; error statistics
+            // grid entries of 16 bytes (position, photon and level) per photon before anything
+            // is measured; error statistics
             // not allocated (16 bytes: a binding must point at some buffer).
             "visible points: 98304 bytes",
             "photons: 144000 bytes",
-            "photon grid entries: 32000 bytes",
+            "photon grid entries: 128000 bytes",
             "error statistics: 16 bytes",
         ],
         &["direct_pass"],
@@ -218,7 +219,7 @@ fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
             "visible points: 393216 bytes",
             "pixel statistics: 131072 bytes",
             // The photon buffers follow the photons, not the hit points.
-            "photon grid entries: 32000 bytes",
+            "photon grid entries: 128000 bytes",
             "error statistics: 196608 bytes",
             // Per pixel, whatever the mode.
             "resolved image: 16384 bytes",

@@ -205,8 +205,11 @@ fn print_throughput(path: &str, args: &BenchArgs, warm: &RenderStats, st: &Rende
         (st.grid_entries_scanned - warm.grid_entries_scanned) as f64 / photons.max(1.0)
     );
     println!(
-        "  per hit point: {:.2} camera rays; {} photon paths per photon-pass invocation",
-        (st.camera_rays - warm.camera_rays) as f64 / camera.max(1.0),
+        "  per hit point: {:.2} camera rays",
+        (st.camera_rays - warm.camera_rays) as f64 / camera.max(1.0)
+    );
+    println!(
+        "  photon pass:   {} photon paths per invocation",
         st.photon_paths_per_invocation
     );
 }

@@ -74,7 +74,10 @@ pub use plan::RenderPlan;
 use profile::Profile;
 pub use ranks::Ranks;
 use resources::RenderBuffers;
-pub use resources::{descriptor_kinds, memory_plan, BufferSizes, TEXEL_VIEWS};
+pub use resources::{
+    bind_buffer_and_views, create_buffer_for, descriptor_kinds, memory_plan, BufferSizes,
+    TEXEL_VIEWS,
+};
 pub use scene_data::{bilinear_srgb, flux_to_fixed_scale, SceneData};
 
 /// One pipeline per pass of `PASSES`, indexed by `PassId`.

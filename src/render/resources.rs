@@ -62,9 +62,8 @@ impl RenderBuffers {
             if let Some(old) = slot.take() {
                 ctx.destroy_buffer(old);
             }
-            let buffer = slot.insert(create_buffer(ctx, *binding, name, *size)?);
-            bindings.bind_buffer(ctx, *binding, vk::DescriptorType::STORAGE_BUFFER, buffer);
-            bind_texel_views_of(ctx, bindings, *binding, buffer);
+            let buffer = slot.insert(create_buffer_for(ctx, *binding, name, *size)?);
+            bind_buffer_and_views(ctx, bindings, *binding, buffer);
         }
         Ok(())
     }
@@ -94,7 +93,8 @@ impl RenderBuffers {
 }
 
 /// The storage texel buffer views over other bindings' buffers: (view binding, buffer binding,
-/// texel format). The gather reads the photons and the grid entries through them: on lavapipe
+/// texel format). The passes read the photons, grid entries and cells, materials, lights and
+/// the grid-level counters through them (docs/passes.md, "Texel reads"): on lavapipe
 /// an image load fetches each lane's 16 bytes with one vector load, where a storage-buffer load
 /// loops over the lanes once per component (Mesa's gallivm `emit_load_mem`).
 pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 7] = [
@@ -148,7 +148,7 @@ fn is_texel_view(binding: u32) -> bool {
 }
 
 /// The buffer of `binding`: with a texel view where `TEXEL_VIEWS` names one over it.
-fn create_buffer(
+pub fn create_buffer_for(
     ctx: &GpuContext,
     binding: u32,
     name: &str,
@@ -160,13 +160,15 @@ fn create_buffer(
     }
 }
 
-/// Points the texel views over `buffer` (the buffer of `binding`) at it.
-fn bind_texel_views_of(
+/// Binds `buffer` (made by `create_buffer_for(binding, ..)`) at `binding` and its texel view
+/// at the views `TEXEL_VIEWS` names over it.
+pub fn bind_buffer_and_views(
     ctx: &GpuContext,
     bindings: &DescriptorBindings,
     binding: u32,
     buffer: &GpuBuffer,
 ) {
+    bindings.bind_buffer(ctx, binding, vk::DescriptorType::STORAGE_BUFFER, buffer);
     for (view_binding, _, _) in TEXEL_VIEWS.iter().filter(|(_, b, _)| *b == binding) {
         if let Some(view) = buffer.texel_view {
             bindings.bind_texel_buffer(ctx, *view_binding, view);
@@ -351,18 +353,13 @@ pub fn create_buffers(
         render_buffers.destroy(ctx);
         return Err(e.into());
     }
-    for (binding, kind) in descriptor_kinds().into_iter().enumerate() {
-        let binding = binding as u32;
+    for binding in 0..BINDING_COUNT {
         match &render_buffers.bvh_texels {
             Some(image) if binding == BINDING_BVH_TEXELS => {
                 bindings.bind_storage_image(ctx, binding, image)
             }
             _ if is_texel_view(binding) => {}
-            _ => {
-                let buffer = render_buffers.get(binding);
-                bindings.bind_buffer(ctx, binding, kind, buffer);
-                bind_texel_views_of(ctx, bindings, binding, buffer);
-            }
+            _ => bind_buffer_and_views(ctx, bindings, binding, render_buffers.get(binding)),
         }
     }
     Ok(render_buffers)
@@ -446,7 +443,7 @@ fn allocate_and_fill(
         } else if is_texel_view(binding) {
             None
         } else {
-            Some(create_buffer(ctx, binding, name, size)?)
+            Some(create_buffer_for(ctx, binding, name, size)?)
         };
         render_buffers.buffers.push(buffer);
     }

@@ -1,10 +1,9 @@
 //! One dispatch of a test-only kernel (shaders/tests/*.comp) on the renderer's descriptor
 //! layout: buffers uploaded to the bindings it reads, read back after.
 
-use ash::vk;
 use sppm::gpu::{ComputePipeline, DescriptorBindings, GpuBuffer, GpuContext};
 use sppm::interface::{PushConstants, SPEC_WORKGROUP_SIZE};
-use sppm::render::TEXEL_VIEWS;
+use sppm::render::{bind_buffer_and_views, create_buffer_for};
 
 /// Workgroup size of the test kernels.
 pub const WORKGROUP: u32 = 64;
@@ -16,9 +15,8 @@ pub struct KernelBuffer<'b> {
     pub bytes: &'b [u8],
 }
 
-/// A storage buffer of at least `size` bytes bound at `binding`. A buffer the renderer also
-/// reads through a texel view (lights, materials, photons, grid entries, counters) gets that
-/// view too, at the view's binding (`sppm::render::TEXEL_VIEWS`).
+/// A storage buffer of at least `size` bytes bound at `binding`, and at the texel views the
+/// renderer reads it through (`sppm::render::TEXEL_VIEWS`: lights, materials, photons, grid).
 pub fn bound_buffer(
     ctx: &GpuContext,
     bindings: &DescriptorBindings,
@@ -26,17 +24,10 @@ pub fn bound_buffer(
     name: &str,
     size: u64,
 ) -> GpuBuffer {
-    let view = TEXEL_VIEWS.iter().find(|(_, source, _)| *source == binding);
     let size = size.max(4).next_multiple_of(16);
-    let buffer = match view {
-        Some((_, _, format)) => ctx.create_texel_storage_buffer(name, size, *format),
-        None => ctx.create_storage_buffer(name, size),
-    }
-    .unwrap_or_else(|e| panic!("test buffer {name}: {e}"));
-    bindings.bind_buffer(ctx, binding, vk::DescriptorType::STORAGE_BUFFER, &buffer);
-    if let (Some((view_binding, _, _)), Some(texel_view)) = (view, buffer.texel_view) {
-        bindings.bind_texel_buffer(ctx, *view_binding, texel_view);
-    }
+    let buffer = create_buffer_for(ctx, binding, name, size)
+        .unwrap_or_else(|e| panic!("test buffer {name}: {e}"));
+    bind_buffer_and_views(ctx, bindings, binding, &buffer);
     buffer
 }
 
