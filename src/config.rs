@@ -36,6 +36,10 @@ pub enum Mode {
     Pm,
 }
 
+/// The most photon paths per iteration the default rule gives beyond one per hit point
+/// (`RenderSettings::balanced_photons`).
+pub const BALANCED_PHOTONS_SMALL_IMAGE: u64 = 32768;
+
 /// Most photon paths one photon_pass invocation may be given (`--photon-paths-per-invocation`).
 pub const MAX_PATHS_PER_INVOCATION: u32 = 1024;
 
@@ -134,13 +138,18 @@ impl RenderSettings {
         self.width as u64 * self.height as u64 * self.hit_points_per_pixel() as u64
     }
 
-    /// The default photon paths per iteration: one per hit point. Of the rules measured at equal
-    /// time (docs/balance.md: 0.5, 1 and 2 paths per hit point and a fixed 262144, at 64^2,
-    /// 128^2 and 256^2 pixels), one per hit point had the lowest geometric-mean error, and was
-    /// lowest or within the seed-to-seed noise of the lowest in every case. It depends on the
-    /// image only, never on measured times, so a seed still gives the same bits.
+    /// The default photon paths per iteration: two per hit point, but never more than
+    /// `BALANCED_PHOTONS_SMALL_IMAGE` or fewer than one per hit point, i.e. 2n up to 16384 hit
+    /// points and n from 32768 on. Measured at equal time (docs/balance.md: 0.5, 1, 2 and 4
+    /// paths per hit point at 64^2, 128^2 and 256^2 pixels): two per hit point had the lowest
+    /// error at 64^2 and 128^2 and one at 256^2, where an iteration's camera pass and gather
+    /// grow with the pixels and each iteration's new camera sample counts more. It depends on
+    /// the image only, never on measured times, so a seed still gives the same bits.
     pub fn balanced_photons(&self) -> u32 {
-        self.hit_point_count().clamp(1, 1 << 24) as u32
+        let hit_points = self.hit_point_count();
+        (2 * hit_points)
+            .min(BALANCED_PHOTONS_SMALL_IMAGE.max(hit_points))
+            .clamp(1, 1 << 24) as u32
     }
 
     /// The alpha the update uses: 1 in PM (the radius never shrinks), else `alpha`.
@@ -235,5 +244,35 @@ impl RenderSettings {
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn photons(width: u32, height: u32, mode: Mode, hit_points_per_pixel: u32) -> u32 {
+        RenderSettings {
+            width,
+            height,
+            mode,
+            hit_points_per_pixel,
+            ..RenderSettings::default()
+        }
+        .balanced_photons()
+    }
+
+    #[test]
+    fn balanced_photons_are_two_per_hit_point_on_small_images_and_one_on_large() {
+        assert_eq!(photons(64, 64, Mode::Sppm, 0), 8192);
+        assert_eq!(photons(128, 128, Mode::Sppm, 0), 32768);
+        // Between 16384 and 32768 hit points the budget stays at 32768.
+        assert_eq!(photons(150, 150, Mode::Sppm, 0), 32768);
+        assert_eq!(photons(256, 256, Mode::Sppm, 0), 65536);
+        assert_eq!(photons(1, 1, Mode::Sppm, 0), 2);
+        // PPM counts its K hit points per pixel.
+        assert_eq!(photons(128, 128, Mode::Ppm, 4), 65536);
+        // Capped at 2^24 paths.
+        assert_eq!(photons(16384, 16384, Mode::Sppm, 0), 1 << 24);
     }
 }

@@ -65,9 +65,9 @@ pub(crate) struct CommonArgs {
     /// Image height in pixels.
     #[arg(long)]
     pub(crate) height: Option<u32>,
-    /// Photon paths emitted per iteration [default: one per hit point, i.e. width x height, times
-    /// --hit-points-per-pixel in PPM: the rule that gave the lowest equal-time error,
-    /// docs/balance.md].
+    /// Photon paths emitted per iteration [default: two per hit point (width x height, times
+    /// --hit-points-per-pixel in PPM) up to 32768, and never fewer than one per hit point: the
+    /// rule that gave the lowest equal-time error, docs/balance.md].
     #[arg(long)]
     pub(crate) photons: Option<u32>,
     /// Radius reduction parameter alpha in (0, 1] [default: 2/3; --mode pm: 1].
