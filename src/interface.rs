@@ -60,7 +60,7 @@ pub const BINDING_VERTEX_COLORS: u32 = 22;
 pub const BINDING_TANGENTS: u32 = 23;
 // ---- several devices (src/render/device_split.rs) ----
 pub const BINDING_PASS_SUMS: u32 = 24;
-// ---- texel views for the gather's reads ----
+// ---- texel views over other bindings' buffers, for the passes' divergent reads ----
 /// R32F storage texel buffer over [`BINDING_PHOTONS`]: [`PHOTON_FLOATS`] texels per [`PhotonHit`].
 pub const BINDING_PHOTON_TEXELS: u32 = 25;
 /// RGBA32UI storage texel buffer over [`BINDING_GRID_ENTRIES`]: 1 texel per [`GridEntry`].

@@ -43,7 +43,8 @@ layout(set = 0, binding = BINDING_VERTEX_COLORS, std430) readonly buffer VertexC
 layout(set = 0, binding = BINDING_TANGENTS, std430) readonly buffer TangentBuffer { GpuTriangleTangents triangle_tangents[]; };
 // Several devices: one pass's gather sums, added across the devices by the host.
 layout(set = 0, binding = BINDING_PASS_SUMS, std430) buffer PassSumsBuffer { PassSums pass_sums[]; };
-// The gather's reads of the photons and the grid entries, as texels of views over those buffers.
+// The photons and the grid entries as texels of views over their buffers (the gather reads
+// both, photon_count and photon_scatter the photons' positions).
 layout(set = 0, binding = BINDING_PHOTON_TEXELS, r32f) uniform readonly imageBuffer photon_texels;
 layout(set = 0, binding = BINDING_GRID_ENTRY_TEXELS, rgba32ui) uniform readonly uimageBuffer grid_entry_texels;
 // The materials' first three texels (kind and colours, ior, roughness and metallic), read at

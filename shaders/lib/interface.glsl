@@ -41,7 +41,7 @@
 #define BINDING_TANGENTS        23  // GpuTriangleTangents[], BVH order (16 bytes when no material has a normalTexture)
 // ---- several devices (src/render/device_split.rs) ----
 #define BINDING_PASS_SUMS       24  // PassSums[] per hit point (16 bytes on one device)
-// ---- texel views for the gather's reads (an image load is one vector load per lane on lavapipe,
+// ---- texel views over other bindings' buffers, for divergent reads (an image load is one vector load per lane on lavapipe,
 // a storage-buffer load a loop over the lanes per component) ----
 #define BINDING_PHOTON_TEXELS      25  // r32f imageBuffer over BINDING_PHOTONS: PHOTON_FLOATS texels per PhotonHit
 #define BINDING_GRID_ENTRY_TEXELS  26  // rgba32ui imageBuffer over BINDING_GRID_ENTRIES: 1 texel per GridEntry
