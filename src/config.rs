@@ -36,9 +36,9 @@ pub enum Mode {
     Pm,
 }
 
-/// The most photon paths per iteration the default rule gives beyond one per hit point
-/// (`RenderSettings::balanced_photons`).
-pub const BALANCED_PHOTONS_SMALL_IMAGE: u64 = 32768;
+/// The cap on the default budget's two photon paths per hit point; an image of more hit points
+/// than this gets one per hit point (`RenderSettings::balanced_photons`).
+const BALANCED_PHOTONS_SMALL_IMAGE: u64 = 32768;
 
 /// Most photon paths one photon_pass invocation may be given (`--photon-paths-per-invocation`).
 pub const MAX_PATHS_PER_INVOCATION: u32 = 1024;

@@ -191,8 +191,8 @@ fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
             "hit points: 1024 (1 per pixel)",
             // 1024 hit points x 96 bytes; room for 4 photons of 36 bytes per photon path and 2
             // grid entries of 16 bytes (position, photon and level) per photon before anything
-            // is measured; error statistics
-            // not allocated (16 bytes: a binding must point at some buffer).
+            // is measured; error statistics not allocated (16 bytes: a binding must point at
+            // some buffer).
             "visible points: 98304 bytes",
             "photons: 144000 bytes",
             "photon grid entries: 128000 bytes",
