@@ -25,6 +25,7 @@ impl Renderer<'_> {
             };
             if self.fits(&counters) && !self.photon_paths_cut_short(&counters, count) {
                 self.finish_batch(count, &counters)?;
+                self.fit_capacity(&counters)?;
                 return Ok(true);
             }
             // The wasted submission still counts against --time.
@@ -128,6 +129,18 @@ impl Renderer<'_> {
         self.set_capacity(capacity)?;
         if let Some(profile) = self.profile.get_mut() {
             profile.host_span("restore and grow the photon buffers", start, None);
+        }
+        Ok(())
+    }
+
+    /// Makes the photon and grid buffers smaller when they are far larger than the passes of
+    /// the last submission needed (`PhotonCapacity::fitted`). The sums do not change: the
+    /// gather counts each photon from its own cell, whatever bucket that cell hashes to.
+    fn fit_capacity(&mut self, counters: &Counters) -> Result<(), RenderError> {
+        let limits = photon_limits(self.ctx, &self.settings);
+        let (photons, entries) = (counters.photons_peak, counters.grid_entries_peak);
+        if let Some(capacity) = self.capacity.fitted(photons, entries, limits) {
+            self.set_capacity(capacity)?;
         }
         Ok(())
     }

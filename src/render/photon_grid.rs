@@ -93,8 +93,15 @@ const INITIAL_PHOTONS_PER_PATH: u64 = 4;
 /// Entries of the capacity per hash bucket: a gather scans a bucket's every entry, the scan
 /// every bucket.
 const HASH_ENTRIES_PER_CELL: u32 = 2;
-/// Headroom over the measured need when the buffers grow.
+/// Headroom over the measured need when the buffers grow or are fitted.
 const GROWTH: f64 = 1.5;
+/// Buffers this many times larger than their fitted size are fitted to the need: the count and
+/// scatter dispatches cover the whole photon capacity and the scan every hash cell, so room
+/// nobody uses costs time every iteration (the first estimate, four photons per path, is two
+/// to four times what the bundled scenes store).
+const FIT_ABOVE: f64 = 2.0;
+/// The fewest photons a capacity holds (the initial estimate's floor too).
+const MIN_PHOTONS: u64 = 1024;
 
 /// What bounds the photon buffers on a device.
 #[derive(Clone, Copy, Debug)]
@@ -135,7 +142,8 @@ impl PhotonCapacity {
     /// Capacity for `settings` before anything is measured, within `limits`.
     pub fn initial(settings: &RenderSettings, limits: PhotonLimits) -> PhotonCapacity {
         let paths = settings.photons_per_iteration as u64;
-        let photons = (paths * INITIAL_PHOTONS_PER_PATH.min(settings.max_depth as u64)).max(1024);
+        let photons =
+            (paths * INITIAL_PHOTONS_PER_PATH.min(settings.max_depth as u64)).max(MIN_PHOTONS);
         PhotonCapacity::holding(photons, 2 * photons, limits)
     }
 
@@ -173,6 +181,27 @@ impl PhotonCapacity {
             && self.hash_cells >= SCAN_TILE
             && self.hash_cells as u64
                 <= limits.max_cells().next_power_of_two().max(SCAN_TILE as u64)
+    }
+
+    /// A smaller capacity when this one is more than `FIT_ABOVE` times what a pass that needed
+    /// `photons` and `entries` calls for (the need with `GROWTH` headroom); None otherwise.
+    /// Never below what that pass needed, so it still fits.
+    pub fn fitted(
+        &self,
+        photons: u32,
+        entries: u32,
+        limits: PhotonLimits,
+    ) -> Option<PhotonCapacity> {
+        let room = |need: u32| ((need as f64 * GROWTH) as u64).max(need as u64);
+        let fitted = PhotonCapacity::holding(
+            room(photons).max(MIN_PHOTONS),
+            room(entries).max(2 * MIN_PHOTONS),
+            limits,
+        );
+        let oversized = |have: u32, fit: u32| have as f64 > FIT_ABOVE * fit as f64;
+        let shrink =
+            oversized(self.photons, fitted.photons) || oversized(self.entries, fitted.entries);
+        (shrink && fitted.holds(photons, entries)).then_some(fitted)
     }
 
     pub fn grown(
@@ -260,6 +289,25 @@ mod tests {
             ..settings
         };
         assert_eq!(PhotonCapacity::initial(&shallow, LIMITS).photons, 20_000);
+    }
+
+    #[test]
+    fn an_oversized_capacity_is_fitted_to_the_need_and_a_close_one_kept() {
+        let c = PhotonCapacity::initial(&paths(100_000), LIMITS);
+        assert_eq!((c.photons, c.entries), (400_000, 800_000));
+        // A pass that stored one photon per path, in two grid levels.
+        let fitted = c
+            .fitted(100_000, 200_000, LIMITS)
+            .expect("four times the need");
+        assert_eq!((fitted.photons, fitted.entries), (150_000, 300_000));
+        assert!(fitted.holds(100_000, 200_000));
+        assert!(fitted.hash_cells < c.hash_cells && fitted.hash_cells.is_power_of_two());
+        // Within FIT_ABOVE of the fitted size: kept, so a capacity does not shrink and grow by turns.
+        assert_eq!(fitted.fitted(120_000, 240_000, LIMITS), None);
+        assert_eq!(c.fitted(200_000, 400_000, LIMITS), None);
+        // Never below the floor.
+        let tiny = c.fitted(1, 1, LIMITS).expect("far too large");
+        assert_eq!(tiny.photons as u64, MIN_PHOTONS);
     }
 
     #[test]
