@@ -14,8 +14,8 @@
 // |w_p.n_s| / |w_p.n_g|: the photons' density per unit of true surface measures the irradiance
 // through it (|w_p.n_g|), the shading-normal BSDF integrates against |w_p.n_s| (as NEE does;
 // lib/shading_normals.glsl, Veach 1997 §5.3).
-// Reads: frame, visible_points, pixel_stats, direct_accum.last, photon_texels (the photons),
-//        grid_count, grid_end, grid_entry_texels (the grid entries), counters.grid_level_mask
+// Reads: frame, visible_points, pixel_stats, direct_accum.last, grid_count, grid_end,
+//        grid_entry_texels (the grid entries, each a copy of its photon), counters.grid_level_mask
 //        (or max_radius_bits), error_stats.
 // Writes: pixel_stats, error_stats (with error estimation), counters.grid_entries_scanned and
 //         gather_points_done; pass_sums (several devices: read by the update phase).
@@ -116,12 +116,12 @@ void main() {
             end = min(end, capacity);  // an overflowed pass is run again (photon_scatter.comp)
             scanned += end - min(begin, end);
             for (uint e = begin; e < end; ++e) {
-                // One texel: the photon's position and its index with the level. Most photons
-                // of the buckets lie outside the radius and need nothing more.
-                uvec4 entry_texel = imageLoad(grid_entry_texels, int(e));
+                // The entry's first texel: the photon's position and its index with the level.
+                // Most photons of the buckets lie outside the radius and need nothing more.
+                int texel = int(e * GRID_ENTRY_TEXELS);
+                uvec4 entry_texel = imageLoad(grid_entry_texels, texel);
                 uint entry = entry_texel.w;
                 if (grid_entry_level(entry) != level) continue;
-                uint index = grid_entry_photon(entry);
                 vec3 position = uintBitsToFloat(entry_texel.xyz);
                 vec3 d = position - center;
                 float dist_sq = dot(d, d);
@@ -129,11 +129,11 @@ void main() {
                 // Two of the cells may share a bucket: a photon counts only from its own cell,
                 // so once (every photon within the radius lies in one of the cells).
                 if (grid_cell(position, cell_size) != this_cell) continue;
-                int photon = int(index * PHOTON_FLOATS);  // PhotonHit's floats
-                vec3 w_photon = vec3(imageLoad(photon_texels, photon + 3).x, imageLoad(photon_texels, photon + 4).x,
-                                     imageLoad(photon_texels, photon + 5).x);
-                vec3 flux_fixed = vec3(imageLoad(photon_texels, photon + 6).x, imageLoad(photon_texels, photon + 7).x,
-                                       imageLoad(photon_texels, photon + 8).x);
+                // The rest of the photon, next to its position in the bucket (GridEntry).
+                vec4 direction_and_red = uintBitsToFloat(imageLoad(grid_entry_texels, texel + 1));
+                vec2 green_blue = uintBitsToFloat(imageLoad(grid_entry_texels, texel + 2).xy);
+                vec3 w_photon = direction_and_red.xyz;
+                vec3 flux_fixed = vec3(direction_and_red.w, green_blue);
                 vec3 f = reflection_f(s.kind, s, ns, vp.w_o, w_photon);
                 // A photon from the other side of the true surface does not count.
                 if (HAS_SHADING_NORMALS) f *= dot(n, w_photon) > 0.0 ? shading_over_geometric(w_photon, n, ns) : 0.0;

@@ -36,8 +36,10 @@ void store_photon(vec3 x, vec3 w_photon, vec3 flux) {
     uint slot = atomicAdd(counters.photons_stored, 1u);
     if (slot >= frame.photon_capacity) return;
     vec3 flux_fixed = flux * frame.flux_to_fixed;  // Phi_p in fixed-point units
-    photons[slot] = PhotonHit(x.x, x.y, x.z, w_photon.x, w_photon.y, w_photon.z,
-                              flux_fixed.r, flux_fixed.g, flux_fixed.b);
+    int texel = int(slot * PHOTON_TEXELS);         // PhotonHit's three texels
+    imageStore(photon_texels, texel, uvec4(floatBitsToUint(x), 0u));
+    imageStore(photon_texels, texel + 1, floatBitsToUint(vec4(w_photon, flux_fixed.r)));
+    imageStore(photon_texels, texel + 2, uvec4(floatBitsToUint(flux_fixed.gb), 0u, 0u));
 }
 
 // Starts photon path `photon`: its random numbers (the light by power, then the position and

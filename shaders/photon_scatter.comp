@@ -3,8 +3,8 @@
 // slot in its bucket of every level that holds hit points; grid_end starts as the exclusive
 // scan and ends as each bucket's end, so bucket b lists photons
 // grid_entries[grid_end[b] - grid_count[b] .. grid_end[b]] (in no particular order: the gather's
-// fixed-point sums do not depend on it), each entry with the photon's position.
-// Reads: frame, photons, counters.photons_stored and grid_level_mask (or max_radius_bits),
+// fixed-point sums do not depend on it), each entry a copy of the photon.
+// Reads: frame, photon_texels (the photons), counters.photons_stored and grid_level_mask (or max_radius_bits),
 //        grid_count.
 // Writes: grid_end, grid_entries (none past grid_entry_capacity; the host then runs the submission
 //         again with more room).
@@ -16,14 +16,24 @@
 void main() {
     uint photon = gl_GlobalInvocationID.x;
     if (photon >= min(counters.photons_stored, frame.photon_capacity)) return;
-    vec3 x = photon_position(photon);
+    int first = int(photon * PHOTON_TEXELS);
+    uvec4 position_texel = imageLoad(photon_texels, first);
+    uvec4 direction_texel = imageLoad(photon_texels, first + 1);
+    uvec4 flux_texel = imageLoad(photon_texels, first + 2);
+    vec3 x = uintBitsToFloat(position_texel.xyz);
     uint capacity = frame.grid_entry_capacity;
     uint hash_cells = frame.hash_cells;
     for (uint w = 0u; w < GRID_LEVEL_WORDS; ++w) {
         for (uint left = grid_level_word(w); left != 0u; left &= left - 1u) {
             uint level = w * 32u + uint(findLSB(left));
             uint slot = atomicAdd(grid_end[grid_bucket_of(x, level, hash_cells)], 1u);
-            if (slot < capacity) grid_entries[slot] = GridEntry(x, grid_entry(photon, level));
+            if (slot < capacity) {
+                // The photon's texels, the level word in the first (GridEntry).
+                int texel = int(slot * GRID_ENTRY_TEXELS);
+                imageStore(grid_entry_texels, texel, uvec4(position_texel.xyz, grid_entry(photon, level)));
+                imageStore(grid_entry_texels, texel + 1, direction_texel);
+                imageStore(grid_entry_texels, texel + 2, flux_texel);
+            }
         }
     }
 }

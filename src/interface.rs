@@ -61,9 +61,11 @@ pub const BINDING_TANGENTS: u32 = 23;
 // ---- several devices (src/render/device_split.rs) ----
 pub const BINDING_PASS_SUMS: u32 = 24;
 // ---- texel views over other bindings' buffers, for the passes' divergent reads ----
-/// R32F storage texel buffer over [`BINDING_PHOTONS`]: [`PHOTON_FLOATS`] texels per [`PhotonHit`].
+/// RGBA32UI storage texel buffer over [`BINDING_PHOTONS`]: [`PHOTON_TEXELS`] texels per
+/// [`PhotonHit`], through which the passes write and read the photons.
 pub const BINDING_PHOTON_TEXELS: u32 = 25;
-/// RGBA32UI storage texel buffer over [`BINDING_GRID_ENTRIES`]: 1 texel per [`GridEntry`].
+/// RGBA32UI storage texel buffer over [`BINDING_GRID_ENTRIES`]: [`GRID_ENTRY_TEXELS`] texels per
+/// [`GridEntry`].
 pub const BINDING_GRID_ENTRY_TEXELS: u32 = 26;
 /// RGBA32F storage texel buffer over [`BINDING_MATERIALS`]: [`MATERIAL_TEXELS`] per [`GpuMaterial`].
 pub const BINDING_MATERIAL_TEXELS: u32 = 27;
@@ -479,29 +481,39 @@ pub struct Counters {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct PhotonHit {
-    pub position_x: f32,
-    pub position_y: f32,
-    pub position_z: f32,
-    pub direction_x: f32,
-    pub direction_y: f32,
-    pub direction_z: f32,
+    pub position: [f32; 3],
+    pub pad0: u32,
+    pub direction: [f32; 3],
     pub flux_r: f32,
     pub flux_g: f32,
     pub flux_b: f32,
+    pub pad1: u32,
+    pub pad2: u32,
 }
 
-/// Floats of one [`PhotonHit`]: its r32f texels in the view [`BINDING_PHOTON_TEXELS`].
-pub const PHOTON_FLOATS: u32 = 9;
-const _: () = assert!(std::mem::size_of::<PhotonHit>() == PHOTON_FLOATS as usize * 4);
+/// RGBA32UI texels of one [`PhotonHit`] in the view [`BINDING_PHOTON_TEXELS`].
+pub const PHOTON_TEXELS: u32 = 3;
+const _: () = assert!(std::mem::size_of::<PhotonHit>() == PHOTON_TEXELS as usize * 16);
 
-/// One photon of a grid bucket (shaders/lib/interface.glsl `GridEntry`): its position and the
-/// photon index with its level (`GRID_ENTRY_LEVEL_SHIFT`).
+/// One photon of a grid bucket (shaders/lib/interface.glsl `GridEntry`), a copy of the photon:
+/// its position and the photon index with its level (`GRID_ENTRY_LEVEL_SHIFT`), then its
+/// direction and flux.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GridEntry {
     pub position: [f32; 3],
     pub photon_and_level: u32,
+    pub direction: [f32; 3],
+    pub flux_r: f32,
+    pub flux_g: f32,
+    pub flux_b: f32,
+    pub pad0: u32,
+    pub pad1: u32,
 }
+
+/// RGBA32UI texels of one [`GridEntry`] in the view [`BINDING_GRID_ENTRY_TEXELS`].
+pub const GRID_ENTRY_TEXELS: u32 = 3;
+const _: () = assert!(std::mem::size_of::<GridEntry>() == GRID_ENTRY_TEXELS as usize * 16);
 
 /// Per-render constants, one named field each, grouped by topic as `FrameConstants` in
 /// interface.glsl (vectors xyz with w 0, then scalars; 240 bytes).

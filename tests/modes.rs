@@ -194,8 +194,8 @@ fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
             // is measured; error statistics not allocated (16 bytes: a binding must point at
             // some buffer).
             "visible points: 98304 bytes",
-            "photons: 144000 bytes",
-            "photon grid entries: 128000 bytes",
+            "photons: 192000 bytes",
+            "photon grid entries: 384000 bytes",
             "error statistics: 16 bytes",
         ],
         &["direct_pass"],
@@ -219,7 +219,7 @@ fn info_prints_features_variants_passes_and_buffers_of_each_mode() {
             "visible points: 393216 bytes",
             "pixel statistics: 131072 bytes",
             // The photon buffers follow the photons, not the hit points.
-            "photon grid entries: 128000 bytes",
+            "photon grid entries: 384000 bytes",
             "error statistics: 196608 bytes",
             // Per pixel, whatever the mode.
             "resolved image: 16384 bytes",

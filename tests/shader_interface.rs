@@ -88,6 +88,8 @@ enum Content {
     StorageImage,
     /// `layout(FORMAT) uniform readonly imageBuffer name;`, a view over another binding's buffer.
     TexelBuffer(StorageFormat),
+    /// `layout(FORMAT) uniform imageBuffer name;`: a view the passes also write through.
+    WritableTexelBuffer(StorageFormat),
 }
 
 struct Resource {
@@ -323,7 +325,13 @@ fn expected_resources() -> Vec<Resource> {
             "GridEntryBuffer",
             StructArray(layout!(GridEntry {
                 position,
-                photon_and_level
+                photon_and_level,
+                direction,
+                flux_r,
+                flux_g,
+                flux_b,
+                pad0,
+                pad1
             })),
         ),
         resource(
@@ -430,15 +438,14 @@ fn expected_resources() -> Vec<Resource> {
             Storage,
             "PhotonBuffer",
             StructArray(layout!(PhotonHit {
-                position_x,
-                position_y,
-                position_z,
-                direction_x,
-                direction_y,
-                direction_z,
+                position,
+                pad0,
+                direction,
                 flux_r,
                 flux_g,
-                flux_b
+                flux_b,
+                pad1,
+                pad2
             })),
         ),
         // ---- shading normals ----
@@ -502,14 +509,14 @@ fn expected_resources() -> Vec<Resource> {
             Some(BINDING_PHOTON_TEXELS),
             Image,
             "photon_texels",
-            TexelBuffer(StorageFormat::R32Float),
+            WritableTexelBuffer(StorageFormat::Rgba32Uint),
         ),
         resource(
             "BINDING_GRID_ENTRY_TEXELS",
             Some(BINDING_GRID_ENTRY_TEXELS),
             Image,
             "grid_entry_texels",
-            TexelBuffer(StorageFormat::Rgba32Uint),
+            WritableTexelBuffer(StorageFormat::Rgba32Uint),
         ),
         resource(
             "BINDING_MATERIAL_TEXELS",
@@ -643,7 +650,8 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
         COUNTERS_GRID_LEVEL_MASK_WORD,
     ),
     ("LIGHT_TEXELS", LIGHT_TEXELS),
-    ("PHOTON_FLOATS", PHOTON_FLOATS),
+    ("PHOTON_TEXELS", PHOTON_TEXELS),
+    ("GRID_ENTRY_TEXELS", GRID_ENTRY_TEXELS),
     ("BINDING_COUNT", BINDING_COUNT),
     ("MATERIAL_TEXELS", MATERIAL_TEXELS),
     ("SPEC_WORKGROUP_SIZE", SPEC_WORKGROUP_SIZE),
@@ -954,7 +962,7 @@ fn check_texel_buffer(
     module: &Module,
     global: &naga::GlobalVariable,
     expected: &Resource,
-    format: StorageFormat,
+    (format, expected_access): (StorageFormat, StorageAccess),
     context: &str,
     errors: &mut Vec<String>,
 ) {
@@ -974,11 +982,11 @@ fn check_texel_buffer(
                 format: f,
                 access,
             },
-        } if *access == StorageAccess::LOAD && *f == format
+        } if *access == expected_access && *f == format
     );
     if !ok {
         errors.push(format!(
-            "{context}: {inner:?}, expected a readonly {format:?} imageBuffer"
+            "{context}: {inner:?}, expected a {format:?} imageBuffer with access {expected_access:?}"
         ));
     }
 }
@@ -1164,7 +1172,26 @@ fn resource_bindings_match_rust_layouts() {
                     check_storage_image(&module, global, resource, &context, &mut errors)
                 }
                 Content::TexelBuffer(format) => {
-                    check_texel_buffer(&module, global, resource, format, &context, &mut errors)
+                    let access = StorageAccess::LOAD;
+                    check_texel_buffer(
+                        &module,
+                        global,
+                        resource,
+                        (format, access),
+                        &context,
+                        &mut errors,
+                    )
+                }
+                Content::WritableTexelBuffer(format) => {
+                    let access = StorageAccess::LOAD | StorageAccess::STORE;
+                    check_texel_buffer(
+                        &module,
+                        global,
+                        resource,
+                        (format, access),
+                        &context,
+                        &mut errors,
+                    )
                 }
                 _ => check_block(&module, global.ty, resource, &context, &mut errors),
             }

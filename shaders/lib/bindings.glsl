@@ -45,8 +45,8 @@ layout(set = 0, binding = BINDING_TANGENTS, std430) readonly buffer TangentBuffe
 layout(set = 0, binding = BINDING_PASS_SUMS, std430) buffer PassSumsBuffer { PassSums pass_sums[]; };
 // The photons and the grid entries as texels of views over their buffers (the gather reads
 // both, photon_count and photon_scatter the photons' positions).
-layout(set = 0, binding = BINDING_PHOTON_TEXELS, r32f) uniform readonly imageBuffer photon_texels;
-layout(set = 0, binding = BINDING_GRID_ENTRY_TEXELS, rgba32ui) uniform readonly uimageBuffer grid_entry_texels;
+layout(set = 0, binding = BINDING_PHOTON_TEXELS, rgba32ui) uniform uimageBuffer photon_texels;
+layout(set = 0, binding = BINDING_GRID_ENTRY_TEXELS, rgba32ui) uniform uimageBuffer grid_entry_texels;
 // The materials' first three texels (kind and colours, ior, roughness and metallic), read at
 // every hit, through a texel view too.
 layout(set = 0, binding = BINDING_MATERIAL_TEXELS, rgba32f) uniform readonly imageBuffer material_texels;

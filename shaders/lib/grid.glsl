@@ -101,14 +101,11 @@ void grid_cell_range(vec3 center, float radius, float cell_size, out ivec3 lo, o
 // buckets, and every photon is listed in every level, so a hit point takes only its own
 // level's entries (or it would count a photon twice where two levels' cells share a bucket).
 uint grid_entry(uint photon, uint level) { return photon | (level << GRID_ENTRY_LEVEL_SHIFT); }
-uint grid_entry_photon(uint entry) { return entry & ((1u << GRID_ENTRY_LEVEL_SHIFT) - 1u); }
 uint grid_entry_level(uint entry) { return entry >> GRID_ENTRY_LEVEL_SHIFT; }
 
-// Only the position of a stored photon, from the photons' r32f view.
+// Only the position of a stored photon: the first of its texels (PhotonHit).
 vec3 photon_position(uint index) {
-    int photon = int(index * PHOTON_FLOATS);
-    return vec3(imageLoad(photon_texels, photon).x, imageLoad(photon_texels, photon + 1).x,
-                imageLoad(photon_texels, photon + 2).x);
+    return uintBitsToFloat(imageLoad(photon_texels, int(index * PHOTON_TEXELS)).xyz);
 }
 
 #endif

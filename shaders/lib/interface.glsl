@@ -43,8 +43,8 @@
 #define BINDING_PASS_SUMS       24  // PassSums[] per hit point (16 bytes on one device)
 // ---- texel views over other bindings' buffers, for divergent reads (an image load is one vector load per lane on lavapipe,
 // a storage-buffer load a loop over the lanes per component) ----
-#define BINDING_PHOTON_TEXELS      25  // r32f imageBuffer over BINDING_PHOTONS: PHOTON_FLOATS texels per PhotonHit
-#define BINDING_GRID_ENTRY_TEXELS  26  // rgba32ui imageBuffer over BINDING_GRID_ENTRIES: 1 texel per GridEntry
+#define BINDING_PHOTON_TEXELS      25  // rgba32ui imageBuffer over BINDING_PHOTONS: PHOTON_TEXELS texels per PhotonHit
+#define BINDING_GRID_ENTRY_TEXELS  26  // rgba32ui imageBuffer over BINDING_GRID_ENTRIES: GRID_ENTRY_TEXELS per GridEntry
 #define BINDING_MATERIAL_TEXELS    27  // rgba32f imageBuffer over BINDING_MATERIALS: MATERIAL_TEXELS per GpuMaterial
 #define BINDING_LIGHT_TEXELS       28  // rgba32f imageBuffer over BINDING_LIGHTS: LIGHT_TEXELS per GpuLight
 #define BINDING_GRID_COUNT_TEXELS  29  // r32ui imageBuffer over BINDING_GRID_COUNT
@@ -383,28 +383,38 @@ struct Counters {
 };
 
 // A photon stored where the photon pass met a diffuse or glossy surface (one per bounce), for
-// the gather (photon_gather.comp). Scalars only: 36 bytes, no vec3 padding (PHOTON_FLOATS
-// r32f texels of BINDING_PHOTON_TEXELS, from which the gather loads the direction and flux).
-#define PHOTON_FLOATS 9
+// the grid (photon_count.comp; photon_scatter.comp copies it into its grid entries). Written
+// and read as PHOTON_TEXELS rgba32ui texels of BINDING_PHOTON_TEXELS, 48 bytes: an image access
+// moves a lane's 16 bytes at once, where a storage-buffer access at a divergent index loops
+// over the lanes once per component on lavapipe.
+#define PHOTON_TEXELS 3
 struct PhotonHit {
-    float position_x;    // hit point x (world)
-    float position_y;
-    float position_z;
-    float direction_x;   // w_p: unit direction toward where the photon came from
-    float direction_y;
-    float direction_z;
+    vec3 position;       // hit point (world)
+    uint pad0;           // the grid entry's level word in its copy (GridEntry)
+    vec3 direction;      // w_p: unit direction toward where the photon came from
     float flux_r;        // Phi_p times the fixed-point scale (FrameConstants.flux_to_fixed)
     float flux_g;
     float flux_b;
+    uint pad1;
+    uint pad2;
 };
 
-// One photon of a grid bucket (photon_scatter.comp writes them, the gather reads them as one
-// rgba32ui texel, BINDING_GRID_ENTRY_TEXELS): the photon's position as float bits, so that a
-// gather tests the distance without loading the photon, and the photon with its level
-// (lib/grid.glsl grid_entry).
+// One photon of a grid bucket, a copy of its PhotonHit with the level word in the first texel
+// (photon_scatter.comp writes them, the gather reads them as GRID_ENTRY_TEXELS rgba32ui texels
+// of BINDING_GRID_ENTRY_TEXELS): the first texel, the position and the photon with its level
+// (lib/grid.glsl grid_entry), serves the distance test; the other two, read only for a photon
+// within the radius, lie next to it in the bucket rather than at a random place of the photon
+// buffer.
+#define GRID_ENTRY_TEXELS 3
 struct GridEntry {
     vec3 position;
     uint photon_and_level;
+    vec3 direction;        // PhotonHit's w_p
+    float flux_r;          // PhotonHit's flux, fixed-point scale
+    float flux_g;
+    float flux_b;
+    uint pad0;
+    uint pad1;
 };
 
 // Per-render constants (per iteration: shutter_time, the capacities), one named field each,

@@ -7,8 +7,8 @@
 use crate::gpu::{PassTimer, Recorder};
 use crate::interface::{
     FrameConstants, GridEntry, PhotonHit, BINDING_GRID_COUNT, BINDING_GRID_END,
-    BINDING_GRID_ENTRIES, BINDING_SCAN_BLOCKS, GRID_ENTRY_LEVEL_SHIFT, PHOTON_FLOATS, SCAN_BLOCK,
-    SCAN_TILE,
+    BINDING_GRID_ENTRIES, BINDING_SCAN_BLOCKS, GRID_ENTRY_LEVEL_SHIFT, GRID_ENTRY_TEXELS,
+    PHOTON_TEXELS, SCAN_BLOCK, SCAN_TILE,
 };
 use crate::shaders;
 
@@ -60,7 +60,7 @@ pub(super) const PHOTON_SCATTER: Pass = Pass {
     schedule: |_| Some("every iteration".into()),
 };
 
-/// Bytes of one grid entry (`GridEntry`: the photon's position, index and level).
+/// Bytes of one grid entry (`GridEntry`: a copy of the photon, with its level).
 const GRID_ENTRY_BYTES: u64 = std::mem::size_of::<GridEntry>() as u64;
 
 /// A u32 per hash cell.
@@ -111,8 +111,8 @@ pub struct PhotonLimits {
     /// Invocations one dispatch of photon_count or photon_scatter can have
     /// (maxComputeWorkGroupCount[0] times the workgroup size).
     pub max_invocations: u64,
-    /// maxTexelBufferElements: the gather reads the photons (`PHOTON_FLOATS` r32f texels
-    /// each) and the grid entries (1 texel each) through texel views.
+    /// maxTexelBufferElements: the passes access the photons (`PHOTON_TEXELS` texels each)
+    /// and the grid entries (`GRID_ENTRY_TEXELS` each) through texel views.
     pub max_texels: u64,
 }
 
@@ -122,14 +122,15 @@ impl PhotonLimits {
     fn max_photons(&self) -> u64 {
         let photon_bytes = std::mem::size_of::<PhotonHit>() as u64;
         (self.max_range / photon_bytes)
-            .min(self.max_texels / PHOTON_FLOATS as u64)
+            .min(self.max_texels / PHOTON_TEXELS as u64)
             .min(self.max_invocations)
             .min((1 << GRID_ENTRY_LEVEL_SHIFT) - 1)
     }
 
-    /// Grid entries the buffer may hold: its range and its texel view (one texel each).
+    /// Grid entries the buffer may hold: its range and its texel view (`GRID_ENTRY_TEXELS`
+    /// texels each).
     fn max_entries(&self) -> u64 {
-        (self.max_range / GRID_ENTRY_BYTES).min(self.max_texels)
+        (self.max_range / GRID_ENTRY_BYTES).min(self.max_texels / GRID_ENTRY_TEXELS as u64)
     }
 
     /// Hash cells: a u32 each in the count and end buffers and a texel of their views.

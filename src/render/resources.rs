@@ -101,7 +101,7 @@ pub const TEXEL_VIEWS: [(u32, u32, vk::Format); 7] = [
     (
         BINDING_PHOTON_TEXELS,
         BINDING_PHOTONS,
-        vk::Format::R32_SFLOAT,
+        vk::Format::R32G32B32A32_UINT,
     ),
     (
         BINDING_GRID_ENTRY_TEXELS,
