@@ -155,6 +155,9 @@ pub struct GpuContext {
     pub queue_family: u32,
     pub info: DeviceInfo,
     pub limits: vk::PhysicalDeviceLimits,
+    /// maxMemoryAllocationSize (Vulkan 1.1): the largest buffer a render allocates, where
+    /// maxStorageBufferRange does not bound it (buffers accessed only through texel views).
+    pub max_allocation_bytes: u64,
     /// Nanoseconds per timestamp tick; None when the queue has no timestamps.
     pub timestamp_period_ns: Option<f64>,
     pub timestamp_valid_mask: u64,
@@ -453,6 +456,11 @@ impl GpuContext {
         let physical_device = physical_devices[chosen];
         let info = infos[chosen].clone();
         let props = unsafe { instance.get_physical_device_properties(physical_device) };
+        let mut maintenance3 = vk::PhysicalDeviceMaintenance3Properties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut maintenance3);
+        // SAFETY: the device came from this instance, which is Vulkan 1.1 or later.
+        unsafe { instance.get_physical_device_properties2(physical_device, &mut props2) };
+        let max_allocation_bytes = maintenance3.max_memory_allocation_size;
         let families =
             unsafe { instance.get_physical_device_queue_family_properties(physical_device) };
         let queue_family = compute_queue_family(&families);
@@ -508,6 +516,7 @@ impl GpuContext {
             queue_family: queue_family as u32,
             info,
             limits: props.limits,
+            max_allocation_bytes,
             timestamp_period_ns,
             timestamp_valid_mask,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),

@@ -102,10 +102,22 @@ impl DescriptorBindings {
         kind: vk::DescriptorType,
         buffer: &GpuBuffer,
     ) {
+        self.bind_buffer_range(ctx, binding, kind, buffer, vk::WHOLE_SIZE);
+    }
+
+    /// `bind_buffer` of the first `range` bytes only (or `vk::WHOLE_SIZE`).
+    pub fn bind_buffer_range(
+        &self,
+        ctx: &GpuContext,
+        binding: u32,
+        kind: vk::DescriptorType,
+        buffer: &GpuBuffer,
+        range: vk::DeviceSize,
+    ) {
         let info = [vk::DescriptorBufferInfo {
             buffer: buffer.buffer,
             offset: 0,
-            range: vk::WHOLE_SIZE,
+            range,
         }];
         let write = [vk::WriteDescriptorSet::default()
             .dst_set(self.set)

@@ -7,6 +7,7 @@ use super::*;
 pub(super) fn photon_limits(ctx: &GpuContext, settings: &RenderSettings) -> PhotonLimits {
     PhotonLimits {
         max_range: ctx.limits.max_storage_buffer_range as u64,
+        max_allocation: ctx.max_allocation_bytes,
         max_invocations: ctx.limits.max_compute_work_group_count[0] as u64
             * settings.workgroup_size as u64,
         max_texels: ctx.limits.max_texel_buffer_elements as u64,

@@ -106,8 +106,12 @@ const MIN_PHOTONS: u64 = 1024;
 /// What bounds the photon buffers on a device.
 #[derive(Clone, Copy, Debug)]
 pub struct PhotonLimits {
-    /// maxStorageBufferRange, bytes.
+    /// maxStorageBufferRange, bytes: the hash cells' count and end buffers, which the passes
+    /// reach as storage buffers.
     pub max_range: u64,
+    /// maxMemoryAllocationSize, bytes: the photon and grid-entry buffers, which the passes reach
+    /// only through texel views (`TEXEL_ONLY_BUFFERS`, resources.rs).
+    pub max_allocation: u64,
     /// Invocations one dispatch of photon_count or photon_scatter can have
     /// (maxComputeWorkGroupCount[0] times the workgroup size).
     pub max_invocations: u64,
@@ -117,20 +121,20 @@ pub struct PhotonLimits {
 }
 
 impl PhotonLimits {
-    /// Photons the buffers may hold: a buffer's range, its texel view, a dispatch's
-    /// invocations, and the GRID_ENTRY_LEVEL_SHIFT bits of a grid entry's photon index.
+    /// Photons the buffers may hold: an allocation, its texel view, a dispatch's invocations,
+    /// and the GRID_ENTRY_LEVEL_SHIFT bits of a grid entry's photon index.
     fn max_photons(&self) -> u64 {
         let photon_bytes = std::mem::size_of::<PhotonHit>() as u64;
-        (self.max_range / photon_bytes)
+        (self.max_allocation / photon_bytes)
             .min(self.max_texels / PHOTON_TEXELS as u64)
             .min(self.max_invocations)
             .min((1 << GRID_ENTRY_LEVEL_SHIFT) - 1)
     }
 
-    /// Grid entries the buffer may hold: its range and its texel view (`GRID_ENTRY_TEXELS`
+    /// Grid entries the buffer may hold: an allocation and its texel view (`GRID_ENTRY_TEXELS`
     /// texels each).
     fn max_entries(&self) -> u64 {
-        (self.max_range / GRID_ENTRY_BYTES).min(self.max_texels / GRID_ENTRY_TEXELS as u64)
+        (self.max_allocation / GRID_ENTRY_BYTES).min(self.max_texels / GRID_ENTRY_TEXELS as u64)
     }
 
     /// Hash cells: a u32 each in the count and end buffers and a texel of their views.
@@ -211,17 +215,13 @@ impl PhotonCapacity {
         entries: u32,
         limits: PhotonLimits,
     ) -> Result<PhotonCapacity, RenderError> {
-        let max_range = limits.max_range;
+        let max_allocation = limits.max_allocation;
         let want = |need: u32, have: u32| ((need as f64 * GROWTH) as u64).max(have as u64);
         let photon_bytes = photons as u64 * std::mem::size_of::<PhotonHit>() as u64;
         let entry_bytes = entries as u64 * GRID_ENTRY_BYTES;
-        if photon_bytes > max_range
-            || entry_bytes > max_range
-            || photons as u64 > limits.max_photons()
-            || entries as u64 > limits.max_entries()
-        {
+        if photons as u64 > limits.max_photons() || entries as u64 > limits.max_entries() {
             return Err(RenderError::Settings(SettingsError(format!(
-                "one photon pass stored {photons} photons ({photon_bytes} bytes) in {entries} grid entries ({entry_bytes} bytes), more than one buffer, texel view or dispatch of this device holds (maxStorageBufferRange {max_range} bytes, maxTexelBufferElements {}, {} photons); use fewer --photons per iteration", limits.max_texels, limits.max_photons()
+                "one photon pass stored {photons} photons ({photon_bytes} bytes) in {entries} grid entries ({entry_bytes} bytes), more than one buffer, texel view or dispatch of this device holds (maxMemoryAllocationSize {max_allocation} bytes, maxTexelBufferElements {}, {} photons); use fewer --photons per iteration", limits.max_texels, limits.max_photons()
             ))));
         }
         Ok(PhotonCapacity::holding(
@@ -268,6 +268,7 @@ mod tests {
 
     const LIMITS: PhotonLimits = PhotonLimits {
         max_range: 128 << 20,
+        max_allocation: 1 << 30,
         max_invocations: 65535 * 64,
         max_texels: 128 << 20,
     };
@@ -324,9 +325,17 @@ mod tests {
             .grown(LIMITS.max_photons() as u32 + 1, 10, LIMITS)
             .unwrap_err();
         assert!(err.to_string().contains("--photons"), "{err}");
+        // The photon and entry buffers are reached through texel views only: past
+        // maxStorageBufferRange, within maxMemoryAllocationSize.
+        let past_range = (LIMITS.max_range / GRID_ENTRY_BYTES + 1) as u32;
+        assert!(c.grown(past_range, past_range, LIMITS).is_ok());
         let err = c
-            .grown(10, (LIMITS.max_range / 4 + 1) as u32, LIMITS)
+            .grown(
+                10,
+                (LIMITS.max_allocation / GRID_ENTRY_BYTES + 1) as u32,
+                LIMITS,
+            )
             .unwrap_err();
-        assert!(err.to_string().contains("maxStorageBufferRange"), "{err}");
+        assert!(err.to_string().contains("maxMemoryAllocationSize"), "{err}");
     }
 }

@@ -92,6 +92,11 @@ impl RenderBuffers {
     }
 }
 
+/// Buffers the passes write and read only through their texel views (`TEXEL_VIEWS`): their size
+/// is bounded by maxTexelBufferElements and maxMemoryAllocationSize, not maxStorageBufferRange
+/// (128 MiB on lavapipe, where 48-byte grid entries would otherwise cap a pass at 2.8 million).
+pub const TEXEL_ONLY_BUFFERS: [u32; 2] = [BINDING_PHOTONS, BINDING_GRID_ENTRIES];
+
 /// The storage texel buffer views over other bindings' buffers: (view binding, buffer binding,
 /// texel format). The passes read the photons, grid entries and cells, materials, lights and
 /// the grid-level counters through them (docs/passes.md, "Texel reads"): on lavapipe
@@ -168,7 +173,14 @@ pub fn bind_buffer_and_views(
     binding: u32,
     buffer: &GpuBuffer,
 ) {
-    bindings.bind_buffer(ctx, binding, vk::DescriptorType::STORAGE_BUFFER, buffer);
+    // A buffer the passes reach only through its texel views may pass maxStorageBufferRange;
+    // its storage binding, which no pass uses, then covers what that range allows.
+    let range = match TEXEL_ONLY_BUFFERS.contains(&binding) {
+        true => buffer.size.min(ctx.limits.max_storage_buffer_range as u64),
+        false => vk::WHOLE_SIZE,
+    };
+    let kind = vk::DescriptorType::STORAGE_BUFFER;
+    bindings.bind_buffer_range(ctx, binding, kind, buffer, range);
     for (view_binding, _, _) in TEXEL_VIEWS.iter().filter(|(_, b, _)| *b == binding) {
         if let Some(view) = buffer.texel_view {
             bindings.bind_texel_buffer(ctx, *view_binding, view);
@@ -393,10 +405,10 @@ fn check_buffer_ranges(
             advice: "use fewer --photons per iteration".to_string(),
         });
     }
-    let Some((binding, name, size)) = sizes
-        .iter()
-        .find(|(b, _, size)| *b != BINDING_FRAME && *b != BINDING_BVH_TEXELS && *size > max_range)
-    else {
+    let Some((binding, name, size)) = sizes.iter().find(|(b, _, size)| {
+        let texel_only = TEXEL_ONLY_BUFFERS.contains(b);
+        *b != BINDING_FRAME && *b != BINDING_BVH_TEXELS && !texel_only && *size > max_range
+    }) else {
         return Ok(());
     };
     // The per-triangle buffers grow with the scene, the others with the image.
@@ -517,6 +529,7 @@ pub fn memory_plan(
     let data = SceneData::build(scene, render_plan.shading_normals_compiled_in())?;
     let unlimited = PhotonLimits {
         max_range: u32::MAX as u64,
+        max_allocation: u64::MAX,
         max_invocations: u64::MAX,
         max_texels: u64::MAX,
     };
