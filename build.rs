@@ -37,7 +37,21 @@ impl IncludeHandler for ShaderIncludes {
     }
 }
 
-fn compile(compiler: &Compiler, root: &Path, path: &Path) -> Result<Vec<u32>, String> {
+/// Variants of a pass compiled with a macro defined, each its own module (not in `ALL`): the
+/// photon pass with its section clocks (GL_ARB_shader_clock), which naga's SPIR-V reader, and
+/// so the interface test, does not take.
+const VARIANTS: &[(&str, &str, &str)] = &[(
+    "photon_pass",
+    "SECTION_CLOCKS",
+    "PHOTON_PASS_SECTION_CLOCKS",
+)];
+
+fn compile(
+    compiler: &Compiler,
+    root: &Path,
+    path: &Path,
+    defines: &[(&str, Option<&str>)],
+) -> Result<Vec<u32>, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let source = ShaderSource::from(text);
     let options = CompilerOptions {
@@ -54,7 +68,7 @@ fn compile(compiler: &Compiler, root: &Path, path: &Path) -> Result<Vec<u32>, St
         &source,
         ShaderStage::Compute,
         &options,
-        None::<&[(&str, Option<&str>)]>,
+        Some(defines),
         Some(&mut includes),
     )
     .map_err(|e| format!("{}: {e}", path.display()))?;
@@ -104,20 +118,26 @@ fn main() {
             .and_then(|s| s.to_str())
             .expect("shader names are UTF-8")
             .to_string();
-        match compile(compiler, &root, path) {
-            Ok(words) => {
-                let spv = out_dir.join(format!("{stem}.spv"));
-                let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
-                std::fs::write(&spv, bytes).expect("OUT_DIR is writable");
-                writeln!(
-                    index,
-                    "pub const {}: &[u8] = include_bytes!({:?});",
-                    stem.to_uppercase(),
-                    spv.display().to_string()
-                )
-                .ok();
+        let variants = VARIANTS.iter().filter(|(pass, ..)| *pass == stem);
+        let builds = std::iter::once((None, stem.to_uppercase()))
+            .chain(variants.map(|&(_, define, name)| (Some(define), name.to_string())));
+        for (define, name) in builds {
+            let defines: Vec<(&str, Option<&str>)> =
+                define.map(|d| (d, Some("1"))).into_iter().collect();
+            match compile(compiler, &root, path, &defines) {
+                Ok(words) => {
+                    let spv = out_dir.join(format!("{}.spv", name.to_lowercase()));
+                    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+                    std::fs::write(&spv, bytes).expect("OUT_DIR is writable");
+                    writeln!(
+                        index,
+                        "pub const {name}: &[u8] = include_bytes!({:?});",
+                        spv.display().to_string()
+                    )
+                    .ok();
+                }
+                Err(log) => failures.push(log),
             }
-            Err(log) => failures.push(log),
         }
     }
     for (list, paths) in [("ALL", &entries), ("TEST_SHADERS", &test_entries)] {

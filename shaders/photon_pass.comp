@@ -14,6 +14,9 @@
 // Dispatch: photon_invocations (src/render/photon_pass.rs) invocations, each tracing every
 //           stride-th photon path.
 #extension GL_GOOGLE_include_directive : require
+#ifdef SECTION_CLOCKS
+#extension GL_ARB_shader_clock : require
+#endif
 #include "lib/bindings.glsl"
 #include "lib/rng.glsl"
 #include "lib/sampling.glsl"
@@ -28,6 +31,52 @@
 #include "lib/photon_emission.glsl"
 #include "lib/fixed_point.glsl"
 #include "lib/grid.glsl"
+
+#ifdef SECTION_CLOCKS
+// Section timing (`sppm bench` on a device with VK_KHR_shader_clock): SECTION(s) reads the
+// subgroup clock, adds the cycles since the last SECTION to the section then running and makes
+// s the running one; the 64-bit sums of each invocation go to Counters.photon_section_cycles at
+// its end. Only this build reads clocks; the image is the same.
+// Named sums, not an array: a private array indexed by a per-lane value is a gather and a
+// scatter per access on a SIMD device.
+uvec2 emission_cycles = uvec2(0u), traversal_cycles = uvec2(0u), shading_cycles = uvec2(0u),
+      deposit_cycles = uvec2(0u);
+uvec2 section_start = uvec2(0u);
+uint section_running = PHOTON_SECTIONS;  // none yet
+uvec2 add64(uvec2 sum, uvec2 value) {
+    uint lo = sum.x + value.x;
+    return uvec2(lo, sum.y + value.y + (lo < value.x ? 1u : 0u));
+}
+void section_switch(uint next) {
+    uvec2 now = clock2x32ARB();
+    uint lo = now.x - section_start.x;
+    uint hi = now.y - section_start.y - (now.x < section_start.x ? 1u : 0u);
+    // A clock that went back (another core's counter, on a CPU device) gives no sample.
+    uvec2 delta = (hi & 0x80000000u) == 0u ? uvec2(lo, hi) : uvec2(0u);
+    uint running = section_running;
+    emission_cycles = add64(emission_cycles, running == PHOTON_SECTION_EMISSION ? delta : uvec2(0u));
+    traversal_cycles = add64(traversal_cycles, running == PHOTON_SECTION_TRAVERSAL ? delta : uvec2(0u));
+    shading_cycles = add64(shading_cycles, running == PHOTON_SECTION_SHADING ? delta : uvec2(0u));
+    deposit_cycles = add64(deposit_cycles, running == PHOTON_SECTION_DEPOSIT ? delta : uvec2(0u));
+    section_start = now;
+    section_running = next;
+}
+void sections_record() {
+    section_switch(PHOTON_SECTIONS);
+    ATOMIC_ADD_FIXED64(counters.photon_section_cycles[2u * PHOTON_SECTION_EMISSION],
+                       counters.photon_section_cycles[2u * PHOTON_SECTION_EMISSION + 1u], emission_cycles);
+    ATOMIC_ADD_FIXED64(counters.photon_section_cycles[2u * PHOTON_SECTION_TRAVERSAL],
+                       counters.photon_section_cycles[2u * PHOTON_SECTION_TRAVERSAL + 1u], traversal_cycles);
+    ATOMIC_ADD_FIXED64(counters.photon_section_cycles[2u * PHOTON_SECTION_SHADING],
+                       counters.photon_section_cycles[2u * PHOTON_SECTION_SHADING + 1u], shading_cycles);
+    ATOMIC_ADD_FIXED64(counters.photon_section_cycles[2u * PHOTON_SECTION_DEPOSIT],
+                       counters.photon_section_cycles[2u * PHOTON_SECTION_DEPOSIT + 1u], deposit_cycles);
+}
+#define SECTION(section) section_switch(section)
+#else
+#define SECTION(section)
+void sections_record() {}
+#endif
 
 // Stores the photon (x, w_p, Phi_p) for photon_gather.comp. Past the buffer's capacity the
 // photon is only counted; the host sees photons_peak above the capacity, grows the buffers and
@@ -81,6 +130,7 @@ void main() {
             started = false;
             if (next_photon >= frame.photons_per_pass) break;
             started = true;
+            SECTION(PHOTON_SECTION_EMISSION);
             emit_photon(next_photon, rng, origin, dir, flux);
             emitted_flux = flux;
             next_photon += stride;
@@ -90,7 +140,10 @@ void main() {
         }
         Hit hit;
         rays += 1u;
-        if (!trace_ray(origin, dir, RAY_T_MAX, false, hit)) {
+        SECTION(PHOTON_SECTION_TRAVERSAL);
+        bool found = trace_ray(origin, dir, RAY_T_MAX, false, hit);
+        SECTION(PHOTON_SECTION_SHADING);
+        if (!found) {
             alive = false;
             continue;
         }
@@ -105,7 +158,11 @@ void main() {
         // The shading normal on ng's side (ng without shading normals).
         vec3 ns_ng = hit_shading_normal(hit.triangle, hit.barycentrics, ng);
         if (!specular && !rough_glass) {
-            if (any_visible_point && (DIRECT_PHOTONS || depth > 0u)) store_photon(x, -dir, flux);
+            if (any_visible_point && (DIRECT_PHOTONS || depth > 0u)) {
+                SECTION(PHOTON_SECTION_DEPOSIT);
+                store_photon(x, -dir, flux);
+                SECTION(PHOTON_SECTION_SHADING);
+            }
             vec3 n = dot(ng, dir) < 0.0 ? ng : -ng;
             if (!(HAS_GLOSSY && kind == MATERIAL_METALLIC_ROUGHNESS)) {
                 // Russian roulette with survival q = max albedo keeps every channel's flux <= its
@@ -191,4 +248,5 @@ void main() {
     }
     atomicAdd(counters.photon_rays, rays);
     atomicAdd(counters.photon_paths_done, paths_done);
+    sections_record();
 }

@@ -76,6 +76,10 @@ pub struct RenderSettings {
     pub hit_points_per_pixel: u32,
     /// Benchmarking only: every `SPEC_HAS_*` feature switch on, whatever the scene needs.
     pub all_features: bool,
+    /// Profiling: the photon pass times its sections with the subgroup clock
+    /// (`shaders::PHOTON_PASS_SECTION_CLOCKS`, `RenderStats::photon_section_cycles`) where the
+    /// device has VK_KHR_shader_clock; ignored elsewhere. The image is the same.
+    pub section_clocks: bool,
     /// Photon-grid levels: 1 is one level of cells just above R_max, any more (up to
     /// `GRID_LEVELS_MAX`) a level per two float exponents of the radius (shaders/lib/grid.glsl).
     /// Tests and benchmarks set 1; the image is the same bit for bit.
@@ -110,6 +114,7 @@ impl Default for RenderSettings {
             mode: Mode::Sppm,
             hit_points_per_pixel: 4,
             all_features: false,
+            section_clocks: false,
             grid_levels: GRID_LEVELS_MAX,
             max_dispatch_ms: Some(DEFAULT_MAX_DISPATCH_MS),
             devices: 1,

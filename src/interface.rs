@@ -174,6 +174,20 @@ pub const SCAN_ITEMS: u32 = 16;
 pub const SCAN_TILE: u32 = SCAN_BLOCK * SCAN_ITEMS;
 /// Words of `Counters::grid_level_mask`: one bit per level (shaders/lib/grid.glsl).
 pub const GRID_LEVEL_WORDS: u32 = 8;
+/// Sections of the photon pass its section-clock build times (`Counters::photon_section_cycles`).
+pub const PHOTON_SECTIONS: u32 = 4;
+/// A path's start: light choice and emission sampling.
+pub const PHOTON_SECTION_EMISSION: u32 = 0;
+/// trace_ray: BVH traversal and triangle tests.
+pub const PHOTON_SECTION_TRAVERSAL: u32 = 1;
+/// The hit's surface, scattering and roulette.
+pub const PHOTON_SECTION_SHADING: u32 = 2;
+/// store_photon.
+pub const PHOTON_SECTION_DEPOSIT: u32 = 3;
+/// The sections' names, by index.
+pub const PHOTON_SECTION_NAMES: [&str; PHOTON_SECTIONS as usize] =
+    ["emission", "traversal", "shading", "deposit"];
+
 /// Photon grid entries hold the photon in their low `GRID_ENTRY_LEVEL_SHIFT` bits, its level above.
 pub const GRID_ENTRY_LEVEL_SHIFT: u32 = 24;
 /// The first words of [`Counters`], zeroed before every iteration.
@@ -475,6 +489,21 @@ pub struct Counters {
     pub gather_points_done: u32,
     pub pad0: u32,
     pub pad1: u32,
+    /// The photon pass's subgroup clock cycles per section (`PHOTON_SECTION_*`), each as
+    /// (lo, hi) words; written only by `shaders::PHOTON_PASS_SECTION_CLOCKS`.
+    pub photon_section_cycles: [u32; 2 * PHOTON_SECTIONS as usize],
+}
+
+impl Counters {
+    /// Cycles of photon-pass section `section` (`PHOTON_SECTION_*`).
+    pub fn photon_section_cycles(&self, section: u32) -> u64 {
+        let i = 2 * section as usize;
+        let words = &self.photon_section_cycles;
+        match (words.get(i), words.get(i + 1)) {
+            (Some(&lo), Some(&hi)) => ((hi as u64) << 32) | lo as u64,
+            _ => 0,
+        }
+    }
 }
 
 /// A photon stored by the photon pass for the gather (shaders/lib/interface.glsl `PhotonHit`).

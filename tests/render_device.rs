@@ -269,3 +269,44 @@ fn cornell_spheres_matches_the_reference_including_the_caustic() {
     );
     assert_no_validation_messages(&ctx);
 }
+
+/// The photon pass's section-clock build (`sppm bench`'s section shares): the same image bit
+/// for bit, and on a device with VK_KHR_shader_clock cycles in every section (cornell-spheres
+/// emits, traces, shades and stores photons); elsewhere the setting is ignored and nothing is
+/// counted.
+#[test]
+fn section_clocks_leave_the_image_alone_and_time_every_section() {
+    let Some(ctx) = device() else { return };
+    let scene = load("cornell-spheres");
+    let run = |section_clocks: bool| {
+        let settings = sppm::render::RenderSettings {
+            section_clocks,
+            ..settings(32, 32, 4096)
+        };
+        let mut renderer = Renderer::new(&ctx, &scene, settings).expect("renderer");
+        renderer
+            .render(Some(3), None, |_| Ok(false))
+            .expect("render");
+        let cycles = renderer.stats.photon_section_cycles;
+        (
+            image_bits(&renderer.resolve().expect("resolve").image),
+            cycles,
+        )
+    };
+    let (plain, no_cycles) = run(false);
+    let (clocked, cycles) = run(true);
+    assert!(plain == clocked, "the section clocks changed the image");
+    assert_eq!(no_cycles, [0; 4], "cycles counted without section clocks");
+    if ctx.info.subgroup_clock {
+        assert!(
+            cycles.iter().all(|&c| c > 0),
+            "a section without cycles: {cycles:?}"
+        );
+    } else {
+        assert_eq!(
+            cycles, [0; 4],
+            "cycles counted on a device without a shader clock"
+        );
+    }
+    assert_no_validation_messages(&ctx);
+}

@@ -365,7 +365,8 @@ fn expected_resources() -> Vec<Resource> {
                 grid_entries_scanned_hi,
                 gather_points_done,
                 pad0,
-                pad1
+                pad1,
+                photon_section_cycles
             })),
         ),
         resource(
@@ -703,6 +704,11 @@ const INTERFACE_CONSTANTS: &[(&str, u32)] = &[
     ("SCAN_BLOCK", SCAN_BLOCK),
     ("SCAN_ITEMS", SCAN_ITEMS),
     ("GRID_ENTRY_LEVEL_SHIFT", GRID_ENTRY_LEVEL_SHIFT),
+    ("PHOTON_SECTIONS", PHOTON_SECTIONS),
+    ("PHOTON_SECTION_EMISSION", PHOTON_SECTION_EMISSION),
+    ("PHOTON_SECTION_TRAVERSAL", PHOTON_SECTION_TRAVERSAL),
+    ("PHOTON_SECTION_SHADING", PHOTON_SECTION_SHADING),
+    ("PHOTON_SECTION_DEPOSIT", PHOTON_SECTION_DEPOSIT),
     ("GRID_LEVEL_WORDS", GRID_LEVEL_WORDS),
     ("COUNTERS_PER_ITERATION", COUNTERS_PER_ITERATION),
     ("GATHER_SUMS_AND_UPDATE", GATHER_SUMS_AND_UPDATE),

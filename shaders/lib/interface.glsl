@@ -131,6 +131,11 @@
 #define SCAN_ITEMS 16u           // consecutive counts each grid_scan invocation sums in turn
 #define GRID_LEVELS_MAX 8u       // the largest SPEC_GRID_LEVELS (any value above 1 means every level)
 #define GRID_LEVEL_WORDS 8u      // Counters.grid_level_mask: one bit per grid level
+#define PHOTON_SECTIONS 4u          // photon pass sections timed by its SECTION_CLOCKS build:
+#define PHOTON_SECTION_EMISSION 0u   //   a path's start: light choice and emission sampling
+#define PHOTON_SECTION_TRAVERSAL 1u  //   trace_ray: BVH traversal and triangle tests
+#define PHOTON_SECTION_SHADING 2u    //   the hit's surface, scattering and roulette
+#define PHOTON_SECTION_DEPOSIT 3u    //   store_photon
 #define GRID_ENTRY_LEVEL_SHIFT 24u  // photon grid entries: photon in the low 24 bits, level above
 #define COUNTERS_PER_ITERATION 10u  // the first words of Counters, zeroed before every iteration
 // PushConstants.phase of photon_gather: the sums and the update at once (one device), or, with
@@ -380,6 +385,10 @@ struct Counters {
     uint gather_points_done;
     uint pad0;
     uint pad1;
+    // The photon pass's subgroup clock cycles per section (PHOTON_SECTION_*), summed over its
+    // invocations, 64 bits each (lo, hi): only the SECTION_CLOCKS build of photon_pass.comp
+    // writes them (sppm bench on a device with VK_KHR_shader_clock).
+    uint photon_section_cycles[2 * PHOTON_SECTIONS];
 };
 
 // A photon stored where the photon pass met a diffuse or glossy surface (one per bounce), for

@@ -7,6 +7,7 @@ use clap::Args;
 
 use super::{open_devices, CliError, CliResult, ModeArg};
 use sppm::gpu::GpuContext;
+use sppm::interface::PHOTON_SECTION_NAMES;
 use sppm::output::{compare, read_reference};
 use sppm::render::plan::{feature_spec_ids, spec_constant_names};
 use sppm::render::{RenderPlan, RenderSettings, RenderStats, Renderer};
@@ -65,6 +66,11 @@ pub(crate) struct BenchArgs {
     /// Write a Chrome trace-event JSON of the timed iterations (as `render --profile`).
     #[arg(long)]
     pub(crate) profile: Option<PathBuf>,
+    /// Skip the photon pass's section shares (by default, on a device with VK_KHR_shader_clock,
+    /// a few more iterations after the timed ones run its section-clock build, which reads the
+    /// subgroup clock at every section and is slower, to print each section's share).
+    #[arg(long)]
+    pub(crate) no_section_clocks: bool,
 }
 
 pub(crate) fn median(values: &mut [f64]) -> f64 {
@@ -121,7 +127,7 @@ pub(crate) fn bench(args: &BenchArgs) -> CliResult {
             bench_grid_levels(ctx, path, &scene, settings, args)?;
             continue;
         }
-        let mut renderer = Renderer::on_devices(&contexts, &scene, settings)?;
+        let mut renderer = Renderer::on_devices(&contexts, &scene, settings.clone())?;
         renderer.render(Some(1), None, |_| Ok(false))?; // warm-up: pipeline compilation, first touch
         if args.profile.is_some() {
             renderer.enable_profile();
@@ -145,6 +151,10 @@ pub(crate) fn bench(args: &BenchArgs) -> CliResult {
         if let (Some(path), Some(trace)) = (&args.profile, renderer.profile_trace()) {
             trace.write(path)?;
             println!("  profile trace: {}", path.display());
+        }
+        drop(renderer);
+        if !args.no_section_clocks {
+            println!("  {}", photon_sections(&contexts, &scene, settings)?);
         }
     }
     Ok(())
@@ -212,6 +222,50 @@ fn print_throughput(path: &str, args: &BenchArgs, warm: &RenderStats, st: &Rende
         "  photon pass:   {} photon paths per invocation",
         st.photon_paths_per_invocation
     );
+}
+
+/// Iterations the section-clock build runs after its warm-up (the shares vary by well under a
+/// percentage point between runs of the bundled scenes).
+const SECTION_CLOCK_ITERATIONS: u32 = 2;
+
+/// The shares of the photon pass's subgroup clock cycles by section (a render of `settings`
+/// with `RenderSettings::section_clocks`, apart from the timed one: the clocks slow the pass),
+/// or why there are none.
+fn photon_sections(
+    contexts: &[GpuContext],
+    scene: &Scene,
+    settings: RenderSettings,
+) -> Result<String, Box<dyn std::error::Error>> {
+    if !contexts.iter().all(|c| c.info.subgroup_clock) {
+        return Ok(
+            "photon_pass sections: no shader clock (VK_KHR_shader_clock) on this device".into(),
+        );
+    }
+    let settings = RenderSettings {
+        section_clocks: true,
+        ..settings
+    };
+    let mut renderer = Renderer::on_devices(contexts, scene, settings)?;
+    renderer.render(Some(1), None, |_| Ok(false))?;
+    let warm = renderer.stats.photon_section_cycles;
+    renderer.render(Some(1 + SECTION_CLOCK_ITERATIONS), None, |_| Ok(false))?;
+    let cycles: Vec<u64> = renderer
+        .stats
+        .photon_section_cycles
+        .iter()
+        .zip(&warm)
+        .map(|(total, before)| total.saturating_sub(*before))
+        .collect();
+    let sum: u64 = cycles.iter().sum();
+    let shares: Vec<String> = PHOTON_SECTION_NAMES
+        .iter()
+        .zip(&cycles)
+        .map(|(name, c)| format!("{name} {:.1}%", 100.0 * *c as f64 / sum.max(1) as f64))
+        .collect();
+    Ok(format!(
+        "photon_pass sections (subgroup clock cycles over its invocations, {SECTION_CLOCK_ITERATIONS} more iterations): {}",
+        shares.join(", ")
+    ))
 }
 
 /// Each pass's median GPU time per iteration over the timed iterations, and its share.

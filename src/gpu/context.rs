@@ -102,6 +102,9 @@ pub struct DeviceInfo {
     pub device_type: vk::PhysicalDeviceType,
     pub api_version: u32,
     pub driver: String,
+    /// VK_KHR_shader_clock with `shaderSubgroupClock`: the photon pass can time its sections
+    /// (`sppm bench`); enabled on the logical device when present.
+    pub subgroup_clock: bool,
 }
 
 impl DeviceInfo {
@@ -218,6 +221,18 @@ fn describe(instance: &ash::Instance, index: usize, device: vk::PhysicalDevice) 
     // SAFETY: `device` came from this instance.
     unsafe { instance.get_physical_device_properties2(device, &mut props2) };
     let props = props2.properties;
+    // SAFETY: as above.
+    let extensions =
+        unsafe { instance.enumerate_device_extension_properties(device) }.unwrap_or_default();
+    let has_clock_extension = extensions
+        .iter()
+        .any(|e| e.extension_name_as_c_str().ok() == Some(ash::khr::shader_clock::NAME));
+    let mut clock = vk::PhysicalDeviceShaderClockFeaturesKHR::default();
+    if has_clock_extension {
+        let mut features = vk::PhysicalDeviceFeatures2::default().push_next(&mut clock);
+        // SAFETY: as above; the extension is present, so its feature struct may be chained.
+        unsafe { instance.get_physical_device_features2(device, &mut features) };
+    }
     DeviceInfo {
         index,
         name: props
@@ -230,6 +245,7 @@ fn describe(instance: &ash::Instance, index: usize, device: vk::PhysicalDevice) 
             .driver_info_as_c_str()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default(),
+        subgroup_clock: has_clock_extension && clock.shader_subgroup_clock == vk::TRUE,
     }
 }
 
@@ -486,7 +502,15 @@ impl GpuContext {
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family as u32)
             .queue_priorities(&priorities)];
-        let device_create = vk::DeviceCreateInfo::default().queue_create_infos(&queue_info);
+        let mut clock =
+            vk::PhysicalDeviceShaderClockFeaturesKHR::default().shader_subgroup_clock(true);
+        let clock_extension = [ash::khr::shader_clock::NAME.as_ptr()];
+        let mut device_create = vk::DeviceCreateInfo::default().queue_create_infos(&queue_info);
+        if info.subgroup_clock {
+            device_create = device_create
+                .enabled_extension_names(&clock_extension)
+                .push_next(&mut clock);
+        }
         let device =
             unsafe { instance.create_device(physical_device, &device_create, None) }.map_err(
                 vk_err(format!("creating the logical device on {}", info.name)),

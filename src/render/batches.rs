@@ -202,6 +202,9 @@ impl Renderer<'_> {
         self.stats.camera_rays += counters.camera_rays as u64;
         self.stats.photon_rays += counters.photon_rays as u64;
         self.stats.grid_entries += counters.grid_entries as u64;
+        for (section, sum) in self.stats.photon_section_cycles.iter_mut().enumerate() {
+            *sum += counters.photon_section_cycles(section as u32);
+        }
         self.stats.grid_entries_scanned += ((counters.grid_entries_scanned_hi as u64) << 32)
             | counters.grid_entries_scanned_lo as u64;
         self.stats.camera_paths_cut += counters.camera_paths_cut as u64;

@@ -84,10 +84,12 @@ pub use scene_data::{bilinear_srgb, flux_to_fixed_scale, SceneData};
 struct Pipelines(Vec<ComputePipeline>);
 
 impl Pipelines {
+    /// `section_clocks`: the photon pass's section-clock build (RenderSettings::section_clocks).
     fn new(
         ctx: &GpuContext,
         bindings: &DescriptorBindings,
         plan: &RenderPlan,
+        section_clocks: bool,
     ) -> Result<Pipelines, GpuError> {
         let mut built = Pipelines(Vec::with_capacity(PASSES.len()));
         let mut spec = plan.specialization();
@@ -96,7 +98,11 @@ impl Pipelines {
             debug_assert_eq!(pass.id as usize, built.0.len());
             let size = pass.workgroup_size(plan);
             spec[0] = (SPEC_WORKGROUP_SIZE, size);
-            match ComputePipeline::new(ctx, bindings, pass.name, pass.spirv, size, &spec) {
+            let spirv = match pass.id {
+                PassId::PhotonPass if section_clocks => crate::shaders::PHOTON_PASS_SECTION_CLOCKS,
+                _ => pass.spirv,
+            };
+            match ComputePipeline::new(ctx, bindings, pass.name, spirv, size, &spec) {
                 Ok(p) => built.0.push(p),
                 Err(e) => {
                     built.destroy(ctx);
@@ -150,6 +156,9 @@ pub struct RenderStats {
     pub elapsed: Duration,
     /// Per pass, GPU milliseconds of every timed iteration.
     pub pass_ms: Vec<(&'static str, Vec<f64>)>,
+    /// Subgroup clock cycles of the photon pass's sections (`PHOTON_SECTION_*`), summed over
+    /// its invocations; zero unless `RenderSettings::section_clocks` took effect.
+    pub photon_section_cycles: [u64; PHOTON_SECTIONS as usize],
 }
 
 impl RenderStats {
@@ -351,7 +360,8 @@ impl<'a> Renderer<'a> {
             &resources::descriptor_kinds(),
             std::mem::size_of::<PushConstants>() as u32,
         )?;
-        let pipelines = match Pipelines::new(ctx, &bindings, &plan) {
+        let section_clocks = settings.section_clocks && ctx.info.subgroup_clock;
+        let pipelines = match Pipelines::new(ctx, &bindings, &plan, section_clocks) {
             Ok(p) => p,
             Err(e) => {
                 bindings.destroy(ctx);
