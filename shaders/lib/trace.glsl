@@ -115,7 +115,11 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     // Replace zero direction components so inv_dir stays finite and the slab test NaN-free.
     vec3 safe_dir = mix(dir, vec3(1e-30), equal(dir, vec3(0.0)));
     vec3 inv_dir = 1.0 / safe_dir;
+    // The traversal stack: its top four entries in registers (top0 the last pushed), the rest
+    // in the array. A private array at a per-lane index is a gather or scatter of every lane on
+    // a SIMD device; most rays never push more than four.
     uint stack[BVH_STACK_SIZE];
+    uint top0 = 0u, top1 = 0u, top2 = 0u, top3 = 0u;
     int stack_size = 0;
     uint node_index = 0u;
     bool found = false;
@@ -164,14 +168,26 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
             // Visit the nearer child first; the farther one waits on the stack.
             bool left_first = t_left <= t_right;
             node_index = left_first ? left_index : right_index;
-            if (stack_size < BVH_STACK_SIZE) stack[stack_size++] = left_first ? right_index : left_index;
+            if (stack_size < BVH_STACK_SIZE) {
+                if (stack_size >= 4) stack[stack_size - 4] = top3;
+                top3 = top2;
+                top2 = top1;
+                top1 = top0;
+                top0 = left_first ? right_index : left_index;
+                stack_size += 1;
+            }
         } else if (left_inner) {
             node_index = left_index;
         } else if (right_inner) {
             node_index = right_index;
         } else {
             if (stack_size == 0) break;
-            node_index = stack[--stack_size];
+            node_index = top0;
+            top0 = top1;
+            top1 = top2;
+            top2 = top3;
+            stack_size -= 1;
+            if (stack_size >= 4) top3 = stack[stack_size - 4];
         }
     }
     if (found) {
