@@ -1177,27 +1177,15 @@ fn resource_bindings_match_rust_layouts() {
                 Content::StorageImage => {
                     check_storage_image(&module, global, resource, &context, &mut errors)
                 }
-                Content::TexelBuffer(format) => {
-                    let access = StorageAccess::LOAD;
-                    check_texel_buffer(
-                        &module,
-                        global,
-                        resource,
-                        (format, access),
-                        &context,
-                        &mut errors,
-                    )
-                }
-                Content::WritableTexelBuffer(format) => {
-                    let access = StorageAccess::LOAD | StorageAccess::STORE;
-                    check_texel_buffer(
-                        &module,
-                        global,
-                        resource,
-                        (format, access),
-                        &context,
-                        &mut errors,
-                    )
+                Content::TexelBuffer(format) | Content::WritableTexelBuffer(format) => {
+                    let access = match resource.content {
+                        Content::WritableTexelBuffer(_) => {
+                            StorageAccess::LOAD | StorageAccess::STORE
+                        }
+                        _ => StorageAccess::LOAD,
+                    };
+                    let expected = (format, access);
+                    check_texel_buffer(&module, global, resource, expected, &context, &mut errors)
                 }
                 _ => check_block(&module, global.ty, resource, &context, &mut errors),
             }
