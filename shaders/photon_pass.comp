@@ -9,8 +9,9 @@
 // Reads: frame, triangles, bvh_texels, materials, lights, triangle_uvs and atlas_texels
 //        (textures), triangle_normals (shading normals), triangle_tangents (normal maps),
 //        counters.grid_level_mask (or max_radius_bits).
-// Writes: photons, counters.photons_stored, photon_rays, photon_paths_done, and the paths and
-//         flux cut by the depth limit.
+// Writes: photon_texels (the photons), counters.photons_stored, photon_rays, photon_paths_done,
+//         and the paths and flux cut by the depth limit; the SECTION_CLOCKS build (sppm bench)
+//         also counters.photon_section_cycles.
 // Dispatch: photon_invocations (src/render/photon_pass.rs) invocations, each tracing every
 //           stride-th photon path.
 #extension GL_GOOGLE_include_directive : require

@@ -4,10 +4,10 @@
 // scan and ends as each bucket's end, so bucket b lists photons
 // grid_entries[grid_end[b] - grid_count[b] .. grid_end[b]] (in no particular order: the gather's
 // fixed-point sums do not depend on it), each entry a copy of the photon.
-// Reads: frame, photon_texels (the photons), counters.photons_stored and grid_level_mask (or max_radius_bits),
-//        grid_count.
-// Writes: grid_end, grid_entries (none past grid_entry_capacity; the host then runs the submission
-//         again with more room).
+// Reads: frame, photon_texels (the photons), counters.photons_stored and grid_level_mask (or
+//        max_radius_bits), grid_count.
+// Writes: grid_end, grid_entry_texels (the grid entries; none past grid_entry_capacity, the
+//         host then runs the submission again with more room).
 // Dispatch: one invocation per photon the buffer can hold (photon_capacity).
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"

@@ -18,6 +18,7 @@ layout(set = 0, binding = BINDING_PIXEL_STATS, std430) buffer PixelStatsBuffer {
 layout(set = 0, binding = BINDING_DIRECT_ACCUM, std430) buffer DirectAccumBuffer { DirectAccum direct_accum[]; };
 layout(set = 0, binding = BINDING_GRID_COUNT, std430) buffer GridCountBuffer { uint grid_count[]; };
 layout(set = 0, binding = BINDING_GRID_END, std430) buffer GridEndBuffer { uint grid_end[]; };
+// The grid entries' layout; the passes reach them through grid_entry_texels (below) only.
 layout(set = 0, binding = BINDING_GRID_ENTRIES, std430) buffer GridEntryBuffer { GridEntry grid_entries[]; };
 layout(set = 0, binding = BINDING_SCAN_BLOCKS, std430) buffer ScanBlockBuffer { uint scan_blocks[]; };
 layout(set = 0, binding = BINDING_COUNTERS, std430) buffer CounterBuffer { Counters counters; };
@@ -31,7 +32,7 @@ layout(set = 0, binding = BINDING_ENVIRONMENT_CDF, std430) readonly buffer Envir
 layout(set = 0, binding = BINDING_TEXCOORDS, std430) readonly buffer TexcoordBuffer { GpuTriangleUv triangle_uvs[]; };
 layout(set = 0, binding = BINDING_TEXTURE_ATLAS, std430) readonly buffer TextureAtlasBuffer { uint atlas_texels[]; };
 
-// ---- photon gather ----
+// ---- photons: their layout; the passes reach them through photon_texels (below) only ----
 layout(set = 0, binding = BINDING_PHOTONS, std430) buffer PhotonBuffer { PhotonHit photons[]; };
 
 // ---- shading normals ----
@@ -43,8 +44,9 @@ layout(set = 0, binding = BINDING_VERTEX_COLORS, std430) readonly buffer VertexC
 layout(set = 0, binding = BINDING_TANGENTS, std430) readonly buffer TangentBuffer { GpuTriangleTangents triangle_tangents[]; };
 // Several devices: one pass's gather sums, added across the devices by the host.
 layout(set = 0, binding = BINDING_PASS_SUMS, std430) buffer PassSumsBuffer { PassSums pass_sums[]; };
-// The photons and the grid entries as texels of views over their buffers (the gather reads
-// both, photon_count and photon_scatter the photons' positions).
+// The photons and the grid entries as texels of views over their buffers, the only way the
+// passes reach them: photon_pass writes the photons, photon_count reads their positions,
+// photon_scatter copies them into the grid entries, photon_gather reads those.
 layout(set = 0, binding = BINDING_PHOTON_TEXELS, rgba32ui) uniform uimageBuffer photon_texels;
 layout(set = 0, binding = BINDING_GRID_ENTRY_TEXELS, rgba32ui) uniform uimageBuffer grid_entry_texels;
 // The materials' first three texels (kind and colours, ior, roughness and metallic), read at
