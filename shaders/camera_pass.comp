@@ -14,7 +14,8 @@
 //         direct_pass adds L_direct every iteration), pixel_stats (initial R^2),
 //         error_stats.*_branch_* (the Fresnel choices, with error estimation; not PPM),
 //         counters.grid_level_mask (or max_radius_bits), camera_rays, camera_paths_cut and camera_paths_done.
-// Dispatch: one invocation per hit point, ceil(hit_points / workgroup) x 1 x 1.
+// Dispatch: camera_paths_per_invocation hit points an invocation (src/render/camera_pass.rs;
+//           several on a CPU device, one on a GPU), each invocation tracing every stride-th.
 #extension GL_GOOGLE_include_directive : require
 #include "lib/bindings.glsl"
 #include "lib/rng.glsl"
@@ -45,9 +46,7 @@ vec3 emission_seen(vec3 origin, vec3 dir, vec3 sigma_a, inout uint rays) {
     return emission;
 }
 
-void main() {
-    uint point = push.first_invocation + gl_GlobalInvocationID.x;
-    if (point >= frame.hit_point_count) return;
+void camera_path(uint point) {
     uint hit_points_per_pixel = frame.hit_points_per_pixel;
     uint pixel = point / hit_points_per_pixel;
     // SPPM: sample `iteration` of the pixel; PPM: its K fixed hit points are samples 0 .. K-1.
@@ -245,4 +244,13 @@ void main() {
         accumulate_direct(point, radiance);
     }
     atomicAdd(counters.camera_rays, rays);
+}
+
+void main() {
+    // Path regeneration, as in photon_pass.comp: an invocation that finishes a hit point's path
+    // starts the next of its fixed sequence (id, id + stride, ...). Each path's random numbers
+    // depend only on its hit point, so the image is the same for any count.
+    uint stride = push.invocation_count;
+    uint first = push.first_invocation + gl_GlobalInvocationID.x;
+    for (uint point = first; point < frame.hit_point_count; point += stride) camera_path(point);
 }

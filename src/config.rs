@@ -60,6 +60,9 @@ pub struct RenderSettings {
     /// Photon paths one photon_pass invocation traces in turn; None: by the device's kind
     /// (`photon_pass::initial_paths_per_invocation`). The image is the same for any count.
     pub photon_paths_per_invocation: Option<u32>,
+    /// Camera paths (hit points) each camera-pass invocation traces in turn; None: by the
+    /// device's kind, as photon paths. The image is the same for any count.
+    pub camera_paths_per_invocation: Option<u32>,
     /// Density estimation kernel (the progressive update is the same for all).
     pub kernel: Kernel,
     /// Keep the statistics of the progressive error estimate (Hachisuka, Jarosz & Jensen 2010).
@@ -106,6 +109,7 @@ impl Default for RenderSettings {
             direct: DirectLighting::Auto,
             workgroup_size: 64,
             photon_paths_per_invocation: None,
+            camera_paths_per_invocation: None,
             kernel: Kernel::Box,
             error_estimate: false,
             confidence: 0.9,
@@ -239,6 +243,13 @@ impl RenderSettings {
             if !(1..=MAX_PATHS_PER_INVOCATION).contains(&n) {
                 return bad(format!(
                     "--photon-paths-per-invocation {n} must be in 1..={MAX_PATHS_PER_INVOCATION} (0: by the device's kind)"
+                ));
+            }
+        }
+        if let Some(n) = self.camera_paths_per_invocation {
+            if !(1..=MAX_PATHS_PER_INVOCATION).contains(&n) {
+                return bad(format!(
+                    "camera paths per invocation {n} must be in 1..={MAX_PATHS_PER_INVOCATION}"
                 ));
             }
         }

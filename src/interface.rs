@@ -545,7 +545,7 @@ pub const GRID_ENTRY_TEXELS: u32 = 3;
 const _: () = assert!(std::mem::size_of::<GridEntry>() == GRID_ENTRY_TEXELS as usize * 16);
 
 /// Per-render constants, one named field each, grouped by topic as `FrameConstants` in
-/// interface.glsl (vectors xyz with w 0, then scalars; 240 bytes).
+/// interface.glsl (vectors xyz with w 0, then scalars; 256 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct FrameConstants {
@@ -609,6 +609,12 @@ pub struct FrameConstants {
     /// Photon paths one photon_pass invocation traces in turn (src/render/photon_pass.rs); the
     /// host sizes the dispatch from it, the shader strides by its invocation count.
     pub photon_paths_per_invocation: u32,
+    /// Camera paths (hit points) one camera_pass invocation traces in turn
+    /// (src/render/camera_pass.rs), as `photon_paths_per_invocation`.
+    pub camera_paths_per_invocation: u32,
+    pub pad_end0: u32,
+    pub pad_end1: u32,
+    pub pad_end2: u32,
 }
 
 #[repr(C)]

@@ -173,6 +173,10 @@ fn expected_resources() -> Vec<Resource> {
                 alpha,
                 kernel_second_moment,
                 photon_paths_per_invocation,
+                camera_paths_per_invocation,
+                pad_end0,
+                pad_end1,
+                pad_end2,
             })),
         ),
         resource(

@@ -754,6 +754,50 @@ fn photon_paths_per_invocation_leave_the_image_unchanged_past_the_loop_limit() {
     assert_no_validation_messages(&ctx);
 }
 
+/// Camera paths per invocation change nothing either. With the camera inside the mirror box
+/// most camera paths bounce until the depth limit of 1000; 16384 hit points over at least 1024
+/// invocations are 16 paths each, which passes llvmpipe's 65535 loop iterations. Asked for 16,
+/// the render gives the bits and the ray count of one path each; on llvmpipe the cut
+/// submission runs again with fewer camera paths per invocation (`camera_paths_cut_short`).
+#[test]
+fn camera_paths_per_invocation_leave_the_image_unchanged_past_the_loop_limit() {
+    let Some(ctx) = device() else { return };
+    let mut scene = mirror_box_with_a_hole();
+    scene.camera.world_from_camera =
+        camera_looking(Vec3::new(-0.05, 0.62, 0.05), Vec3::new(1.0, -0.3, -0.6));
+    let with = |per_invocation: u32| RenderSettings {
+        max_depth: 1000,
+        camera_paths_per_invocation: Some(per_invocation),
+        ..settings(128, 128, 1024)
+    };
+    let (one, one_stats) = render_with_stats(&ctx, &scene, with(1), 1);
+    let (many, many_stats) = render_with_stats(&ctx, &scene, with(16), 1);
+    eprintln!(
+        "camera in the mirror box at depth 1000: {} camera paths per invocation at the end (16 asked), {} camera rays, {} paths cut",
+        many_stats.camera_paths_per_invocation, many_stats.camera_rays, many_stats.camera_paths_cut
+    );
+    assert_eq!(one_stats.camera_paths_per_invocation, 1);
+    assert!(
+        one_stats.camera_paths_cut > 0,
+        "no camera path reached the depth limit"
+    );
+    assert!(
+        image_bits(&one.image) == image_bits(&many.image),
+        "the image depends on camera paths per invocation"
+    );
+    assert_eq!(
+        (one_stats.camera_rays, one_stats.camera_paths_cut),
+        (many_stats.camera_rays, many_stats.camera_paths_cut)
+    );
+    if ctx.info.name.contains("llvmpipe") {
+        assert!(
+            many_stats.camera_paths_per_invocation < 16,
+            "llvmpipe's loop limit was expected to cut 16 camera paths of depth 1000 per invocation short"
+        );
+    }
+    assert_no_validation_messages(&ctx);
+}
+
 /// GGX at roughness 1e-3 (alpha 1e-6, far below the camera-path threshold: every vertex is
 /// passed through) and 1.0 in the furnace, metal of base colour 0.8. Nearly smooth, each
 /// camera path reflects around the sphere near normal incidence, where Schlick's F is 0.8: the

@@ -475,6 +475,10 @@ struct FrameConstants {
     float alpha;                 // the progressive update's alpha
     float kernel_second_moment;  // k2 of the density kernel (error estimation)
     uint photon_paths_per_invocation;  // host only: the photon pass's invocation count (photon_pass.rs)
+    uint camera_paths_per_invocation;  // host only: the camera pass's invocation count (camera_pass.rs)
+    uint pad_end0;                     // to a whole vec4
+    uint pad_end1;
+    uint pad_end2;
 };
 
 struct PushConstants {

@@ -219,8 +219,8 @@ fn print_throughput(path: &str, args: &BenchArgs, warm: &RenderStats, st: &Rende
         (st.camera_rays - warm.camera_rays) as f64 / camera.max(1.0)
     );
     println!(
-        "  photon pass:   {} photon paths per invocation",
-        st.photon_paths_per_invocation
+        "  per invocation: {} photon paths (photon pass), {} camera paths (camera pass)",
+        st.photon_paths_per_invocation, st.camera_paths_per_invocation
     );
 }
 

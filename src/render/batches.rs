@@ -23,16 +23,23 @@ impl Renderer<'_> {
             } else {
                 self.submit_batch(count)?
             };
-            if self.fits(&counters) && !self.photon_paths_cut_short(&counters, count) {
+            let photons_cut_short = self.photon_paths_cut_short(&counters, count);
+            let camera_cut_short = self.camera_paths_cut_short(&counters, count);
+            if self.fits(&counters) && !photons_cut_short && !camera_cut_short {
                 self.finish_batch(count, &counters)?;
                 self.fit_capacity(&counters)?;
                 return Ok(true);
             }
             // The wasted submission still counts against --time.
             self.stats.elapsed += self.batch_elapsed;
-            if self.photon_paths_cut_short(&counters, count) {
-                self.restore_state("restoring the state before photon paths were cut short")?;
-                self.halve_paths_per_invocation();
+            if photons_cut_short || camera_cut_short {
+                self.restore_state("restoring the state before paths were cut short")?;
+                if photons_cut_short {
+                    self.halve_paths_per_invocation();
+                }
+                if camera_cut_short {
+                    self.halve_camera_paths_per_invocation();
+                }
             } else {
                 self.restore_and_grow(counters.photons_peak, counters.grid_entries_peak)?;
             }
@@ -172,7 +179,6 @@ impl Renderer<'_> {
         count: u32,
         counters: &Counters,
     ) -> Result<(), RenderError> {
-        let first = self.stats.iterations;
         if let Some(timings) = self.batch_timings.take() {
             let frame = &self.frame;
             let workgroup = self.plan.workgroup_size;
@@ -185,19 +191,15 @@ impl Renderer<'_> {
             }
         }
         let elapsed = self.batch_elapsed;
-        // Camera paths launched: every hit point each iteration, or in PPM once, in iteration 0.
-        let camera_passes = match self.settings.mode {
-            Mode::Ppm => (first == 0) as u64,
-            Mode::Sppm | Mode::Pm => count as u64,
-        };
         check_paths_done(
             counters,
-            camera_passes * self.settings.hit_point_count(),
+            self.camera_paths_launched(count),
             count as u64 * self.settings.photons_per_iteration as u64,
             count as u64 * self.settings.hit_point_count(),
         )?;
         self.stats.iterations += count;
         self.stats.photon_paths_per_invocation = self.frame.photon_paths_per_invocation;
+        self.stats.camera_paths_per_invocation = self.frame.camera_paths_per_invocation;
         self.stats.photons_emitted += count as u64 * self.settings.photons_per_iteration as u64;
         self.stats.camera_rays += counters.camera_rays as u64;
         self.stats.photon_rays += counters.photon_rays as u64;

@@ -65,6 +65,10 @@ pub(super) fn frame_constants(
         alpha: settings.effective_alpha(),
         kernel_second_moment: settings.kernel.second_moment() as f32,
         photon_paths_per_invocation: 1,
+        camera_paths_per_invocation: 1,
+        pad_end0: 0,
+        pad_end1: 0,
+        pad_end2: 0,
     }
 }
 

@@ -147,6 +147,9 @@ pub struct RenderStats {
     /// Photon paths each photon-pass invocation traced in the last iteration (lowered when a
     /// device's loop limit cut a submission's paths short: `photon_paths_cut_short`).
     pub photon_paths_per_invocation: u32,
+    /// Camera paths each camera-pass invocation traced in the last iteration (lowered as the
+    /// photon paths are: `camera_paths_cut_short`).
+    pub camera_paths_per_invocation: u32,
     /// Channel-mean flux of those photon paths at the cut, summed (the units of emitted power
     /// times photon paths: see `photon_energy_cut`).
     pub photon_flux_cut: f64,
@@ -331,10 +334,13 @@ impl<'a> Renderer<'a> {
         if devices > 1 {
             lead.split = Some(device_split::DeviceSplit::new(devices));
             // The devices of a split must assign photon paths to invocations alike, whatever
-            // their kinds: one path each.
+            // their kinds: one path each. A split iteration is not run again when a loop limit
+            // cuts paths short, so the camera pass too traces one path an invocation.
             lead.frame.photon_paths_per_invocation = 1;
+            lead.frame.camera_paths_per_invocation = 1;
             for peer in &mut lead.peers {
                 peer.frame.photon_paths_per_invocation = 1;
+                peer.frame.camera_paths_per_invocation = 1;
             }
         }
         Ok(lead)
@@ -354,6 +360,9 @@ impl<'a> Renderer<'a> {
         check_dispatch_limits(ctx, &settings, &frame, &plan)?;
         frame.photon_paths_per_invocation = settings
             .photon_paths_per_invocation
+            .unwrap_or_else(|| photon_pass::initial_paths_per_invocation(ctx.info.device_type));
+        frame.camera_paths_per_invocation = settings
+            .camera_paths_per_invocation
             .unwrap_or_else(|| photon_pass::initial_paths_per_invocation(ctx.info.device_type));
         let bindings = DescriptorBindings::new(
             ctx,

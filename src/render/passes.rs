@@ -96,13 +96,18 @@ pub(super) enum Invocations {
     ScanTiles,
     /// One per pixel.
     Pixels,
+    /// One per `FrameConstants::camera_paths_per_invocation` hit points (the camera pass).
+    CameraPaths,
 }
 
 impl Invocations {
     /// Whether the pass runs as dispatches of bounded time (`--max-dispatch-ms`,
     /// bounded_dispatch.rs), sized from its measured time per invocation.
     pub fn bounded(self) -> bool {
-        matches!(self, Invocations::HitPoints | Invocations::PhotonPaths)
+        matches!(
+            self,
+            Invocations::HitPoints | Invocations::PhotonPaths | Invocations::CameraPaths
+        )
     }
 
     /// Invocations of one run under `frame`.
@@ -116,6 +121,10 @@ impl Invocations {
             Invocations::PhotonSlots => frame.photon_capacity,
             Invocations::ScanTiles => frame.hash_cells / SCAN_TILE * workgroup_size,
             Invocations::Pixels => frame.pixel_count,
+            Invocations::CameraPaths => photon_pass::photon_invocations(
+                frame.hit_point_count,
+                frame.camera_paths_per_invocation,
+            ),
         }
     }
 }

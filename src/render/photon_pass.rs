@@ -63,8 +63,8 @@ pub(super) fn initial_paths_per_invocation(device_type: ash::vk::PhysicalDeviceT
     }
 }
 
-/// Invocations of the photon pass: `per_invocation` paths each, at least 1024 (or all photons,
-/// if fewer).
+/// Invocations of the photon pass (and of the camera pass, with hit points for photons):
+/// `per_invocation` paths each, at least 1024 (or all photons, if fewer).
 pub(super) fn photon_invocations(photons: u32, per_invocation: u32) -> u32 {
     photons
         .div_ceil(per_invocation.max(1))

@@ -35,6 +35,7 @@ impl Renderer<'_> {
         data.pad_bvh_image(scene)?;
         let mut frame = frame_constants(&posed, &self.settings, &data, time, self.capacity);
         frame.photon_paths_per_invocation = self.frame.photon_paths_per_invocation;
+        frame.camera_paths_per_invocation = self.frame.camera_paths_per_invocation;
         let buffers = self.buffers();
         self.ctx
             .upload(buffers.get(BINDING_FRAME), 0, bytemuck::bytes_of(&frame))?;
