@@ -46,7 +46,8 @@ vec3 emission_seen(vec3 origin, vec3 dir, vec3 sigma_a, inout uint rays) {
     return emission;
 }
 
-void camera_path(uint point) {
+// The camera path of hit point `point`; adds its rays to `rays`.
+void camera_path(uint point, inout uint rays) {
     uint hit_points_per_pixel = frame.hit_points_per_pixel;
     uint pixel = point / hit_points_per_pixel;
     // SPPM: sample `iteration` of the pixel; PPM: its K fixed hit points are samples 0 .. K-1.
@@ -76,7 +77,6 @@ void camera_path(uint point) {
     vec3 beta = vec3(1.0);
     vec3 radiance = vec3(0.0);
     float path_length = 0.0;
-    uint rays = 0u;
     VisiblePoint vp;
     vp.position = vec3(0.0);
     vp.valid = 0.0;
@@ -223,7 +223,6 @@ void camera_path(uint point) {
     visible_points[point] = vp;
     // Every exit above breaks out before the increment: only the depth limit ends here.
     if (depth == frame.max_path_depth) atomicAdd(counters.camera_paths_cut, 1u);
-    atomicAdd(counters.camera_paths_done, 1u);
 
     if (vp.valid > 0.0) {
         // Initial radius from the pixel footprint at the visible point (DESIGN.md §2), unless fixed.
@@ -243,14 +242,23 @@ void camera_path(uint point) {
     } else {
         accumulate_direct(point, radiance);
     }
-    atomicAdd(counters.camera_rays, rays);
 }
 
 void main() {
     // Path regeneration, as in photon_pass.comp: an invocation that finishes a hit point's path
     // starts the next of its fixed sequence (id, id + stride, ...). Each path's random numbers
     // depend only on its hit point, so the image is the same for any count.
+    // The counters once an invocation: atomics run lane by lane on lavapipe. A loop cut short
+    // does not get to them, so the host sees the paths missing (camera_paths_cut_short).
     uint stride = push.invocation_count;
     uint first = push.first_invocation + gl_GlobalInvocationID.x;
-    for (uint point = first; point < frame.hit_point_count; point += stride) camera_path(point);
+    uint rays = 0u;
+    uint paths_done = 0u;
+    for (uint point = first; point < frame.hit_point_count; point += stride) {
+        camera_path(point, rays);
+        paths_done += 1u;
+    }
+    if (paths_done == 0u) return;
+    atomicAdd(counters.camera_rays, rays);
+    atomicAdd(counters.camera_paths_done, paths_done);
 }

@@ -58,7 +58,7 @@ pub struct RenderSettings {
     pub direct: DirectLighting,
     pub workgroup_size: u32,
     /// Photon paths one photon_pass invocation traces in turn; None: by the device's kind
-    /// (`photon_pass::initial_paths_per_invocation`). The image is the same for any count.
+    /// (`passes::initial_paths_per_invocation`). The image is the same for any count.
     pub photon_paths_per_invocation: Option<u32>,
     /// Camera paths (hit points) each camera-pass invocation traces in turn; None: by the
     /// device's kind, as photon paths. The image is the same for any count.

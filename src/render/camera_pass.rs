@@ -19,6 +19,7 @@ pub(super) const PASS: Pass = Pass {
     id: PassId::CameraPass,
     name: "camera_pass",
     spirv: shaders::CAMERA_PASS,
+    section_clocks_spirv: None,
     workgroup_size: None,
     invocations: Invocations::CameraPaths,
     timed_spans: 1,

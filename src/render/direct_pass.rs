@@ -13,6 +13,7 @@ pub(super) const PASS: Pass = Pass {
     id: PassId::DirectPass,
     name: "direct_pass",
     spirv: shaders::DIRECT_PASS,
+    section_clocks_spirv: None,
     workgroup_size: None,
     invocations: Invocations::HitPoints,
     timed_spans: 1,

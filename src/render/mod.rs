@@ -84,7 +84,8 @@ pub use scene_data::{bilinear_srgb, flux_to_fixed_scale, SceneData};
 struct Pipelines(Vec<ComputePipeline>);
 
 impl Pipelines {
-    /// `section_clocks`: the photon pass's section-clock build (RenderSettings::section_clocks).
+    /// `section_clocks`: each pass's section-clock build where it has one
+    /// (RenderSettings::section_clocks).
     fn new(
         ctx: &GpuContext,
         bindings: &DescriptorBindings,
@@ -98,8 +99,8 @@ impl Pipelines {
             debug_assert_eq!(pass.id as usize, built.0.len());
             let size = pass.workgroup_size(plan);
             spec[0] = (SPEC_WORKGROUP_SIZE, size);
-            let spirv = match pass.id {
-                PassId::PhotonPass if section_clocks => crate::shaders::PHOTON_PASS_SECTION_CLOCKS,
+            let spirv = match pass.section_clocks_spirv {
+                Some(clocked) if section_clocks => clocked,
                 _ => pass.spirv,
             };
             match ComputePipeline::new(ctx, bindings, pass.name, spirv, size, &spec) {
@@ -360,10 +361,10 @@ impl<'a> Renderer<'a> {
         check_dispatch_limits(ctx, &settings, &frame, &plan)?;
         frame.photon_paths_per_invocation = settings
             .photon_paths_per_invocation
-            .unwrap_or_else(|| photon_pass::initial_paths_per_invocation(ctx.info.device_type));
+            .unwrap_or_else(|| passes::initial_paths_per_invocation(ctx.info.device_type));
         frame.camera_paths_per_invocation = settings
             .camera_paths_per_invocation
-            .unwrap_or_else(|| photon_pass::initial_paths_per_invocation(ctx.info.device_type));
+            .unwrap_or_else(|| passes::initial_paths_per_invocation(ctx.info.device_type));
         let bindings = DescriptorBindings::new(
             ctx,
             &resources::descriptor_kinds(),

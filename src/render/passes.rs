@@ -39,6 +39,9 @@ pub(super) struct Pass {
     /// The shader's name: pipeline debug name, timer label and `sppm info` row.
     pub name: &'static str,
     pub spirv: &'static [u8],
+    /// The build that times its sections with the subgroup clock (`RenderSettings::
+    /// section_clocks`, `sppm bench`); None: the pass has none.
+    pub section_clocks_spirv: Option<&'static [u8]>,
     /// None: the plan's `--workgroup-size`.
     pub workgroup_size: Option<u32>,
     pub invocations: Invocations,
@@ -83,12 +86,33 @@ impl BufferSizing<'_> {
     }
 }
 
+/// Paths (photon paths in the photon pass, hit points' camera paths in the camera pass) one
+/// invocation traces in turn on a CPU device (path regeneration: a SIMD batch runs until its
+/// longest path ends, and one Russian-roulette path per lane left most lanes idle). A GPU has
+/// lanes enough for one path each. Whatever the count, each path's random numbers depend only
+/// on its index and the gather's sums on no order, so the image is the same.
+pub const CPU_PATHS_PER_INVOCATION: u32 = 32;
+
+/// Paths per invocation to start with on `device_type`.
+pub(super) fn initial_paths_per_invocation(device_type: ash::vk::PhysicalDeviceType) -> u32 {
+    match device_type {
+        ash::vk::PhysicalDeviceType::CPU => CPU_PATHS_PER_INVOCATION,
+        _ => 1,
+    }
+}
+
+/// Invocations of a pass that traces `paths` with `per_invocation` each: at least 1024 (or
+/// one per path, if fewer).
+pub(super) fn regenerated_invocations(paths: u32, per_invocation: u32) -> u32 {
+    paths.div_ceil(per_invocation.max(1)).max(1024).min(paths)
+}
+
 /// What a pass's invocations run over.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Invocations {
     /// One per hit point (per pixel in SPPM and PM), in dispatches of bounded time.
     HitPoints,
-    /// `photon_pass::photon_invocations` of the photon paths, in dispatches of bounded time.
+    /// `regenerated_invocations` of the photon paths, in dispatches of bounded time.
     PhotonPaths,
     /// One per photon the buffers hold.
     PhotonSlots,
@@ -96,7 +120,7 @@ pub(super) enum Invocations {
     ScanTiles,
     /// One per pixel.
     Pixels,
-    /// One per `FrameConstants::camera_paths_per_invocation` hit points (the camera pass).
+    /// `regenerated_invocations` of the hit points' camera paths, in dispatches of bounded time.
     CameraPaths,
 }
 
@@ -114,17 +138,15 @@ impl Invocations {
     pub fn count(self, frame: &FrameConstants, workgroup_size: u32) -> u32 {
         match self {
             Invocations::HitPoints => frame.hit_point_count,
-            Invocations::PhotonPaths => photon_pass::photon_invocations(
-                frame.photons_per_pass,
-                frame.photon_paths_per_invocation,
-            ),
+            Invocations::PhotonPaths => {
+                regenerated_invocations(frame.photons_per_pass, frame.photon_paths_per_invocation)
+            }
             Invocations::PhotonSlots => frame.photon_capacity,
             Invocations::ScanTiles => frame.hash_cells / SCAN_TILE * workgroup_size,
             Invocations::Pixels => frame.pixel_count,
-            Invocations::CameraPaths => photon_pass::photon_invocations(
-                frame.hit_point_count,
-                frame.camera_paths_per_invocation,
-            ),
+            Invocations::CameraPaths => {
+                regenerated_invocations(frame.hit_point_count, frame.camera_paths_per_invocation)
+            }
         }
     }
 }
@@ -196,6 +218,34 @@ pub(super) fn no_capacity_buffers(_: &FrameConstants) -> Vec<PlannedBuffer> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn invocations_take_the_paths_per_invocation_down_to_1024_or_every_path() {
+        assert_eq!(regenerated_invocations(524_288, 16), 32_768);
+        assert_eq!(regenerated_invocations(524_288, 1), 524_288);
+        // At least 1024 invocations: fewer leave a device's cores idle.
+        assert_eq!(regenerated_invocations(16_384, 16), 1024);
+        // Never more invocations than paths, and 0 treated as 1.
+        assert_eq!(regenerated_invocations(100, 16), 100);
+        assert_eq!(regenerated_invocations(5000, 0), 5000);
+    }
+
+    #[test]
+    fn cpu_devices_start_with_several_paths_per_invocation_gpus_with_one() {
+        use ash::vk::PhysicalDeviceType as Kind;
+        assert_eq!(
+            initial_paths_per_invocation(Kind::CPU),
+            CPU_PATHS_PER_INVOCATION
+        );
+        for kind in [
+            Kind::DISCRETE_GPU,
+            Kind::INTEGRATED_GPU,
+            Kind::VIRTUAL_GPU,
+            Kind::OTHER,
+        ] {
+            assert_eq!(initial_paths_per_invocation(kind), 1);
+        }
+    }
 
     #[test]
     fn the_table_is_in_pass_id_order_with_one_name_each() {

@@ -17,6 +17,7 @@ pub(super) const PASS: Pass = Pass {
     id: PassId::PhotonGather,
     name: "photon_gather",
     spirv: shaders::PHOTON_GATHER,
+    section_clocks_spirv: None,
     workgroup_size: None,
     invocations: Invocations::HitPoints,
     timed_spans: 1,

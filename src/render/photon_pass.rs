@@ -13,6 +13,7 @@ pub(super) const PASS: Pass = Pass {
     id: PassId::PhotonPass,
     name: "photon_pass",
     spirv: shaders::PHOTON_PASS,
+    section_clocks_spirv: Some(shaders::PHOTON_PASS_SECTION_CLOCKS),
     workgroup_size: None,
     invocations: Invocations::PhotonPaths,
     timed_spans: 1,
@@ -49,29 +50,6 @@ impl Renderer<'_> {
     }
 }
 
-/// Photon paths one invocation traces in turn on a CPU device (path regeneration: a SIMD batch
-/// runs until its longest path ends, and one Russian-roulette path per lane left most lanes
-/// idle). A GPU has lanes enough for one path each. Whatever the count, each path's random
-/// numbers depend only on its index and the gather's sums on no order, so the image is the same.
-pub const CPU_PATHS_PER_INVOCATION: u32 = 32;
-
-/// Paths per invocation to start with on `device_type`.
-pub(super) fn initial_paths_per_invocation(device_type: ash::vk::PhysicalDeviceType) -> u32 {
-    match device_type {
-        ash::vk::PhysicalDeviceType::CPU => CPU_PATHS_PER_INVOCATION,
-        _ => 1,
-    }
-}
-
-/// Invocations of the photon pass (and of the camera pass, with hit points for photons):
-/// `per_invocation` paths each, at least 1024 (or all photons, if fewer).
-pub(super) fn photon_invocations(photons: u32, per_invocation: u32) -> u32 {
-    photons
-        .div_ceil(per_invocation.max(1))
-        .max(1024)
-        .min(photons)
-}
-
 impl Renderer<'_> {
     /// Whether the last submission's photon paths were cut short while an invocation traced
     /// several: llvmpipe ends any shader loop after 65535 iterations, counting the BVH traversal
@@ -87,38 +65,5 @@ impl Renderer<'_> {
     pub(super) fn halve_paths_per_invocation(&mut self) {
         self.frame.photon_paths_per_invocation =
             (self.frame.photon_paths_per_invocation / 2).max(1);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn invocations_take_the_paths_per_invocation_down_to_1024_or_every_photon() {
-        assert_eq!(photon_invocations(524_288, 16), 32_768);
-        assert_eq!(photon_invocations(524_288, 1), 524_288);
-        // At least 1024 invocations: fewer leave a device's cores idle.
-        assert_eq!(photon_invocations(16_384, 16), 1024);
-        // Never more invocations than photons, and 0 treated as 1.
-        assert_eq!(photon_invocations(100, 16), 100);
-        assert_eq!(photon_invocations(5000, 0), 5000);
-    }
-
-    #[test]
-    fn cpu_devices_start_with_several_paths_per_invocation_gpus_with_one() {
-        use ash::vk::PhysicalDeviceType as Kind;
-        assert_eq!(
-            initial_paths_per_invocation(Kind::CPU),
-            CPU_PATHS_PER_INVOCATION
-        );
-        for kind in [
-            Kind::DISCRETE_GPU,
-            Kind::INTEGRATED_GPU,
-            Kind::VIRTUAL_GPU,
-            Kind::OTHER,
-        ] {
-            assert_eq!(initial_paths_per_invocation(kind), 1);
-        }
     }
 }

@@ -19,6 +19,7 @@ pub(super) const PASS: Pass = Pass {
     id: PassId::Resolve,
     name: "resolve",
     spirv: shaders::RESOLVE,
+    section_clocks_spirv: None,
     workgroup_size: None,
     invocations: Invocations::Pixels,
     timed_spans: 0,
