@@ -4,13 +4,14 @@
 //! lib/trace.glsl) and bilinear texture filtering (`bilinear_srgb`, which integrates emissive
 //! textures, against lib/textures.glsl, in every wrap mode), photon emission (the light probe's
 //! `emit` against lib/photon_emission.glsl, every light kind) and the photon-flux bound (the
-//! host's `max_photon_flux` and `flux_to_fixed_scale` against the flux the shader emits). Each
+//! host's `max_photon_flux` and `flux_to_fixed_scale` against the flux the shader emits), and
+//! the closest hit of a ray (a brute-force search against lib/trace.glsl's BVH traversal). Each
 //! comparison has a negative control that the same check catches. The GPU statistics update has
 //! its own test, tests/progressive_update_device.rs. Device tier.
 
 mod common;
 
-use common::kernel::{run_kernel as run_kernel_on, KernelBuffer};
+use common::kernel::{run_kernel_with_bvh, KernelBuffer};
 use glam::{Vec2, Vec3};
 use sppm::gpu::GpuContext;
 use sppm::interface::*;
@@ -23,6 +24,7 @@ const CAMERA_RAY: u32 = 0;
 const RAY_EPSILON: u32 = 1;
 const TEXTURE: u32 = 2;
 const EMISSION: u32 = 3;
+const TRACE: u32 = 4;
 const INPUTS: usize = 3;
 const OUTPUTS: usize = 3;
 
@@ -33,6 +35,13 @@ struct SceneBuffers<'a> {
     lights: &'a [GpuLight],
     environment_texels: &'a [[f32; 4]],
     environment_cdf: &'a [f32],
+    // What trace_ray reads: the BVH image, and for the alpha test the triangles, materials,
+    // texture coordinates and vertex colours.
+    bvh_texels: &'a [[f32; 4]],
+    triangles: &'a [GpuTriangle],
+    materials: &'a [GpuMaterial],
+    triangle_uvs: &'a [GpuTriangleUv],
+    triangle_colors: &'a [GpuTriangleColors],
 }
 
 impl<'a> SceneBuffers<'a> {
@@ -42,6 +51,11 @@ impl<'a> SceneBuffers<'a> {
             lights: &data.lights,
             environment_texels: &data.environment_texels,
             environment_cdf: &data.environment_cdf,
+            bvh_texels: &data.bvh_texels,
+            triangles: &data.triangles,
+            materials: &data.materials,
+            triangle_uvs: &data.triangle_uvs,
+            triangle_colors: &data.triangle_colors,
         }
     }
 }
@@ -94,17 +108,38 @@ fn run_kernel(
             name: "agreement environment cdf",
             bytes: bytemuck::cast_slice(scene.environment_cdf),
         },
+        KernelBuffer {
+            binding: BINDING_TRIANGLES,
+            name: "agreement triangles",
+            bytes: bytemuck::cast_slice(scene.triangles),
+        },
+        KernelBuffer {
+            binding: BINDING_MATERIALS,
+            name: "agreement materials",
+            bytes: bytemuck::cast_slice(scene.materials),
+        },
+        KernelBuffer {
+            binding: BINDING_TEXCOORDS,
+            name: "agreement texcoords",
+            bytes: bytemuck::cast_slice(scene.triangle_uvs),
+        },
+        KernelBuffer {
+            binding: BINDING_VERTEX_COLORS,
+            name: "agreement vertex colors",
+            bytes: bytemuck::cast_slice(scene.triangle_colors),
+        },
     ];
     let push = PushConstants {
         phase: function,
         emitted_lo: cases.len() as u32,
         ..PushConstants::default()
     };
-    let after = run_kernel_on(
+    let after = run_kernel_with_bvh(
         ctx,
         ("agreement_test", sppm::shaders::AGREEMENT_TEST),
         spec,
         &buffers,
+        scene.bvh_texels,
         &push,
         cases.len() as u32,
     );
@@ -788,6 +823,160 @@ fn photon_flux_bound_and_fixed_point_scale_match_the_emitted_flux() {
                 }
             }
         }
+    }
+    common::assert_no_validation_messages(&ctx);
+}
+
+/// Where a ray meets `triangle` in (0, t_max), by Moeller-Trumbore as lib/trace.glsl writes it.
+fn triangle_hit(triangle: &GpuTriangle, origin: Vec3, dir: Vec3, t_max: f32) -> Option<f32> {
+    let (p0, e1, e2) = (
+        Vec3::from(triangle.p0),
+        Vec3::from(triangle.e1),
+        Vec3::from(triangle.e2),
+    );
+    let pvec = dir.cross(e2);
+    let det = e1.dot(pvec);
+    if det == 0.0 {
+        return None;
+    }
+    let inv_det = 1.0 / det;
+    let tvec = origin - p0;
+    let u = tvec.dot(pvec) * inv_det;
+    let qvec = tvec.cross(e1);
+    let v = dir.dot(qvec) * inv_det;
+    let t = e2.dot(qvec) * inv_det;
+    ((0.0..=1.0).contains(&u) && v >= 0.0 && u + v <= 1.0 && t > 0.0 && t < t_max).then_some(t)
+}
+
+/// The closest hit of a ray among `triangles` (BVH order) in (0, t_max), leaving out triangle
+/// `without`: (t, triangle).
+fn brute_force_hit(
+    triangles: &[GpuTriangle],
+    (origin, dir, t_max): (Vec3, Vec3, f32),
+    without: Option<u32>,
+) -> Option<(f32, u32)> {
+    let mut best = None;
+    let mut t_best = t_max;
+    for (index, triangle) in triangles.iter().enumerate() {
+        if Some(index as u32) == without {
+            continue;
+        }
+        if let Some(t) = triangle_hit(triangle, origin, dir, t_best) {
+            t_best = t;
+            best = Some((t, index as u32));
+        }
+    }
+    best
+}
+
+/// Rays from the camera and from points in and around the scene bounds, in directions spread
+/// over the sphere, each with no limit and with a limit inside the scene.
+fn trace_rays(scene: &Scene) -> Vec<(Vec3, Vec3, f32)> {
+    let size = scene.bounds_max - scene.bounds_min;
+    let camera = scene.camera.world_from_camera.w_axis.truncate();
+    let mut rays = Vec::new();
+    for k in 0..1500u32 {
+        // A Fibonacci spiral of directions and a low-discrepancy lattice of origins.
+        let z = 1.0 - 2.0 * (k as f32 + 0.5) / 1500.0;
+        let phi = k as f32 * 2.399_963;
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        let dir = Vec3::new(r * phi.cos(), r * phi.sin(), z);
+        let lattice = Vec3::new(
+            (k as f32 * 0.618_034).fract(),
+            (k as f32 * 0.754_878).fract(),
+            (k as f32 * 0.569_840).fract(),
+        );
+        let origin = if k % 3 == 0 {
+            camera
+        } else {
+            scene.bounds_min - 0.1 * size + 1.2 * size * lattice
+        };
+        let t_max = if k % 5 == 0 {
+            0.3 * size.length()
+        } else {
+            f32::MAX
+        };
+        rays.push((origin, dir, t_max));
+    }
+    rays
+}
+
+/// trace_ray (the BVH traversal) finds what a brute-force search over every triangle finds: the
+/// same closest distance, and a hit or none alike for shadow rays (any hit), on scenes from one
+/// box to thousands of sphere triangles and glass. The negative control: the same check catches
+/// a search that misses the one triangle hit.
+#[test]
+fn ray_casts_find_the_closest_hit_of_a_brute_force_search() {
+    let Some(ctx) = common::device() else { return };
+    for name in ["cornell", "cornell-spheres", "furnace", "glass-cube-light"] {
+        let scene = common::load(name);
+        let (frame, spec, data) = emission_setup(&ctx, &scene);
+        let rays = trace_rays(&scene);
+        let case = |(origin, dir, t_max): (Vec3, Vec3, f32), any_hit: bool| {
+            [
+                [origin.x, origin.y, origin.z, t_max],
+                [dir.x, dir.y, dir.z, if any_hit { 1.0 } else { 0.0 }],
+                [0.0; 4],
+            ]
+        };
+        let cases: Vec<_> = (rays.iter().map(|&r| case(r, false)))
+            .chain(rays.iter().map(|&r| case(r, true)))
+            .collect();
+        let gpu = run_kernel(&ctx, TRACE, &frame, &spec, &SceneBuffers::of(&data), &cases);
+        let (closest, any) = gpu.split_at(rays.len());
+        let (mut hits, mut caught) = (0, 0);
+        let mut worst = 0.0f32;
+        for (k, &ray) in rays.iter().enumerate() {
+            let (origin, dir, _) = ray;
+            let host = brute_force_hit(&data.triangles, ray, None);
+            let [out, ..] = closest[k];
+            let found = out[0] == 1.0;
+            assert_eq!(
+                found,
+                host.is_some(),
+                "{name}: ray {k} from {origin} along {dir}: shader hit {found}, brute force {host:?}"
+            );
+            assert_eq!(
+                any[k][0][0] == 1.0,
+                host.is_some(),
+                "{name}: shadow ray {k} from {origin} along {dir}"
+            );
+            let Some((t, triangle)) = host else { continue };
+            hits += 1;
+            let (t_gpu, triangle_gpu) = (out[1], out[2].to_bits());
+            let gap = |t_host: f32| (t_gpu - t_host).abs() / t_host;
+            worst = worst.max(gap(t));
+            // Equal distances up to the rounding of fused or reordered arithmetic.
+            assert!(
+                gap(t) <= 1e-5,
+                "{name}: ray {k}: shader t {t_gpu} (triangle {triangle_gpu}), brute force t {t} (triangle {triangle})"
+            );
+            // The triangle may differ only where two meet the ray at that distance (an edge).
+            if triangle_gpu != triangle {
+                let other = data.triangles.get(triangle_gpu as usize);
+                let t_other = other.and_then(|o| triangle_hit(o, origin, dir, f32::MAX));
+                assert!(
+                    t_other.is_some_and(|o| gap(o) <= 1e-5),
+                    "{name}: ray {k}: shader triangle {triangle_gpu}, brute force {triangle}"
+                );
+            }
+            let missed = brute_force_hit(&data.triangles, ray, Some(triangle));
+            if missed.is_none_or(|(t_missed, _)| gap(t_missed) > 1e-5) {
+                caught += 1;
+            }
+        }
+        eprintln!(
+            "{name}: {hits} of {} rays hit, distances within {worst:e} relative; a missed triangle caught on {caught}",
+            rays.len()
+        );
+        assert!(
+            hits > rays.len() / 3,
+            "{name}: only {hits} rays hit; test too weak"
+        );
+        assert!(
+            caught * 10 >= hits * 9,
+            "{name}: a missed triangle is caught on only {caught} of {hits} hits"
+        );
     }
     common::assert_no_validation_messages(&ctx);
 }

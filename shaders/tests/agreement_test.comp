@@ -11,10 +11,13 @@
 //                          uv; out[0] the filtered texel.
 //   AGREEMENT_EMISSION:    emit_photon_from_light (lib/photon_emission.glsl), in[0].x = the light
 //                          (uint bits), in[1] = (u_pos, u_dir); out[0].xyz origin, out[1].xyz
-//                          direction, out[2].rgb flux.
+//                          direction, out[2].rgb flux;
+//   AGREEMENT_TRACE:       trace_ray (lib/trace.glsl), in[0] = (origin, t_max), in[1] = (dir,
+//                          any_hit as 0 or 1); out[0] = (1 on a hit else 0, t, the triangle
+//                          as float bits, 0).
 // Reads: the inputs, AGREEMENT_INPUTS vec4s a case, in the vec4 buffer at BINDING_ERROR_OUTPUT;
 //   frame (camera; scene sphere, lights and environment map for emission), atlas_texels
-//   (texture), lights, environment_texels and environment_cdf (emission).
+//   (texture), lights, environment_texels and environment_cdf (emission), bvh_texels (trace).
 // Writes: AGREEMENT_OUTPUTS vec4s a case at BINDING_OUTPUT.
 // Dispatch: one invocation per case, push.emitted_lo of them.
 #extension GL_GOOGLE_include_directive : require
@@ -32,6 +35,7 @@
 #define AGREEMENT_RAY_EPSILON 1u
 #define AGREEMENT_TEXTURE     2u
 #define AGREEMENT_EMISSION    3u
+#define AGREEMENT_TRACE       4u
 #define AGREEMENT_INPUTS      3u
 #define AGREEMENT_OUTPUTS     3u
 
@@ -64,6 +68,10 @@ void main() {
         out0 = vec4(origin, 0.0);
         out1 = vec4(dir, 0.0);
         out2 = vec4(flux, 0.0);
+    } else if (push.phase == AGREEMENT_TRACE) {
+        Hit hit;
+        bool found = trace_ray(a.xyz, b.xyz, a.w, b.w != 0.0, hit);
+        out0 = vec4(found ? 1.0 : 0.0, hit.t, uintBitsToFloat(hit.triangle), 0.0);
     }
     output_pixels[AGREEMENT_OUTPUTS * i] = out0;
     output_pixels[AGREEMENT_OUTPUTS * i + 1u] = out1;

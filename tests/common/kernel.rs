@@ -2,7 +2,7 @@
 //! layout: buffers uploaded to the bindings it reads, read back after.
 
 use sppm::gpu::{ComputePipeline, DescriptorBindings, GpuBuffer, GpuContext};
-use sppm::interface::{PushConstants, SPEC_WORKGROUP_SIZE};
+use sppm::interface::{PushConstants, BINDING_BVH_TEXELS, BVH_TEXELS_WIDTH, SPEC_WORKGROUP_SIZE};
 use sppm::render::{bind_buffer_and_views, create_buffer_for};
 
 /// Workgroup size of the test kernels.
@@ -35,13 +35,41 @@ pub fn bound_buffer(
 /// `push` over `invocations` invocations, `buffers` bound; the buffers' bytes after, in order.
 pub fn run_kernel(
     ctx: &GpuContext,
-    (name, spirv): (&'static str, &[u8]),
+    shader: (&'static str, &[u8]),
     spec: &[(u32, u32)],
     buffers: &[KernelBuffer],
     push: &PushConstants,
     invocations: u32,
 ) -> Vec<Vec<u8>> {
+    run_kernel_with_bvh(ctx, shader, spec, buffers, &[], push, invocations)
+}
+
+/// [`run_kernel`] with the BVH image (`BINDING_BVH_TEXELS`) holding `bvh_texels`, whole rows of
+/// `BVH_TEXELS_WIDTH` as `sppm::interface::bvh_image_texels` gives them (one row of zeros when
+/// empty: a kernel that includes lib/trace.glsl may read the binding).
+pub fn run_kernel_with_bvh(
+    ctx: &GpuContext,
+    (name, spirv): (&'static str, &[u8]),
+    spec: &[(u32, u32)],
+    buffers: &[KernelBuffer],
+    bvh_texels: &[[f32; 4]],
+    push: &PushConstants,
+    invocations: u32,
+) -> Vec<Vec<u8>> {
     let bindings = super::kernel_bindings(ctx);
+    let zero_row = vec![[0.0f32; 4]; BVH_TEXELS_WIDTH as usize];
+    let bvh_texels = if bvh_texels.is_empty() {
+        &zero_row
+    } else {
+        bvh_texels
+    };
+    let rows = bvh_texels.len().div_ceil(BVH_TEXELS_WIDTH as usize) as u32;
+    let bvh_image = ctx
+        .create_texel_image("test bvh image", BVH_TEXELS_WIDTH, rows)
+        .expect("test bvh image");
+    ctx.upload_image(&bvh_image, bvh_texels)
+        .expect("test bvh image upload");
+    bindings.bind_storage_image(ctx, BINDING_BVH_TEXELS, &bvh_image);
     let made: Vec<GpuBuffer> = buffers
         .iter()
         .map(|b| {
@@ -80,5 +108,6 @@ pub fn run_kernel(
     for buffer in made {
         ctx.destroy_buffer(buffer);
     }
+    ctx.destroy_image(bvh_image);
     after
 }
