@@ -869,8 +869,9 @@ fn brute_force_hit(
     best
 }
 
-/// Rays from the camera and from points in and around the scene bounds, in directions spread
-/// over the sphere, each with no limit and with a limit inside the scene.
+/// Rays from the camera, from points in and around the scene bounds and from just off the
+/// surfaces (as a path's next ray leaves them), in directions spread over the sphere, each with
+/// no limit and with a limit inside the scene.
 fn trace_rays(scene: &Scene) -> Vec<(Vec3, Vec3, f32)> {
     let size = scene.bounds_max - scene.bounds_min;
     let camera = scene.camera.world_from_camera.w_axis.truncate();
@@ -886,10 +887,18 @@ fn trace_rays(scene: &Scene) -> Vec<(Vec3, Vec3, f32)> {
             (k as f32 * 0.754_878).fract(),
             (k as f32 * 0.569_840).fract(),
         );
-        let origin = if k % 3 == 0 {
-            camera
-        } else {
-            scene.bounds_min - 0.1 * size + 1.2 * size * lattice
+        let origin = match k % 3 {
+            0 => camera,
+            1 => scene.bounds_min - 0.1 * size + 1.2 * size * lattice,
+            _ => {
+                // A point of a triangle, 1e-4 of the scene's size off it on the ray's side.
+                let t = &scene.triangles[(k as usize * 7919) % scene.triangles.len()];
+                let [p0, p1, p2] = t.positions;
+                let (u, v) = (lattice.x, lattice.y * (1.0 - lattice.x));
+                let n = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+                let side = if n.dot(dir) >= 0.0 { 1.0 } else { -1.0 };
+                p0 + u * (p1 - p0) + v * (p2 - p0) + n * (side * 1e-4 * size.length())
+            }
         };
         let t_max = if k % 5 == 0 {
             0.3 * size.length()
@@ -903,12 +912,19 @@ fn trace_rays(scene: &Scene) -> Vec<(Vec3, Vec3, f32)> {
 
 /// trace_ray (the BVH traversal) finds what a brute-force search over every triangle finds: the
 /// same closest distance, and a hit or none alike for shadow rays (any hit), on scenes from one
-/// box to thousands of sphere triangles and glass. The negative control: the same check catches
-/// a search that misses the one triangle hit.
+/// box to thousands of sphere triangles, mirrors and glass. The negative control: the same check
+/// catches a search that misses the one triangle hit.
 #[test]
 fn ray_casts_find_the_closest_hit_of_a_brute_force_search() {
     let Some(ctx) = common::device() else { return };
-    for name in ["cornell", "cornell-spheres", "furnace", "glass-cube-light"] {
+    for name in [
+        "cornell",
+        "cornell-spheres",
+        "furnace",
+        "glass-cube-light",
+        "mirror",
+        "caustic",
+    ] {
         let scene = common::load(name);
         let (frame, spec, data) = emission_setup(&ctx, &scene);
         let rays = trace_rays(&scene);
@@ -924,59 +940,71 @@ fn ray_casts_find_the_closest_hit_of_a_brute_force_search() {
             .collect();
         let gpu = run_kernel(&ctx, TRACE, &frame, &spec, &SceneBuffers::of(&data), &cases);
         let (closest, any) = gpu.split_at(rays.len());
-        let (mut hits, mut caught) = (0, 0);
-        let mut worst = 0.0f32;
-        for (k, &ray) in rays.iter().enumerate() {
-            let (origin, dir, _) = ray;
-            let host = brute_force_hit(&data.triangles, ray, None);
-            let [out, ..] = closest[k];
-            let found = out[0] == 1.0;
-            assert_eq!(
-                found,
-                host.is_some(),
-                "{name}: ray {k} from {origin} along {dir}: shader hit {found}, brute force {host:?}"
-            );
-            assert_eq!(
-                any[k][0][0] == 1.0,
-                host.is_some(),
-                "{name}: shadow ray {k} from {origin} along {dir}"
-            );
-            let Some((t, triangle)) = host else { continue };
-            hits += 1;
-            let (t_gpu, triangle_gpu) = (out[1], out[2].to_bits());
-            let gap = |t_host: f32| (t_gpu - t_host).abs() / t_host;
-            worst = worst.max(gap(t));
-            // Equal distances up to the rounding of fused or reordered arithmetic.
-            assert!(
-                gap(t) <= 1e-5,
-                "{name}: ray {k}: shader t {t_gpu} (triangle {triangle_gpu}), brute force t {t} (triangle {triangle})"
-            );
-            // The triangle may differ only where two meet the ray at that distance (an edge).
-            if triangle_gpu != triangle {
-                let other = data.triangles.get(triangle_gpu as usize);
-                let t_other = other.and_then(|o| triangle_hit(o, origin, dir, f32::MAX));
-                assert!(
-                    t_other.is_some_and(|o| gap(o) <= 1e-5),
-                    "{name}: ray {k}: shader triangle {triangle_gpu}, brute force {triangle}"
-                );
-            }
-            let missed = brute_force_hit(&data.triangles, ray, Some(triangle));
-            if missed.is_none_or(|(t_missed, _)| gap(t_missed) > 1e-5) {
-                caught += 1;
-            }
-        }
-        eprintln!(
-            "{name}: {hits} of {} rays hit, distances within {worst:e} relative; a missed triangle caught on {caught}",
-            rays.len()
-        );
-        assert!(
-            hits > rays.len() / 3,
-            "{name}: only {hits} rays hit; test too weak"
-        );
-        assert!(
-            caught * 10 >= hits * 9,
-            "{name}: a missed triangle is caught on only {caught} of {hits} hits"
-        );
+        check_ray_casts(name, &data, &rays, closest, any);
     }
     common::assert_no_validation_messages(&ctx);
+}
+
+/// The checks of [`ray_casts_find_the_closest_hit_of_a_brute_force_search`] on one scene's
+/// shader results: `closest` and `any` (shadow rays), one per ray.
+fn check_ray_casts(
+    name: &str,
+    data: &SceneData,
+    rays: &[(Vec3, Vec3, f32)],
+    closest: &[[[f32; 4]; OUTPUTS]],
+    any: &[[[f32; 4]; OUTPUTS]],
+) {
+    let (mut hits, mut caught) = (0, 0);
+    let mut worst = 0.0f32;
+    for (k, &ray) in rays.iter().enumerate() {
+        let (origin, dir, _) = ray;
+        let host = brute_force_hit(&data.triangles, ray, None);
+        let [out, ..] = closest[k];
+        let found = out[0] == 1.0;
+        assert_eq!(
+            found,
+            host.is_some(),
+            "{name}: ray {k} from {origin} along {dir}: shader hit {found}, brute force {host:?}"
+        );
+        assert_eq!(
+            any[k][0][0] == 1.0,
+            host.is_some(),
+            "{name}: shadow ray {k} from {origin} along {dir}"
+        );
+        let Some((t, triangle)) = host else { continue };
+        hits += 1;
+        let (t_gpu, triangle_gpu) = (out[1], out[2].to_bits());
+        let gap = |t_host: f32| (t_gpu - t_host).abs() / t_host;
+        worst = worst.max(gap(t));
+        // Equal distances up to the rounding of fused or reordered arithmetic.
+        assert!(
+            gap(t) <= 1e-5,
+            "{name}: ray {k}: shader t {t_gpu} (triangle {triangle_gpu}), brute force t {t} (triangle {triangle})"
+        );
+        // The triangle may differ only where two meet the ray at that distance (an edge).
+        if triangle_gpu != triangle {
+            let other = data.triangles.get(triangle_gpu as usize);
+            let t_other = other.and_then(|o| triangle_hit(o, origin, dir, f32::MAX));
+            assert!(
+                t_other.is_some_and(|o| gap(o) <= 1e-5),
+                "{name}: ray {k}: shader triangle {triangle_gpu}, brute force {triangle}"
+            );
+        }
+        let missed = brute_force_hit(&data.triangles, ray, Some(triangle));
+        if missed.is_none_or(|(t_missed, _)| gap(t_missed) > 1e-5) {
+            caught += 1;
+        }
+    }
+    eprintln!(
+        "{name}: {hits} of {} rays hit, distances within {worst:e} relative; a missed triangle caught on {caught}",
+        rays.len()
+    );
+    assert!(
+        hits > rays.len() / 3,
+        "{name}: only {hits} rays hit; test too weak"
+    );
+    assert!(
+        caught * 10 >= hits * 9,
+        "{name}: a missed triangle is caught on only {caught} of {hits} hits"
+    );
 }
