@@ -73,7 +73,9 @@ bool grid_any_level() {
 ivec3 grid_cell(vec3 p, float cell_size) {
     // Cells are counted from the world origin, not the scene's bounds: p - bounds_min would
     // lose p's low bits when one vertex lies far away (a 1e7 m bound has a 1 m float spacing).
-    vec3 c = floor(p / cell_size);
+    // Times the reciprocal, the same bits as the quotient: cell sizes are powers of two, so
+    // 1 / cell_size is exact, and a loop over one cell size pays its division once.
+    vec3 c = floor(p * (1.0 / cell_size));
     return ivec3(clamp(c, vec3(-1e9), vec3(1e9)));
 }
 
