@@ -829,23 +829,12 @@ fn photon_flux_bound_and_fixed_point_scale_match_the_emitted_flux() {
 
 /// Where a ray meets `triangle` in (0, t_max), by Moeller-Trumbore as lib/trace.glsl writes it.
 fn triangle_hit(triangle: &GpuTriangle, origin: Vec3, dir: Vec3, t_max: f32) -> Option<f32> {
-    let (p0, e1, e2) = (
+    let corner_edges = (
         Vec3::from(triangle.p0),
         Vec3::from(triangle.e1),
         Vec3::from(triangle.e2),
     );
-    let pvec = dir.cross(e2);
-    let det = e1.dot(pvec);
-    if det == 0.0 {
-        return None;
-    }
-    let inv_det = 1.0 / det;
-    let tvec = origin - p0;
-    let u = tvec.dot(pvec) * inv_det;
-    let qvec = tvec.cross(e1);
-    let v = dir.dot(qvec) * inv_det;
-    let t = e2.dot(qvec) * inv_det;
-    ((0.0..=1.0).contains(&u) && v >= 0.0 && u + v <= 1.0 && t > 0.0 && t < t_max).then_some(t)
+    common::moller_trumbore(corner_edges, origin, dir, t_max)
 }
 
 /// The closest hit of a ray among `triangles` (BVH order) in (0, t_max), leaving out triangle

@@ -974,25 +974,7 @@ impl Pcg {
 /// Möller-Trumbore, both sides; distance of the hit in (0, t_max) or None.
 fn intersect(t: &Triangle, origin: Vec3, dir: Vec3, t_max: f32) -> Option<f32> {
     let [p0, p1, p2] = t.positions;
-    let (e1, e2) = (p1 - p0, p2 - p0);
-    let p = dir.cross(e2);
-    let det = e1.dot(p);
-    if det == 0.0 {
-        return None;
-    }
-    let inv_det = 1.0 / det;
-    let s = origin - p0;
-    let u = s.dot(p) * inv_det;
-    if !(0.0..=1.0).contains(&u) {
-        return None;
-    }
-    let q = s.cross(e1);
-    let v = dir.dot(q) * inv_det;
-    if v < 0.0 || u + v > 1.0 {
-        return None;
-    }
-    let dist = e2.dot(q) * inv_det;
-    (dist > 0.0 && dist < t_max).then_some(dist)
+    common::moller_trumbore((p0, p1 - p0, p2 - p0), origin, dir, t_max)
 }
 
 /// Slab test: entry distance if the ray meets the box before `t_max`.

@@ -12,6 +12,8 @@ pub mod reflection;
 
 use std::path::{Path, PathBuf};
 
+use glam::Vec3;
+
 use sppm::gpu::{DescriptorBindings, GpuContext, Validation};
 use sppm::interface::PushConstants;
 use sppm::output::{compare, read_exr, read_exr_layer, read_reference, Checkpoint, Image, Metrics};
@@ -265,4 +267,32 @@ pub fn srgb_to_linear(c: u8) -> f64 {
     } else {
         ((c + 0.055) / 1.055).powf(2.4)
     }
+}
+
+/// Moeller-Trumbore (1997) as lib/trace.glsl writes it, both sides: the distance of the hit of
+/// the triangle (p0, p0 + e1, p0 + e2) in (0, t_max), or None.
+pub fn moller_trumbore(
+    (p0, e1, e2): (Vec3, Vec3, Vec3),
+    origin: Vec3,
+    dir: Vec3,
+    t_max: f32,
+) -> Option<f32> {
+    let pvec = dir.cross(e2);
+    let det = e1.dot(pvec);
+    if det == 0.0 {
+        return None;
+    }
+    let inv_det = 1.0 / det;
+    let tvec = origin - p0;
+    let u = tvec.dot(pvec) * inv_det;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let qvec = tvec.cross(e1);
+    let v = dir.dot(qvec) * inv_det;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let t = e2.dot(qvec) * inv_det;
+    (t > 0.0 && t < t_max).then_some(t)
 }
