@@ -39,12 +39,20 @@ impl IncludeHandler for ShaderIncludes {
 
 /// Variants of a pass compiled with a macro defined, each its own module (not in `ALL`): the
 /// photon pass with its section clocks (GL_ARB_shader_clock), which naga's SPIR-V reader, and
-/// so the interface test, does not take.
-const VARIANTS: &[(&str, &str, &str)] = &[(
-    "photon_pass",
-    "SECTION_CLOCKS",
-    "PHOTON_PASS_SECTION_CLOCKS",
-)];
+/// so the interface test, does not take; the scatter that writes the grid entries through their
+/// texel view, for a grid-entry buffer larger than maxStorageBufferRange.
+const VARIANTS: &[(&str, &str, &str)] = &[
+    (
+        "photon_pass",
+        "SECTION_CLOCKS",
+        "PHOTON_PASS_SECTION_CLOCKS",
+    ),
+    (
+        "photon_scatter",
+        "ENTRIES_PAST_STORAGE_RANGE",
+        "PHOTON_SCATTER_PAST_STORAGE_RANGE",
+    ),
+];
 
 fn compile(
     compiler: &Compiler,

@@ -1,8 +1,11 @@
 //! The three modes (DESIGN.md §2) on scenes/cornell against its Mitsuba reference: PPM and SPPM
 //! converge to the same image, PM (alpha = 1) keeps its bias while SPPM loses it, PPM repeats
-//! itself bit for bit; buffers beyond the device's storage-buffer range are a clear error.
+//! itself bit for bit; buffers beyond the device's storage-buffer range are a clear error, but
+//! the photons and grid entries, which may pass it, render the same bits past it.
 
 mod common;
+
+use std::process::Command;
 
 use common::metrics::relative_rmse_where;
 
@@ -215,4 +218,41 @@ fn buffers_beyond_the_storage_buffer_range_fail_with_a_clear_error() {
         assert!(err.contains(part), "{err:?} lacks {part:?}");
     }
     common::assert_no_validation_messages(&ctx);
+}
+
+/// The photons and grid entries may pass maxStorageBufferRange: then photon_scatter writes the
+/// entries through their texel view, not their storage binding (its ENTRIES_PAST_STORAGE_RANGE
+/// build; shaders/lib/bindings.glsl). With the range cut to 128 KiB (`SPPM_TEST_FAULT`), most
+/// photons and entries lie past it, and the render has the bits of one within the range.
+#[test]
+fn photons_past_the_storage_buffer_range_render_the_same_bits() {
+    if common::device().is_none() {
+        return;
+    }
+    let dir = common::TempDir::new("past-range");
+    let render = |range: Option<u32>, name: &str| {
+        let out = dir.path(name);
+        let mut command = Command::new(env!("CARGO_BIN_EXE_sppm"));
+        let scene = common::cli::scene_arg("cornell");
+        command.args(["render", &scene, "-o", out.to_str().expect("utf-8 path")]);
+        command.args(["--width", "32", "--height", "32", "--photons", "4096"]);
+        command.args(["--iterations", "3", "--seed", "7"]);
+        if let Some(bytes) = range {
+            command.env("SPPM_TEST_FAULT", format!("storage-buffer-range:{bytes}"));
+        }
+        let result = command.output().expect("sppm runs");
+        let err = common::cli::stderr(&result);
+        assert!(result.status.success(), "range {range:?}: {err}");
+        common::exr_bits(&out)
+    };
+    let within = render(None, "within.exr");
+    let past = render(Some(128 << 10), "past.exr");
+    assert_eq!(within.len(), past.len());
+    let differing = within.iter().zip(&past).filter(|(a, b)| a != b).count();
+    assert_eq!(
+        differing,
+        0,
+        "{differing} of {} values differ",
+        within.len()
+    );
 }

@@ -18,7 +18,8 @@ layout(set = 0, binding = BINDING_PIXEL_STATS, std430) buffer PixelStatsBuffer {
 layout(set = 0, binding = BINDING_DIRECT_ACCUM, std430) buffer DirectAccumBuffer { DirectAccum direct_accum[]; };
 layout(set = 0, binding = BINDING_GRID_COUNT, std430) buffer GridCountBuffer { uint grid_count[]; };
 layout(set = 0, binding = BINDING_GRID_END, std430) buffer GridEndBuffer { uint grid_end[]; };
-// The grid entries' layout; the passes reach them through grid_entry_texels (below) only.
+// The grid entries: photon_scatter writes them here within maxStorageBufferRange; they are
+// read through grid_entry_texels (below).
 layout(set = 0, binding = BINDING_GRID_ENTRIES, std430) buffer GridEntryBuffer { GridEntry grid_entries[]; };
 layout(set = 0, binding = BINDING_SCAN_BLOCKS, std430) buffer ScanBlockBuffer { uint scan_blocks[]; };
 layout(set = 0, binding = BINDING_COUNTERS, std430) buffer CounterBuffer { Counters counters; };
@@ -44,9 +45,13 @@ layout(set = 0, binding = BINDING_VERTEX_COLORS, std430) readonly buffer VertexC
 layout(set = 0, binding = BINDING_TANGENTS, std430) readonly buffer TangentBuffer { GpuTriangleTangents triangle_tangents[]; };
 // Several devices: one pass's gather sums, added across the devices by the host.
 layout(set = 0, binding = BINDING_PASS_SUMS, std430) buffer PassSumsBuffer { PassSums pass_sums[]; };
-// The photons and the grid entries as texels of views over their buffers, the only way the
-// passes reach them: photon_pass writes the photons, photon_count reads their positions,
-// photon_scatter copies them into the grid entries, photon_gather reads those.
+// The photons and the grid entries as texels of views over their buffers, which may be larger
+// than maxStorageBufferRange (128 MiB on lavapipe, 2.8 million 48-byte entries): photon_pass
+// writes the photons, photon_count reads their positions, photon_scatter the photons,
+// photon_gather the grid entries. photon_scatter writes the grid entries through their storage
+// buffer where it lies within that range: on lavapipe an image store costs more than a
+// storage-buffer store (the scatter took 0.43 of the photon pass's time, 0.28 so;
+// docs/performance.md).
 layout(set = 0, binding = BINDING_PHOTON_TEXELS, rgba32ui) uniform uimageBuffer photon_texels;
 layout(set = 0, binding = BINDING_GRID_ENTRY_TEXELS, rgba32ui) uniform uimageBuffer grid_entry_texels;
 // The materials' first three texels (kind and colours, ior, roughness and metallic), read at

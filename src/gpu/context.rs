@@ -471,7 +471,9 @@ impl GpuContext {
         let chosen = choose(&infos, selector)?;
         let physical_device = physical_devices[chosen];
         let info = infos[chosen].clone();
-        let props = unsafe { instance.get_physical_device_properties(physical_device) };
+        let mut props = unsafe { instance.get_physical_device_properties(physical_device) };
+        props.limits.max_storage_buffer_range =
+            faults.storage_buffer_range(props.limits.max_storage_buffer_range);
         let mut maintenance3 = vk::PhysicalDeviceMaintenance3Properties::default();
         let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut maintenance3);
         // SAFETY: the device came from this instance, which is Vulkan 1.1 or later.

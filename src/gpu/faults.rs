@@ -4,7 +4,9 @@
 //! - `device-lost:N`: the N-th submission (1-based) and every one after it fail with
 //!   VK_ERROR_DEVICE_LOST, as a lost device does;
 //! - `out-of-memory:N`: the N-th submission fails with VK_ERROR_OUT_OF_DEVICE_MEMORY;
-//! - `allocation:N`: the N-th buffer or image allocation fails as gpu-allocator's would.
+//! - `allocation:N`: the N-th buffer or image allocation fails as gpu-allocator's would;
+//! - `storage-buffer-range:BYTES`: the device reports a maxStorageBufferRange of BYTES where
+//!   its own is larger, as a smaller device does (tests/host_shader_agreement_device.rs).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -19,6 +21,7 @@ enum Fault {
     DeviceLost(u64),
     OutOfMemory(u64),
     Allocation(u64),
+    StorageBufferRange(u64),
 }
 
 /// The fault asked for, and the submissions and allocations counted so far.
@@ -45,6 +48,7 @@ impl FaultInjection {
             "device-lost" => Fault::DeviceLost(n),
             "out-of-memory" => Fault::OutOfMemory(n),
             "allocation" => Fault::Allocation(n),
+            "storage-buffer-range" => Fault::StorageBufferRange(n),
             _ => return Err(bad()),
         };
         Ok(FaultInjection {
@@ -60,6 +64,16 @@ impl FaultInjection {
             Some(Fault::DeviceLost(at)) if n >= at => Some(vk::Result::ERROR_DEVICE_LOST),
             Some(Fault::OutOfMemory(at)) if n == at => Some(vk::Result::ERROR_OUT_OF_DEVICE_MEMORY),
             _ => None,
+        }
+    }
+
+    /// The maxStorageBufferRange the device is to report, from the one it has.
+    pub fn storage_buffer_range(&self, device_range: u32) -> u32 {
+        match self.fault {
+            Some(Fault::StorageBufferRange(bytes)) => {
+                device_range.min(bytes.min(u32::MAX as u64) as u32)
+            }
+            _ => device_range,
         }
     }
 

@@ -67,7 +67,7 @@ pub use error::{CutShort, DeviceLimitError, RenderError, SceneDataError};
 pub use frame::camera_ray;
 use frame::frame_constants;
 use limits::{check_dispatch_limits, check_paths_done, photon_limits};
-use passes::{pass_named, timed_spans_per_iteration, PassId, PASSES};
+use passes::{pass_named, timed_spans_per_iteration, Pass, PassId, PASSES};
 use photon_gather::GatherPhase;
 use photon_grid::{PhotonCapacity, PhotonLimits};
 pub use plan::RenderPlan;
@@ -80,8 +80,12 @@ pub use resources::{
 };
 pub use scene_data::{bilinear_srgb, flux_to_fixed_scale, SceneData};
 
-/// One pipeline per pass of `PASSES`, indexed by `PassId`.
-struct Pipelines(Vec<ComputePipeline>);
+/// One pipeline per pass of `PASSES`, indexed by `PassId`, and photon_scatter's build for a
+/// grid-entry buffer larger than maxStorageBufferRange (`Renderer::pipeline_for`).
+struct Pipelines {
+    passes: Vec<ComputePipeline>,
+    scatter_past_storage_range: Option<ComputePipeline>,
+}
 
 impl Pipelines {
     /// `section_clocks`: each pass's section-clock build where it has one
@@ -92,23 +96,37 @@ impl Pipelines {
         plan: &RenderPlan,
         section_clocks: bool,
     ) -> Result<Pipelines, GpuError> {
-        let mut built = Pipelines(Vec::with_capacity(PASSES.len()));
         let mut spec = plan.specialization();
-        for pass in PASSES {
-            // Indexed by `PassId` (the table's order, passes.rs tests).
-            debug_assert_eq!(pass.id as usize, built.0.len());
+        let mut make = |pass: &Pass, spirv: &[u8]| {
             let size = pass.workgroup_size(plan);
             spec[0] = (SPEC_WORKGROUP_SIZE, size);
+            ComputePipeline::new(ctx, bindings, pass.name, spirv, size, &spec)
+        };
+        let mut built = Pipelines {
+            passes: Vec::with_capacity(PASSES.len()),
+            scatter_past_storage_range: None,
+        };
+        for pass in PASSES {
+            // Indexed by `PassId` (the table's order, passes.rs tests).
+            debug_assert_eq!(pass.id as usize, built.passes.len());
             let spirv = match pass.section_clocks_spirv {
                 Some(clocked) if section_clocks => clocked,
                 _ => pass.spirv,
             };
-            match ComputePipeline::new(ctx, bindings, pass.name, spirv, size, &spec) {
-                Ok(p) => built.0.push(p),
+            match make(pass, spirv) {
+                Ok(p) => built.passes.push(p),
                 Err(e) => {
                     built.destroy(ctx);
                     return Err(e);
                 }
+            }
+        }
+        let scatter = PASSES[PassId::PhotonScatter as usize];
+        match make(scatter, crate::shaders::PHOTON_SCATTER_PAST_STORAGE_RANGE) {
+            Ok(p) => built.scatter_past_storage_range = Some(p),
+            Err(e) => {
+                built.destroy(ctx);
+                return Err(e);
             }
         }
         Ok(built)
@@ -116,7 +134,10 @@ impl Pipelines {
 
     /// In reverse order of creation.
     fn destroy(&self, ctx: &GpuContext) {
-        for p in self.0.iter().rev() {
+        if let Some(p) = &self.scatter_past_storage_range {
+            p.destroy(ctx);
+        }
+        for p in self.passes.iter().rev() {
             p.destroy(ctx);
         }
     }
@@ -126,7 +147,7 @@ impl std::ops::Index<PassId> for Pipelines {
     type Output = ComputePipeline;
 
     fn index(&self, pass: PassId) -> &ComputePipeline {
-        &self.0[pass as usize]
+        &self.passes[pass as usize]
     }
 }
 
@@ -449,6 +470,24 @@ impl<'a> Renderer<'a> {
         }
     }
 
+    /// The pipeline that runs `pass`: photon_scatter's build that writes through the texel
+    /// view while the grid entries pass maxStorageBufferRange (shaders/lib/bindings.glsl).
+    fn pipeline_for(&self, pass: PassId) -> &ComputePipeline {
+        match (pass, &self.pipelines.scatter_past_storage_range) {
+            (PassId::PhotonScatter, Some(past_range)) if self.entries_past_storage_range() => {
+                past_range
+            }
+            _ => &self.pipelines[pass],
+        }
+    }
+
+    /// Whether the grid-entry buffer is larger than maxStorageBufferRange, so that its storage
+    /// binding does not reach every entry (resources.rs `PAST_RANGE_BUFFERS`).
+    fn entries_past_storage_range(&self) -> bool {
+        let bytes = self.frame.grid_entry_capacity as u64 * std::mem::size_of::<GridEntry>() as u64;
+        bytes > self.ctx.limits.max_storage_buffer_range as u64
+    }
+
     /// Dispatches `pass` over its invocations (`Pass::invocations` under this frame); a pass of
     /// bounded time as dispatches of bounded size (bounded_dispatch.rs), only its workgroups
     /// `range` when given.
@@ -460,7 +499,7 @@ impl<'a> Renderer<'a> {
         range: Option<(u32, u32)>,
         timer: Option<&mut PassTimer>,
     ) {
-        let pipeline = &self.pipelines[pass];
+        let pipeline = self.pipeline_for(pass);
         let invocations = PASSES[pass as usize]
             .invocations
             .count(&self.frame, pipeline.workgroup_size);

@@ -113,7 +113,7 @@ pub struct PhotonLimits {
     /// reach as storage buffers.
     pub max_range: u64,
     /// maxMemoryAllocationSize, bytes: the photon and grid-entry buffers, which the passes reach
-    /// only through texel views (`TEXEL_ONLY_BUFFERS`, resources.rs).
+    /// through texel views past maxStorageBufferRange (`PAST_RANGE_BUFFERS`, resources.rs).
     pub max_allocation: u64,
     /// Invocations one dispatch of photon_count or photon_scatter can have
     /// (maxComputeWorkGroupCount[0] times the workgroup size).

@@ -92,10 +92,12 @@ impl RenderBuffers {
     }
 }
 
-/// Buffers the passes write and read only through their texel views (`TEXEL_VIEWS`): their size
-/// is bounded by maxTexelBufferElements and maxMemoryAllocationSize, not maxStorageBufferRange
-/// (128 MiB on lavapipe, where 48-byte grid entries would otherwise cap a pass at 2.8 million).
-pub const TEXEL_ONLY_BUFFERS: [u32; 2] = [BINDING_PHOTONS, BINDING_GRID_ENTRIES];
+/// Buffers that may be larger than maxStorageBufferRange (128 MiB on lavapipe, where 48-byte
+/// grid entries would otherwise cap a pass at 2.8 million): bounded by maxTexelBufferElements
+/// and maxMemoryAllocationSize. The passes reach them through their texel views (`TEXEL_VIEWS`),
+/// but for photon_scatter, which writes the grid entries through the storage binding when the
+/// buffer lies within that range (`Renderer::entries_past_storage_range`).
+pub const PAST_RANGE_BUFFERS: [u32; 2] = [BINDING_PHOTONS, BINDING_GRID_ENTRIES];
 
 /// The storage texel buffer views over other bindings' buffers: (view binding, buffer binding,
 /// texel format). The passes read the photons, grid entries and cells, materials, lights and
@@ -173,9 +175,9 @@ pub fn bind_buffer_and_views(
     binding: u32,
     buffer: &GpuBuffer,
 ) {
-    // A buffer the passes reach only through its texel views may pass maxStorageBufferRange;
-    // its storage binding, which no pass uses, then covers what that range allows.
-    let range = match TEXEL_ONLY_BUFFERS.contains(&binding) {
+    // A buffer that may pass maxStorageBufferRange: its storage binding covers what that range
+    // allows (all of it, or none of it is written through the binding).
+    let range = match PAST_RANGE_BUFFERS.contains(&binding) {
         true => buffer.size.min(ctx.limits.max_storage_buffer_range as u64),
         false => vk::WHOLE_SIZE,
     };
@@ -406,8 +408,8 @@ fn check_buffer_ranges(
         });
     }
     let Some((binding, name, size)) = sizes.iter().find(|(b, _, size)| {
-        let texel_only = TEXEL_ONLY_BUFFERS.contains(b);
-        *b != BINDING_FRAME && *b != BINDING_BVH_TEXELS && !texel_only && *size > max_range
+        let past_range = PAST_RANGE_BUFFERS.contains(b);
+        *b != BINDING_FRAME && *b != BINDING_BVH_TEXELS && !past_range && *size > max_range
     }) else {
         return Ok(());
     };
