@@ -107,6 +107,11 @@ float intersect_aabb(vec3 origin, vec3 inv_dir, vec3 lo, vec3 hi, float t_max) {
     return t_enter <= t_exit ? t_enter : RAY_T_MAX;
 }
 
+// What ended a run of traversal steps on the register stack (trace_ray).
+const uint TRAVERSAL_DONE = 0u;
+const uint TRAVERSAL_SPILL = 1u;  // a push with the four registers full
+const uint TRAVERSAL_FILL = 2u;   // a pop with the registers empty and entries in the array
+
 // Closest hit (any_hit = false) or first hit found (any_hit = true, for shadow rays) in (0, t_max).
 // One loop step fetches one BvhNode, slab-tests both children (boxes stored in the parent, Aila
 // and Laine 2009), intersects the triangles of the hit leaf children and descends into the
@@ -115,13 +120,19 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     // Replace zero direction components so inv_dir stays finite and the slab test NaN-free.
     vec3 safe_dir = mix(dir, vec3(1e-30), equal(dir, vec3(0.0)));
     vec3 inv_dir = 1.0 / safe_dir;
-    // The traversal stack: its top four entries in registers (top0 the last pushed), the rest
-    // in the array. A private array at a per-lane index is a gather or scatter of every lane on
-    // a SIMD device; most rays never push more than four.
+    // The traversal stack: its top four entries in registers (top0 the last pushed, `held` of
+    // them), older ones in the array (`spilled` of them). The steps run in an inner loop on the
+    // registers alone, and the array is reached in the outer loop only, when a push finds the
+    // registers full or a pop finds them empty: a SIMD CPU device runs every branch of a loop's
+    // body for all lanes, so an array access in the steps' loop would cost every step (a
+    // private array at a per-lane index is a loop over the lanes), though most rays never
+    // push more than four.
     uint stack[BVH_STACK_SIZE];
     uint top0 = 0u, top1 = 0u, top2 = 0u, top3 = 0u;
-    int stack_size = 0;
+    int held = 0;
+    int spilled = 0;
     uint node_index = 0u;
+    uint pending = 0u;  // the farther child of a push that found the registers full
     bool found = false;
     hit.t = t_max;
     hit.triangle = 0u;
@@ -132,62 +143,87 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     if (triangle_count == 0u) return false;  // no triangles, no nodes
     uint nodes_base = triangle_count * BVH_TRIANGLE_TEXELS;
     while (true) {
-        BvhNode node = bvh_node(nodes_base, node_index);
-        float t_left = intersect_aabb(origin, inv_dir, node.left.aabb_min, node.left.aabb_max, hit.t);
-        float t_right = intersect_aabb(origin, inv_dir, node.right.aabb_min, node.right.aabb_max, hit.t);
-        uint left_index = node.left.index;
-        uint left_count = node.left.count;
-        uint right_index = node.right.index;
-        uint right_count = node.right.count;
-        bool left_hit = t_left != RAY_T_MAX;
-        bool right_hit = t_right != RAY_T_MAX;
+        uint ended = TRAVERSAL_DONE;
+        while (true) {
+            BvhNode node = bvh_node(nodes_base, node_index);
+            float t_left = intersect_aabb(origin, inv_dir, node.left.aabb_min, node.left.aabb_max, hit.t);
+            float t_right = intersect_aabb(origin, inv_dir, node.right.aabb_min, node.right.aabb_max, hit.t);
+            uint left_index = node.left.index;
+            uint left_count = node.left.count;
+            uint right_index = node.right.index;
+            uint right_count = node.right.count;
+            bool left_hit = t_left != RAY_T_MAX;
+            bool right_hit = t_right != RAY_T_MAX;
 
-        // The hit leaves as one triangle range: sibling leaves are adjacent (src/scene/bvh.rs).
-        bool left_leaf = left_hit && left_count > 0u;
-        bool right_leaf = right_hit && right_count > 0u;
-        uint first = left_leaf ? left_index : right_index;
-        uint end = right_leaf ? right_index + right_count : (left_leaf ? left_index + left_count : first);
-        for (uint i = first; i < end; ++i) {
-            float t;
-            vec2 bary;
-            if (intersect_triangle(origin, dir, i, hit.t, t, bary)) {
-                if (HAS_ALPHA && !alpha_admits_hit(i, bary, origin, dir)) continue;
-                hit.t = t;
-                hit.triangle = i;
-                hit.barycentrics = bary;
-                found = true;
-                if (any_hit) return true;
+            // The hit leaves as one triangle range: sibling leaves are adjacent (src/scene/bvh.rs).
+            bool left_leaf = left_hit && left_count > 0u;
+            bool right_leaf = right_hit && right_count > 0u;
+            uint first = left_leaf ? left_index : right_index;
+            uint end = right_leaf ? right_index + right_count : (left_leaf ? left_index + left_count : first);
+            for (uint i = first; i < end; ++i) {
+                float t;
+                vec2 bary;
+                if (intersect_triangle(origin, dir, i, hit.t, t, bary)) {
+                    if (HAS_ALPHA && !alpha_admits_hit(i, bary, origin, dir)) continue;
+                    hit.t = t;
+                    hit.triangle = i;
+                    hit.barycentrics = bary;
+                    found = true;
+                    if (any_hit) return true;
+                }
             }
-        }
 
-        // Inner children still in front of the closest hit (a box entered at t >= hit.t holds
-        // no nearer hit).
-        bool left_inner = left_count == 0u && t_left < hit.t;
-        bool right_inner = right_count == 0u && t_right < hit.t;
-        if (left_inner && right_inner) {
-            // Visit the nearer child first; the farther one waits on the stack.
-            bool left_first = t_left <= t_right;
-            node_index = left_first ? left_index : right_index;
-            if (stack_size < BVH_STACK_SIZE) {
-                if (stack_size >= 4) stack[stack_size - 4] = top3;
+            // Inner children still in front of the closest hit (a box entered at t >= hit.t
+            // holds no nearer hit).
+            bool left_inner = left_count == 0u && t_left < hit.t;
+            bool right_inner = right_count == 0u && t_right < hit.t;
+            if (left_inner && right_inner) {
+                // Visit the nearer child first; the farther one waits on the stack.
+                bool left_first = t_left <= t_right;
+                node_index = left_first ? left_index : right_index;
+                uint farther = left_first ? right_index : left_index;
+                if (held == 4) {
+                    pending = farther;
+                    ended = TRAVERSAL_SPILL;
+                    break;
+                }
                 top3 = top2;
                 top2 = top1;
                 top1 = top0;
-                top0 = left_first ? right_index : left_index;
-                stack_size += 1;
+                top0 = farther;
+                held += 1;
+            } else if (left_inner) {
+                node_index = left_index;
+            } else if (right_inner) {
+                node_index = right_index;
+            } else {
+                if (held == 0) {
+                    ended = spilled > 0 ? TRAVERSAL_FILL : TRAVERSAL_DONE;
+                    break;
+                }
+                node_index = top0;
+                top0 = top1;
+                top1 = top2;
+                top2 = top3;
+                held -= 1;
             }
-        } else if (left_inner) {
-            node_index = left_index;
-        } else if (right_inner) {
-            node_index = right_index;
+        }
+        if (ended == TRAVERSAL_DONE) break;
+        if (ended == TRAVERSAL_SPILL) {
+            // The oldest register entry goes to the array (the BVH's depth bounds the stack:
+            // src/render/scene_data.rs refuses a deeper one).
+            if (spilled < BVH_STACK_SIZE - 4) {
+                stack[spilled] = top3;
+                spilled += 1;
+            }
+            top3 = top2;
+            top2 = top1;
+            top1 = top0;
+            top0 = pending;
         } else {
-            if (stack_size == 0) break;
-            node_index = top0;
-            top0 = top1;
-            top1 = top2;
-            top2 = top3;
-            stack_size -= 1;
-            if (stack_size >= 4) top3 = stack[stack_size - 4];
+            // The pop from the array.
+            spilled -= 1;
+            node_index = stack[spilled];
         }
     }
     if (found) {
