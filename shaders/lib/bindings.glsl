@@ -50,8 +50,8 @@ layout(set = 0, binding = BINDING_PASS_SUMS, std430) buffer PassSumsBuffer { Pas
 // writes the photons, photon_count reads their positions, photon_scatter the photons,
 // photon_gather the grid entries. photon_scatter writes the grid entries through their storage
 // buffer where it lies within that range: on lavapipe an image store costs more than a
-// storage-buffer store (the scatter took 0.43 of the photon pass's time, 0.28 so;
-// docs/performance.md).
+// storage-buffer store (on cornell the scatter took 0.41 of the photon pass's time with image
+// stores, 0.31 so; docs/performance.md).
 layout(set = 0, binding = BINDING_PHOTON_TEXELS, rgba32ui) uniform uimageBuffer photon_texels;
 layout(set = 0, binding = BINDING_GRID_ENTRY_TEXELS, rgba32ui) uniform uimageBuffer grid_entry_texels;
 // The materials' first three texels (kind and colours, ior, roughness and metallic), read at

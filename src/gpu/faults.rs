@@ -6,7 +6,7 @@
 //! - `out-of-memory:N`: the N-th submission fails with VK_ERROR_OUT_OF_DEVICE_MEMORY;
 //! - `allocation:N`: the N-th buffer or image allocation fails as gpu-allocator's would;
 //! - `storage-buffer-range:BYTES`: the device reports a maxStorageBufferRange of BYTES where
-//!   its own is larger, as a smaller device does (tests/host_shader_agreement_device.rs).
+//!   its own is larger, as a smaller device does (tests/modes_device.rs).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
