@@ -109,7 +109,7 @@ float intersect_aabb(vec3 origin, vec3 inv_dir, vec3 lo, vec3 hi, float t_max) {
 
 // What ended a run of traversal steps on the register stack (trace_ray).
 const uint TRAVERSAL_DONE = 0u;
-const uint TRAVERSAL_SPILL = 1u;  // a push found the four registers full
+const uint TRAVERSAL_SPILL = 1u;  // a push with the four registers full
 const uint TRAVERSAL_FILL = 2u;   // a pop with the registers empty and entries in the array
 
 // Closest hit (any_hit = false) or first hit found (any_hit = true, for shadow rays) in (0, t_max).
@@ -132,7 +132,7 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     int held = 0;
     int spilled = 0;
     uint node_index = 0u;
-    uint evicted = 0u;  // the entry a push moved out of the full registers, for the array
+    uint pending = 0u;  // the farther child of a push that found the registers full
     bool found = false;
     hit.t = t_max;
     hit.triangle = 0u;
@@ -181,17 +181,16 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
                 // Visit the nearer child first; the farther one waits on the stack.
                 bool left_first = t_left <= t_right;
                 node_index = left_first ? left_index : right_index;
-                uint oldest = top3;
-                top3 = top2;
-                top2 = top1;
-                top1 = top0;
-                top0 = left_first ? right_index : left_index;
+                uint farther = left_first ? right_index : left_index;
                 if (held == 4) {
-                    // The registers were full: their oldest entry goes to the array.
-                    evicted = oldest;
+                    pending = farther;
                     ended = TRAVERSAL_SPILL;
                     break;
                 }
+                top3 = top2;
+                top2 = top1;
+                top1 = top0;
+                top0 = farther;
                 held += 1;
             } else if (left_inner) {
                 node_index = left_index;
@@ -211,11 +210,16 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
         }
         if (ended == TRAVERSAL_DONE) break;
         if (ended == TRAVERSAL_SPILL) {
-            // The BVH's depth bounds the stack: src/render/scene_data.rs refuses a deeper one.
+            // The oldest register entry goes to the array (the BVH's depth bounds the stack:
+            // src/render/scene_data.rs refuses a deeper one).
             if (spilled < BVH_STACK_SIZE - 4) {
-                stack[spilled] = evicted;
+                stack[spilled] = top3;
                 spilled += 1;
             }
+            top3 = top2;
+            top2 = top1;
+            top1 = top0;
+            top0 = pending;
         } else {
             // The pop from the array.
             spilled -= 1;

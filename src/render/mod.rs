@@ -84,7 +84,7 @@ pub use scene_data::{bilinear_srgb, flux_to_fixed_scale, SceneData};
 /// grid-entry buffer larger than maxStorageBufferRange (`Renderer::pipeline_for`).
 struct Pipelines {
     passes: Vec<ComputePipeline>,
-    scatter_past_storage_range: ComputePipeline,
+    scatter_past_storage_range: Option<ComputePipeline>,
 }
 
 impl Pipelines {
@@ -102,38 +102,41 @@ impl Pipelines {
             spec[0] = (SPEC_WORKGROUP_SIZE, size);
             ComputePipeline::new(ctx, bindings, pass.name, spirv, size, &spec)
         };
-        // Every pass's build, in `PassId` order (the table's, passes.rs tests), then the variant.
-        let scatter = PASSES[PassId::PhotonScatter as usize];
-        let builds = PASSES
-            .iter()
-            .map(|pass| match pass.section_clocks_spirv {
-                Some(clocked) if section_clocks => (*pass, clocked),
-                _ => (*pass, pass.spirv),
-            })
-            .chain([(scatter, crate::shaders::PHOTON_SCATTER_PAST_STORAGE_RANGE)]);
-        let mut made: Vec<ComputePipeline> = Vec::with_capacity(PASSES.len() + 1);
-        for (pass, spirv) in builds {
-            debug_assert!(made.len() == PASSES.len() || pass.id as usize == made.len());
+        let mut built = Pipelines {
+            passes: Vec::with_capacity(PASSES.len()),
+            scatter_past_storage_range: None,
+        };
+        for pass in PASSES {
+            // Indexed by `PassId` (the table's order, passes.rs tests).
+            debug_assert_eq!(pass.id as usize, built.passes.len());
+            let spirv = match pass.section_clocks_spirv {
+                Some(clocked) if section_clocks => clocked,
+                _ => pass.spirv,
+            };
             match make(pass, spirv) {
-                Ok(p) => made.push(p),
+                Ok(p) => built.passes.push(p),
                 Err(e) => {
-                    for p in made.iter().rev() {
-                        p.destroy(ctx);
-                    }
+                    built.destroy(ctx);
                     return Err(e);
                 }
             }
         }
-        let scatter_past_storage_range = made.pop().expect("the variant was built last");
-        Ok(Pipelines {
-            passes: made,
-            scatter_past_storage_range,
-        })
+        let scatter = PASSES[PassId::PhotonScatter as usize];
+        match make(scatter, crate::shaders::PHOTON_SCATTER_PAST_STORAGE_RANGE) {
+            Ok(p) => built.scatter_past_storage_range = Some(p),
+            Err(e) => {
+                built.destroy(ctx);
+                return Err(e);
+            }
+        }
+        Ok(built)
     }
 
     /// In reverse order of creation.
     fn destroy(&self, ctx: &GpuContext) {
-        self.scatter_past_storage_range.destroy(ctx);
+        if let Some(p) = &self.scatter_past_storage_range {
+            p.destroy(ctx);
+        }
         for p in self.passes.iter().rev() {
             p.destroy(ctx);
         }
@@ -470,9 +473,9 @@ impl<'a> Renderer<'a> {
     /// The pipeline that runs `pass`: photon_scatter's build that writes through the texel
     /// view while the grid entries pass maxStorageBufferRange (shaders/lib/bindings.glsl).
     fn pipeline_for(&self, pass: PassId) -> &ComputePipeline {
-        match pass {
-            PassId::PhotonScatter if self.entries_past_storage_range() => {
-                &self.pipelines.scatter_past_storage_range
+        match (pass, &self.pipelines.scatter_past_storage_range) {
+            (PassId::PhotonScatter, Some(past_range)) if self.entries_past_storage_range() => {
+                past_range
             }
             _ => &self.pipelines[pass],
         }
@@ -481,7 +484,7 @@ impl<'a> Renderer<'a> {
     /// Whether the grid-entry buffer is larger than maxStorageBufferRange, so that its storage
     /// binding does not reach every entry (resources.rs `PAST_RANGE_BUFFERS`).
     fn entries_past_storage_range(&self) -> bool {
-        let bytes = self.frame.grid_entry_capacity as u64 * photon_grid::GRID_ENTRY_BYTES;
+        let bytes = self.frame.grid_entry_capacity as u64 * std::mem::size_of::<GridEntry>() as u64;
         bytes > self.ctx.limits.max_storage_buffer_range as u64
     }
 
