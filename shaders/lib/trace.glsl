@@ -54,33 +54,8 @@ vec4 bvh_texel(uint texel) {
     return imageLoad(bvh_texels, ivec2(texel & ((1u << BVH_TEXELS_ROW_SHIFT) - 1u), texel >> BVH_TEXELS_ROW_SHIFT));
 }
 
-// The child slot at texels `texel`, `texel + 1` of the BVH image.
-BvhChild bvh_child(uint texel) {
-    vec4 lo = bvh_texel(texel);
-    vec4 hi = bvh_texel(texel + 1u);
-    BvhChild c;
-    c.aabb_min = lo.xyz;
-    c.index = floatBitsToUint(lo.w);
-    c.aabb_max = hi.xyz;
-    c.count = floatBitsToUint(hi.w);
-    return c;
-}
-
-// Node `node` of the BVH image; the nodes start at texel `nodes_base` (after the triangles).
-BvhNode bvh_node(uint nodes_base, uint node) {
-    uint texel = nodes_base + node * BVH_NODE_TEXELS;
-    BvhNode n;
-    n.left = bvh_child(texel);
-    n.right = bvh_child(texel + 2u);
-    return n;
-}
-
-// Triangle `triangle` (BVH order) from the BVH image: its p0, e1, e2 (GpuTriangle).
-bool intersect_triangle(vec3 origin, vec3 dir, uint triangle, float t_max, out float t, out vec2 bary) {
-    uint texel = triangle * BVH_TRIANGLE_TEXELS;
-    vec3 p0 = bvh_texel(texel).xyz;
-    vec3 e1 = bvh_texel(texel + 1u).xyz;
-    vec3 e2 = bvh_texel(texel + 2u).xyz;
+// Moeller-Trumbore against the triangle (p0, p0 + e1, p0 + e2) (GpuTriangle's p0, e1, e2).
+bool intersect_triangle(vec3 origin, vec3 dir, vec3 p0, vec3 e1, vec3 e2, float t_max, out float t, out vec2 bary) {
     vec3 pvec = cross(dir, e2);
     float det = dot(e1, pvec);
     if (det == 0.0) return false;
@@ -113,9 +88,14 @@ const uint TRAVERSAL_SPILL = 1u;  // a push with the four registers full
 const uint TRAVERSAL_FILL = 2u;   // a pop with the registers empty and entries in the array
 
 // Closest hit (any_hit = false) or first hit found (any_hit = true, for shadow rays) in (0, t_max).
-// One loop step fetches one BvhNode, slab-tests both children (boxes stored in the parent, Aila
-// and Laine 2009), intersects the triangles of the hit leaf children and descends into the
-// nearer hit inner child, pushing the farther one.
+// A node step fetches one BvhNode and slab-tests both children (boxes stored in the parent, Aila
+// and Laine 2009); the triangles of its hit leaf children are then intersected one per step, in
+// order, and only after the last of them does the ray descend into the nearer hit inner child
+// (pushing the farther one), so that the inner children are culled against the closest hit so far.
+// Node steps and triangle steps are steps of one loop that share its four texel loads: a SIMD CPU
+// device runs every branch for all lanes, so a separate loop over a leaf's triangles would cost a
+// masked triangle test at every node step, and each lane would wait at every leaf for the
+// longest leaf of its batch.
 bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     // Replace zero direction components so inv_dir stays finite and the slab test NaN-free.
     vec3 safe_dir = mix(dir, vec3(1e-30), equal(dir, vec3(0.0)));
@@ -123,16 +103,20 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     // The traversal stack: its top four entries in registers (top0 the last pushed, `held` of
     // them), older ones in the array (`spilled` of them). The steps run in an inner loop on the
     // registers alone, and the array is reached in the outer loop only, when a push finds the
-    // registers full or a pop finds them empty: a SIMD CPU device runs every branch of a loop's
-    // body for all lanes, so an array access in the steps' loop would cost every step (a
-    // private array at a per-lane index is a loop over the lanes), though most rays never
-    // push more than four.
+    // registers full or a pop finds them empty: an array access in the steps' loop would cost
+    // every step (a private array at a per-lane index is a loop over the lanes), though most
+    // rays never push more than four.
     uint stack[BVH_STACK_SIZE];
     uint top0 = 0u, top1 = 0u, top2 = 0u, top3 = 0u;
     int held = 0;
     int spilled = 0;
     uint node_index = 0u;
     uint pending = 0u;  // the farther child of a push that found the registers full
+    // The last node's hit leaf triangles still to test (next_triangle .. end_triangle), and its
+    // children, for the descent once they are tested.
+    uint next_triangle = 0u, end_triangle = 0u;
+    float t_left = RAY_T_MAX, t_right = RAY_T_MAX;
+    uint left_index = 0u, left_count = 0u, right_index = 0u, right_count = 0u;
     bool found = false;
     hit.t = t_max;
     hit.triangle = 0u;
@@ -145,33 +129,45 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     while (true) {
         uint ended = TRAVERSAL_DONE;
         while (true) {
-            BvhNode node = bvh_node(nodes_base, node_index);
-            float t_left = intersect_aabb(origin, inv_dir, node.left.aabb_min, node.left.aabb_max, hit.t);
-            float t_right = intersect_aabb(origin, inv_dir, node.right.aabb_min, node.right.aabb_max, hit.t);
-            uint left_index = node.left.index;
-            uint left_count = node.left.count;
-            uint right_index = node.right.index;
-            uint right_count = node.right.count;
-            bool left_hit = t_left != RAY_T_MAX;
-            bool right_hit = t_right != RAY_T_MAX;
-
-            // The hit leaves as one triangle range: sibling leaves are adjacent (src/scene/bvh.rs).
-            bool left_leaf = left_hit && left_count > 0u;
-            bool right_leaf = right_hit && right_count > 0u;
-            uint first = left_leaf ? left_index : right_index;
-            uint end = right_leaf ? right_index + right_count : (left_leaf ? left_index + left_count : first);
-            for (uint i = first; i < end; ++i) {
+            // A triangle step reads the triangle's three texels (and the next one's first, or
+            // the first node's: always in the image), a node step the node's four.
+            bool triangle_step = next_triangle < end_triangle;
+            uint texel = triangle_step ? next_triangle * BVH_TRIANGLE_TEXELS : nodes_base + node_index * BVH_NODE_TEXELS;
+            vec4 texel0 = bvh_texel(texel);
+            vec4 texel1 = bvh_texel(texel + 1u);
+            vec4 texel2 = bvh_texel(texel + 2u);
+            vec4 texel3 = bvh_texel(texel + 3u);
+            bool descend;
+            if (triangle_step) {
                 float t;
                 vec2 bary;
-                if (intersect_triangle(origin, dir, i, hit.t, t, bary)) {
-                    if (HAS_ALPHA && !alpha_admits_hit(i, bary, origin, dir)) continue;
+                uint i = next_triangle;
+                if (intersect_triangle(origin, dir, texel0.xyz, texel1.xyz, texel2.xyz, hit.t, t, bary) &&
+                    (!HAS_ALPHA || alpha_admits_hit(i, bary, origin, dir))) {
                     hit.t = t;
                     hit.triangle = i;
                     hit.barycentrics = bary;
                     found = true;
                     if (any_hit) return true;
                 }
+                next_triangle = i + 1u;
+                descend = next_triangle == end_triangle;
+            } else {
+                // texel0, texel1: the left child's box, index and count; texel2, texel3: the right's.
+                t_left = intersect_aabb(origin, inv_dir, texel0.xyz, texel1.xyz, hit.t);
+                t_right = intersect_aabb(origin, inv_dir, texel2.xyz, texel3.xyz, hit.t);
+                left_index = floatBitsToUint(texel0.w);
+                left_count = floatBitsToUint(texel1.w);
+                right_index = floatBitsToUint(texel2.w);
+                right_count = floatBitsToUint(texel3.w);
+                // The hit leaves as one triangle range: sibling leaves are adjacent (src/scene/bvh.rs).
+                bool left_leaf = t_left != RAY_T_MAX && left_count > 0u;
+                bool right_leaf = t_right != RAY_T_MAX && right_count > 0u;
+                next_triangle = left_leaf ? left_index : right_index;
+                end_triangle = right_leaf ? right_index + right_count : (left_leaf ? left_index + left_count : next_triangle);
+                descend = next_triangle == end_triangle;
             }
+            if (!descend) continue;
 
             // Inner children still in front of the closest hit (a box entered at t >= hit.t
             // holds no nearer hit).
