@@ -111,7 +111,7 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
     int held = 0;
     int spilled = 0;
     uint node_index = 0u;
-    uint pending = 0u;  // the farther child of a push that found the registers full
+    uint pending = 0u;  // the entry a push moved out of the four registers, for the array
     // The last node's hit leaf triangles still to test (next_triangle .. end_triangle), and its
     // children, for the descent once they are tested.
     uint next_triangle = 0u, end_triangle = 0u;
@@ -177,16 +177,17 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
                 // Visit the nearer child first; the farther one waits on the stack.
                 bool left_first = t_left <= t_right;
                 node_index = left_first ? left_index : right_index;
-                uint farther = left_first ? right_index : left_index;
-                if (held == 4) {
-                    pending = farther;
-                    ended = TRAVERSAL_SPILL;
-                    break;
-                }
+                uint evicted = top3;
                 top3 = top2;
                 top2 = top1;
                 top1 = top0;
-                top0 = farther;
+                top0 = left_first ? right_index : left_index;
+                if (held == 4) {
+                    // The oldest register entry goes to the array.
+                    pending = evicted;
+                    ended = TRAVERSAL_SPILL;
+                    break;
+                }
                 held += 1;
             } else if (left_inner) {
                 node_index = left_index;
@@ -206,16 +207,11 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
         }
         if (ended == TRAVERSAL_DONE) break;
         if (ended == TRAVERSAL_SPILL) {
-            // The oldest register entry goes to the array (the BVH's depth bounds the stack:
-            // src/render/scene_data.rs refuses a deeper one).
+            // The BVH's depth bounds the stack (src/render/scene_data.rs refuses a deeper one).
             if (spilled < BVH_STACK_SIZE - 4) {
-                stack[spilled] = top3;
+                stack[spilled] = pending;
                 spilled += 1;
             }
-            top3 = top2;
-            top2 = top1;
-            top1 = top0;
-            top0 = pending;
         } else {
             // The pop from the array.
             spilled -= 1;

@@ -484,7 +484,7 @@ impl<'a> Renderer<'a> {
     /// Whether the grid-entry buffer is larger than maxStorageBufferRange, so that its storage
     /// binding does not reach every entry (resources.rs `PAST_RANGE_BUFFERS`).
     fn entries_past_storage_range(&self) -> bool {
-        let bytes = self.frame.grid_entry_capacity as u64 * std::mem::size_of::<GridEntry>() as u64;
+        let bytes = self.frame.grid_entry_capacity as u64 * photon_grid::GRID_ENTRY_BYTES;
         bytes > self.ctx.limits.max_storage_buffer_range as u64
     }
 

@@ -64,7 +64,7 @@ pub(super) const PHOTON_SCATTER: Pass = Pass {
 };
 
 /// Bytes of one grid entry (`GridEntry`: a copy of the photon, with its level).
-const GRID_ENTRY_BYTES: u64 = std::mem::size_of::<GridEntry>() as u64;
+pub(super) const GRID_ENTRY_BYTES: u64 = std::mem::size_of::<GridEntry>() as u64;
 
 /// A u32 per hash cell.
 fn cells_bytes(frame: &FrameConstants) -> u64 {
