@@ -88,33 +88,54 @@ void main() {
         if (HAS_SHADING_NORMALS) ns = unpack_visible_point_normal(vp.shading_normal);
         uint capacity = frame.grid_entry_capacity;
         uint hash_cells = frame.hash_cells;  // read once: a storage-buffer load inside the loop loops over the lanes
-        // One loop over the cells (x fastest) rather than three nested ones: lavapipe runs every
-        // loop level as its own masked SIMD loop.
-        ivec3 cell = lo;
+        // One loop over the rows of cells along x (y fastest) rather than nested ones: lavapipe
+        // runs every loop level as its own masked SIMD loop, at least one pass per iteration of
+        // the level above. A row's cells lie in consecutive buckets (grid_hash), so its photons
+        // are one range of entries; a row whose buckets wrap past the table's end takes a second
+        // iteration for the rest.
+        uint last_bucket = hash_cells - 1u;
+        ivec2 row = lo.yz;
+        int row_x = lo.x;  // the row's first cell not yet scanned
         for (bool more = true; more; ) {
-            ivec3 this_cell = cell;
-            cell.x += 1;
-            if (cell.x > hi.x) {
-                cell.x = lo.x;
-                cell.y += 1;
-                if (cell.y > hi.y) {
-                    cell.y = lo.y;
-                    cell.z += 1;
-                    more = cell.z <= hi.z;
-                }
-            }
+            ivec2 this_row = row;
             // A cell whose box lies farther than R from the hit point holds no photon within R
-            // (the corners and edges of a 3 x 3 x 3 block, mostly). Cell bounds are exact (powers
-            // of two), and the margin keeps the test conservative under rounding, so no photon
-            // the distance test below would take is skipped.
-            vec3 cell_lo = vec3(this_cell) * cell_size;
-            vec3 gap = center - clamp(center, cell_lo, cell_lo + vec3(cell_size));
-            if (dot(gap, gap) > radius_sq * 1.001) continue;
-            uint bucket = grid_hash(this_cell, level, hash_cells);
-            uint end = imageLoad(grid_end_texels, int(bucket)).x;
-            uint begin = end - imageLoad(grid_count_texels, int(bucket)).x;
+            // (the corners and edges of a 3 x 3 x 3 block, mostly): whole rows, and the cells at
+            // a row's ends. Cell bounds are exact (powers of two), and the margin keeps the test
+            // conservative under rounding, so no photon the distance test below would take is
+            // skipped.
+            float culled_sq = radius_sq * 1.001;
+            vec2 row_lo = vec2(this_row) * cell_size;
+            vec2 row_gap = center.yz - clamp(center.yz, row_lo, row_lo + vec2(cell_size));
+            float row_gap_sq = dot(row_gap, row_gap);
+            int x_first = row_x;
+            float gap_first = center.x - clamp(center.x, float(x_first) * cell_size, float(x_first + 1) * cell_size);
+            if (x_first < hi.x && row_gap_sq + gap_first * gap_first > culled_sq) x_first += 1;
+            int x_last = hi.x;
+            float gap_last = center.x - clamp(center.x, float(x_last) * cell_size, float(x_last + 1) * cell_size);
+            if (x_last > x_first && row_gap_sq + gap_last * gap_last > culled_sq) x_last -= 1;
+            uint row_hash = grid_row_hash(this_row, level);
+            uint first_bucket = (row_hash + uint(x_first)) & last_bucket;
+            // Up to the table's last bucket; the rest of the row, if any, in the next iteration.
+            int x_row_last = x_last;
+            x_last = min(x_last, x_first + int(last_bucket - first_bucket));
+            if (x_last == x_row_last) {
+                row_x = lo.x;
+                row.x += 1;
+                if (row.x > hi.y) {
+                    row.x = lo.y;
+                    row.y += 1;
+                    more = row.y <= hi.z;
+                }
+            } else {
+                row_x = x_last + 1;
+            }
+            if (row_gap_sq > culled_sq) continue;
+            uint last = first_bucket + uint(x_last - x_first);
+            uint end = imageLoad(grid_end_texels, int(last)).x;
+            uint begin = imageLoad(grid_end_texels, int(first_bucket)).x - imageLoad(grid_count_texels, int(first_bucket)).x;
             end = min(end, capacity);  // an overflowed pass is run again (photon_scatter.comp)
-            scanned += end - min(begin, end);
+            begin = min(begin, end);
+            scanned += end - begin;
             for (uint e = begin; e < end; ++e) {
                 // The entry's first texel: the photon's position and its index with the level.
                 // Most photons of the buckets lie outside the radius and need nothing more.
@@ -126,9 +147,10 @@ void main() {
                 vec3 d = position - center;
                 float dist_sq = dot(d, d);
                 if (dist_sq > radius_sq) continue;
-                // Two of the cells may share a bucket: a photon counts only from its own cell,
-                // so once (every photon within the radius lies in one of the cells).
-                if (grid_cell(position, cell_size) != this_cell) continue;
+                // Cells may share a bucket: a photon counts only from its own row and cells, so
+                // once (every photon within the radius lies in one of the cells).
+                ivec3 photon_cell = grid_cell(position, cell_size);
+                if (photon_cell.yz != this_row || photon_cell.x < x_first || photon_cell.x > x_last) continue;
                 // The rest of the photon, next to its position in the bucket (GridEntry).
                 vec4 direction_and_red = uintBitsToFloat(imageLoad(grid_entry_texels, texel + 1));
                 vec2 green_blue = uintBitsToFloat(imageLoad(grid_entry_texels, texel + 2).xy);

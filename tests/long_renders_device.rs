@@ -492,7 +492,7 @@ fn out_of_device_memory_names_the_work() {
     command.env("SPPM_TEST_FAULT", "sometimes");
     let err = stderr(&run(command));
     assert!(
-        err.contains("expected device-lost:N, out-of-memory:N or allocation:N"),
+        err.contains("expected device-lost:N, out-of-memory:N, allocation:N, storage-buffer-range:BYTES or hash-cells:N"),
         "{err}"
     );
 }

@@ -1,7 +1,8 @@
 //! The three modes (DESIGN.md §2) on scenes/cornell against its Mitsuba reference: PPM and SPPM
 //! converge to the same image, PM (alpha = 1) keeps its bias while SPPM loses it, PPM repeats
 //! itself bit for bit; buffers beyond the device's storage-buffer range are a clear error, but
-//! the photons and grid entries, which may pass it, render the same bits past it.
+//! the photons and grid entries, which may pass it, render the same bits past it, as a photon
+//! grid of fewer hash cells does.
 
 mod common;
 
@@ -220,6 +221,47 @@ fn buffers_beyond_the_storage_buffer_range_fail_with_a_clear_error() {
     common::assert_no_validation_messages(&ctx);
 }
 
+/// The bits of `sppm render SCENE` at SIZE² (3 iterations, seed 7) with `photons` photon paths
+/// an iteration, under the test fault `fault` (`SPPM_TEST_FAULT`, src/gpu/faults.rs) if any.
+fn render_bits(
+    dir: &common::TempDir,
+    scene: &str,
+    size: u32,
+    photons: u32,
+    fault: Option<&str>,
+) -> Vec<u32> {
+    let out = dir.path(&format!("{scene}-{}.exr", fault.unwrap_or("none")));
+    let mut command = Command::new(env!("CARGO_BIN_EXE_sppm"));
+    let scene_arg = common::cli::scene_arg(scene);
+    command.args([
+        "render",
+        &scene_arg,
+        "-o",
+        out.to_str().expect("utf-8 path"),
+    ]);
+    let (size, photons) = (size.to_string(), photons.to_string());
+    command.args(["--width", &size, "--height", &size, "--photons", &photons]);
+    command.args(["--iterations", "3", "--seed", "7"]);
+    if let Some(fault) = fault {
+        command.env("SPPM_TEST_FAULT", fault);
+    }
+    let result = command.output().expect("sppm runs");
+    let err = common::cli::stderr(&result);
+    assert!(result.status.success(), "fault {fault:?}: {err}");
+    common::exr_bits(&out)
+}
+
+fn assert_same_bits(expected: &[u32], actual: &[u32]) {
+    assert_eq!(expected.len(), actual.len());
+    let differing = expected.iter().zip(actual).filter(|(a, b)| a != b).count();
+    assert_eq!(
+        differing,
+        0,
+        "{differing} of {} values differ",
+        expected.len()
+    );
+}
+
 /// The photons and grid entries may pass maxStorageBufferRange: then photon_scatter writes the
 /// entries through their texel view, not their storage binding (its ENTRIES_PAST_STORAGE_RANGE
 /// build; shaders/lib/bindings.glsl). With the range cut to 128 KiB (`SPPM_TEST_FAULT`), most
@@ -230,29 +272,29 @@ fn photons_past_the_storage_buffer_range_render_the_same_bits() {
         return;
     }
     let dir = common::TempDir::new("past-range");
-    let render = |range: Option<u32>, name: &str| {
-        let out = dir.path(name);
-        let mut command = Command::new(env!("CARGO_BIN_EXE_sppm"));
-        let scene = common::cli::scene_arg("cornell");
-        command.args(["render", &scene, "-o", out.to_str().expect("utf-8 path")]);
-        command.args(["--width", "32", "--height", "32", "--photons", "4096"]);
-        command.args(["--iterations", "3", "--seed", "7"]);
-        if let Some(bytes) = range {
-            command.env("SPPM_TEST_FAULT", format!("storage-buffer-range:{bytes}"));
-        }
-        let result = command.output().expect("sppm runs");
-        let err = common::cli::stderr(&result);
-        assert!(result.status.success(), "range {range:?}: {err}");
-        common::exr_bits(&out)
-    };
-    let within = render(None, "within.exr");
-    let past = render(Some(128 << 10), "past.exr");
-    assert_eq!(within.len(), past.len());
-    let differing = within.iter().zip(&past).filter(|(a, b)| a != b).count();
-    assert_eq!(
-        differing,
-        0,
-        "{differing} of {} values differ",
-        within.len()
+    let within = render_bits(&dir, "cornell", 32, 4096, None);
+    let past = render_bits(
+        &dir,
+        "cornell",
+        32,
+        4096,
+        Some("storage-buffer-range:131072"),
     );
+    assert_same_bits(&within, &past);
+}
+
+/// The photon grid's size does not change the image: with 4096 hash cells, at least 32 times
+/// fewer than the renderer picks for these 65536 photon paths an iteration, most buckets hold
+/// several cells, and some of the gather's rows of cells wrap past the table's end
+/// (shaders/photon_gather.comp; a gather that read a wrapped row as one range failed this
+/// test). A photon counts once, from its own cell, either way.
+#[test]
+fn a_small_hash_table_renders_the_same_bits() {
+    if common::device().is_none() {
+        return;
+    }
+    let dir = common::TempDir::new("hash-cells");
+    let sized = render_bits(&dir, "cornell-spheres", 64, 65536, None);
+    let small = render_bits(&dir, "cornell-spheres", 64, 65536, Some("hash-cells:4096"));
+    assert_same_bits(&sized, &small);
 }

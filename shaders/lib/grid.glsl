@@ -79,11 +79,16 @@ ivec3 grid_cell(vec3 p, float cell_size) {
     return ivec3(clamp(c, vec3(-1e9), vec3(1e9)));
 }
 
-// Teschner et al. 2003 spatial hash, with the level as a fourth coordinate; hash_cells
-// (frame.hash_cells) is a power of two.
+// Teschner et al. 2003 spatial hash of a row of cells along x (its y and z, and the level as a
+// third coordinate).
+uint grid_row_hash(ivec2 yz, uint level) {
+    return (uint(yz.x) * 19349663u) ^ (uint(yz.y) * 83492791u) ^ (level * 2654435761u);
+}
+
+// The bucket of cell `c`: the cells of a row lie in consecutive buckets (modulo hash_cells,
+// frame.hash_cells, a power of two), so that the gather reads a row's photons as one range.
 uint grid_hash(ivec3 c, uint level, uint hash_cells) {
-    uint h = (uint(c.x) * 73856093u) ^ (uint(c.y) * 19349663u) ^ (uint(c.z) * 83492791u) ^ (level * 2654435761u);
-    return h & (hash_cells - 1u);
+    return (grid_row_hash(c.yz, level) + uint(c.x)) & (hash_cells - 1u);
 }
 
 // The bucket of the level-`level` cell that holds point `x` (a photon's, in photon_count and

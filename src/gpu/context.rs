@@ -59,7 +59,7 @@ pub enum GpuError {
         width: u32,
         height: u32,
     },
-    #[error("{variable}={spec:?}: expected device-lost:N, out-of-memory:N or allocation:N")]
+    #[error("{variable}={spec:?}: expected device-lost:N, out-of-memory:N, allocation:N, storage-buffer-range:BYTES or hash-cells:N")]
     BadFaultSpec {
         variable: &'static str,
         spec: String,

@@ -6,7 +6,10 @@
 //! - `out-of-memory:N`: the N-th submission fails with VK_ERROR_OUT_OF_DEVICE_MEMORY;
 //! - `allocation:N`: the N-th buffer or image allocation fails as gpu-allocator's would;
 //! - `storage-buffer-range:BYTES`: the device reports a maxStorageBufferRange of BYTES where
-//!   its own is larger, as a smaller device does (tests/modes_device.rs).
+//!   its own is larger, as a smaller device does (tests/modes_device.rs);
+//! - `hash-cells:N`: the photon grid has at most N hash cells (a power of two, at least
+//!   `SCAN_TILE`), so that many cells share a bucket and many rows of cells wrap past the
+//!   table's end (tests/modes_device.rs).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -22,6 +25,7 @@ enum Fault {
     OutOfMemory(u64),
     Allocation(u64),
     StorageBufferRange(u64),
+    HashCells(u64),
 }
 
 /// The fault asked for, and the submissions and allocations counted so far.
@@ -49,6 +53,7 @@ impl FaultInjection {
             "out-of-memory" => Fault::OutOfMemory(n),
             "allocation" => Fault::Allocation(n),
             "storage-buffer-range" => Fault::StorageBufferRange(n),
+            "hash-cells" => Fault::HashCells(n),
             _ => return Err(bad()),
         };
         Ok(FaultInjection {
@@ -74,6 +79,14 @@ impl FaultInjection {
                 device_range.min(bytes.min(u32::MAX as u64) as u32)
             }
             _ => device_range,
+        }
+    }
+
+    /// The most hash cells the photon grid is to have, if a fault caps them.
+    pub fn hash_cells(&self) -> Option<u64> {
+        match self.fault {
+            Some(Fault::HashCells(cells)) => Some(cells),
+            _ => None,
         }
     }
 

@@ -11,6 +11,7 @@ pub(super) fn photon_limits(ctx: &GpuContext, settings: &RenderSettings) -> Phot
         max_invocations: ctx.limits.max_compute_work_group_count[0] as u64
             * settings.workgroup_size as u64,
         max_texels: ctx.limits.max_texel_buffer_elements as u64,
+        max_hash_cells: ctx.faults.hash_cells().unwrap_or(u64::MAX),
     }
 }
 

@@ -121,6 +121,9 @@ pub struct PhotonLimits {
     /// maxTexelBufferElements: the passes access the photons (`PHOTON_TEXELS` texels each)
     /// and the grid entries (`GRID_ENTRY_TEXELS` each) through texel views.
     pub max_texels: u64,
+    /// A cap on the hash cells beyond the device's: `u64::MAX` but under the `hash-cells`
+    /// test fault (src/gpu/faults.rs).
+    pub max_hash_cells: u64,
 }
 
 impl PhotonLimits {
@@ -142,7 +145,9 @@ impl PhotonLimits {
 
     /// Hash cells: a u32 each in the count and end buffers and a texel of their views.
     fn max_cells(&self) -> u64 {
-        (self.max_range / 4).min(self.max_texels)
+        (self.max_range / 4)
+            .min(self.max_texels)
+            .min(self.max_hash_cells)
     }
 }
 
@@ -274,6 +279,7 @@ mod tests {
         max_allocation: 1 << 30,
         max_invocations: 65535 * 64,
         max_texels: 128 << 20,
+        max_hash_cells: u64::MAX,
     };
 
     fn paths(photons_per_iteration: u32) -> RenderSettings {

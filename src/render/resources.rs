@@ -534,6 +534,7 @@ pub fn memory_plan(
         max_allocation: u64::MAX,
         max_invocations: u64::MAX,
         max_texels: u64::MAX,
+        max_hash_cells: u64::MAX,
     };
     let capacity = PhotonCapacity::initial(settings, unlimited);
     let frame = frame_constants(scene, settings, &data, 0.0, capacity);
