@@ -30,9 +30,10 @@ fn load_bundled(name: &str) -> Scene {
     }
 }
 
-/// A fresh, empty folder for one test.
+/// A fresh, empty folder for one test, under the target directory (emptied by the next run),
+/// not the system's temporary folder, which the tests would fill run after run.
 fn temp_folder(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sppm-scene-test-{}-{test}", std::process::id()));
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("scene-import-{test}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
