@@ -115,9 +115,10 @@ void main() {
             if (x_last > x_first && row_gap_sq + gap_last * gap_last > culled_sq) x_last -= 1;
             uint row_hash = grid_row_hash(this_row, level);
             uint first_bucket = (row_hash + uint(x_first)) & last_bucket;
-            // Up to the table's last bucket; the rest of the row, if any, in the next iteration.
+            // Up to the table's last bucket; the rest of the row, if any, in the next iteration
+            // (a row has at most 3 cells, so the room is taken at most 2: no int overflow).
             int x_row_last = x_last;
-            x_last = min(x_last, x_first + int(last_bucket - first_bucket));
+            x_last = min(x_last, x_first + int(min(last_bucket - first_bucket, 2u)));
             if (x_last == x_row_last) {
                 row_x = lo.x;
                 row.x += 1;

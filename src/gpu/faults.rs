@@ -7,9 +7,9 @@
 //! - `allocation:N`: the N-th buffer or image allocation fails as gpu-allocator's would;
 //! - `storage-buffer-range:BYTES`: the device reports a maxStorageBufferRange of BYTES where
 //!   its own is larger, as a smaller device does (tests/modes_device.rs);
-//! - `hash-cells:N`: the photon grid has at most N hash cells (a power of two, at least
-//!   `SCAN_TILE`), so that many cells share a bucket and many rows of cells wrap past the
-//!   table's end (tests/modes_device.rs).
+//! - `hash-cells:N`: the photon grid has at most N hash cells (rounded up to a power of two of
+//!   at least `SCAN_TILE`), so that many cells share a bucket and more rows of cells wrap past
+//!   the table's end (tests/modes_device.rs).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
