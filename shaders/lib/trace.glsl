@@ -54,6 +54,16 @@ vec4 bvh_texel(uint texel) {
     return imageLoad(bvh_texels, ivec2(texel & ((1u << BVH_TEXELS_ROW_SHIFT) - 1u), texel >> BVH_TEXELS_ROW_SHIFT));
 }
 
+// A child slot of a BvhNode from its two texels: the box, index and count.
+BvhChild bvh_child(vec4 lo, vec4 hi) {
+    BvhChild c;
+    c.aabb_min = lo.xyz;
+    c.index = floatBitsToUint(lo.w);
+    c.aabb_max = hi.xyz;
+    c.count = floatBitsToUint(hi.w);
+    return c;
+}
+
 // Moeller-Trumbore against the triangle (p0, p0 + e1, p0 + e2) (GpuTriangle's p0, e1, e2).
 bool intersect_triangle(vec3 origin, vec3 dir, vec3 p0, vec3 e1, vec3 e2, float t_max, out float t, out vec2 bary) {
     vec3 pvec = cross(dir, e2);
@@ -142,8 +152,11 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
                 float t;
                 vec2 bary;
                 uint i = next_triangle;
-                if (intersect_triangle(origin, dir, texel0.xyz, texel1.xyz, texel2.xyz, hit.t, t, bary) &&
-                    (!HAS_ALPHA || alpha_admits_hit(i, bary, origin, dir))) {
+                bool closer = intersect_triangle(origin, dir, texel0.xyz, texel1.xyz, texel2.xyz, hit.t, t, bary);
+                // (Not `!HAS_ALPHA || ...`: a spec-constant expression of its own is an
+                // OpSpecConstantOp, which naga's SPIR-V reader does not take.)
+                if (HAS_ALPHA && closer && !alpha_admits_hit(i, bary, origin, dir)) closer = false;
+                if (closer) {
                     hit.t = t;
                     hit.triangle = i;
                     hit.barycentrics = bary;
@@ -153,13 +166,15 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
                 next_triangle = i + 1u;
                 descend = next_triangle == end_triangle;
             } else {
-                // texel0, texel1: the left child's box, index and count; texel2, texel3: the right's.
-                t_left = intersect_aabb(origin, inv_dir, texel0.xyz, texel1.xyz, hit.t);
-                t_right = intersect_aabb(origin, inv_dir, texel2.xyz, texel3.xyz, hit.t);
-                left_index = floatBitsToUint(texel0.w);
-                left_count = floatBitsToUint(texel1.w);
-                right_index = floatBitsToUint(texel2.w);
-                right_count = floatBitsToUint(texel3.w);
+                BvhNode node;
+                node.left = bvh_child(texel0, texel1);
+                node.right = bvh_child(texel2, texel3);
+                t_left = intersect_aabb(origin, inv_dir, node.left.aabb_min, node.left.aabb_max, hit.t);
+                t_right = intersect_aabb(origin, inv_dir, node.right.aabb_min, node.right.aabb_max, hit.t);
+                left_index = node.left.index;
+                left_count = node.left.count;
+                right_index = node.right.index;
+                right_count = node.right.count;
                 // The hit leaves as one triangle range: sibling leaves are adjacent (src/scene/bvh.rs).
                 bool left_leaf = t_left != RAY_T_MAX && left_count > 0u;
                 bool right_leaf = t_right != RAY_T_MAX && right_count > 0u;
