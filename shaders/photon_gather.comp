@@ -96,6 +96,7 @@ void main() {
         uint last_bucket = hash_cells - 1u;
         ivec2 row = lo.yz;
         int row_x = lo.x;  // the row's first cell not yet scanned
+        float culled_sq = radius_sq * 1.001;  // the cull's margin (below)
         for (bool more = true; more; ) {
             ivec2 this_row = row;
             // A cell whose box lies farther than R from the hit point holds no photon within R
@@ -103,7 +104,6 @@ void main() {
             // a row's ends. Cell bounds are exact (powers of two), and the margin keeps the test
             // conservative under rounding, so no photon the distance test below would take is
             // skipped.
-            float culled_sq = radius_sq * 1.001;
             vec2 row_lo = vec2(this_row) * cell_size;
             vec2 row_gap = center.yz - clamp(center.yz, row_lo, row_lo + vec2(cell_size));
             float row_gap_sq = dot(row_gap, row_gap);

@@ -147,7 +147,6 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
             vec4 texel1 = bvh_texel(texel + 1u);
             vec4 texel2 = bvh_texel(texel + 2u);
             vec4 texel3 = bvh_texel(texel + 3u);
-            bool descend;
             if (triangle_step) {
                 float t;
                 vec2 bary;
@@ -164,7 +163,6 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
                     if (any_hit) return true;
                 }
                 next_triangle = i + 1u;
-                descend = next_triangle == end_triangle;
             } else {
                 BvhNode node;
                 node.left = bvh_child(texel0, texel1);
@@ -180,9 +178,9 @@ bool trace_ray(vec3 origin, vec3 dir, float t_max, bool any_hit, out Hit hit) {
                 bool right_leaf = t_right != RAY_T_MAX && right_count > 0u;
                 next_triangle = left_leaf ? left_index : right_index;
                 end_triangle = right_leaf ? right_index + right_count : (left_leaf ? left_index + left_count : next_triangle);
-                descend = next_triangle == end_triangle;
             }
-            if (!descend) continue;
+            // The descent once the node's triangles, if any, are tested.
+            if (next_triangle != end_triangle) continue;
 
             // Inner children still in front of the closest hit (a box entered at t >= hit.t
             // holds no nearer hit).
