@@ -15,10 +15,11 @@ void main() {
     if (photon >= min(stored, frame.photon_capacity)) return;
     vec3 x = photon_position(photon);
     uint hash_cells = frame.hash_cells;
-    for (uint w = 0u; w < GRID_LEVEL_WORDS; ++w) {
-        for (uint left = grid_level_word(w); left != 0u; left &= left - 1u) {
-            uint level = w * 32u + uint(findLSB(left));
-            atomicAdd(grid_count[grid_bucket_of(x, level, hash_cells)], 1u);
-        }
-    }
+    uvec4 levels = grid_levels();
+    uint level = grid_next_level(levels, GRID_NO_LEVEL);
+    if (level == GRID_NO_LEVEL) return;
+    do {
+        atomicAdd(grid_count[grid_bucket_of(x, level, hash_cells)], 1u);
+        level = grid_next_level(levels, level);
+    } while (level != GRID_NO_LEVEL);
 }

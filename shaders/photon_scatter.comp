@@ -26,27 +26,28 @@ void main() {
     vec3 x = uintBitsToFloat(position_texel.xyz);
     uint capacity = frame.grid_entry_capacity;
     uint hash_cells = frame.hash_cells;
-    for (uint w = 0u; w < GRID_LEVEL_WORDS; ++w) {
-        for (uint left = grid_level_word(w); left != 0u; left &= left - 1u) {
-            uint level = w * 32u + uint(findLSB(left));
-            uint slot = atomicAdd(grid_end[grid_bucket_of(x, level, hash_cells)], 1u);
-            if (slot < capacity) {
-                // The photon's texels, the level word in the first (GridEntry).
-                uint entry = grid_entry(photon, level);
+    uvec4 levels = grid_levels();
+    uint level = grid_next_level(levels, GRID_NO_LEVEL);
+    if (level == GRID_NO_LEVEL) return;
+    do {
+        uint slot = atomicAdd(grid_end[grid_bucket_of(x, level, hash_cells)], 1u);
+        if (slot < capacity) {
+            // The photon's texels, the level word in the first (GridEntry).
+            uint entry = grid_entry(photon, level);
 #ifdef ENTRIES_PAST_STORAGE_RANGE
-                int texel = int(slot * GRID_ENTRY_TEXELS);
-                imageStore(grid_entry_texels, texel, uvec4(position_texel.xyz, entry));
-                imageStore(grid_entry_texels, texel + 1, direction_texel);
-                imageStore(grid_entry_texels, texel + 2, flux_texel);
+            int texel = int(slot * GRID_ENTRY_TEXELS);
+            imageStore(grid_entry_texels, texel, uvec4(position_texel.xyz, entry));
+            imageStore(grid_entry_texels, texel + 1, direction_texel);
+            imageStore(grid_entry_texels, texel + 2, flux_texel);
 #else
-                grid_entries[slot].position = uintBitsToFloat(position_texel.xyz);
-                grid_entries[slot].photon_and_level = entry;
-                grid_entries[slot].direction = uintBitsToFloat(direction_texel.xyz);
-                grid_entries[slot].flux_r = uintBitsToFloat(direction_texel.w);
-                grid_entries[slot].flux_g = uintBitsToFloat(flux_texel.x);
-                grid_entries[slot].flux_b = uintBitsToFloat(flux_texel.y);
+            grid_entries[slot].position = uintBitsToFloat(position_texel.xyz);
+            grid_entries[slot].photon_and_level = entry;
+            grid_entries[slot].direction = uintBitsToFloat(direction_texel.xyz);
+            grid_entries[slot].flux_r = uintBitsToFloat(direction_texel.w);
+            grid_entries[slot].flux_g = uintBitsToFloat(flux_texel.x);
+            grid_entries[slot].flux_b = uintBitsToFloat(flux_texel.y);
 #endif
-            }
         }
-    }
+        level = grid_next_level(levels, level);
+    } while (level != GRID_NO_LEVEL);
 }

@@ -64,6 +64,42 @@ uint grid_level_word(uint word) {
     return recorded_counter(COUNTERS_GRID_LEVEL_MASK_WORD + int(word));
 }
 
+// The mask words that can hold a level: a finite radius has a biased exponent of at most 254.
+#define GRID_USED_LEVEL_WORDS (((254u >> GRID_LEVEL_SPACING_LOG2) >> 5u) + 1u)
+
+// The levels that hold hit points: their mask words (grid_level_word), read once, in a vector
+// (a private array would be reached per lane on lavapipe).
+uvec4 grid_levels() {
+    uvec4 words = uvec4(0u);
+    for (uint w = 0u; w < GRID_USED_LEVEL_WORDS; ++w) words[w] = grid_level_word(w);
+    return words;
+}
+
+const uint GRID_NO_LEVEL = 0xffffffffu;
+
+// The lowest set bit of mask word `word` (its first level `lowest`) at `first` or above, else `next`.
+uint grid_next_level_in_word(uint word, uint lowest, uint first, uint next) {
+    uint above = first <= lowest ? 0xffffffffu : (first >= lowest + 32u ? 0u : 0xffffffffu << (first - lowest));
+    uint bits = word & above;
+    return bits != 0u ? lowest + uint(findLSB(bits)) : next;
+}
+
+// The first level above `level` that holds hit points (the first of all for GRID_NO_LEVEL), or
+// GRID_NO_LEVEL: straight-line code, no loop of its own. photon_count and photon_scatter loop
+// over the levels with it as `do { ... } while (level != GRID_NO_LEVEL)`, where a loop per mask
+// word and one over its bits ran their atomics and stores in nine loops for the one level a
+// scene mostly has: on lavapipe each loop costs even when no lane enters it. Interleaved on
+// cornell: photon_count 15.1 -> 8.3 ms, photon_scatter 48.5 -> 28.6 ms (9.9 and 31.5 ms with
+// the same loop testing its condition at the top).
+uint grid_next_level(uvec4 words, uint level) {
+    uint first = level + 1u;  // 0 after GRID_NO_LEVEL
+    uint next = GRID_NO_LEVEL;
+    next = grid_next_level_in_word(words.w, 96u, first, next);
+    next = grid_next_level_in_word(words.z, 64u, first, next);
+    next = grid_next_level_in_word(words.y, 32u, first, next);
+    return grid_next_level_in_word(words.x, 0u, first, next);
+}
+
 bool grid_any_level() {
     uint any = 0u;
     for (uint w = 0u; w < GRID_LEVEL_WORDS; ++w) any |= grid_level_word(w);
