@@ -46,10 +46,14 @@ impl Bvh {
 }
 
 /// obvhs build settings: its medium preset, without spatial splits (each triangle must be in
-/// exactly one leaf).
+/// exactly one leaf), and a node visit costing twice a triangle test rather than three times when
+/// leaves are collapsed: trace_ray's node and triangle steps are steps of one loop sharing its
+/// loads, so they cost about the same. On cornell that takes a photon ray from 5.2 node and 6.8
+/// triangle steps to 6.6 and 3.1 (1.0 gives 6.8 and 2.6, and no faster a pass).
 pub fn build_params() -> BvhBuildParams {
     BvhBuildParams {
         pre_split: false,
+        collapse_traversal_cost: 2.0,
         ..BvhBuildParams::medium_build()
     }
 }
