@@ -68,7 +68,8 @@ uint grid_level_word(uint word) {
 #define GRID_USED_LEVEL_WORDS (((254u >> GRID_LEVEL_SPACING_LOG2) >> 5u) + 1u)
 
 // The levels that hold hit points: their mask words (grid_level_word), read once, in a vector
-// (a private array would be reached per lane on lavapipe).
+// (a private array would be reached per lane on lavapipe). With two exponents a level, 4 words
+// hold every level: grid_next_level reads those 4.
 uvec4 grid_levels() {
     uvec4 words = uvec4(0u);
     for (uint w = 0u; w < GRID_USED_LEVEL_WORDS; ++w) words[w] = grid_level_word(w);
