@@ -150,4 +150,33 @@ fn bad_settings_are_refused_before_any_work() {
         stderr(&out)
     );
     assert!(dir.entries().is_empty());
+    for (flag, value, message) in [
+        (
+            "--checkpoint-every",
+            "0",
+            "--checkpoint-every 0 must be a positive number of seconds",
+        ),
+        (
+            "--stage-iterations-over",
+            "-1",
+            "--stage-iterations-over -1 must be a number of seconds, 0 or more",
+        ),
+        (
+            "--stage-iterations-over",
+            "inf",
+            "--stage-iterations-over inf must be a number of seconds, 0 or more",
+        ),
+    ] {
+        let setting = format!("{flag}={value}");
+        let out = sppm(&[
+            "render",
+            &scene("cornell"),
+            "-o",
+            output.to_str().expect("utf-8"),
+            &setting,
+        ]);
+        assert!(!out.status.success(), "{setting} was taken");
+        assert!(stderr(&out).contains(message), "{}", stderr(&out));
+        assert!(dir.entries().is_empty());
+    }
 }

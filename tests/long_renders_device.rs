@@ -508,7 +508,11 @@ fn sigterm_abandons_a_long_iteration() {
     let dir = TempDir::new("sigterm-long");
     let (exr, checkpoint) = (dir.path("out.exr"), dir.path("state.ckpt"));
     let ckpt = text(&checkpoint);
-    // About 9 s an iteration on lavapipe with 2 cores.
+    // 1.8 s an iteration on lavapipe with 2 cores at a fast hour, several times that at a slow
+    // one: more than three times a stage's 0.5 s (4 million paths, as many as 65535 workgroups
+    // of 64 take at one path an invocation). Every iteration after the first runs in stages,
+    // however fast the machine: with the default of 2 s, an hour at which 3 million paths took
+    // 1.4 s an iteration ran none in stages, and the stop waited for the whole iteration.
     let args = [
         "--time",
         "300",
@@ -516,8 +520,10 @@ fn sigterm_abandons_a_long_iteration() {
         &ckpt,
         "--checkpoint-every",
         "0.001",
+        "--stage-iterations-over",
+        "0",
     ];
-    let mut command = render_command(&scene("cornell"), &exr, 128, 3_000_000, &args);
+    let mut command = render_command(&scene("cornell"), &exr, 128, 4_000_000, &args);
     let mut child = command.stderr(Stdio::null()).spawn().expect("sppm starts");
     let first = wait_for_checkpoint_past(&checkpoint, 0, &mut child);
     assert_eq!(first, 1);

@@ -80,6 +80,11 @@ pub(crate) struct RenderArgs {
     /// Wall-clock seconds between checkpoints (fractions allowed).
     #[arg(long, default_value_t = 300.0)]
     pub(crate) checkpoint_every: f64,
+    /// An iteration that took longer than this many seconds makes the next run in stages (of
+    /// about 0.5 s), so that SIGINT or SIGTERM stops the render between two of them instead of
+    /// at the iteration's end.
+    #[arg(long, default_value_t = 2.0)]
+    pub(crate) stage_iterations_over: f64,
     /// Continue from a --checkpoint file, with the settings it was rendered with; --iterations
     /// and --time count its part too.
     #[arg(long)]
@@ -202,6 +207,13 @@ fn check_arguments(args: &RenderArgs) -> Result<Option<Duration>, Box<dyn std::e
             args.checkpoint_every
         );
         return Err(CliError::flag("--checkpoint-every", problem).into());
+    }
+    if !(args.stage_iterations_over >= 0.0 && args.stage_iterations_over.is_finite()) {
+        let problem = format!(
+            "{} must be a number of seconds, 0 or more",
+            args.stage_iterations_over
+        );
+        return Err(CliError::flag("--stage-iterations-over", problem).into());
     }
     if !(args.fraction > 0.0 && args.fraction <= 1.0) {
         return Err(
@@ -443,7 +455,10 @@ pub(crate) fn render(args: &RenderArgs) -> CliResult {
         renderer.enable_profile();
     }
     // A signal abandons an iteration that takes longer than this instead of waiting for it.
-    renderer.abandon_iterations_when(signals.check(), Duration::from_secs(2));
+    renderer.abandon_iterations_when(
+        signals.check(),
+        Duration::from_secs_f64(args.stage_iterations_over),
+    );
     let time = args.time.map(Duration::from_secs_f64);
     let iterations = match (args.iterations, time, args.target_error) {
         (None, None, None) => Some(64),

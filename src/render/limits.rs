@@ -31,8 +31,8 @@ pub(super) fn check_dispatch_limits(
         .find(|(_, groups)| *groups > limit);
     match too_many {
         Some((pass, groups)) => Err(RenderError::Settings(SettingsError(format!(
-            "{}x{} pixels ({} hit points) need {groups} workgroups in {pass}, more than the device's maxComputeWorkGroupCount of {limit}; render a smaller image, raise --workgroup-size or use fewer --hit-points-per-pixel",
-            settings.width, settings.height, frame.hit_point_count
+            "{}x{} pixels ({} hit points) and {} photon paths an iteration need {groups} workgroups in {pass} at one path an invocation, more than the device's maxComputeWorkGroupCount of {limit}; render a smaller image or fewer --photons, raise --workgroup-size or use fewer --hit-points-per-pixel",
+            settings.width, settings.height, frame.hit_point_count, settings.photons_per_iteration
         )))),
         None => Ok(()),
     }
