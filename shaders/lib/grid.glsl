@@ -101,6 +101,9 @@ uint grid_next_level(uvec4 words, uint level) {
     return grid_next_level_in_word(words.x, 0u, first, next);
 }
 
+// Whether any level holds hit points (the photon pass, once an invocation). Not from
+// grid_levels: written so, the photon pass took 1.03 of its time on cornell (6 pairs, twice),
+// though it runs once per 32 paths (presumably LLVM lays the whole pass out otherwise).
 bool grid_any_level() {
     uint any = 0u;
     for (uint w = 0u; w < GRID_LEVEL_WORDS; ++w) any |= grid_level_word(w);
